@@ -1,0 +1,528 @@
+//! The Cleary–Monaghan SPH conduction operator (Cleary & Monaghan 1999, J. Comput. Phys. 148;
+//! Wenzel, Kaddoura & Garrick Eq. 7 and 10), shared by ELPMP and plain SPH.
+//!
+//! ```text
+//! dT_i/dt = 1/(rho_i c_i) sum_j (M_j/rho_j) 4 k_i k_j/(k_i + k_j) (T_i - T_j) F_ij,
+//! F_ij    = (x_ij . grad_i W_ij) / |x_ij|^2 = (1/r) dW/dr   (negative; ERRATA 9)
+//! ```
+//!
+//! Multiplying by `M_i c_i` gives the heat received by `i` from `j`,
+//! `Q_ij = V_i V_j K_ij (T_i - T_j) F_ij` [W] with `V = M/rho` and the harmonic pair
+//! conductivity `K_ij = 4 k_i k_j / (k_i + k_j)`. Every factor is symmetric in `(i, j)` and is
+//! evaluated in the same order from both sides, and the image displacement negates exactly
+//! (see [`crate::neighbours`]), so `Q_ji = -Q_ij` bit for bit: energy is conserved to round-off.
+//!
+//! The gather runs per particle over a fixed neighbour order (cells in a fixed order, particles
+//! stable-sorted by index inside a cell) and each particle's sum is sequential, so results are
+//! bit-identical whatever the number of threads.
+//!
+//! On a lattice the operator's second moment `M_i = sum_j V_j (-F_ij) r_ij^2` decides its
+//! consistency: for a smooth field it returns `(M_i / 3)` times the exact Laplacian (the
+//! continuous kernel has `M = 3`). The textbook M4 kernel at `h = 1.2 dx` on a cubic lattice has
+//! `M / 3 = 0.973` (ERRATA 17), a dx-independent deficit that sets an error floor.
+
+use crate::kernel::{pair_h, ThermalKernel};
+use crate::mesh::Boundary;
+use crate::neighbours::{image_displacement, CellList, CellVisit};
+use rayon::prelude::*;
+
+/// How the pair conductivity is formed from the two particles' conductivities.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ConductivityMean {
+    /// `4 k_i k_j / (k_i + k_j)`: Cleary & Monaghan, continuous flux at an interface.
+    Harmonic,
+    /// `k_i + k_j` (twice the arithmetic mean): wrong at interfaces; kept so that tests can
+    /// show the checks catch a wrong operator.
+    Arithmetic,
+}
+
+/// How close pairs are treated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CloseRange {
+    /// The paper's cut: no exchange for `q < q_cut` (inside [`ThermalKernel`]).
+    Cut,
+    /// Textbook SPH: `F_ij r^2 / (r^2 + eta^2)` with `eta^2 = factor h^2` (factor 0.01).
+    Eta2(f64),
+}
+
+/// Operator constants: kernel, close-range treatment and the per-phase-pair conductivity table.
+#[derive(Clone, Debug)]
+pub struct Operator {
+    pub kernel: ThermalKernel,
+    pub close: CloseRange,
+    n_phase: usize,
+    k_pair: Vec<f64>,
+}
+
+impl Operator {
+    /// `conductivity[p]` is phase `p`'s k [W/(m K)].
+    pub fn new(kernel: ThermalKernel, close: CloseRange, conductivity: &[f64], mean: ConductivityMean) -> Self {
+        let n = conductivity.len();
+        let mut k_pair = vec![0.0; n * n];
+        for a in 0..n {
+            for b in a..n {
+                let (ka, kb) = (conductivity[a], conductivity[b]);
+                let k = match mean {
+                    ConductivityMean::Harmonic => {
+                        if ka + kb == 0.0 {
+                            0.0
+                        } else {
+                            4.0 * ka * kb / (ka + kb)
+                        }
+                    }
+                    ConductivityMean::Arithmetic => ka + kb,
+                };
+                // one value for both orders, so the table is exactly symmetric
+                k_pair[a * n + b] = k;
+                k_pair[b * n + a] = k;
+            }
+        }
+        Self { kernel, close, n_phase: n, k_pair }
+    }
+
+    #[inline(always)]
+    fn pair_conductivity(&self, a: u8, b: u8) -> f64 {
+        self.k_pair[a as usize * self.n_phase + b as usize]
+    }
+}
+
+/// The particle state the operator reads (original order). `cn` is an extra per-particle
+/// normalisation (pair value: the mean of the two), 1.0 when the kernel's `c_n` is used alone.
+pub struct ParticleView<'a> {
+    pub x: &'a [f64],
+    pub y: &'a [f64],
+    pub z: &'a [f64],
+    pub t: &'a [f64],
+    pub volume: &'a [f64],
+    pub h: &'a [f64],
+    pub cn: &'a [f64],
+    pub phase: &'a [u8],
+}
+
+/// What one pass over the pairs returns per particle (original order).
+#[derive(Clone, Debug, Default)]
+pub struct PairSums {
+    /// `sum_j Q_ij`: heat received [W].
+    pub heat: Vec<f64>,
+    /// `sum_j V_i V_j K_ij |F_ij|` [W/K]: the explicit step is bounded (a convex combination)
+    /// while `dt <= M_i c_i / conductance_i`.
+    pub conductance: Vec<f64>,
+    /// Particle-image pairs inside the support in this pass.
+    pub pairs: u64,
+}
+
+/// Neighbour search and particles copied in cell order, reused between steps.
+#[derive(Clone, Debug)]
+pub struct Workspace {
+    pub cells: CellList,
+    sx: Vec<f64>,
+    sy: Vec<f64>,
+    sz: Vec<f64>,
+    st: Vec<f64>,
+    sv: Vec<f64>,
+    sh: Vec<f64>,
+    sc: Vec<f64>,
+    sp: Vec<u8>,
+    out_a: Vec<f64>,
+    out_b: Vec<f64>,
+    out_n: Vec<u64>,
+}
+
+impl Workspace {
+    pub fn new(len: [f64; 3], bc: [Boundary; 3], support: f64) -> Result<Self, crate::SchemeError> {
+        Ok(Self {
+            cells: CellList::new(len, bc, support)?,
+            sx: Vec::new(),
+            sy: Vec::new(),
+            sz: Vec::new(),
+            st: Vec::new(),
+            sv: Vec::new(),
+            sh: Vec::new(),
+            sc: Vec::new(),
+            sp: Vec::new(),
+            out_a: Vec::new(),
+            out_b: Vec::new(),
+            out_n: Vec::new(),
+        })
+    }
+
+    fn load(&mut self, p: &ParticleView) {
+        self.cells.update(p.x, p.y, p.z);
+        let ord = &self.cells.order;
+        let gather = |dst: &mut Vec<f64>, src: &[f64]| {
+            dst.clear();
+            dst.extend(ord.iter().map(|&i| src[i as usize]));
+        };
+        gather(&mut self.sx, p.x);
+        gather(&mut self.sy, p.y);
+        gather(&mut self.sz, p.z);
+        gather(&mut self.st, p.t);
+        gather(&mut self.sv, p.volume);
+        gather(&mut self.sh, p.h);
+        gather(&mut self.sc, p.cn);
+        self.sp.clear();
+        self.sp.extend(ord.iter().map(|&i| p.phase[i as usize]));
+    }
+
+    /// Run `pair(a, b, r2)` for every sorted particle `a` and every image of every other
+    /// particle `b` within the support of the *largest* smoothing length, accumulating two sums
+    /// per particle; returns them in original order with the count of pairs the closure
+    /// reported as inside its own support.
+    fn gather<F>(&mut self, p: &ParticleView, pair: F) -> (Vec<f64>, Vec<f64>, u64)
+    where
+        F: Fn(&Sorted, usize, usize, f64) -> Option<(f64, f64)> + Sync,
+    {
+        self.load(p);
+        let np = p.x.len();
+        let support2 = self.cells.support() * self.cells.support();
+        self.out_a.clear();
+        self.out_a.resize(np, 0.0);
+        self.out_b.clear();
+        self.out_b.resize(np, 0.0);
+        let nc = self.cells.n_cells();
+        // groups of whole cells, each a contiguous run of sorted particles
+        let target = (np / (8 * rayon::current_num_threads().max(1))).clamp(256, 8192);
+        let mut bounds = vec![0usize];
+        let mut acc = 0u32;
+        for c in 0..nc {
+            acc += self.cells.start[c + 1] - self.cells.start[c];
+            if acc as usize >= target {
+                bounds.push(c + 1);
+                acc = 0;
+            }
+        }
+        if *bounds.last().unwrap() != nc {
+            bounds.push(nc);
+        }
+        self.out_n.clear();
+        self.out_n.resize(bounds.len() - 1, 0);
+        let sorted = Sorted {
+            x: &self.sx,
+            y: &self.sy,
+            z: &self.sz,
+            t: &self.st,
+            v: &self.sv,
+            h: &self.sh,
+            c: &self.sc,
+            p: &self.sp,
+        };
+        let cells = &self.cells;
+        // split the outputs at group boundaries
+        let mut jobs = Vec::with_capacity(bounds.len() - 1);
+        {
+            let mut ra: &mut [f64] = &mut self.out_a;
+            let mut rb: &mut [f64] = &mut self.out_b;
+            let mut rn: &mut [u64] = &mut self.out_n;
+            let mut offset = 0usize;
+            for g in 0..bounds.len() - 1 {
+                let end = cells.start[bounds[g + 1]] as usize;
+                let (a, ra2) = std::mem::take(&mut ra).split_at_mut(end - offset);
+                let (b, rb2) = std::mem::take(&mut rb).split_at_mut(end - offset);
+                let (n, rn2) = std::mem::take(&mut rn).split_at_mut(1);
+                jobs.push((bounds[g], bounds[g + 1], offset, a, b, n));
+                ra = ra2;
+                rb = rb2;
+                rn = rn2;
+                offset = end;
+            }
+        }
+        jobs.into_par_iter().for_each(|(c0, c1, offset, oa, ob, on)| {
+            let mut visits: Vec<CellVisit> = Vec::with_capacity(125);
+            let mut count = 0u64;
+            for c in c0..c1 {
+                let (s0, s1) = (cells.start[c] as usize, cells.start[c + 1] as usize);
+                if s0 == s1 {
+                    continue;
+                }
+                cells.visits(c, &mut visits);
+                for a in s0..s1 {
+                    let (xi, yi, zi) = (sorted.x[a], sorted.y[a], sorted.z[a]);
+                    let (mut sa, mut sb) = (0.0, 0.0);
+                    for v in &visits {
+                        for b in v.range.0 as usize..v.range.1 as usize {
+                            if b == a {
+                                // every image of a particle itself carries no temperature difference
+                                continue;
+                            }
+                            let dx = image_displacement(xi, sorted.x[b], v.sign[0], v.offset[0]);
+                            let dy = image_displacement(yi, sorted.y[b], v.sign[1], v.offset[1]);
+                            let dz = image_displacement(zi, sorted.z[b], v.sign[2], v.offset[2]);
+                            let r2 = dx * dx + dy * dy + dz * dz;
+                            if r2 >= support2 {
+                                continue;
+                            }
+                            if let Some((qa, qb)) = pair(&sorted, a, b, r2) {
+                                sa += qa;
+                                sb += qb;
+                                count += 1;
+                            }
+                        }
+                    }
+                    oa[a - offset] = sa;
+                    ob[a - offset] = sb;
+                }
+            }
+            on[0] = count;
+        });
+        let pairs = self.out_n.iter().sum();
+        // back to original order
+        let mut a = vec![0.0; np];
+        let mut b = vec![0.0; np];
+        for (s, &i) in self.cells.order.iter().enumerate() {
+            a[i as usize] = self.out_a[s];
+            b[i as usize] = self.out_b[s];
+        }
+        (a, b, pairs)
+    }
+}
+
+/// Particles in cell order (see [`Workspace`]).
+pub struct Sorted<'a> {
+    pub x: &'a [f64],
+    pub y: &'a [f64],
+    pub z: &'a [f64],
+    pub t: &'a [f64],
+    pub v: &'a [f64],
+    pub h: &'a [f64],
+    pub c: &'a [f64],
+    pub p: &'a [u8],
+}
+
+impl Operator {
+    /// Heat received by every particle and its total conductance (see [`PairSums`]).
+    pub fn pair_sums(&self, ws: &mut Workspace, p: &ParticleView) -> PairSums {
+        let close = self.close;
+        let kernel = self.kernel;
+        let (heat, cond, pairs) = ws.gather(p, |s, a, b, r2| {
+            let h = pair_h(s.h[a], s.h[b]);
+            if r2 >= 4.0 * h * h {
+                return None;
+            }
+            let f = match close {
+                CloseRange::Cut => kernel.grad_over_r(r2, h),
+                CloseRange::Eta2(e) => kernel.grad_over_r(r2, h) * r2 / (r2 + e * h * h),
+            };
+            let w = (s.v[a] * s.v[b]) * self.pair_conductivity(s.p[a], s.p[b]) * (0.5 * (s.c[a] + s.c[b])) * f;
+            Some((w * (s.t[a] - s.t[b]), -w))
+        });
+        PairSums { heat, conductance: cond, pairs }
+    }
+
+    /// The second moment `M_i = sum_j V_j (-F_ij) r_ij^2` of the kernel at every particle,
+    /// with this operator's kernel and close-range treatment (3 for an exact Laplacian).
+    pub fn second_moment(&self, ws: &mut Workspace, p: &ParticleView) -> Vec<f64> {
+        let close = self.close;
+        let kernel = self.kernel;
+        ws.gather(p, |s, a, b, r2| {
+            let h = pair_h(s.h[a], s.h[b]);
+            if r2 >= 4.0 * h * h {
+                return None;
+            }
+            let f = match close {
+                CloseRange::Cut => kernel.grad_over_r(r2, h),
+                CloseRange::Eta2(e) => kernel.grad_over_r(r2, h) * r2 / (r2 + e * h * h),
+            };
+            Some((-s.v[b] * f * r2 * (0.5 * (s.c[a] + s.c[b])), 0.0))
+        })
+        .0
+    }
+
+    /// SPH density `rho(X_i) = sum_j M_j W_ij` (Eq. 2) including the particle itself, with the
+    /// textbook M4 kernel (no cut, no `c_n`); `mass` in original order [kg]. Returns kg/m^3.
+    pub fn sph_density(ws: &mut Workspace, p: &ParticleView, mass: &[f64]) -> Vec<f64> {
+        // the gather skips self: add the self term afterwards. Mass rides in the `c` slot.
+        let view = ParticleView { cn: mass, ..*p };
+        let k = ThermalKernel::TEXTBOOK;
+        let (mut rho, _, _) = ws.gather(&view, |s, a, b, r2| {
+            let h = pair_h(s.h[a], s.h[b]);
+            if r2 >= 4.0 * h * h {
+                return None;
+            }
+            Some((s.c[b] * k.w(r2.sqrt(), h), 0.0))
+        });
+        for i in 0..rho.len() {
+            rho[i] += mass[i] * k.w(0.0, p.h[i]);
+        }
+        rho
+    }
+}
+
+impl<'a> Clone for ParticleView<'a> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<'a> Copy for ParticleView<'a> {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (*seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    struct Cloud {
+        x: Vec<f64>,
+        y: Vec<f64>,
+        z: Vec<f64>,
+        t: Vec<f64>,
+        v: Vec<f64>,
+        h: Vec<f64>,
+        c: Vec<f64>,
+        p: Vec<u8>,
+    }
+
+    impl Cloud {
+        /// Random particles with unequal volumes and smoothing lengths, two phases.
+        fn random(n: usize, len: [f64; 3], seed: u64) -> Self {
+            let mut s = seed;
+            let mut c = Cloud { x: vec![], y: vec![], z: vec![], t: vec![], v: vec![], h: vec![], c: vec![], p: vec![] };
+            for _ in 0..n {
+                c.x.push(lcg(&mut s) * len[0]);
+                c.y.push(lcg(&mut s) * len[1]);
+                c.z.push(lcg(&mut s) * len[2]);
+                c.t.push(300.0 + 50.0 * lcg(&mut s));
+                let vol = 1e-3 * (0.5 + lcg(&mut s));
+                c.v.push(vol);
+                c.h.push(1.2 * vol.cbrt());
+                c.c.push(1.0);
+                c.p.push((lcg(&mut s) < 0.5) as u8);
+            }
+            c
+        }
+        fn view(&self) -> ParticleView<'_> {
+            ParticleView { x: &self.x, y: &self.y, z: &self.z, t: &self.t, volume: &self.v, h: &self.h, cn: &self.c, phase: &self.p }
+        }
+    }
+
+    fn op() -> Operator {
+        Operator::new(ThermalKernel::PAPER, CloseRange::Cut, &[0.02587, 0.598], ConductivityMean::Harmonic)
+    }
+
+    /// Unequal volumes and smoothing lengths, two phases, walls and periodic axes: the heat
+    /// exchanged sums to zero to round-off (relative to the total exchanged).
+    #[test]
+    fn pair_exchange_is_antisymmetric_with_unequal_volumes() {
+        let len = [0.3, 0.2, 0.1];
+        let cloud = Cloud::random(800, len, 3);
+        let hmax = cloud.h.iter().cloned().fold(0.0, f64::max);
+        let mut ws = Workspace::new(len, [Boundary::Wall, Boundary::Periodic, Boundary::Periodic], 2.0 * hmax).unwrap();
+        let s = op().pair_sums(&mut ws, &cloud.view());
+        let total: f64 = s.heat.iter().sum();
+        let scale: f64 = s.heat.iter().map(|q| q.abs()).sum();
+        assert!(scale > 0.0 && s.pairs > 10_000);
+        assert!(total.abs() < 1e-14 * scale, "net heat {total} of {scale}");
+        // A deliberately non-symmetric smoothing length breaks it: the test can fail.
+        let bad_h: Vec<f64> = cloud.h.iter().enumerate().map(|(i, h)| h * (1.0 + 0.01 * (i % 3) as f64)).collect();
+        let mut view = cloud.view();
+        view.h = &bad_h;
+        let sums = one_sided(&op(), &view, len);
+        assert!(sums.abs() > 1e-10 * scale, "one-sided h should not conserve: {sums}");
+    }
+
+    /// Net heat when each side uses its own h (not the pair mean): brute force, all images.
+    fn one_sided(op: &Operator, p: &ParticleView, len: [f64; 3]) -> f64 {
+        let n = p.x.len();
+        let mut total = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                if i == j {
+                    continue;
+                }
+                for (sx, ox) in [(-1.0, 0.0), (1.0, 0.0), (1.0, 2.0 * len[0])] {
+                    for my in -2..=2 {
+                        for mz in -3..=3 {
+                            let dx = image_displacement(p.x[i], p.x[j], sx, ox);
+                            let dy = image_displacement(p.y[i], p.y[j], -1.0, my as f64 * len[1]);
+                            let dz = image_displacement(p.z[i], p.z[j], -1.0, mz as f64 * len[2]);
+                            let r2 = dx * dx + dy * dy + dz * dz;
+                            let f = op.kernel.grad_over_r(r2, p.h[i]);
+                            total += p.volume[i] * p.volume[j] * op.pair_conductivity(p.phase[i], p.phase[j]) * f * (p.t[i] - p.t[j]);
+                        }
+                    }
+                }
+            }
+        }
+        total
+    }
+
+    /// The same cloud with walls in x equals the doubled, periodic cloud with every particle
+    /// mirrored: mirror images give the adiabatic wall.
+    #[test]
+    fn wall_equals_mirrored_periodic_domain() {
+        let len = [0.6, 0.3, 0.2];
+        let c = Cloud::random(300, len, 11);
+        let hmax = c.h.iter().cloned().fold(0.0, f64::max);
+        let mut ws = Workspace::new(len, [Boundary::Wall, Boundary::Periodic, Boundary::Periodic], 2.0 * hmax).unwrap();
+        let walled = op().pair_sums(&mut ws, &c.view());
+        // doubled domain [0, 2L): original shifted by L, mirror at L - x
+        let mut d = Cloud { x: vec![], y: vec![], z: vec![], t: vec![], v: vec![], h: vec![], c: vec![], p: vec![] };
+        for i in 0..c.x.len() {
+            for x in [len[0] + c.x[i], len[0] - c.x[i]] {
+                d.x.push(x);
+                d.y.push(c.y[i]);
+                d.z.push(c.z[i]);
+                d.t.push(c.t[i]);
+                d.v.push(c.v[i]);
+                d.h.push(c.h[i]);
+                d.c.push(1.0);
+                d.p.push(c.p[i]);
+            }
+        }
+        let len2 = [2.0 * len[0], len[1], len[2]];
+        let mut ws2 = Workspace::new(len2, [Boundary::Periodic; 3], 2.0 * hmax).unwrap();
+        let doubled = op().pair_sums(&mut ws2, &d.view());
+        for i in 0..c.x.len() {
+            let (a, b) = (walled.heat[i], doubled.heat[2 * i]);
+            assert!((a - b).abs() <= 1e-12 * (a.abs() + b.abs() + 1e-30) + 1e-20, "particle {i}: {a} vs {b}");
+        }
+    }
+
+    /// The result does not depend on the thread count, bit for bit.
+    #[test]
+    fn gather_is_bit_identical_across_thread_counts() {
+        let len = [0.3, 0.3, 0.1];
+        let c = Cloud::random(3000, len, 5);
+        let hmax = c.h.iter().cloned().fold(0.0, f64::max);
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let mut ws = Workspace::new(len, [Boundary::Periodic; 3], 2.0 * hmax).unwrap();
+                op().pair_sums(&mut ws, &c.view()).heat
+            })
+        };
+        let a = run(1);
+        let b = run(3);
+        assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+    }
+
+    /// SPH density of a regular lattice of uniform mass: close to rho with the textbook kernel.
+    #[test]
+    fn lattice_density() {
+        let n = 10;
+        let dx = 0.1;
+        let mut c = Cloud { x: vec![], y: vec![], z: vec![], t: vec![], v: vec![], h: vec![], c: vec![], p: vec![] };
+        for i in 0..n {
+            for j in 0..n {
+                for k in 0..n {
+                    c.x.push((i as f64 + 0.5) * dx);
+                    c.y.push((j as f64 + 0.5) * dx);
+                    c.z.push((k as f64 + 0.5) * dx);
+                    c.t.push(0.0);
+                    c.v.push(dx * dx * dx);
+                    c.h.push(1.2 * dx);
+                    c.c.push(1.0);
+                    c.p.push(0);
+                }
+            }
+        }
+        let mass = vec![dx * dx * dx * 2.0; n * n * n];
+        let mut ws = Workspace::new([1.0; 3], [Boundary::Periodic; 3], 2.4 * dx).unwrap();
+        let rho = Operator::sph_density(&mut ws, &c.view(), &mass);
+        for r in rho {
+            assert!((r / 2.0 - 1.0).abs() < 0.01, "rho = {r}");
+        }
+    }
+}

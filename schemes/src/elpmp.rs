@@ -1,0 +1,368 @@
+//! ELPMP: Eulerian mesh + Lagrangian point-mass particles for scalar transport
+//! (Wenzel, Kaddoura & Garrick, Sec. 2; Wenzel & Garrick 2019 for the particles).
+//!
+//! Each particle carries a mass `M_i = rho_phase V_cell / N_pc`, a phase and a temperature.
+//! Properties come from the phase (the paper's constant-density simplification of Eq. 7).
+//! One step is operator-split as in Sec. 2.3:
+//!
+//! 1. **move**: `X^{n+1/2} = X^{n-1/2} + U_i dt` (Eq. 3) with `U_i` the interpolated Eulerian
+//!    velocity `u_bar_i` of the staggered face velocities, advanced with the explicit midpoint
+//!    rule. Moving a particle never changes its `T` or `M`, so advection is exactly
+//!    conservative and bounded. (The residual-velocity term `u'_i` of Eq. 4 enters here.)
+//! 2. **diffuse**: `T_i^{n+1/2} = T_i^{n-1/2} + dt D_i` (Eq. 10–11) with the Cleary–Monaghan
+//!    operator of [`crate::cleary_monaghan`] evaluated on the new positions and old
+//!    temperatures, with the thermal kernel of Eq. (8)–(9).
+//!
+//! Boundedness: step 2 is a convex combination of the old temperatures while
+//! `dt <= M_i c_i / sum_j V_i V_j K_ij |F_ij|` for every `i` (the coefficients are
+//! non-negative because `F_ij < 0`); [`Transport::stable_dt`] returns that limit and `advance`
+//! refuses a larger step.
+//!
+//! Parameters (a scheme rejects any other):
+//! - `normalisation` = `"fixed"` (default: the kernel pre-factor `c_n`) or `"computed"` (ours,
+//!   beyond the paper: per particle `c_i = 3 / M_i` from the kernel's second moment
+//!   `M_i = sum_j V_j (-F_ij) r_ij^2` on the **initial** arrangement, pair value the mean of
+//!   the two, so the discrete Laplacian is exact for quadratic fields on that arrangement);
+//! - `c_n` (default 1.1, only with `fixed`);
+//! - `h_factor` (default 1.2): `h_i = h_factor V_i^(1/3)`;
+//! - `q_cut` (default 0.1);
+//! - `conductivity_mean` = `"harmonic"` (default) or `"arithmetic"` (wrong; for tests).
+
+use crate::cleary_monaghan::{CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
+use crate::kernel::ThermalKernel;
+use crate::mesh::{Flow, Mesh};
+use crate::particles::{seed, Particles};
+use crate::{ParamReader, Params, Problem, SchemeError, Samples, Transport, Work};
+
+/// How particles move.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Motion {
+    /// `U_i = u_bar_i`: the interpolated Eulerian velocity.
+    Interpolated,
+}
+
+/// The kernel normalisation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Normalisation {
+    /// The paper's fixed pre-factor `c_n`.
+    Fixed(f64),
+    /// `c_i = 3 / M_i` on the initial arrangement (ours).
+    Computed,
+}
+
+/// Options of the ELPMP scheme (see the module doc).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ElpmpOptions {
+    pub normalisation: Normalisation,
+    pub h_factor: f64,
+    pub q_cut: f64,
+    pub mean: ConductivityMean,
+    pub motion: Motion,
+}
+
+impl Default for ElpmpOptions {
+    fn default() -> Self {
+        Self {
+            normalisation: Normalisation::Fixed(1.1),
+            h_factor: 1.2,
+            q_cut: 0.1,
+            mean: ConductivityMean::Harmonic,
+            motion: Motion::Interpolated,
+        }
+    }
+}
+
+impl ElpmpOptions {
+    pub fn from_params(params: &Params) -> Result<Self, SchemeError> {
+        let mut r = ParamReader::new("elpmp", params);
+        let norm = r.choice("normalisation", &["fixed", "computed"], 0)?;
+        let c_n_given = r.has("c_n");
+        let c_n = r.num("c_n", 1.1, |v| v > 0.0, "positive")?;
+        if norm == 1 && c_n_given {
+            return Err(SchemeError::BadParam {
+                scheme: "elpmp".into(),
+                key: "c_n".into(),
+                msg: "is computed when normalisation = \"computed\"; remove it".into(),
+            });
+        }
+        let h_factor = r.num("h_factor", 1.2, |v| v > 0.0 && v <= 4.0, "in (0, 4]")?;
+        let q_cut = r.num("q_cut", 0.1, |v| (0.0..1.0).contains(&v), "in [0, 1)")?;
+        let mean = r.choice("conductivity_mean", &["harmonic", "arithmetic"], 0)?;
+        r.choice("motion", &["interpolated"], 0)?;
+        r.finish()?;
+        Ok(Self {
+            normalisation: if norm == 0 { Normalisation::Fixed(c_n) } else { Normalisation::Computed },
+            h_factor,
+            q_cut,
+            mean: if mean == 0 { ConductivityMean::Harmonic } else { ConductivityMean::Arithmetic },
+            motion: Motion::Interpolated,
+        })
+    }
+}
+
+/// The ELPMP scheme.
+pub struct Elpmp {
+    opts: ElpmpOptions,
+    mesh: Mesh,
+    p: Particles,
+    h: Vec<f64>,
+    cn: Vec<f64>,
+    op: Operator,
+    ws: Workspace,
+    dt_limit: f64,
+    work: Work,
+}
+
+impl Elpmp {
+    pub fn new(problem: &Problem, params: &Params) -> Result<Self, SchemeError> {
+        Self::with_options(problem, ElpmpOptions::from_params(params)?)
+    }
+
+    pub fn with_options(problem: &Problem, opts: ElpmpOptions) -> Result<Self, SchemeError> {
+        let p = seed(problem)?;
+        for m in &problem.materials {
+            if !(m.k >= 0.0 && m.rho > 0.0 && m.c > 0.0) || !(m.k.is_finite() && m.rho.is_finite() && m.c.is_finite()) {
+                return Err(SchemeError::Setup(format!(
+                    "material `{}` needs rho > 0, c > 0, k >= 0 (got rho {}, c {}, k {})",
+                    m.name, m.rho, m.c, m.k
+                )));
+            }
+        }
+        let h: Vec<f64> = p.volume.iter().map(|v| opts.h_factor * v.cbrt()).collect();
+        let hmax = h.iter().cloned().fold(0.0, f64::max);
+        let ws = Workspace::new(problem.mesh.len, problem.mesh.bc, ThermalKernel::support(hmax))?;
+        let conductivity: Vec<f64> = problem.materials.iter().map(|m| m.k).collect();
+        let kernel_cn = match opts.normalisation {
+            Normalisation::Fixed(c) => c,
+            Normalisation::Computed => 1.0,
+        };
+        let kernel = ThermalKernel { c_n: kernel_cn, q_cut: opts.q_cut };
+        let op = Operator::new(kernel, CloseRange::Cut, &conductivity, opts.mean);
+        let mut s = Self {
+            opts,
+            mesh: problem.mesh.clone(),
+            cn: vec![1.0; p.len()],
+            p,
+            h,
+            op,
+            ws,
+            dt_limit: f64::INFINITY,
+            work: Work::default(),
+        };
+        if opts.normalisation == Normalisation::Computed {
+            let m = s.second_moment();
+            if let Some(bad) = m.iter().position(|&v| !(v > 0.0)) {
+                return Err(SchemeError::Setup(format!("particle {bad} has no neighbour inside its support")));
+            }
+            s.cn = m.iter().map(|&v| 3.0 / v).collect();
+        }
+        s.dt_limit = s.current_dt_limit();
+        Ok(s)
+    }
+
+    pub fn particles(&self) -> &Particles {
+        &self.p
+    }
+
+    pub fn options(&self) -> ElpmpOptions {
+        self.opts
+    }
+
+    /// Per-particle normalisation in use (1.0 with a fixed `c_n`).
+    pub fn normalisation_factors(&self) -> &[f64] {
+        &self.cn
+    }
+
+    /// Second moment `M_i` of the operator's kernel (including any normalisation) at every
+    /// particle; 3 is exact.
+    pub fn second_moment(&mut self) -> Vec<f64> {
+        let view = view(&self.p, &self.h, &self.cn);
+        self.op.second_moment(&mut self.ws, &view)
+    }
+
+    /// `dT_i/dt` [K/s] of the diffusion operator applied to the field `t` on the current
+    /// particle positions (for consistency studies).
+    pub fn diffusion_rate(&mut self, t: &[f64]) -> Vec<f64> {
+        assert_eq!(t.len(), self.p.len());
+        let view = ParticleView { t, ..view(&self.p, &self.h, &self.cn) };
+        let sums = self.op.pair_sums(&mut self.ws, &view);
+        sums.heat.iter().zip(&self.p.heat_capacity).map(|(q, c)| q / c).collect()
+    }
+
+    fn current_dt_limit(&mut self) -> f64 {
+        let view = view(&self.p, &self.h, &self.cn);
+        let sums = self.op.pair_sums(&mut self.ws, &view);
+        limit(&sums.conductance, &self.p.heat_capacity)
+    }
+
+    fn move_particles(&mut self, flow: &Flow, dt: f64) {
+        let mesh = &self.mesh;
+        let p = &mut self.p;
+        match self.opts.motion {
+            Motion::Interpolated => {
+                for i in 0..p.len() {
+                    let x0 = [p.x[i], p.y[i], p.z[i]];
+                    let u0 = flow.velocity_at(x0);
+                    let mut xm = [0.0; 3];
+                    for a in 0..3 {
+                        xm[a] = mesh.wrap(a, x0[a] + 0.5 * dt * u0[a]);
+                    }
+                    let um = flow.velocity_at(xm);
+                    p.x[i] = mesh.wrap(0, x0[0] + dt * um[0]);
+                    p.y[i] = mesh.wrap(1, x0[1] + dt * um[1]);
+                    p.z[i] = mesh.wrap(2, x0[2] + dt * um[2]);
+                }
+            }
+        }
+    }
+}
+
+fn view<'a>(p: &'a Particles, h: &'a [f64], cn: &'a [f64]) -> ParticleView<'a> {
+    ParticleView { x: &p.x, y: &p.y, z: &p.z, t: &p.t, volume: &p.volume, h, cn, phase: &p.phase }
+}
+
+fn limit(conductance: &[f64], heat_capacity: &[f64]) -> f64 {
+    conductance
+        .iter()
+        .zip(heat_capacity)
+        .filter(|(g, _)| **g > 0.0)
+        .map(|(g, c)| c / g)
+        .fold(f64::INFINITY, f64::min)
+}
+
+impl Transport for Elpmp {
+    fn name(&self) -> &'static str {
+        "elpmp"
+    }
+
+    /// With the computed normalisation the operator is exact for quadratics on the initial
+    /// lattice, and the step (dt proportional to dx^2) is second order in dx. With a fixed
+    /// `c_n` the operator returns `M/3 != 1` times the Laplacian whatever dx: order 0.
+    fn formal_order(&self) -> f64 {
+        match self.opts.normalisation {
+            Normalisation::Computed => 2.0,
+            Normalisation::Fixed(_) => 0.0,
+        }
+    }
+
+    fn stable_dt(&self, _flow: &Flow) -> f64 {
+        self.dt_limit
+    }
+
+    fn advance(&mut self, flow: &Flow, dt: f64) -> Result<(), SchemeError> {
+        self.move_particles(flow, dt);
+        let view = view(&self.p, &self.h, &self.cn);
+        let sums = self.op.pair_sums(&mut self.ws, &view);
+        self.dt_limit = limit(&sums.conductance, &self.p.heat_capacity);
+        if dt > self.dt_limit {
+            return Err(SchemeError::Unstable { scheme: "elpmp".into(), dt, limit: self.dt_limit });
+        }
+        for ((t, q), c) in self.p.t.iter_mut().zip(&sums.heat).zip(&self.p.heat_capacity) {
+            *t += dt * q / c;
+        }
+        self.work = Work { pairs: sums.pairs, cell_updates: 0 };
+        Ok(())
+    }
+
+    fn samples(&self) -> Samples<'_> {
+        Samples {
+            x: &self.p.x,
+            y: &self.p.y,
+            z: &self.p.z,
+            t: &self.p.t,
+            w: &self.p.heat_capacity,
+            phase: &self.p.phase,
+        }
+    }
+
+    fn work(&self) -> Work {
+        self.work
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Boundary;
+    use crate::{Material, Param};
+    use std::sync::Arc;
+
+    fn lattice_problem(n: usize) -> Problem {
+        let mesh = Mesh::new([n, n, 3], [1.0, 1.0, 3.0 / n as f64], [Boundary::Periodic; 3]).unwrap();
+        Problem {
+            mesh,
+            materials: vec![Material { name: "m".into(), rho: 1.0, k: 1.0, c: 1.0 }],
+            phase: Arc::new(|_| 0),
+            initial_t: Arc::new(|p| p[0] * p[0]),
+            n_pc: 1,
+            bounds: (0.0, 1.0),
+        }
+    }
+
+    /// Second moment of the kernel on a cubic lattice at h = 1.2 dx, by explicit shells:
+    /// `M = sum_shells count r^2 (-g(r/h)) / (pi h^5)` (dx = 1).
+    fn shell_moment(eta2: f64) -> f64 {
+        let h: f64 = 1.2;
+        let shells = [(1.0, 6.0), (2.0, 12.0), (3.0, 8.0), (4.0, 6.0), (5.0, 24.0)];
+        shells
+            .iter()
+            .map(|&(r2, n): &(f64, f64)| {
+                let q = r2.sqrt() / h;
+                let g = if q < 1.0 { -3.0 + 2.25 * q } else { -0.75 * (2.0 - q).powi(2) / q };
+                n * r2 * (-g) / (std::f64::consts::PI * h.powi(5)) * r2 / (r2 + eta2 * h * h)
+            })
+            .sum()
+    }
+
+    /// On a cubic lattice at h = 1.2 dx the cut kernel with c_n = 1 returns M/3 = 0.9817 of the
+    /// Laplacian; the eta^2 = 0.01 h^2 regularised textbook form returns 0.9734 (ERRATA 17);
+    /// the computed normalisation makes it exact.
+    #[test]
+    fn lattice_second_moment() {
+        let prob = lattice_problem(12);
+        let mut params = Params::new();
+        params.insert("c_n".into(), Param::Num(1.0));
+        let mut e = Elpmp::new(&prob, &params).unwrap();
+        let m = e.second_moment();
+        assert!((m[0] - shell_moment(0.0)).abs() < 1e-12, "{} vs {}", m[0], shell_moment(0.0));
+        assert!((m[0] / 3.0 - 0.9817).abs() < 1e-4);
+        assert!(m.iter().all(|v| (v - m[0]).abs() < 1e-12 * m[0]));
+        let eta = Operator::new(ThermalKernel::TEXTBOOK, CloseRange::Eta2(0.01), &[1.0], ConductivityMean::Harmonic);
+        let v = view(&e.p, &e.h, &e.cn);
+        let me = eta.second_moment(&mut e.ws, &v);
+        assert!((me[0] - shell_moment(0.01)).abs() < 1e-12);
+        assert!((me[0] / 3.0 - 0.9734).abs() < 1e-4, "{}", me[0] / 3.0);
+        let mut params = Params::new();
+        params.insert("normalisation".into(), Param::Text("computed".into()));
+        let mut e = Elpmp::new(&prob, &params).unwrap();
+        assert!(e.second_moment().iter().all(|v| (v / 3.0 - 1.0).abs() < 1e-12));
+    }
+
+    #[test]
+    fn rejects_unknown_and_conflicting_params() {
+        let prob = lattice_problem(6);
+        let mut params = Params::new();
+        params.insert("cn".into(), Param::Num(1.0));
+        let e = Elpmp::new(&prob, &params).err().unwrap().to_string();
+        assert!(e.contains("unknown parameter `cn`"), "{e}");
+        let mut params = Params::new();
+        params.insert("normalisation".into(), Param::Text("computed".into()));
+        params.insert("c_n".into(), Param::Num(1.0));
+        assert!(Elpmp::new(&prob, &params).is_err());
+        let mut params = Params::new();
+        params.insert("c_n".into(), Param::Num(-1.0));
+        assert!(Elpmp::new(&prob, &params).err().unwrap().to_string().contains("c_n"));
+    }
+
+    /// A step above the bounded limit is refused.
+    #[test]
+    fn refuses_unstable_step() {
+        let prob = lattice_problem(6);
+        let mut e = Elpmp::new(&prob, &Params::new()).unwrap();
+        let flow = Flow::at_rest(&prob.mesh);
+        let lim = e.stable_dt(&flow);
+        assert!(lim.is_finite() && lim > 0.0);
+        assert!(matches!(e.advance(&flow, 1.01 * lim), Err(SchemeError::Unstable { .. })));
+        assert!(e.advance(&flow, 0.99 * lim).is_ok());
+    }
+}

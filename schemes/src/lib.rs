@@ -1,0 +1,286 @@
+//! Numerics of elpmp-bench: the [`Transport`] trait every scheme implements, the problem
+//! description schemes are built from, and [`build`], the one registry of schemes.
+//!
+//! This crate does no I/O: it knows nothing of case files, CSV, figures or the command line.
+//!
+//! Units throughout: SI. Lengths m, time s, temperature K, density kg/m^3, specific heat
+//! J/(kg K), conductivity W/(m K), heat capacity J/K, velocity m/s.
+
+pub mod cleary_monaghan;
+pub mod elpmp;
+pub mod kernel;
+pub mod mesh;
+pub mod neighbours;
+pub mod particles;
+
+use mesh::{Flow, Mesh};
+use ndarray::Array3;
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+/// Errors a scheme can report. Messages name the parameter or the step.
+#[derive(Debug, thiserror::Error)]
+pub enum SchemeError {
+    #[error("unknown scheme `{name}`; known schemes: {known}")]
+    UnknownScheme { name: String, known: String },
+    #[error("scheme `{scheme}`: unknown parameter `{key}`; accepted: {accepted}")]
+    UnknownParam { scheme: String, key: String, accepted: String },
+    #[error("scheme `{scheme}`: parameter `{key}`: {msg}")]
+    BadParam { scheme: String, key: String, msg: String },
+    #[error("{0}")]
+    Setup(String),
+    #[error("time step {dt:.6e} s exceeds the stable limit {limit:.6e} s of scheme `{scheme}`")]
+    Unstable { scheme: String, dt: f64, limit: f64 },
+}
+
+/// A fluid's properties.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    pub name: String,
+    /// Density [kg/m^3].
+    pub rho: f64,
+    /// Thermal conductivity [W/(m K)].
+    pub k: f64,
+    /// Specific heat [J/(kg K)].
+    pub c: f64,
+}
+
+impl Material {
+    /// Thermal diffusivity `k / (rho c)` [m^2/s].
+    pub fn alpha(&self) -> f64 {
+        self.k / (self.rho * self.c)
+    }
+}
+
+/// Function of position, shared between threads.
+pub type Field<T> = Arc<dyn Fn([f64; 3]) -> T + Send + Sync>;
+
+/// What a scheme is built from: mesh, materials, phase and initial temperature fields.
+#[derive(Clone)]
+pub struct Problem {
+    pub mesh: Mesh,
+    pub materials: Vec<Material>,
+    /// Phase index (into `materials`) at a point.
+    pub phase: Field<usize>,
+    /// Initial temperature at a point [K].
+    pub initial_t: Field<f64>,
+    /// Particles per cell, for particle schemes.
+    pub n_pc: usize,
+    /// Physical bounds of the temperature `[T_min, T_max]` [K] (for bounded schemes).
+    pub bounds: (f64, f64),
+}
+
+impl Problem {
+    pub fn phase_at(&self, p: [f64; 3]) -> Result<usize, SchemeError> {
+        let ph = (self.phase)(p);
+        if ph >= self.materials.len() {
+            return Err(SchemeError::Setup(format!(
+                "phase {ph} at {p:?} has no material (only {} defined)",
+                self.materials.len()
+            )));
+        }
+        Ok(ph)
+    }
+
+    /// Largest thermal diffusivity present [m^2/s].
+    pub fn alpha_max(&self) -> f64 {
+        self.materials.iter().map(Material::alpha).fold(0.0, f64::max)
+    }
+}
+
+/// A scheme's native sample points: where it stores temperature, and the heat capacity each
+/// sample carries (`M c` for a particle, `rho c V` for a cell), so every metric is computed by
+/// the same code for every scheme.
+#[derive(Clone, Copy, Debug)]
+pub struct Samples<'a> {
+    pub x: &'a [f64],
+    pub y: &'a [f64],
+    pub z: &'a [f64],
+    /// Temperature [K].
+    pub t: &'a [f64],
+    /// Heat capacity [J/K].
+    pub w: &'a [f64],
+    /// Phase index.
+    pub phase: &'a [u8],
+}
+
+impl Samples<'_> {
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+}
+
+/// Work done in the last step, for throughput figures.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Work {
+    /// Particle-pair interactions evaluated (each ordered pair, each image).
+    pub pairs: u64,
+    /// Cell updates (cells times stages).
+    pub cell_updates: u64,
+}
+
+/// One scalar-transport scheme.
+pub trait Transport: Send {
+    /// Registry name of the scheme.
+    fn name(&self) -> &'static str;
+    /// Spatial order claimed in smooth regions; the convergence studies check it.
+    fn formal_order(&self) -> f64;
+    /// Largest stable explicit step for this state and flow [s].
+    fn stable_dt(&self, flow: &Flow) -> f64;
+    /// Advance by `dt` [s]: advection and diffusion, operator-split as the scheme defines.
+    fn advance(&mut self, flow: &Flow, dt: f64) -> Result<(), SchemeError>;
+    /// Native sample points.
+    fn samples(&self) -> Samples<'_>;
+    /// Work done in the last step.
+    fn work(&self) -> Work {
+        Work::default()
+    }
+    /// Heat-capacity-weighted mean temperature of the samples in each mesh cell [K]
+    /// (NaN in a cell with no sample).
+    fn to_mesh(&self, mesh: &Mesh) -> Array3<f64> {
+        let s = self.samples();
+        let mut num = Array3::<f64>::zeros((mesh.n[0], mesh.n[1], mesh.n[2]));
+        let mut den = Array3::<f64>::zeros((mesh.n[0], mesh.n[1], mesh.n[2]));
+        for i in 0..s.len() {
+            let c = mesh.cell_of([s.x[i], s.y[i], s.z[i]]);
+            num[c] += s.w[i] * s.t[i];
+            den[c] += s.w[i];
+        }
+        num.zip_mut_with(&den, |a, &b| *a = if b > 0.0 { *a / b } else { f64::NAN });
+        num
+    }
+}
+
+/// A scheme parameter value from a case file.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Param {
+    Num(f64),
+    Text(String),
+    Bool(bool),
+}
+
+/// Scheme parameters by name.
+pub type Params = BTreeMap<String, Param>;
+
+/// Reads parameters for one scheme, and rejects the ones it did not read.
+pub struct ParamReader<'a> {
+    scheme: &'static str,
+    params: &'a Params,
+    accepted: Vec<&'static str>,
+}
+
+impl<'a> ParamReader<'a> {
+    pub fn new(scheme: &'static str, params: &'a Params) -> Self {
+        Self { scheme, params, accepted: Vec::new() }
+    }
+
+    fn bad(&self, key: &str, msg: String) -> SchemeError {
+        SchemeError::BadParam { scheme: self.scheme.into(), key: key.into(), msg }
+    }
+
+    /// A number; `check` names the admissible range.
+    pub fn num(&mut self, key: &'static str, default: f64, ok: impl Fn(f64) -> bool, what: &str) -> Result<f64, SchemeError> {
+        self.accepted.push(key);
+        match self.params.get(key) {
+            None => Ok(default),
+            Some(Param::Num(v)) if v.is_finite() && ok(*v) => Ok(*v),
+            Some(Param::Num(v)) => Err(self.bad(key, format!("must be {what}, got {v}"))),
+            Some(other) => Err(self.bad(key, format!("must be a number ({what}), got {other:?}"))),
+        }
+    }
+
+    pub fn has(&self, key: &str) -> bool {
+        self.params.contains_key(key)
+    }
+
+    /// One of a fixed set of words; returns its index in `choices`.
+    pub fn choice(&mut self, key: &'static str, choices: &[&str], default: usize) -> Result<usize, SchemeError> {
+        self.accepted.push(key);
+        match self.params.get(key) {
+            None => Ok(default),
+            Some(Param::Text(s)) => choices
+                .iter()
+                .position(|c| c == s)
+                .ok_or_else(|| self.bad(key, format!("`{s}` is not one of {}", choices.join(", ")))),
+            Some(other) => Err(self.bad(key, format!("must be one of {}, got {other:?}", choices.join(", ")))),
+        }
+    }
+
+    /// Fails on any parameter that was not read.
+    pub fn finish(self) -> Result<(), SchemeError> {
+        for key in self.params.keys() {
+            if !self.accepted.contains(&key.as_str()) {
+                return Err(SchemeError::UnknownParam {
+                    scheme: self.scheme.into(),
+                    key: key.clone(),
+                    accepted: self.accepted.join(", "),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+type Builder = fn(&Problem, &Params) -> Result<Box<dyn Transport>, SchemeError>;
+
+/// The one registry: name, one-line description, constructor.
+pub const REGISTRY: &[(&str, &str, Builder)] = &[(
+    "elpmp",
+    "Eulerian mesh + Lagrangian point-mass particles, Cleary-Monaghan diffusion (paper Sec. 2)",
+    |p, q| Ok(Box::new(elpmp::Elpmp::new(p, q)?)),
+)];
+
+/// Build scheme `name` for `problem` with `params`.
+pub fn build(name: &str, problem: &Problem, params: &Params) -> Result<Box<dyn Transport>, SchemeError> {
+    match REGISTRY.iter().find(|(n, _, _)| *n == name) {
+        Some((_, _, b)) => b(problem, params),
+        None => Err(SchemeError::UnknownScheme {
+            name: name.into(),
+            known: REGISTRY.iter().map(|(n, _, _)| *n).collect::<Vec<_>>().join(", "),
+        }),
+    }
+}
+
+/// Sum with Neumaier compensation, in index order (reproducible, accurate to ~1 ulp).
+pub fn compensated_sum(values: impl Iterator<Item = f64>) -> f64 {
+    let (mut s, mut c) = (0.0f64, 0.0f64);
+    for v in values {
+        let t = s + v;
+        if s.abs() >= v.abs() {
+            c += (s - t) + v;
+        } else {
+            c += (v - t) + s;
+        }
+        s = t;
+    }
+    s + c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unknown_scheme_names_the_known_ones() {
+        let mesh = Mesh::new([3, 3, 3], [1.0; 3], [mesh::Boundary::Periodic; 3]).unwrap();
+        let p = Problem {
+            mesh,
+            materials: vec![Material { name: "m".into(), rho: 1.0, k: 1.0, c: 1.0 }],
+            phase: Arc::new(|_| 0),
+            initial_t: Arc::new(|_| 1.0),
+            n_pc: 1,
+            bounds: (1.0, 1.0),
+        };
+        let e = build("nope", &p, &Params::new()).err().unwrap().to_string();
+        assert!(e.contains("nope") && e.contains("elpmp"), "{e}");
+    }
+
+    #[test]
+    fn compensated_sum_recovers_small_terms() {
+        let v = [1e16, 1.0, -1e16, 1.0];
+        assert_eq!(compensated_sum(v.iter().cloned()), 2.0);
+    }
+}

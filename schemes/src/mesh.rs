@@ -1,0 +1,326 @@
+//! Uniform Cartesian mesh, boundary kinds per axis, and staggered (MAC) face velocities.
+//!
+//! Units: lengths in m, velocities in m/s. The mesh spans `[0, len[a]]` along each axis `a`
+//! (x = 0, y = 1, z = 2) with `n[a]` cells. Cell `(i, j, k)` has its centre at
+//! `((i + 1/2) dx, (j + 1/2) dy, (k + 1/2) dz)`.
+//!
+//! Face velocities live on the faces normal to their component: `u` on x-faces at
+//! `(i dx, (j + 1/2) dy, (k + 1/2) dz)` for `i = 0..=nx`, and likewise `v`, `w`. On a periodic
+//! axis face `n` is the same face as face `0` and holds the same value. Analytic fields are
+//! sampled onto the faces; particles see the trilinear interpolant of the face values, which is
+//! the same path a flow solver feeds.
+
+use crate::SchemeError;
+use ndarray::Array3;
+
+/// What happens at both ends of an axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Boundary {
+    /// The axis wraps around.
+    Periodic,
+    /// Adiabatic, impermeable walls at `0` and `len`.
+    Wall,
+}
+
+/// A uniform Cartesian mesh.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mesh {
+    /// Cells per axis.
+    pub n: [usize; 3],
+    /// Domain length per axis [m].
+    pub len: [f64; 3],
+    /// Boundary kind per axis.
+    pub bc: [Boundary; 3],
+}
+
+impl Mesh {
+    pub fn new(n: [usize; 3], len: [f64; 3], bc: [Boundary; 3]) -> Result<Self, SchemeError> {
+        for a in 0..3 {
+            if n[a] == 0 {
+                return Err(SchemeError::Setup(format!("mesh axis {a} has no cells")));
+            }
+            if !(len[a].is_finite() && len[a] > 0.0) {
+                return Err(SchemeError::Setup(format!(
+                    "mesh axis {a} length must be positive and finite, got {}",
+                    len[a]
+                )));
+            }
+        }
+        Ok(Self { n, len, bc })
+    }
+
+    /// Cell size along axis `a` [m].
+    pub fn dx(&self, a: usize) -> f64 {
+        self.len[a] / self.n[a] as f64
+    }
+
+    /// Cell volume [m^3].
+    pub fn cell_volume(&self) -> f64 {
+        self.dx(0) * self.dx(1) * self.dx(2)
+    }
+
+    pub fn n_cells(&self) -> usize {
+        self.n[0] * self.n[1] * self.n[2]
+    }
+
+    /// Centre of cell `(i, j, k)` [m].
+    pub fn cell_centre(&self, i: usize, j: usize, k: usize) -> [f64; 3] {
+        [
+            (i as f64 + 0.5) * self.dx(0),
+            (j as f64 + 0.5) * self.dx(1),
+            (k as f64 + 0.5) * self.dx(2),
+        ]
+    }
+
+    /// Linear index of cell `(i, j, k)`, z fastest (the layout of `Array3` indexed `[i, j, k]`).
+    pub fn index(&self, i: usize, j: usize, k: usize) -> usize {
+        (i * self.n[1] + j) * self.n[2] + k
+    }
+
+    /// The cell containing point `p` (clamped into the mesh).
+    pub fn cell_of(&self, p: [f64; 3]) -> [usize; 3] {
+        let mut c = [0; 3];
+        for a in 0..3 {
+            let f = (p[a] / self.dx(a)).floor();
+            c[a] = if f < 0.0 { 0 } else { (f as usize).min(self.n[a] - 1) };
+        }
+        c
+    }
+
+    /// Wrap a coordinate into `[0, len)` on a periodic axis; reflect it on a wall axis.
+    pub fn wrap(&self, a: usize, x: f64) -> f64 {
+        let l = self.len[a];
+        match self.bc[a] {
+            Boundary::Periodic => {
+                let w = x.rem_euclid(l);
+                // rem_euclid can round up to exactly l for tiny negative x
+                if w >= l {
+                    0.0
+                } else {
+                    w
+                }
+            }
+            Boundary::Wall => {
+                let mut w = x;
+                if w < 0.0 {
+                    w = -w;
+                }
+                if w > l {
+                    w = 2.0 * l - w;
+                }
+                w.clamp(0.0, l)
+            }
+        }
+    }
+}
+
+/// Interpolation weights along one axis for nodes at `(i + offset) * dx`.
+/// Returns the two node indices and the weight of the upper one.
+fn stencil(x: f64, dx: f64, n_nodes: usize, offset: f64, periodic: bool) -> (usize, usize, f64) {
+    let s = x / dx - offset;
+    let f = s.floor();
+    let w = s - f;
+    if periodic {
+        let n = n_nodes as i64;
+        let i0 = (f as i64).rem_euclid(n) as usize;
+        let i1 = (f as i64 + 1).rem_euclid(n) as usize;
+        (i0, i1, w)
+    } else if f < 0.0 {
+        (0, 0, 0.0)
+    } else if f as usize >= n_nodes - 1 {
+        (n_nodes - 1, n_nodes - 1, 0.0)
+    } else {
+        let i0 = f as usize;
+        (i0, i0 + 1, w)
+    }
+}
+
+/// Staggered face velocities on a mesh at one instant.
+#[derive(Clone, Debug)]
+pub struct Flow {
+    pub mesh: Mesh,
+    /// x-velocity on x-faces, shape `(nx + 1, ny, nz)` [m/s].
+    pub u: Array3<f64>,
+    /// y-velocity on y-faces, shape `(nx, ny + 1, nz)` [m/s].
+    pub v: Array3<f64>,
+    /// z-velocity on z-faces, shape `(nx, ny, nz + 1)` [m/s].
+    pub w: Array3<f64>,
+    /// Time these velocities belong to [s].
+    pub time: f64,
+}
+
+impl Flow {
+    /// Fluid at rest.
+    pub fn at_rest(mesh: &Mesh) -> Self {
+        let [nx, ny, nz] = mesh.n;
+        Self {
+            mesh: mesh.clone(),
+            u: Array3::zeros((nx + 1, ny, nz)),
+            v: Array3::zeros((nx, ny + 1, nz)),
+            w: Array3::zeros((nx, ny, nz + 1)),
+            time: 0.0,
+        }
+    }
+
+    /// Sample an analytic velocity field onto the faces (each component at its own face centre).
+    pub fn from_fn(mesh: &Mesh, time: f64, f: impl Fn([f64; 3]) -> [f64; 3]) -> Self {
+        let mut flow = Self::at_rest(mesh);
+        flow.time = time;
+        let d = [mesh.dx(0), mesh.dx(1), mesh.dx(2)];
+        for ((i, j, k), u) in flow.u.indexed_iter_mut() {
+            *u = f([i as f64 * d[0], (j as f64 + 0.5) * d[1], (k as f64 + 0.5) * d[2]])[0];
+        }
+        for ((i, j, k), v) in flow.v.indexed_iter_mut() {
+            *v = f([(i as f64 + 0.5) * d[0], j as f64 * d[1], (k as f64 + 0.5) * d[2]])[1];
+        }
+        for ((i, j, k), w) in flow.w.indexed_iter_mut() {
+            *w = f([(i as f64 + 0.5) * d[0], (j as f64 + 0.5) * d[1], k as f64 * d[2]])[2];
+        }
+        flow.enforce_periodic_faces();
+        flow
+    }
+
+    /// On periodic axes the last face is the first one: copy it so both agree exactly.
+    fn enforce_periodic_faces(&mut self) {
+        let [nx, ny, nz] = self.mesh.n;
+        if self.mesh.bc[0] == Boundary::Periodic {
+            for j in 0..ny {
+                for k in 0..nz {
+                    self.u[[nx, j, k]] = self.u[[0, j, k]];
+                }
+            }
+        }
+        if self.mesh.bc[1] == Boundary::Periodic {
+            for i in 0..nx {
+                for k in 0..nz {
+                    self.v[[i, ny, k]] = self.v[[i, 0, k]];
+                }
+            }
+        }
+        if self.mesh.bc[2] == Boundary::Periodic {
+            for i in 0..nx {
+                for j in 0..ny {
+                    self.w[[i, j, nz]] = self.w[[i, j, 0]];
+                }
+            }
+        }
+    }
+
+    /// Trilinear interpolation of the face velocities at point `p` [m/s].
+    pub fn velocity_at(&self, p: [f64; 3]) -> [f64; 3] {
+        let m = &self.mesh;
+        let comp = |arr: &Array3<f64>, c: usize| -> f64 {
+            let mut idx = [(0usize, 0usize, 0.0f64); 3];
+            for a in 0..3 {
+                let periodic = m.bc[a] == Boundary::Periodic;
+                let (nodes, offset) = if a == c {
+                    // faces: n + 1 nodes on walls, n distinct nodes when periodic
+                    (if periodic { m.n[a] } else { m.n[a] + 1 }, 0.0)
+                } else {
+                    (m.n[a], 0.5)
+                };
+                idx[a] = stencil(p[a], m.dx(a), nodes, offset, periodic);
+            }
+            let mut s = 0.0;
+            for (ia, wa) in [(idx[0].0, 1.0 - idx[0].2), (idx[0].1, idx[0].2)] {
+                for (ib, wb) in [(idx[1].0, 1.0 - idx[1].2), (idx[1].1, idx[1].2)] {
+                    for (ic, wc) in [(idx[2].0, 1.0 - idx[2].2), (idx[2].1, idx[2].2)] {
+                        s += wa * wb * wc * arr[[ia, ib, ic]];
+                    }
+                }
+            }
+            s
+        };
+        [comp(&self.u, 0), comp(&self.v, 1), comp(&self.w, 2)]
+    }
+
+    /// Largest face speed [m/s].
+    pub fn max_speed(&self) -> [f64; 3] {
+        let m = |a: &Array3<f64>| a.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+        [m(&self.u), m(&self.v), m(&self.w)]
+    }
+
+    /// Largest discrete divergence of the face velocities times dx / max speed (dimensionless).
+    pub fn max_divergence(&self) -> f64 {
+        let [nx, ny, nz] = self.mesh.n;
+        let d = [self.mesh.dx(0), self.mesh.dx(1), self.mesh.dx(2)];
+        let mut worst = 0.0f64;
+        for i in 0..nx {
+            for j in 0..ny {
+                for k in 0..nz {
+                    let div = (self.u[[i + 1, j, k]] - self.u[[i, j, k]]) / d[0]
+                        + (self.v[[i, j + 1, k]] - self.v[[i, j, k]]) / d[1]
+                        + (self.w[[i, j, k + 1]] - self.w[[i, j, k]]) / d[2];
+                    worst = worst.max(div.abs());
+                }
+            }
+        }
+        let umax = self.max_speed().iter().cloned().fold(0.0, f64::max);
+        if umax == 0.0 {
+            0.0
+        } else {
+            worst * d[0].min(d[1]).min(d[2]) / umax
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mesh() -> Mesh {
+        Mesh::new([6, 4, 3], [1.5, 1.0, 0.75], [Boundary::Wall, Boundary::Periodic, Boundary::Periodic])
+            .unwrap()
+    }
+
+    /// A field linear in every coordinate is reproduced exactly by the trilinear interpolant
+    /// between faces (away from clamped wall ends).
+    #[test]
+    fn interpolation_is_exact_for_linear_fields() {
+        let m = mesh();
+        let f = |p: [f64; 3]| [1.0 + 2.0 * p[0], 3.0 - p[0], 0.5 * p[0]];
+        let flow = Flow::from_fn(&m, 0.0, f);
+        for p in [[0.3, 0.37, 0.4], [1.1, 0.9, 0.1], [0.76, 0.01, 0.7]] {
+            let u = flow.velocity_at(p);
+            let e = f(p);
+            for a in 0..3 {
+                assert!((u[a] - e[a]).abs() < 1e-13, "component {a} at {p:?}: {} vs {}", u[a], e[a]);
+            }
+        }
+    }
+
+    #[test]
+    fn periodic_interpolation_wraps() {
+        let m = mesh();
+        // v varies periodically in y: sample near y = 0 and y = L must agree
+        let flow = Flow::from_fn(&m, 0.0, |p| [0.0, (2.0 * std::f64::consts::PI * p[1]).cos(), 0.0]);
+        let a = flow.velocity_at([0.4, 1e-12, 0.3])[1];
+        let b = flow.velocity_at([0.4, 1.0 - 1e-12, 0.3])[1];
+        assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+    }
+
+    #[test]
+    fn uniform_flow_is_divergence_free() {
+        let m = mesh();
+        let flow = Flow::from_fn(&m, 0.0, |p| [1.0, 1.0 - p[0], 0.0]);
+        assert!(flow.max_divergence() < 1e-14);
+        let bad = Flow::from_fn(&m, 0.0, |p| [p[0], 0.0, 0.0]);
+        assert!(bad.max_divergence() > 0.1);
+    }
+
+    #[test]
+    fn wrap_and_reflect() {
+        let m = mesh();
+        assert_eq!(m.wrap(1, 1.25), 0.25);
+        assert_eq!(m.wrap(1, -0.25), 0.75);
+        assert!(m.wrap(1, -1e-300) < 1.0);
+        assert_eq!(m.wrap(0, -0.1), 0.1);
+        assert_eq!(m.wrap(0, 1.6), 1.4);
+    }
+
+    #[test]
+    fn rejects_bad_mesh() {
+        assert!(Mesh::new([0, 1, 1], [1.0; 3], [Boundary::Periodic; 3]).is_err());
+        assert!(Mesh::new([1, 1, 1], [1.0, f64::NAN, 1.0], [Boundary::Periodic; 3]).is_err());
+    }
+}

@@ -1,0 +1,345 @@
+//! Cell-linked-list neighbour search that visits **every image** of every particle inside the
+//! kernel support: all periodic images (a thin periodic axis of 3 cells with support 2.4 dx
+//! reaches one neighbour through two images, ERRATA 11) and the mirror images across adiabatic
+//! walls (ERRATA 13).
+//!
+//! Particles are binned into search cells of size `>= support / 2`. Around a particle's home
+//! cell the search visits the *unwrapped* cells `c - r ..= c + r` on each axis, with
+//! `r = ceil(support / cell size)`. Each unwrapped cell is a real cell seen through one image
+//! transform, so every image of a particle within the support is visited exactly once:
+//!
+//! - periodic axis: unwrapped cell `u` is real cell `u mod n` shifted by `floor(u / n) L`;
+//! - wall axis: `u < 0` is real cell `-1 - u` mirrored across `x = 0`, `u >= n` is real cell
+//!   `2n - 1 - u` mirrored across `x = L`.
+//!
+//! The displacement from image `j'` to `i` is written `d = (x_i + s x_j) - o` with `s = -1`,
+//! `o = shift` for a periodic image and `s = +1`, `o = 2 x_wall` for a mirror image. Swapping
+//! `i` and `j` (with the reverse image) negates `d` exactly in floating point, so pair
+//! exchanges computed from both sides are exact negatives and energy is conserved to round-off.
+
+use crate::mesh::Boundary;
+use crate::SchemeError;
+
+/// One unwrapped cell along one axis, seen from a home cell.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AxisVisit {
+    /// Real cell index along the axis.
+    pub cell: usize,
+    /// `-1` for a periodic image, `+1` for a mirror image.
+    pub sign: f64,
+    /// Offset `o` in `d = (x_i + sign x_j) - o` [m].
+    pub offset: f64,
+}
+
+#[derive(Clone, Debug)]
+struct Axis {
+    n: usize,
+    size: f64,
+    reach: usize,
+    /// `visits[c * (2 reach + 1) + o]`
+    visits: Vec<AxisVisit>,
+}
+
+impl Axis {
+    fn new(len: f64, bc: Boundary, support: f64, axis: usize) -> Result<Self, SchemeError> {
+        let n = ((len / (0.5 * support)).floor() as usize).max(1);
+        let size = len / n as f64;
+        let reach = (support / size).ceil() as usize;
+        if bc == Boundary::Wall && reach > n {
+            return Err(SchemeError::Setup(format!(
+                "axis {axis}: a wall-bounded axis of length {len} m is shorter than the kernel \
+                 support {support} m; mirror images would need more than one reflection"
+            )));
+        }
+        let width = 2 * reach + 1;
+        let mut visits = Vec::with_capacity(n * width);
+        for c in 0..n {
+            for o in 0..width {
+                let u = c as i64 + o as i64 - reach as i64;
+                let ni = n as i64;
+                let v = match bc {
+                    Boundary::Periodic => AxisVisit {
+                        cell: u.rem_euclid(ni) as usize,
+                        sign: -1.0,
+                        offset: u.div_euclid(ni) as f64 * len,
+                    },
+                    Boundary::Wall => {
+                        if u < 0 {
+                            AxisVisit { cell: (-1 - u) as usize, sign: 1.0, offset: 0.0 }
+                        } else if u >= ni {
+                            AxisVisit { cell: (2 * ni - 1 - u) as usize, sign: 1.0, offset: 2.0 * len }
+                        } else {
+                            AxisVisit { cell: u as usize, sign: -1.0, offset: 0.0 }
+                        }
+                    }
+                };
+                visits.push(v);
+            }
+        }
+        Ok(Self { n, size, reach, visits })
+    }
+
+    #[inline]
+    fn cell_of(&self, x: f64) -> usize {
+        let f = (x / self.size).floor();
+        if f < 0.0 {
+            0
+        } else {
+            (f as usize).min(self.n - 1)
+        }
+    }
+
+    #[inline]
+    fn visits(&self, c: usize) -> &[AxisVisit] {
+        let w = 2 * self.reach + 1;
+        &self.visits[c * w..(c + 1) * w]
+    }
+}
+
+/// A visited neighbour cell: the range of sorted particles in it and the image transform.
+#[derive(Clone, Copy, Debug)]
+pub struct CellVisit {
+    pub range: (u32, u32),
+    pub sign: [f64; 3],
+    pub offset: [f64; 3],
+}
+
+/// Cell-linked list over a box with periodic and wall axes.
+#[derive(Clone, Debug)]
+pub struct CellList {
+    axes: [Axis; 3],
+    support: f64,
+    /// `start[c]..start[c + 1]` are the sorted positions of the particles in search cell `c`.
+    pub start: Vec<u32>,
+    /// `order[s]` is the particle at sorted position `s` (stable: by index within a cell).
+    pub order: Vec<u32>,
+    home: Vec<u32>,
+}
+
+impl CellList {
+    /// A cell list for the box `[0, len]` with the given boundaries and support radius [m].
+    pub fn new(len: [f64; 3], bc: [Boundary; 3], support: f64) -> Result<Self, SchemeError> {
+        if !(support.is_finite() && support > 0.0) {
+            return Err(SchemeError::Setup(format!("kernel support must be positive, got {support}")));
+        }
+        let axes = [
+            Axis::new(len[0], bc[0], support, 0)?,
+            Axis::new(len[1], bc[1], support, 1)?,
+            Axis::new(len[2], bc[2], support, 2)?,
+        ];
+        Ok(Self { axes, support, start: Vec::new(), order: Vec::new(), home: Vec::new() })
+    }
+
+    pub fn support(&self) -> f64 {
+        self.support
+    }
+
+    pub fn n_cells(&self) -> usize {
+        self.axes[0].n * self.axes[1].n * self.axes[2].n
+    }
+
+    #[inline]
+    fn linear(&self, c: [usize; 3]) -> usize {
+        (c[0] * self.axes[1].n + c[1]) * self.axes[2].n + c[2]
+    }
+
+    /// Bin the particles (a stable counting sort, so the order is reproducible).
+    pub fn update(&mut self, x: &[f64], y: &[f64], z: &[f64]) {
+        let np = x.len();
+        let nc = self.n_cells();
+        let [ax, ay, az] = &self.axes;
+        let (ny, nz) = (ay.n, az.n);
+        self.home.clear();
+        self.home.extend((0..np).map(|i| {
+            ((ax.cell_of(x[i]) * ny + ay.cell_of(y[i])) * nz + az.cell_of(z[i])) as u32
+        }));
+        self.start.clear();
+        self.start.resize(nc + 1, 0);
+        for &c in &self.home {
+            self.start[c as usize + 1] += 1;
+        }
+        for c in 0..nc {
+            self.start[c + 1] += self.start[c];
+        }
+        let mut fill = self.start[..nc].to_vec();
+        self.order.clear();
+        self.order.resize(np, 0);
+        for (i, &c) in self.home.iter().enumerate() {
+            self.order[fill[c as usize] as usize] = i as u32;
+            fill[c as usize] += 1;
+        }
+    }
+
+    /// The home search cell of sorted position `s`'s cell, as per-axis indices.
+    pub fn cell_coords(&self, c: usize) -> [usize; 3] {
+        let nz = self.axes[2].n;
+        let ny = self.axes[1].n;
+        [c / (ny * nz), (c / nz) % ny, c % nz]
+    }
+
+    /// Every neighbour cell (with its image transform) to visit from home cell `c`.
+    pub fn visits(&self, c: usize, out: &mut Vec<CellVisit>) {
+        out.clear();
+        let cc = self.cell_coords(c);
+        for vx in self.axes[0].visits(cc[0]) {
+            for vy in self.axes[1].visits(cc[1]) {
+                for vz in self.axes[2].visits(cc[2]) {
+                    let l = self.linear([vx.cell, vy.cell, vz.cell]);
+                    let (a, b) = (self.start[l], self.start[l + 1]);
+                    if a == b {
+                        continue;
+                    }
+                    out.push(CellVisit {
+                        range: (a, b),
+                        sign: [vx.sign, vy.sign, vz.sign],
+                        offset: [vx.offset, vy.offset, vz.offset],
+                    });
+                }
+            }
+        }
+    }
+}
+
+/// Displacement from image `j'` to `i` along one axis (see the module doc).
+#[inline(always)]
+pub fn image_displacement(xi: f64, xj: f64, sign: f64, offset: f64) -> f64 {
+    (xi + sign * xj) - offset
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Brute force: every image of every particle inside the support, enumerated explicitly.
+    fn brute(len: [f64; 3], bc: [Boundary; 3], p: &[[f64; 3]], i: usize, support: f64) -> Vec<(usize, f64)> {
+        let mut out = Vec::new();
+        let span = |a: usize| (support / len[a]).ceil() as i64 + 1;
+        for (j, pj) in p.iter().enumerate() {
+            let mut images_per_axis: [Vec<(f64, f64)>; 3] = Default::default();
+            for a in 0..3 {
+                match bc[a] {
+                    Boundary::Periodic => {
+                        for m in -span(a)..=span(a) {
+                            images_per_axis[a].push((-1.0, m as f64 * len[a]));
+                        }
+                    }
+                    Boundary::Wall => {
+                        images_per_axis[a].push((-1.0, 0.0));
+                        images_per_axis[a].push((1.0, 0.0));
+                        images_per_axis[a].push((1.0, 2.0 * len[a]));
+                    }
+                }
+            }
+            for &(sx, ox) in &images_per_axis[0] {
+                for &(sy, oy) in &images_per_axis[1] {
+                    for &(sz, oz) in &images_per_axis[2] {
+                        let d = [
+                            image_displacement(p[i][0], pj[0], sx, ox),
+                            image_displacement(p[i][1], pj[1], sy, oy),
+                            image_displacement(p[i][2], pj[2], sz, oz),
+                        ];
+                        let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                        if r2 < support * support && !(j == i && r2 == 0.0) {
+                            out.push((j, r2));
+                        }
+                    }
+                }
+            }
+        }
+        out.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        out
+    }
+
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (*seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn check_against_brute(len: [f64; 3], bc: [Boundary; 3], support: f64, np: usize) {
+        let mut seed = 7;
+        let p: Vec<[f64; 3]> =
+            (0..np).map(|_| [lcg(&mut seed) * len[0], lcg(&mut seed) * len[1], lcg(&mut seed) * len[2]]).collect();
+        let x: Vec<f64> = p.iter().map(|q| q[0]).collect();
+        let y: Vec<f64> = p.iter().map(|q| q[1]).collect();
+        let z: Vec<f64> = p.iter().map(|q| q[2]).collect();
+        let mut cl = CellList::new(len, bc, support).unwrap();
+        cl.update(&x, &y, &z);
+        let mut visits = Vec::new();
+        for c in 0..cl.n_cells() {
+            cl.visits(c, &mut visits);
+            for s in cl.start[c]..cl.start[c + 1] {
+                let i = cl.order[s as usize] as usize;
+                let mut got = Vec::new();
+                for v in &visits {
+                    for t in v.range.0..v.range.1 {
+                        let j = cl.order[t as usize] as usize;
+                        let d = [
+                            image_displacement(x[i], x[j], v.sign[0], v.offset[0]),
+                            image_displacement(y[i], y[j], v.sign[1], v.offset[1]),
+                            image_displacement(z[i], z[j], v.sign[2], v.offset[2]),
+                        ];
+                        let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                        if r2 < support * support && !(j == i && r2 == 0.0) {
+                            got.push((j, r2));
+                        }
+                    }
+                }
+                got.sort_by(|a, b| a.partial_cmp(b).unwrap());
+                assert_eq!(got, brute(len, bc, &p, i, support), "particle {i}");
+            }
+        }
+    }
+
+    /// A thin periodic axis (3 spacings) with support 2.4 spacings: a neighbour is reached
+    /// through two images, and the cell list finds both.
+    #[test]
+    fn thin_periodic_axis_visits_every_image() {
+        check_against_brute([1.5, 0.5, 0.075], [Boundary::Wall, Boundary::Periodic, Boundary::Periodic], 0.06, 300);
+    }
+
+    /// Axes shorter than the support on periodic axes: many images of the same particle.
+    #[test]
+    fn periodic_axis_shorter_than_support() {
+        check_against_brute([1.0, 0.3, 0.2], [Boundary::Periodic; 3], 0.45, 120);
+    }
+
+    #[test]
+    fn walls_give_mirror_images() {
+        check_against_brute([0.5, 0.5, 0.5], [Boundary::Wall; 3], 0.2, 200);
+    }
+
+    /// With Nz = 3 and support 2.4 dx, the neighbour one cell away in z appears twice:
+    /// at dz = dx and dz = -2 dx. The minimum-image convention would keep only the first.
+    #[test]
+    fn one_neighbour_two_images() {
+        let dx = 0.1;
+        let len = [1.0, 1.0, 3.0 * dx];
+        let x = vec![0.5, 0.5];
+        let y = vec![0.5, 0.5];
+        let z = vec![0.5 * dx, 1.5 * dx];
+        let mut cl = CellList::new(len, [Boundary::Periodic; 3], 2.4 * dx).unwrap();
+        cl.update(&x, &y, &z);
+        let mut visits = Vec::new();
+        let home = (0..cl.n_cells()).find(|&c| cl.start[c + 1] > cl.start[c] && cl.order[cl.start[c] as usize] == 0).unwrap();
+        cl.visits(home, &mut visits);
+        let mut dz = Vec::new();
+        for v in &visits {
+            for t in v.range.0..v.range.1 {
+                let j = cl.order[t as usize] as usize;
+                let d = image_displacement(z[0], z[j], v.sign[2], v.offset[2]);
+                let dxy = image_displacement(x[0], x[j], v.sign[0], v.offset[0]).abs()
+                    + image_displacement(y[0], y[j], v.sign[1], v.offset[1]).abs();
+                if j == 1 && dxy == 0.0 && d.abs() < 2.4 * dx {
+                    dz.push((d / dx * 1e6).round() / 1e6);
+                }
+            }
+        }
+        dz.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        assert_eq!(dz, vec![-1.0, 2.0]);
+    }
+
+    #[test]
+    fn too_thin_wall_axis_is_an_error() {
+        assert!(CellList::new([0.1, 1.0, 1.0], [Boundary::Wall; 3], 0.5).is_err());
+    }
+}
