@@ -1,1 +1,285 @@
-fn main(){}
+//! `elpmp-bench`: verification and benchmarking of scalar-transport schemes.
+//!
+//! Exit codes: 0 success; 1 `check` found a threshold exceeded or missing; 2 bad input or a
+//! failed run (the message names the file, key or step).
+
+mod bench;
+mod case;
+mod cases;
+mod check;
+mod consistency;
+mod metrics;
+mod report;
+mod study;
+
+use anyhow::{anyhow, Result};
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "elpmp-bench", version, about = "Which scalar-transport scheme is bounded, conservative and \
+low-dissipation, at what error and what cost: verification studies against analytic and \
+finite-element references.")]
+struct Cli {
+    /// Worker threads for the pair loops [default: all cores]. Results are bit-identical
+    /// whatever the count.
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a case's convergence, boundedness, conservation and dissipation studies; write CSV,
+    /// figures (PNG + SVG) and summary.json.
+    Study(StudyArgs),
+    /// Compare a study against the error-norm thresholds kept in the case file; exit 1 when
+    /// one is exceeded or missing.
+    Check(CheckArgs),
+    /// Time scheme steps and print throughput (particle-pair interactions/s, ns per
+    /// particle-step).
+    Bench(BenchArgs),
+    /// List the cases in studies/ and the registered schemes.
+    List,
+}
+
+#[derive(clap::Args)]
+struct StudyArgs {
+    /// A case name from studies/ (e.g. `slab`) or the path of a case file.
+    case: String,
+    /// Resolutions to run, comma-separated (cells along the case's main axis, e.g. Nx for the
+    /// slab) [default: the case file's `study.resolutions`].
+    #[arg(long, value_delimiter = ',')]
+    resolutions: Option<Vec<usize>>,
+    /// Schemes to run, comma-separated: labels of the case file's `[schemes.*]` tables or
+    /// registered scheme names [default: the case file's `study.schemes`].
+    #[arg(long, value_delimiter = ',')]
+    schemes: Option<Vec<String>>,
+    /// Output folder [default: reports/<case>].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Override a scheme parameter, LABEL.KEY=VALUE (repeatable), e.g. `elpmp.c_n=1.0`.
+    #[arg(long = "param")]
+    params: Vec<String>,
+}
+
+#[derive(clap::Args)]
+struct CheckArgs {
+    /// A case name from studies/ or the path of a case file.
+    case: String,
+    /// Read the study in this folder (its summary.json) instead of running it.
+    #[arg(long)]
+    from: Option<PathBuf>,
+    /// Also write the study that `check` runs into this folder.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Override a scheme parameter, LABEL.KEY=VALUE (repeatable).
+    #[arg(long = "param")]
+    params: Vec<String>,
+}
+
+#[derive(clap::Args)]
+struct BenchArgs {
+    /// Case to build the particles from [default: slab].
+    #[arg(default_value = "slab")]
+    case: String,
+    /// Resolutions to time, comma-separated [default: 30,60,120].
+    #[arg(long, value_delimiter = ',', default_value = "30,60,120")]
+    resolutions: Vec<usize>,
+    /// Scheme label or registered name [default: elpmp].
+    #[arg(long, default_value = "elpmp")]
+    scheme: String,
+    /// Timed steps per resolution (after one untimed warm-up step).
+    #[arg(long, default_value_t = 20)]
+    steps: usize,
+    /// Output folder for bench.csv [default: reports/bench].
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// What `main` maps to an exit code.
+enum Outcome {
+    Ok,
+    ThresholdsFailed,
+}
+
+fn command_line() -> String {
+    std::env::args().collect::<Vec<_>>().join(" ")
+}
+
+fn run_study(a: StudyArgs) -> Result<Outcome> {
+    let mut case = case::load(&a.case)?;
+    case.apply_overrides(&a.params)?;
+    let runs = case.select_schemes(a.schemes.as_deref())?;
+    let resolutions = a.resolutions.unwrap_or_else(|| case.study.resolutions.clone());
+    let results = study::run_all(&case, &runs, &resolutions)?;
+    let summary = study::summarise(&results, &case.kind.phase_names());
+    let consistency = if case.study.operator_consistency { Some(consistency::run(&case, &resolutions)?) } else { None };
+    let out = a.out.unwrap_or_else(|| PathBuf::from("reports").join(&case.name));
+    let output = report::StudyOutput { case: &case, command: command_line(), runs: results, summary, consistency };
+    let written = report::write_study(&out, &output)?;
+    print!("{}", summary_table(&output));
+    println!("wrote {} files to {}", written.len(), out.display());
+    Ok(Outcome::Ok)
+}
+
+fn summary_table(s: &report::StudyOutput) -> String {
+    let phases = s.case.kind.phase_names();
+    let mut t = format!("{} — {}\n", s.case.meta.title, s.case.path.display());
+    t += &format!(
+        "{:<16} {:>5} {:>10} {:>6} {:>10} {:>10} {:>7} {:>22} {:>10} {:>10} {:>8}\n",
+        "scheme",
+        "N",
+        "dt [s]",
+        "steps",
+        "t_end [s]",
+        "Linf [%]",
+        "order",
+        format!("Linf {} [%]", phases.join("/")),
+        "dE/E max",
+        "over [K]",
+        "wall [s]"
+    );
+    for (r, run) in s.summary.iter().zip(&s.runs) {
+        let per = r.linf_phase_final_pct.iter().map(|(_, v)| format!("{v:.3e}")).collect::<Vec<_>>().join("/");
+        t += &format!(
+            "{:<16} {:>5} {:>10.4e} {:>6} {:>10.4} {:>10.4e} {:>7.3} {:>22} {:>10.2e} {:>10.2e} {:>8.2}\n",
+            r.scheme,
+            r.resolution,
+            r.dt,
+            r.steps,
+            r.t_final,
+            r.linf_final_pct,
+            r.order_linf,
+            per,
+            r.energy_drift_max,
+            r.overshoot_max_k,
+            run.wall_s
+        );
+    }
+    if let Some(c) = &s.consistency {
+        t += "operator consistency (discrete / exact Laplacian; predicted L_inf from that alone):\n";
+        for r in c {
+            t += &format!(
+                "  N={:<4} h={:.1}dx {:<8} c_n={:<4} moment {:.4}  quadratic {:.4}  cosine {:.4}  -> {:.3} % at {:.1} s\n",
+                r.resolution,
+                r.h_factor,
+                r.normalisation,
+                if r.c_n.is_nan() { "-".to_string() } else { format!("{}", r.c_n) },
+                r.moment_ratio,
+                r.ratio_quadratic,
+                r.ratio_cosine,
+                r.predicted_linf_pct,
+                r.t_final
+            );
+        }
+    }
+    t
+}
+
+fn run_check(a: CheckArgs) -> Result<Outcome> {
+    let mut case = case::load(&a.case)?;
+    case.apply_overrides(&a.params)?;
+    if case.thresholds.is_empty() {
+        return Err(anyhow!("{}: no [[threshold]] entries to check", case.path.display()));
+    }
+    let verdicts = if let Some(dir) = &a.from {
+        if !a.params.is_empty() || a.out.is_some() {
+            return Err(anyhow!("--param and --out change or write a run; --from reads a finished one: use one or the other"));
+        }
+        let json = check::read_summary(dir)?;
+        check::evaluate(&case.thresholds, &|s, n, m| check::lookup_json(&json, s, n, m))
+    } else {
+        let mut labels: Vec<String> = Vec::new();
+        let mut resolutions: Vec<usize> = Vec::new();
+        for t in &case.thresholds {
+            if !labels.contains(&t.scheme) {
+                labels.push(t.scheme.clone());
+            }
+            // orders need the next coarser resolution of the study too
+            let all = &case.study.resolutions;
+            let mut need = vec![t.resolution];
+            if t.metric == "order_linf" {
+                if let Some(c) = all.iter().filter(|&&r| r < t.resolution).max() {
+                    need.push(*c);
+                }
+            }
+            for r in need {
+                if !resolutions.contains(&r) {
+                    resolutions.push(r);
+                }
+            }
+        }
+        resolutions.sort();
+        let runs = case.select_schemes(Some(&labels))?;
+        let results = study::run_all(&case, &runs, &resolutions)?;
+        let summary = study::summarise(&results, &case.kind.phase_names());
+        let v = check::evaluate(&case.thresholds, &|s, n, m| {
+            summary.iter().find(|r| r.scheme == s && r.resolution == n).and_then(|r| r.metric(m))
+        });
+        if let Some(out) = &a.out {
+            let output = report::StudyOutput { case: &case, command: command_line(), runs: results, summary, consistency: None };
+            report::write_study(out, &output)?;
+        }
+        v
+    };
+    print!("{}", check::table(&case, &verdicts));
+    Ok(if verdicts.iter().all(|v| v.pass) { Outcome::Ok } else { Outcome::ThresholdsFailed })
+}
+
+fn list() -> Result<Outcome> {
+    println!("cases in {}:", case::studies_dir().display());
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(case::studies_dir())?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().and_then(|x| x.to_str()) == Some("toml"))
+        .collect();
+    entries.sort();
+    for p in entries {
+        match case::load(&p.display().to_string()) {
+            Ok(c) => println!("  {:<16} {}", c.name, c.meta.title),
+            Err(e) => println!("  {:<16} (does not load: {e})", p.file_stem().unwrap().to_string_lossy()),
+        }
+    }
+    println!("schemes:");
+    for (n, d, _) in schemes::REGISTRY {
+        println!("  {n:<16} {d}");
+    }
+    Ok(Outcome::Ok)
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    if let Some(n) = cli.threads {
+        if n == 0 {
+            eprintln!("error: --threads must be at least 1");
+            return ExitCode::from(2);
+        }
+        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
+            eprintln!("error: cannot start {n} threads: {e}");
+            return ExitCode::from(2);
+        }
+    }
+    let result = match cli.command {
+        Command::Study(a) => run_study(a),
+        Command::Check(a) => run_check(a),
+        Command::Bench(a) => bench::run(a.case, a.resolutions, a.scheme, a.steps, a.out).map(|_| Outcome::Ok),
+        Command::List => list(),
+    };
+    match result {
+        Ok(Outcome::Ok) => ExitCode::SUCCESS,
+        Ok(Outcome::ThresholdsFailed) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

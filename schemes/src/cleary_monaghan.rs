@@ -164,8 +164,8 @@ impl Workspace {
         self.sp.extend(ord.iter().map(|&i| p.phase[i as usize]));
     }
 
-    /// Run `pair(a, b, r2)` for every sorted particle `a` and every image of every other
-    /// particle `b` within the support of the *largest* smoothing length, accumulating two sums
+    /// Run `pair(a, b, r2)` for every sorted particle `a` and every image of every particle
+    /// `b` (its own images included, itself excluded) within the support of the *largest* smoothing length, accumulating two sums
     /// per particle; returns them in original order with the count of pairs the closure
     /// reported as inside its own support.
     fn gather<F>(&mut self, p: &ParticleView, pair: F) -> (Vec<f64>, Vec<f64>, u64)
@@ -240,15 +240,13 @@ impl Workspace {
                     let (mut sa, mut sb) = (0.0, 0.0);
                     for v in &visits {
                         for b in v.range.0 as usize..v.range.1 as usize {
-                            if b == a {
-                                // every image of a particle itself carries no temperature difference
-                                continue;
-                            }
                             let dx = image_displacement(xi, sorted.x[b], v.sign[0], v.offset[0]);
                             let dy = image_displacement(yi, sorted.y[b], v.sign[1], v.offset[1]);
                             let dz = image_displacement(zi, sorted.z[b], v.sign[2], v.offset[2]);
                             let r2 = dx * dx + dy * dy + dz * dz;
-                            if r2 >= support2 {
+                            // skip the particle itself; its other images (mirror, periodic) are
+                            // geometric neighbours like any other
+                            if r2 >= support2 || (b == a && r2 == 0.0) {
                                 continue;
                             }
                             if let Some((qa, qb)) = pair(&sorted, a, b, r2) {
@@ -303,7 +301,8 @@ impl Operator {
                 CloseRange::Eta2(e) => kernel.grad_over_r(r2, h) * r2 / (r2 + e * h * h),
             };
             let w = (s.v[a] * s.v[b]) * self.pair_conductivity(s.p[a], s.p[b]) * (0.5 * (s.c[a] + s.c[b])) * f;
-            Some((w * (s.t[a] - s.t[b]), -w))
+            // an image of the particle itself exchanges nothing and adds no conductance
+            Some((w * (s.t[a] - s.t[b]), if a == b { 0.0 } else { -w }))
         });
         PairSums { heat, conductance: cond, pairs }
     }

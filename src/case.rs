@@ -1,0 +1,426 @@
+//! Case files: `studies/<case>.toml` → [`Case`].
+//!
+//! A case file has these tables (every key is checked; an unknown key is an error that names
+//! the file, line and column):
+//!
+//! - `[case]`: `kind` (which case module builds it), `title`, `citation`.
+//! - `[setup]`: the case kind's own parameters (geometry, temperatures, flow), with units.
+//! - `[materials.<name>]`: `rho` [kg/m^3], `k` [W/(m K)], `c` [J/(kg K)].
+//! - `[time]`: `rule` (`"diffusive"`: dt = factor dx^2 / alpha_max; `"advective"`:
+//!   dt = factor dx / u_max), `factor`, `outputs` [s] (the run stops at the step nearest each
+//!   and reports the time it reached, n dt).
+//! - `[particles]`: `per_cell` (N_pc, default 1).
+//! - `[study]`: `resolutions` (cells along the case's main axis), `schemes` (labels),
+//!   `figure_resolution`, `operator_consistency` (run the discrete-Laplacian study).
+//! - `[schemes.<label>]`: `scheme` (registry name) and that scheme's parameters.
+//! - `[[threshold]]`: `scheme`, `resolution`, `metric`, `max` or `min`, `why`.
+
+use crate::cases::{self, CaseKind};
+use anyhow::{anyhow, bail, Context, Result};
+use schemes::{Material, Param, Params};
+use serde::de::DeserializeOwned;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseMeta {
+    pub kind: String,
+    pub title: String,
+    #[serde(default)]
+    pub citation: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialSpec {
+    pub rho: f64,
+    pub k: f64,
+    pub c: f64,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum DtRule {
+    Diffusive,
+    Advective,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpec {
+    pub rule: DtRule,
+    pub factor: f64,
+    pub outputs: Vec<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleSpec {
+    #[serde(default = "one")]
+    pub per_cell: usize,
+}
+
+fn one() -> usize {
+    1
+}
+
+impl Default for ParticleSpec {
+    fn default() -> Self {
+        Self { per_cell: 1 }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudySpec {
+    pub resolutions: Vec<usize>,
+    pub schemes: Vec<String>,
+    pub figure_resolution: Option<usize>,
+    #[serde(default)]
+    pub operator_consistency: bool,
+    /// Times [s] of the particle-map panels (the output nearest each; default: all outputs).
+    #[serde(default)]
+    pub particle_figure_times: Vec<f64>,
+    /// Times [s] of the profile panels (the output nearest each; default: all outputs).
+    #[serde(default)]
+    pub profile_figure_times: Vec<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+pub struct SchemeSpec {
+    pub scheme: String,
+    #[serde(flatten)]
+    pub params: BTreeMap<String, toml::Value>,
+}
+
+/// One error-norm threshold of `check`.
+#[derive(Clone, Debug, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Threshold {
+    pub scheme: String,
+    pub resolution: usize,
+    pub metric: String,
+    pub max: Option<f64>,
+    pub min: Option<f64>,
+    /// Where the bound comes from (measurement, margin).
+    pub why: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CaseFile<S> {
+    case: CaseMeta,
+    setup: S,
+    #[serde(default)]
+    materials: BTreeMap<String, MaterialSpec>,
+    time: TimeSpec,
+    #[serde(default)]
+    particles: ParticleSpec,
+    study: StudySpec,
+    schemes: BTreeMap<String, SchemeSpec>,
+    #[serde(default)]
+    threshold: Vec<Threshold>,
+}
+
+#[derive(Deserialize)]
+struct KindOnly {
+    case: KindMeta,
+}
+#[derive(Deserialize)]
+struct KindMeta {
+    kind: String,
+}
+
+/// A scheme as a study runs it: the label reports use, the registry name, its parameters.
+#[derive(Clone, Debug)]
+pub struct SchemeRun {
+    pub label: String,
+    pub scheme: String,
+    pub params: Params,
+}
+
+/// A parsed, validated case.
+pub struct Case {
+    pub path: PathBuf,
+    /// File stem: `slab` for `studies/slab.toml`.
+    pub name: String,
+    pub meta: CaseMeta,
+    pub kind: Box<dyn CaseKind>,
+    pub time: TimeSpec,
+    pub n_pc: usize,
+    pub study: StudySpec,
+    pub schemes: Vec<SchemeRun>,
+    pub thresholds: Vec<Threshold>,
+}
+
+/// Everything the case module's `[setup]` can refer to.
+pub struct Parsed<S> {
+    pub setup: S,
+    pub materials: BTreeMap<String, Material>,
+}
+
+/// Find a case: an existing path, or a name in `studies/`.
+pub fn locate(name_or_path: &str) -> Result<PathBuf> {
+    let p = Path::new(name_or_path);
+    if p.is_file() {
+        return Ok(p.to_path_buf());
+    }
+    let dir = studies_dir();
+    let candidate = dir.join(format!("{name_or_path}.toml"));
+    if candidate.is_file() {
+        return Ok(candidate);
+    }
+    let known: Vec<String> = std::fs::read_dir(&dir)
+        .map(|rd| {
+            let mut v: Vec<String> = rd
+                .filter_map(|e| e.ok())
+                .filter_map(|e| {
+                    let p = e.path();
+                    (p.extension().and_then(|x| x.to_str()) == Some("toml"))
+                        .then(|| p.file_stem().unwrap().to_string_lossy().into_owned())
+                })
+                .filter(|s| s != "materials")
+                .collect();
+            v.sort();
+            v
+        })
+        .unwrap_or_default();
+    bail!(
+        "unknown case `{name_or_path}`: no such file, and no `{}`; cases in {}: {}",
+        candidate.display(),
+        dir.display(),
+        if known.is_empty() { "none".into() } else { known.join(", ") }
+    )
+}
+
+/// The `studies/` folder: beside the working directory, or the one this binary was built from.
+pub fn studies_dir() -> PathBuf {
+    let local = PathBuf::from("studies");
+    if local.is_dir() {
+        local
+    } else {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("studies")
+    }
+}
+
+/// Read and validate a case file.
+pub fn load(name_or_path: &str) -> Result<Case> {
+    let path = locate(name_or_path)?;
+    let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let kind: KindOnly = toml::from_str(&text).map_err(|e| anyhow!("{}: {}", path.display(), e))?;
+    cases::load(&kind.case.kind, &path, &text)
+}
+
+/// Parse the whole file for a case kind whose `[setup]` is `S`; the case module then checks
+/// the values and builds its [`CaseKind`].
+pub fn parse<S: DeserializeOwned>(path: &Path, text: &str) -> Result<(Parsed<S>, CaseCommon)> {
+    let f: CaseFile<S> = toml::from_str(text).map_err(|e| anyhow!("{}: {}", path.display(), e))?;
+    let file = path.display().to_string();
+    let mut materials = BTreeMap::new();
+    for (name, m) in f.materials {
+        for (key, v, ok) in [("rho", m.rho, m.rho > 0.0), ("k", m.k, m.k >= 0.0), ("c", m.c, m.c > 0.0)] {
+            if !(v.is_finite() && ok) {
+                bail!(
+                    "{file}: key `materials.{name}.{key}` = {v}: must be finite and {}",
+                    if key == "k" { "non-negative" } else { "positive" }
+                );
+            }
+        }
+        materials.insert(name.clone(), Material { name, rho: m.rho, k: m.k, c: m.c });
+    }
+    if !(f.time.factor.is_finite() && f.time.factor > 0.0) {
+        bail!("{file}: key `time.factor` = {}: must be positive", f.time.factor);
+    }
+    if f.time.outputs.is_empty() {
+        bail!("{file}: key `time.outputs` is empty: give at least one output time [s]");
+    }
+    for w in f.time.outputs.windows(2) {
+        if !(w[1] > w[0]) {
+            bail!("{file}: key `time.outputs` must increase, got {} then {}", w[0], w[1]);
+        }
+    }
+    if let Some(t) = f.time.outputs.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
+        bail!("{file}: key `time.outputs` holds {t}: output times must be positive [s]");
+    }
+    validate_resolutions(&f.study.resolutions).map_err(|e| anyhow!("{file}: key `study.resolutions`: {e}"))?;
+    let mut schemes = Vec::new();
+    for label in &f.study.schemes {
+        let spec = f.schemes.get(label).ok_or_else(|| {
+            anyhow!(
+                "{file}: key `study.schemes` names `{label}`, which has no `[schemes.{label}]` table (tables: {})",
+                f.schemes.keys().cloned().collect::<Vec<_>>().join(", ")
+            )
+        })?;
+        schemes.push(SchemeRun {
+            label: label.clone(),
+            scheme: spec.scheme.clone(),
+            params: to_params(&spec.params).map_err(|e| anyhow!("{file}: table `schemes.{label}`: {e}"))?,
+        });
+    }
+    for (label, spec) in &f.schemes {
+        if !f.study.schemes.contains(label) {
+            schemes.push(SchemeRun {
+                label: label.clone(),
+                scheme: spec.scheme.clone(),
+                params: to_params(&spec.params).map_err(|e| anyhow!("{file}: table `schemes.{label}`: {e}"))?,
+            });
+        }
+    }
+    for (i, t) in f.threshold.iter().enumerate() {
+        if t.max.is_none() == t.min.is_none() {
+            bail!("{file}: threshold {} ({} {}): give exactly one of `max` or `min`", i + 1, t.scheme, t.metric);
+        }
+        if !f.schemes.contains_key(&t.scheme) {
+            bail!("{file}: threshold {}: key `scheme` = `{}` is not a `[schemes.*]` label", i + 1, t.scheme);
+        }
+        if !crate::metrics::SUMMARY_METRICS.contains(&t.metric.as_str()) {
+            bail!(
+                "{file}: threshold {}: unknown metric `{}`; known: {}",
+                i + 1,
+                t.metric,
+                crate::metrics::SUMMARY_METRICS.join(", ")
+            );
+        }
+    }
+    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    Ok((
+        Parsed { setup: f.setup, materials },
+        CaseCommon {
+            path: path.to_path_buf(),
+            name,
+            meta: f.case,
+            time: f.time,
+            n_pc: f.particles.per_cell,
+            study: f.study,
+            schemes,
+            thresholds: f.threshold,
+        },
+    ))
+}
+
+/// The parts of a case every kind shares.
+pub struct CaseCommon {
+    pub path: PathBuf,
+    pub name: String,
+    pub meta: CaseMeta,
+    pub time: TimeSpec,
+    pub n_pc: usize,
+    pub study: StudySpec,
+    pub schemes: Vec<SchemeRun>,
+    pub thresholds: Vec<Threshold>,
+}
+
+impl CaseCommon {
+    pub fn into_case(self, kind: Box<dyn CaseKind>) -> Case {
+        Case {
+            path: self.path,
+            name: self.name,
+            meta: self.meta,
+            kind,
+            time: self.time,
+            n_pc: self.n_pc,
+            study: self.study,
+            schemes: self.schemes,
+            thresholds: self.thresholds,
+        }
+    }
+}
+
+pub fn validate_resolutions(r: &[usize]) -> std::result::Result<(), String> {
+    if r.is_empty() {
+        return Err("no resolutions given".into());
+    }
+    if let Some(z) = r.iter().find(|n| **n == 0) {
+        return Err(format!("a resolution must be a positive number of cells, got {z}"));
+    }
+    Ok(())
+}
+
+fn to_param(v: &toml::Value) -> std::result::Result<Param, String> {
+    match v {
+        toml::Value::Float(f) => Ok(Param::Num(*f)),
+        toml::Value::Integer(i) => Ok(Param::Num(*i as f64)),
+        toml::Value::Boolean(b) => Ok(Param::Bool(*b)),
+        toml::Value::String(s) => Ok(Param::Text(s.clone())),
+        other => Err(format!("parameter value {other} must be a number, a boolean or a string")),
+    }
+}
+
+fn to_params(m: &BTreeMap<String, toml::Value>) -> std::result::Result<Params, String> {
+    m.iter().map(|(k, v)| to_param(v).map(|p| (k.clone(), p)).map_err(|e| format!("key `{k}`: {e}"))).collect()
+}
+
+/// Parse a `--param LABEL.KEY=VALUE` override.
+pub fn parse_override(s: &str) -> Result<(String, String, Param)> {
+    let (lhs, value) = s.split_once('=').ok_or_else(|| anyhow!("--param `{s}`: expected LABEL.KEY=VALUE"))?;
+    let (label, key) = lhs.split_once('.').ok_or_else(|| anyhow!("--param `{s}`: expected LABEL.KEY=VALUE"))?;
+    let param = if let Ok(v) = value.parse::<f64>() {
+        Param::Num(v)
+    } else if let Ok(b) = value.parse::<bool>() {
+        Param::Bool(b)
+    } else {
+        Param::Text(value.to_string())
+    };
+    Ok((label.to_string(), key.to_string(), param))
+}
+
+impl Case {
+    /// Apply `--param` overrides (the label must exist).
+    pub fn apply_overrides(&mut self, overrides: &[String]) -> Result<()> {
+        for o in overrides {
+            let (label, key, value) = parse_override(o)?;
+            let labels = self.schemes.iter().map(|s| s.label.as_str()).collect::<Vec<_>>().join(", ");
+            let path = self.path.display().to_string();
+            let run = self.schemes.iter_mut().find(|s| s.label == label).ok_or_else(|| {
+                anyhow!("--param `{o}`: no scheme labelled `{label}` in {path} (labels: {labels})")
+            })?;
+            run.params.insert(key, value);
+        }
+        Ok(())
+    }
+
+    /// The scheme runs for `--schemes` (labels from the case file, or bare registry names).
+    pub fn select_schemes(&self, wanted: Option<&[String]>) -> Result<Vec<SchemeRun>> {
+        let Some(wanted) = wanted else {
+            return Ok(self.schemes.iter().filter(|s| self.study.schemes.contains(&s.label)).cloned().collect());
+        };
+        wanted
+            .iter()
+            .map(|w| {
+                if let Some(s) = self.schemes.iter().find(|s| &s.label == w) {
+                    return Ok(s.clone());
+                }
+                if schemes::REGISTRY.iter().any(|(n, _, _)| n == w) {
+                    return Ok(SchemeRun { label: w.clone(), scheme: w.clone(), params: Params::new() });
+                }
+                bail!(
+                    "unknown scheme `{w}`: not a label in {} ({}) nor a registered scheme ({})",
+                    self.path.display(),
+                    self.schemes.iter().map(|s| s.label.as_str()).collect::<Vec<_>>().join(", "),
+                    schemes::REGISTRY.iter().map(|(n, _, _)| *n).collect::<Vec<_>>().join(", ")
+                )
+            })
+            .collect()
+    }
+
+    /// The time step for a mesh of cell size `dx` [s].
+    pub fn dt(&self, dx: f64, alpha_max: f64, u_max: f64) -> Result<f64> {
+        let dt = match self.time.rule {
+            DtRule::Diffusive => {
+                if !(alpha_max > 0.0) {
+                    bail!("{}: key `time.rule` = \"diffusive\" but no material conducts heat", self.path.display());
+                }
+                self.time.factor * dx * dx / alpha_max
+            }
+            DtRule::Advective => {
+                if !(u_max > 0.0) {
+                    bail!("{}: key `time.rule` = \"advective\" but the flow is at rest", self.path.display());
+                }
+                self.time.factor * dx / u_max
+            }
+        };
+        Ok(dt)
+    }
+}

@@ -1,0 +1,60 @@
+//! Case modules: one file per case kind. Each builds the problem at a resolution, the
+//! velocity field, and the reference solution that sits beside the case.
+//!
+//! Adding a case: one file here, one line in [`KINDS`], one TOML in `studies/`.
+
+pub mod slab;
+
+use crate::case::Case;
+use anyhow::{bail, Result};
+use schemes::mesh::{Flow, Mesh};
+use schemes::Problem;
+use std::path::Path;
+
+/// A verification case: problem, flow and reference solution.
+pub trait CaseKind: Send + Sync {
+    /// The problem at resolution `n` (cells along the case's main axis), `n_pc` particles per cell.
+    fn problem(&self, n: usize, n_pc: usize) -> Result<Problem>;
+    /// Face velocities at time `t` [s] for a run with step `dt` [s].
+    fn flow(&self, mesh: &Mesh, t: f64, dt: f64) -> Flow;
+    /// Whether [`CaseKind::flow`] is the same at every time (computed once per run).
+    fn steady_flow(&self) -> bool {
+        true
+    }
+    /// Speed for the advective time-step rule [m/s].
+    fn advective_speed(&self) -> f64 {
+        0.0
+    }
+    /// Reference temperature at `p` and time `t` [K].
+    fn exact(&self, p: [f64; 3], t: f64) -> f64;
+    /// The reference with every diffusivity multiplied by `scale`, where the case has one in
+    /// closed form (used to predict the error of an operator with a wrong diffusivity).
+    fn exact_scaled(&self, _p: [f64; 3], _t: f64, _scale: f64) -> Option<f64> {
+        None
+    }
+    /// Temperature difference errors are expressed in percent of [K].
+    fn delta_t(&self) -> f64;
+    /// Names of the phases, by phase index.
+    fn phase_names(&self) -> Vec<String>;
+    /// What a resolution counts, for axis labels ("Nx").
+    fn resolution_name(&self) -> &'static str {
+        "Nx"
+    }
+}
+
+type Loader = fn(&Path, &str) -> Result<Case>;
+
+/// The case kinds: name, description, loader.
+pub const KINDS: &[(&str, &str, Loader)] =
+    &[("slab", "multiphase slab conduction (paper Sec. 3.1)", slab::load)];
+
+pub fn load(kind: &str, path: &Path, text: &str) -> Result<Case> {
+    match KINDS.iter().find(|(k, _, _)| *k == kind) {
+        Some((_, _, l)) => l(path, text),
+        None => bail!(
+            "{}: key `case.kind` = `{kind}` is not a known case kind ({})",
+            path.display(),
+            KINDS.iter().map(|(k, _, _)| *k).collect::<Vec<_>>().join(", ")
+        ),
+    }
+}

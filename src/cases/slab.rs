@@ -1,0 +1,252 @@
+//! # Multiphase slab conduction
+//!
+//! Wenzel, Kaddoura & Garrick, Sec. 3.1, Figs. 1–3, after Cleary & Monaghan (1999, Sec. 6).
+//! Air (left half) at `t_gas` and water (right half) at `t_liquid` in a box
+//! `length_x x length_y x (cells_z dx)`, adiabatic walls in x, periodic in y and z. A shear
+//! `v(x) = (2 x_m - x) / (2 x_m) dx/dt` in y (Eq. 13, `x_m` the domain centre) keeps the
+//! particles off a steady lattice without changing the solution.
+//!
+//! ## Reference (ERRATA 8: our reading of "the analytical solution provided in [10]")
+//! Two semi-infinite media in contact at `x_i = interface_x`; with effusivity
+//! `e = sqrt(k rho c)` the contact temperature is `T_c = (e_g T_g + e_l T_l) / (e_g + e_l)` and
+//!
+//! ```text
+//! x < x_i:  T = T_c + (T_g - T_c) [erf((x_i - x) / (2 sqrt(a_g t))) - erfc((x_i + x) / (2 sqrt(a_g t)))]
+//! x >= x_i: T = T_c + (T_l - T_c) [erf((x - x_i) / (2 sqrt(a_l t))) - erfc((2L - x_i - x) / (2 sqrt(a_l t)))]
+//! ```
+//!
+//! The `erfc` terms are the images of the adiabatic walls at `x = 0` and `x = L`; the first is
+//! 1.5e-4 K at `x = 0` by t = 637 s, the second is below 1e-300 K here.
+//!
+//! ## Invariants the study checks
+//! - energy `sum M c T` constant to round-off (walls adiabatic, exchanges antisymmetric);
+//! - every particle inside `[T_g, T_l]` (the explicit step is a convex combination);
+//! - L_inf in % of `|T_l - T_g|`, for the whole domain and for each phase apart (water barely
+//!   moves: ERRATA 7).
+
+use crate::case::{self, Case, Parsed};
+use anyhow::{bail, Result};
+use libm::{erf, erfc};
+use schemes::mesh::{Boundary, Flow, Mesh};
+use schemes::{Material, Problem};
+use serde::Deserialize;
+use std::path::Path;
+use std::sync::Arc;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Setup {
+    /// [m]
+    length_x: f64,
+    /// [m]
+    length_y: f64,
+    cells_z: usize,
+    /// [m]
+    interface_x: f64,
+    gas: String,
+    liquid: String,
+    /// [K]
+    t_gas: f64,
+    /// [K]
+    t_liquid: f64,
+    /// Eq. (13) on or off.
+    shear: bool,
+}
+
+/// The slab case, validated.
+pub struct Slab {
+    lx: f64,
+    ly: f64,
+    nz: usize,
+    x_i: f64,
+    gas: Material,
+    liquid: Material,
+    t_g: f64,
+    t_l: f64,
+    shear: bool,
+}
+
+pub fn load(path: &Path, text: &str) -> Result<Case> {
+    let (Parsed { setup: s, materials }, common) = case::parse::<Setup>(path, text)?;
+    let file = path.display();
+    for (key, v) in [("length_x", s.length_x), ("length_y", s.length_y)] {
+        if !(v.is_finite() && v > 0.0) {
+            bail!("{file}: key `setup.{key}` = {v}: must be a positive length [m]");
+        }
+    }
+    if !(s.interface_x > 0.0 && s.interface_x < s.length_x) {
+        bail!("{file}: key `setup.interface_x` = {}: must lie inside (0, {}) m", s.interface_x, s.length_x);
+    }
+    if s.cells_z == 0 {
+        bail!("{file}: key `setup.cells_z` must be at least 1");
+    }
+    for (key, v) in [("t_gas", s.t_gas), ("t_liquid", s.t_liquid)] {
+        if !v.is_finite() {
+            bail!("{file}: key `setup.{key}` = {v}: must be a finite temperature [K]");
+        }
+    }
+    if s.t_gas == s.t_liquid {
+        bail!("{file}: keys `setup.t_gas` and `setup.t_liquid` are equal: errors are in % of their difference");
+    }
+    let mat = |key: &str, name: &str| -> Result<Material> {
+        materials.get(name).cloned().ok_or_else(|| {
+            anyhow::anyhow!(
+                "{file}: key `setup.{key}` = `{name}` has no `[materials.{name}]` table (materials: {})",
+                materials.keys().cloned().collect::<Vec<_>>().join(", ")
+            )
+        })
+    };
+    let slab = Slab {
+        lx: s.length_x,
+        ly: s.length_y,
+        nz: s.cells_z,
+        x_i: s.interface_x,
+        gas: mat("gas", &s.gas)?,
+        liquid: mat("liquid", &s.liquid)?,
+        t_g: s.t_gas,
+        t_l: s.t_liquid,
+        shear: s.shear,
+    };
+    for m in [&slab.gas, &slab.liquid] {
+        if m.k == 0.0 {
+            bail!("{file}: material `{}` has k = 0: the slab needs both phases to conduct", m.name);
+        }
+    }
+    Ok(common.into_case(Box::new(slab)))
+}
+
+impl Slab {
+    fn contact_temperature(&self) -> f64 {
+        let e = |m: &Material| (m.k * m.rho * m.c).sqrt();
+        let (eg, el) = (e(&self.gas), e(&self.liquid));
+        (eg * self.t_g + el * self.t_l) / (eg + el)
+    }
+
+    fn solution(&self, x: f64, t: f64, scale: f64) -> f64 {
+        if t <= 0.0 {
+            return if x < self.x_i { self.t_g } else { self.t_l };
+        }
+        let tc = self.contact_temperature();
+        if x < self.x_i {
+            let s = 2.0 * (scale * self.gas.alpha() * t).sqrt();
+            tc + (self.t_g - tc) * (erf((self.x_i - x) / s) - erfc((self.x_i + x) / s))
+        } else {
+            let s = 2.0 * (scale * self.liquid.alpha() * t).sqrt();
+            tc + (self.t_l - tc) * (erf((x - self.x_i) / s) - erfc((2.0 * self.lx - self.x_i - x) / s))
+        }
+    }
+
+    fn mesh(&self, n: usize) -> Result<Mesh> {
+        let ny = n as f64 * self.ly / self.lx;
+        if (ny - ny.round()).abs() > 1e-9 || ny.round() < 1.0 {
+            bail!(
+                "resolution Nx = {n}: Ny = Nx length_y/length_x = {ny} must be a whole number of cells \
+                 (use a multiple of {})",
+                (self.lx / self.ly).round()
+            );
+        }
+        let dx = self.lx / n as f64;
+        Ok(Mesh::new(
+            [n, ny.round() as usize, self.nz],
+            [self.lx, self.ly, self.nz as f64 * dx],
+            [Boundary::Wall, Boundary::Periodic, Boundary::Periodic],
+        )?)
+    }
+}
+
+impl super::CaseKind for Slab {
+    fn problem(&self, n: usize, n_pc: usize) -> Result<Problem> {
+        let mesh = self.mesh(n)?;
+        let x_i = self.x_i;
+        let (tg, tl) = (self.t_g, self.t_l);
+        Ok(Problem {
+            mesh,
+            materials: vec![self.gas.clone(), self.liquid.clone()],
+            phase: Arc::new(move |p| usize::from(p[0] >= x_i)),
+            initial_t: Arc::new(move |p| if p[0] < x_i { tg } else { tl }),
+            n_pc,
+            bounds: (tg.min(tl), tg.max(tl)),
+        })
+    }
+
+    fn flow(&self, mesh: &Mesh, t: f64, dt: f64) -> Flow {
+        if !self.shear {
+            return Flow::at_rest(mesh);
+        }
+        let x_m = 0.5 * self.lx;
+        let dx = mesh.dx(0);
+        Flow::from_fn(mesh, t, |p| [0.0, (2.0 * x_m - p[0]) / (2.0 * x_m) * dx / dt, 0.0])
+    }
+
+    fn exact(&self, p: [f64; 3], t: f64) -> f64 {
+        self.solution(p[0], t, 1.0)
+    }
+
+    fn exact_scaled(&self, p: [f64; 3], t: f64, scale: f64) -> Option<f64> {
+        Some(self.solution(p[0], t, scale))
+    }
+
+    fn delta_t(&self) -> f64 {
+        (self.t_l - self.t_g).abs()
+    }
+
+    fn phase_names(&self) -> Vec<String> {
+        vec![self.gas.name.clone(), self.liquid.name.clone()]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn slab() -> Slab {
+        Slab {
+            lx: 1.5,
+            ly: 0.5,
+            nz: 3,
+            x_i: 0.75,
+            gas: Material { name: "air".into(), rho: 1.275, k: 0.02587, c: 718.0 },
+            liquid: Material { name: "water".into(), rho: 1000.0, k: 0.598, c: 4181.3 },
+            t_g: 300.0,
+            t_l: 301.0,
+        shear: true,
+        }
+    }
+
+    /// ERRATA 7: the contact temperature is 300.99693 K.
+    #[test]
+    fn contact_temperature() {
+        assert!((slab().contact_temperature() - 300.99693).abs() < 5e-6);
+    }
+
+    /// The reference is continuous at the interface, has zero gradient at the wall x = 0
+    /// and continuous heat flux k dT/dx across the interface.
+    #[test]
+    fn reference_satisfies_interface_and_wall_conditions() {
+        let s = slab();
+        let t = 637.0;
+        let e = 1e-7;
+        let l = s.solution(s.x_i - 1e-12, t, 1.0);
+        let r = s.solution(s.x_i + 1e-12, t, 1.0);
+        assert!((l - r).abs() < 1e-9);
+        let g0 = (s.solution(e, t, 1.0) - s.solution(0.0, t, 1.0)) / e;
+        assert!(g0.abs() < 1e-8, "wall gradient {g0}");
+        let gl = (s.solution(s.x_i - 1e-9, t, 1.0) - s.solution(s.x_i - 1e-9 - e, t, 1.0)) / e;
+        let gr = (s.solution(s.x_i + 1e-9 + e, t, 1.0) - s.solution(s.x_i + 1e-9, t, 1.0)) / e;
+        let (fl, fr) = (s.gas.k * gl, s.liquid.k * gr);
+        assert!((fl - fr).abs() < 1e-4 * fl.abs(), "flux {fl} vs {fr}");
+        // the wall image matters only at late times (ERRATA 8: 1.5e-4 K at x = 0, t = 637 s)
+        let tc = s.contact_temperature();
+        let no_image = tc + (s.t_g - tc) * erf(s.x_i / (2.0 * (s.gas.alpha() * t).sqrt()));
+        let d = (s.solution(0.0, t, 1.0) - no_image).abs();
+        assert!(d > 1e-4 && d < 2e-4, "image term {d}");
+    }
+
+    #[test]
+    fn resolution_must_give_whole_ny() {
+        let s = slab();
+        assert!(s.mesh(60).is_ok());
+        let e = s.mesh(31).unwrap_err().to_string();
+        assert!(e.contains("Nx = 31") && e.contains("whole number"), "{e}");
+    }
+}

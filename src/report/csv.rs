@@ -1,0 +1,185 @@
+//! CSV tables. Units are in the column names; `NaN` marks a value that does not exist
+//! (an order for the coarsest resolution, a phase with no sample).
+
+use crate::consistency::ConsistencyRow;
+use crate::study::{Run, SummaryRow};
+use anyhow::Result;
+
+fn table(header: &[String], rows: impl Iterator<Item = Vec<String>>) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(header)?;
+    for r in rows {
+        w.write_record(&r)?;
+    }
+    Ok(w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?)
+}
+
+fn h(names: &[&str]) -> Vec<String> {
+    names.iter().map(|s| s.to_string()).collect()
+}
+
+/// Full precision, round-trippable.
+fn f(v: f64) -> String {
+    format!("{v:e}")
+}
+
+/// Every step of every run: extremes, energy, error.
+pub fn series(runs: &[Run]) -> Result<Vec<u8>> {
+    let header = h(&[
+        "scheme", "resolution", "step", "time_s", "t_min_K", "t_max_K", "energy_J", "energy_rel_drift",
+        "overshoot_K", "linf_pct", "l2_pct",
+    ]);
+    table(
+        &header,
+        runs.iter().flat_map(|r| {
+            r.rows.iter().map(move |s| {
+                vec![
+                    r.label.clone(),
+                    r.resolution.to_string(),
+                    s.step.to_string(),
+                    f(s.time),
+                    f(s.t_min),
+                    f(s.t_max),
+                    f(s.energy),
+                    f(s.energy_drift),
+                    f(s.overshoot),
+                    f(s.linf_pct),
+                    f(s.l2_pct),
+                ]
+            })
+        }),
+    )
+}
+
+/// Norms at each output time, per phase too.
+pub fn outputs(runs: &[Run], phases: &[String]) -> Result<Vec<u8>> {
+    let mut header = h(&["scheme", "resolution", "target_time_s", "step", "time_s", "linf_pct", "l2_pct"]);
+    header.extend(phases.iter().map(|p| format!("linf_{p}_pct")));
+    header.extend(h(&["variance_K2", "variance_exact_K2", "variance_ratio"]));
+    table(
+        &header,
+        runs.iter().flat_map(|r| {
+            r.outputs.iter().map(move |o| {
+                let mut v = vec![
+                    r.label.clone(),
+                    r.resolution.to_string(),
+                    f(o.target),
+                    o.step.to_string(),
+                    f(o.time),
+                    f(o.norms.linf_pct),
+                    f(o.norms.l2_pct),
+                ];
+                v.extend(o.norms.linf_phase_pct.iter().map(|x| f(*x)));
+                v.push(f(o.norms.variance));
+                v.push(f(o.norms.variance_exact));
+                v.push(f(o.norms.variance / o.norms.variance_exact));
+                v
+            })
+        }),
+    )
+}
+
+/// Samples against the reference at each output time, for the first layer of cells in z
+/// (`z < dz`; the cases are uniform in z).
+pub fn profiles(runs: &[Run]) -> Result<Vec<u8>> {
+    let header = h(&["scheme", "resolution", "time_s", "x_m", "y_m", "z_m", "phase", "t_K", "t_exact_K"]);
+    table(
+        &header,
+        runs.iter().flat_map(|r| {
+            let dz = r.dx;
+            r.outputs.iter().flat_map(move |o| {
+                let s = &o.snapshot;
+                (0..s.t.len()).filter(move |&i| s.z[i] < dz).map(move |i| {
+                    vec![
+                        r.label.clone(),
+                        r.resolution.to_string(),
+                        f(o.time),
+                        f(s.x[i]),
+                        f(s.y[i]),
+                        f(s.z[i]),
+                        s.phase[i].to_string(),
+                        f(s.t[i]),
+                        f(s.exact[i]),
+                    ]
+                })
+            })
+        }),
+    )
+}
+
+pub fn summary(rows: &[SummaryRow], phases: &[String]) -> Result<Vec<u8>> {
+    let mut header = h(&[
+        "scheme", "resolution", "formal_order", "dx_m", "dt_s", "steps", "t_final_s", "linf_final_pct", "l2_final_pct",
+    ]);
+    header.extend(phases.iter().map(|p| format!("linf_{p}_final_pct")));
+    header.extend(h(&["order_linf", "order_l2", "energy_drift_max", "overshoot_max_K", "variance_ratio_final"]));
+    table(
+        &header,
+        rows.iter().map(|r| {
+            let mut v = vec![
+                r.scheme.clone(),
+                r.resolution.to_string(),
+                f(r.formal_order),
+                f(r.dx),
+                f(r.dt),
+                r.steps.to_string(),
+                f(r.t_final),
+                f(r.linf_final_pct),
+                f(r.l2_final_pct),
+            ];
+            v.extend(r.linf_phase_final_pct.iter().map(|(_, x)| f(*x)));
+            v.extend([r.order_linf, r.order_l2, r.energy_drift_max, r.overshoot_max_k, r.variance_ratio_final].map(f));
+            v
+        }),
+    )
+}
+
+/// Cost of each run (kept apart: timings differ between runs, the other tables do not).
+pub fn timing(runs: &[Run]) -> Result<Vec<u8>> {
+    let header = h(&[
+        "scheme", "resolution", "samples", "steps", "wall_s", "ns_per_sample_step", "pair_interactions",
+        "pairs_per_s", "cell_updates_per_s", "threads",
+    ]);
+    let threads = rayon::current_num_threads();
+    table(
+        &header,
+        runs.iter().map(|r| {
+            let ss = (r.samples * r.steps) as f64;
+            vec![
+                r.label.clone(),
+                r.resolution.to_string(),
+                r.samples.to_string(),
+                r.steps.to_string(),
+                f(r.wall_s),
+                f(1e9 * r.wall_s / ss),
+                r.pairs.to_string(),
+                f(r.pairs as f64 / r.wall_s),
+                f(r.cell_updates as f64 / r.wall_s),
+                threads.to_string(),
+            ]
+        }),
+    )
+}
+
+pub fn consistency(rows: &[ConsistencyRow]) -> Result<Vec<u8>> {
+    let header = h(&[
+        "resolution", "h_over_dx", "normalisation", "c_n", "moment_ratio", "ratio_quadratic", "ratio_cosine",
+        "predicted_linf_pct", "t_final_s",
+    ]);
+    table(
+        &header,
+        rows.iter().map(|r| {
+            vec![
+                r.resolution.to_string(),
+                f(r.h_factor),
+                r.normalisation.clone(),
+                f(r.c_n),
+                f(r.moment_ratio),
+                f(r.ratio_quadratic),
+                f(r.ratio_cosine),
+                f(r.predicted_linf_pct),
+                f(r.t_final),
+            ]
+        }),
+    )
+}

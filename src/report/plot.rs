@@ -1,0 +1,413 @@
+//! Figures, each written as PNG and SVG with an embedded font (no system font libraries):
+//!
+//! - `fig1_particles_<scheme>`: samples coloured by T at the particle-figure times (paper Fig. 1);
+//! - `fig2_profiles_<scheme>`: T(x) of the samples with the reference line (paper Fig. 2, 4);
+//! - `fig3_linf_time_<scheme>`: L_inf against time for every resolution (paper Fig. 3);
+//! - `fig4_convergence`: L_inf at the last output against dx, every scheme, with slope guides.
+
+use super::{temp_path, write_atomic, StudyOutput};
+use crate::study::{OutputRow, Run};
+use anyhow::{anyhow, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::colors::colormaps::ViridisRGB;
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+const FONT: &str = "sans-serif";
+
+fn register_font() -> Result<()> {
+    static ONCE: Once = Once::new();
+    let mut result = Ok(());
+    ONCE.call_once(|| {
+        if plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_err() {
+            result = Err(anyhow!("the embedded DejaVu Sans font could not be loaded"));
+        }
+    });
+    result
+}
+
+/// A figure that can draw itself on any backend.
+trait Figure {
+    fn size(&self) -> (u32, u32);
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static;
+}
+
+fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+    anyhow!("drawing failed: {e:?}")
+}
+
+/// Write `<stem>.png` and `<stem>.svg` into `dir`, atomically.
+fn save(fig: &impl Figure, dir: &Path, stem: &str) -> Result<Vec<PathBuf>> {
+    register_font()?;
+    let png = dir.join(format!("{stem}.png"));
+    let tmp = temp_path(dir, &format!("{stem}.png"));
+    {
+        let root = BitMapBackend::new(&tmp, fig.size()).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        fig.draw(&root)?;
+        root.present().map_err(err)?;
+    }
+    std::fs::rename(&tmp, &png).map_err(|e| anyhow!("cannot replace {}: {e}", png.display()))?;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, fig.size()).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        fig.draw(&root)?;
+        root.present().map_err(err)?;
+    }
+    let svg_path = dir.join(format!("{stem}.svg"));
+    write_atomic(&svg_path, svg.as_bytes())?;
+    Ok(vec![png, svg_path])
+}
+
+fn pick<'a>(outputs: &'a [OutputRow], times: &[f64]) -> Vec<&'a OutputRow> {
+    if times.is_empty() {
+        return outputs.iter().collect();
+    }
+    times
+        .iter()
+        .map(|t| {
+            outputs
+                .iter()
+                .min_by(|a, b| (a.time - t).abs().partial_cmp(&(b.time - t).abs()).unwrap())
+                .expect("outputs")
+        })
+        .collect()
+}
+
+fn grid(n: usize) -> (usize, usize) {
+    match n {
+        0 | 1 => (1, 1),
+        2 => (1, 2),
+        3 => (1, 3),
+        4 => (2, 2),
+        n => (n.div_ceil(3), 3),
+    }
+}
+
+struct Particles<'a> {
+    title: String,
+    panels: Vec<&'a OutputRow>,
+    extent: (f64, f64),
+    t_range: (f64, f64),
+    dx: f64,
+}
+
+impl Figure for Particles<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1400, 900)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let root = root.titled(&self.title, (FONT, 30)).map_err(err)?;
+        let (main, bar) = root.split_horizontally(1250);
+        let (r, c) = grid(self.panels.len());
+        let (lo, hi) = self.t_range;
+        for (area, o) in main.split_evenly((r, c)).iter().zip(&self.panels) {
+            let mut ch = ChartBuilder::on(area)
+                .caption(format!("t = {:.4} s (step {})", o.time, o.step), (FONT, 22))
+                .margin(12)
+                .x_label_area_size(45)
+                .y_label_area_size(60)
+                .build_cartesian_2d(0.0..self.extent.0, 0.0..self.extent.1)
+                .map_err(err)?;
+            ch.configure_mesh()
+                .disable_mesh()
+                .x_desc("x [m]")
+                .y_desc("y [m]")
+                .label_style((FONT, 16))
+                .axis_desc_style((FONT, 18))
+                .draw()
+                .map_err(err)?;
+            let s = &o.snapshot;
+            ch.draw_series((0..s.t.len()).filter(|&i| s.z[i] < self.dx).map(|i| {
+                let col = ViridisRGB::get_color_normalized(s.t[i], lo, hi);
+                Circle::new((s.x[i], s.y[i]), 3, col.filled())
+            }))
+            .map_err(err)?;
+        }
+        // colour bar
+        let mut cb = ChartBuilder::on(&bar)
+            .margin_top(60)
+            .margin_bottom(60)
+            .margin_right(10)
+            .y_label_area_size(70)
+            .caption("T [K]", (FONT, 20))
+            .build_cartesian_2d(0.0..1.0, lo..hi)
+            .map_err(err)?;
+        cb.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .label_style((FONT, 16))
+            .y_label_formatter(&|v| format!("{v:.2}"))
+            .draw()
+            .map_err(err)?;
+        let n = 100;
+        cb.draw_series((0..n).map(|k| {
+            let a = lo + (hi - lo) * k as f64 / n as f64;
+            let b = lo + (hi - lo) * (k + 1) as f64 / n as f64;
+            Rectangle::new([(0.0, a), (1.0, b)], ViridisRGB::get_color_normalized(0.5 * (a + b), lo, hi).filled())
+        }))
+        .map_err(err)?;
+        Ok(())
+    }
+}
+
+struct Profiles<'a> {
+    title: String,
+    panels: Vec<(&'a OutputRow, Vec<(f64, f64)>)>,
+    x_max: f64,
+    t_range: (f64, f64),
+    dx: f64,
+}
+
+impl Figure for Profiles<'_> {
+    fn size(&self) -> (u32, u32) {
+        (600 * self.panels.len().clamp(1, 3) as u32, 560 * self.panels.len().div_ceil(3).max(1) as u32)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let root = root.titled(&self.title, (FONT, 28)).map_err(err)?;
+        let (r, c) = (self.panels.len().div_ceil(3).max(1), self.panels.len().clamp(1, 3));
+        let pad = 0.04 * (self.t_range.1 - self.t_range.0);
+        for (area, (o, line)) in root.split_evenly((r, c)).iter().zip(&self.panels) {
+            let mut ch = ChartBuilder::on(area)
+                .caption(format!("t = {:.4} s", o.time), (FONT, 22))
+                .margin(12)
+                .x_label_area_size(45)
+                .y_label_area_size(75)
+                .build_cartesian_2d(0.0..self.x_max, (self.t_range.0 - pad)..(self.t_range.1 + pad))
+                .map_err(err)?;
+            ch.configure_mesh()
+                .x_desc("x [m]")
+                .y_desc("T [K]")
+                .label_style((FONT, 16))
+                .axis_desc_style((FONT, 18))
+                .y_label_formatter(&|v| format!("{v:.2}"))
+                .draw()
+                .map_err(err)?;
+            let s = &o.snapshot;
+            ch.draw_series(
+                (0..s.t.len()).filter(|&i| s.z[i] < self.dx).map(|i| Circle::new((s.x[i], s.t[i]), 3, RED.filled())),
+            )
+            .map_err(err)?
+            .label("samples")
+            .legend(|(x, y)| Circle::new((x + 10, y), 4, RED.filled()));
+            ch.draw_series(LineSeries::new(line.iter().cloned(), BLACK.stroke_width(2)))
+                .map_err(err)?
+                .label("reference")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+            ch.configure_series_labels()
+                .position(SeriesLabelPosition::LowerRight)
+                .label_font((FONT, 16))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(err)?;
+        }
+        Ok(())
+    }
+}
+
+/// Lines on log-y (or log-log) axes.
+struct Lines {
+    title: String,
+    x_desc: String,
+    y_desc: String,
+    series: Vec<(String, Vec<(f64, f64)>)>,
+    log_x: bool,
+    /// Slope guides (order, label) anchored at the first series' coarsest point.
+    guides: Vec<f64>,
+}
+
+fn positive_range(v: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = v.filter(|x| *x > 0.0 && x.is_finite()).fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(x), b.max(x)));
+    if lo.is_finite() {
+        (lo / 1.5, hi * 1.5)
+    } else {
+        (1e-3, 1.0)
+    }
+}
+
+impl Figure for Lines {
+    fn size(&self) -> (u32, u32) {
+        (1100, 750)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let (ylo, yhi) = positive_range(self.series.iter().flat_map(|s| s.1.iter().map(|p| p.1)));
+        let xs = || self.series.iter().flat_map(|s| s.1.iter().map(|p| p.0));
+        let xlo = xs().fold(f64::INFINITY, f64::min);
+        let xhi = xs().fold(f64::NEG_INFINITY, f64::max);
+        let mut b = ChartBuilder::on(root);
+        b.caption(&self.title, (FONT, 26)).margin(20).x_label_area_size(55).y_label_area_size(90);
+        if self.log_x {
+            let (xl, xh) = (xlo / 1.3, xhi * 1.3);
+            let mut ch = b.build_cartesian_2d((xl..xh).log_scale(), (ylo..yhi).log_scale()).map_err(err)?;
+            ch.configure_mesh()
+                .x_desc(&self.x_desc)
+                .y_desc(&self.y_desc)
+                .label_style((FONT, 18))
+                .axis_desc_style((FONT, 20))
+                .x_label_formatter(&|v| format!("{v:.3e}"))
+                .y_label_formatter(&|v| format!("{v:.2e}"))
+                .draw()
+                .map_err(err)?;
+            for (i, (name, pts)) in self.series.iter().enumerate() {
+                let col = Palette99::pick(i).to_rgba();
+                ch.draw_series(LineSeries::new(pts.iter().cloned(), col.stroke_width(3)))
+                    .map_err(err)?
+                    .label(name.clone())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(3)));
+                ch.draw_series(pts.iter().map(|p| Circle::new(*p, 5, col.filled()))).map_err(err)?;
+            }
+            if let Some(anchor) = self.series.first().and_then(|s| s.1.iter().cloned().max_by(|a, b| a.0.partial_cmp(&b.0).unwrap())) {
+                for (k, &order) in self.guides.iter().enumerate() {
+                    let f = |x: f64| anchor.1 * 0.5 * (x / anchor.0).powf(order);
+                    let line = vec![(xlo, f(xlo)), (anchor.0, f(anchor.0))];
+                    let style = BLACK.mix(0.6).stroke_width(2);
+                    ch.draw_series(DashedLineSeries::new(line, 8, 6, style))
+                        .map_err(err)?
+                        .label(format!("slope {order}"))
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.3 + 0.3 * k as f64).stroke_width(2))
+                        });
+                }
+            }
+            ch.configure_series_labels()
+                .position(SeriesLabelPosition::LowerRight)
+                .label_font((FONT, 18))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(err)?;
+        } else {
+            let mut ch = b.build_cartesian_2d(xlo..xhi, (ylo..yhi).log_scale()).map_err(err)?;
+            ch.configure_mesh()
+                .x_desc(&self.x_desc)
+                .y_desc(&self.y_desc)
+                .label_style((FONT, 18))
+                .axis_desc_style((FONT, 20))
+                .y_label_formatter(&|v| format!("{v:.2e}"))
+                .draw()
+                .map_err(err)?;
+            for (i, (name, pts)) in self.series.iter().enumerate() {
+                let col = Palette99::pick(i).to_rgba();
+                ch.draw_series(LineSeries::new(pts.iter().cloned(), col.stroke_width(3)))
+                    .map_err(err)?
+                    .label(name.clone())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(3)));
+            }
+            ch.configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .label_font((FONT, 18))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(err)?;
+        }
+        Ok(())
+    }
+}
+
+fn figure_runs<'a>(s: &'a StudyOutput, label: &str) -> Option<&'a Run> {
+    let mine: Vec<&Run> = s.runs.iter().filter(|r| r.label == label).collect();
+    let want = s.case.study.figure_resolution;
+    want.and_then(|n| mine.iter().find(|r| r.resolution == n).copied()).or_else(|| mine.get(mine.len() / 2).copied())
+}
+
+/// All figures of a study.
+pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    let mut labels: Vec<&str> = Vec::new();
+    for r in &s.runs {
+        if !labels.contains(&r.label.as_str()) {
+            labels.push(&r.label);
+        }
+    }
+    let res_name = s.case.kind.resolution_name();
+    let (t_lo, t_hi) = s.runs[0].outputs[0].snapshot.t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let t_range = if t_hi > t_lo { (t_lo, t_hi) } else { (t_lo - 0.5, t_hi + 0.5) };
+    for label in &labels {
+        let Some(run) = figure_runs(s, label) else { continue };
+        let problem = s.case.kind.problem(run.resolution, s.case.n_pc)?;
+        let extent = (problem.mesh.len[0], problem.mesh.len[1]);
+        let fig = Particles {
+            title: format!("{}: {label}, {res_name} = {}", s.case.meta.title, run.resolution),
+            panels: pick(&run.outputs, &s.case.study.particle_figure_times),
+            extent,
+            t_range,
+            dx: run.dx,
+        };
+        written.extend(save(&fig, out, &format!("fig1_particles_{label}"))?);
+        let panels = pick(&run.outputs, &s.case.study.profile_figure_times)
+            .into_iter()
+            .map(|o| {
+                let n = 1500;
+                let line = (0..=n)
+                    .map(|k| {
+                        let x = extent.0 * k as f64 / n as f64;
+                        (x, s.case.kind.exact([x, 0.5 * extent.1, 0.0], o.time))
+                    })
+                    .collect();
+                (o, line)
+            })
+            .collect();
+        let fig = Profiles {
+            title: format!("{}: {label}, {res_name} = {}", s.case.meta.title, run.resolution),
+            panels,
+            x_max: extent.0,
+            t_range,
+            dx: run.dx,
+        };
+        written.extend(save(&fig, out, &format!("fig2_profiles_{label}"))?);
+        let series = s
+            .runs
+            .iter()
+            .filter(|r| &r.label == label)
+            .map(|r| {
+                (
+                    format!("{res_name} = {}", r.resolution),
+                    r.rows.iter().skip(1).map(|row| (row.time, row.linf_pct)).collect(),
+                )
+            })
+            .collect();
+        let fig = Lines {
+            title: format!("{}: L_inf against time, {label}", s.case.meta.title),
+            x_desc: "t [s]".into(),
+            y_desc: "L_inf [% of ΔT]".into(),
+            series,
+            log_x: false,
+            guides: vec![],
+        };
+        written.extend(save(&fig, out, &format!("fig3_linf_time_{label}"))?);
+    }
+    let series = labels
+        .iter()
+        .map(|label| {
+            (
+                label.to_string(),
+                s.summary.iter().filter(|r| &r.scheme == label).map(|r| (r.dx, r.linf_final_pct)).collect::<Vec<_>>(),
+            )
+        })
+        .collect();
+    let fig = Lines {
+        title: format!("{}: L_inf at t = {:.4} s against dx", s.case.meta.title, s.summary[0].t_final),
+        x_desc: "dx [m]".into(),
+        y_desc: "L_inf [% of ΔT]".into(),
+        series,
+        log_x: true,
+        guides: vec![1.0, 2.0],
+    };
+    written.extend(save(&fig, out, "fig4_convergence")?);
+    Ok(written)
+}
