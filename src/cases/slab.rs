@@ -16,7 +16,7 @@
 //! ```
 //!
 //! The `erfc` terms are the images of the adiabatic walls at `x = 0` and `x = L`; the first is
-//! 1.5e-4 K at `x = 0` by t = 637 s, the second is below 1e-300 K here.
+//! 7.7e-5 K at `x = 0` by t = 637 s, the second is below 1e-300 K here.
 //!
 //! ## Invariants the study checks
 //! - energy `sum M c T` constant to round-off (walls adiabatic, exchanges antisymmetric);
@@ -235,11 +235,12 @@ mod tests {
         let gr = (s.solution(s.x_i + 1e-9 + e, t, 1.0) - s.solution(s.x_i + 1e-9, t, 1.0)) / e;
         let (fl, fr) = (s.gas.k * gl, s.liquid.k * gr);
         assert!((fl - fr).abs() < 1e-4 * fl.abs(), "flux {fl} vs {fr}");
-        // the wall image matters only at late times (ERRATA 8: 1.5e-4 K at x = 0, t = 637 s)
+        // the wall image matters only at late times: (T_g - T_c) erfc(x_i / (2 sqrt(a_g t)))
+        // = 7.7e-5 K at x = 0, t = 637 s (ERRATA 8 quotes 1.5e-4 K, twice this)
         let tc = s.contact_temperature();
         let no_image = tc + (s.t_g - tc) * erf(s.x_i / (2.0 * (s.gas.alpha() * t).sqrt()));
         let d = (s.solution(0.0, t, 1.0) - no_image).abs();
-        assert!(d > 1e-4 && d < 2e-4, "image term {d}");
+        assert!(d > 7.6e-5 && d < 7.8e-5, "image term {d}");
     }
 
     #[test]

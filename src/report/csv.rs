@@ -137,7 +137,7 @@ pub fn summary(rows: &[SummaryRow], phases: &[String]) -> Result<Vec<u8>> {
 /// Cost of each run (kept apart: timings differ between runs, the other tables do not).
 pub fn timing(runs: &[Run]) -> Result<Vec<u8>> {
     let header = h(&[
-        "scheme", "resolution", "samples", "steps", "wall_s", "ns_per_sample_step", "pair_interactions",
+        "scheme", "registry_scheme", "resolution", "samples", "steps", "dt_s", "stable_dt_s", "wall_s", "ns_per_sample_step", "pair_interactions",
         "pairs_per_s", "cell_updates_per_s", "threads",
     ]);
     let threads = rayon::current_num_threads();
@@ -147,9 +147,12 @@ pub fn timing(runs: &[Run]) -> Result<Vec<u8>> {
             let ss = (r.samples * r.steps) as f64;
             vec![
                 r.label.clone(),
+                r.scheme.clone(),
                 r.resolution.to_string(),
                 r.samples.to_string(),
                 r.steps.to_string(),
+                f(r.dt),
+                f(r.stable_dt),
                 f(r.wall_s),
                 f(1e9 * r.wall_s / ss),
                 r.pairs.to_string(),

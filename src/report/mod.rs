@@ -63,6 +63,8 @@ pub fn write_study(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
     let json = serde_json::json!({
         "case": s.case.name,
         "title": s.case.meta.title,
+        "kind": s.case.meta.kind,
+        "citation": s.case.meta.citation,
         "case_file": s.case.path.display().to_string(),
         "command": s.command,
         "summary": s.summary,

@@ -1,0 +1,134 @@
+//! Bad input gets one clear error naming the file, key or step, exit code 2, no panic, and
+//! never replaces good results.
+
+mod common;
+use common::*;
+use toml::Value;
+
+/// How a bad case is made: an edit of the committed slab case, or raw text.
+enum Bad {
+    Edit(fn(&mut toml::Table)),
+    Text(&'static str),
+}
+
+/// (what, how, extra CLI args, substrings the error must contain)
+fn cases() -> Vec<(&'static str, Bad, Vec<&'static str>, Vec<&'static str>)> {
+    vec![
+        ("malformed TOML", Bad::Text("[case\nkind = \"slab\"\n"), vec![], vec!["slab.toml", "line"]),
+        (
+            "unknown key",
+            Bad::Edit(|t| set(t, "setup", "lenght_x", Value::Float(1.5))),
+            vec![],
+            vec!["slab.toml", "lenght_x"],
+        ),
+        (
+            "negative conductivity",
+            Bad::Edit(|t| {
+                let m = t["materials"].as_table_mut().unwrap()["air"].as_table_mut().unwrap();
+                m.insert("k".into(), Value::Float(-0.02587));
+            }),
+            vec![],
+            vec!["slab.toml", "materials.air.k"],
+        ),
+        (
+            "time step above the stable limit",
+            Bad::Edit(|t| set(t, "time", "factor", Value::Float(0.5))),
+            vec![],
+            vec!["slab.toml", "time.factor", "stable limit"],
+        ),
+        (
+            "temperature that overflows during the run",
+            Bad::Edit(|t| {
+                set(t, "setup", "t_gas", Value::Float(-1.7e308));
+                set(t, "setup", "t_liquid", Value::Float(1.7e308));
+            }),
+            vec![],
+            vec!["step 1", "became"],
+        ),
+        (
+            "unknown case kind",
+            Bad::Edit(|t| set(t, "case", "kind", Value::String("slap".into()))),
+            vec![],
+            vec!["case.kind", "slap"],
+        ),
+        (
+            "scheme label without a table",
+            Bad::Edit(|t| set(t, "study", "schemes", Value::Array(vec![Value::String("nope".into())]))),
+            vec![],
+            vec!["study.schemes", "nope"],
+        ),
+        ("unknown scheme on the command line", Bad::Edit(|_| {}), vec!["--schemes", "bquik"], vec!["unknown scheme `bquik`"]),
+        ("unknown scheme parameter", Bad::Edit(|_| {}), vec!["--param", "elpmp.bogus=1"], vec!["bogus", "elpmp"]),
+        ("resolution of zero", Bad::Edit(|_| {}), vec!["--resolutions", "0"], vec!["--resolutions", "positive"]),
+        ("resolution not a number", Bad::Edit(|_| {}), vec!["--resolutions", "sixty"], vec!["sixty"]),
+        ("resolution without whole Ny", Bad::Edit(|_| {}), vec!["--resolutions", "31"], vec!["Nx = 31", "whole number"]),
+    ]
+}
+
+/// Every file in a folder with its bytes, sorted by name.
+fn dir_contents(dir: &std::path::Path) -> Vec<(std::ffi::OsString, Vec<u8>)> {
+    let mut v: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            (e.file_name(), std::fs::read(e.path()).unwrap())
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn every_bad_input_is_a_clear_error_and_keeps_good_results() {
+    let d = tmp();
+    let out = d.path().join("results");
+    // good results first
+    let o = run(&["study", "slab", "--resolutions", "30", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let before = dir_contents(&out);
+    for (what, bad, args, want) in cases() {
+        let dir = d.path().join(what.replace(' ', "_"));
+        std::fs::create_dir_all(&dir).unwrap();
+        let case = match bad {
+            Bad::Edit(f) => derived_case(&dir, "slab", f),
+            Bad::Text(t) => {
+                let p = dir.join("slab.toml");
+                std::fs::write(&p, t).unwrap();
+                p
+            }
+        };
+        let mut a = vec!["study", case.to_str().unwrap(), "--out", out.to_str().unwrap()];
+        if !args.contains(&"--resolutions") {
+            a.extend(["--resolutions", "30"]);
+        }
+        a.extend(args.iter());
+        let o = run(&a);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{what}: exit {:?}, stderr {e}", o.status.code());
+        assert!(!e.contains("panicked"), "{what}: panicked: {e}");
+        for w in want {
+            assert!(e.contains(w), "{what}: error should mention `{w}`: {e}");
+        }
+        assert!(e.lines().filter(|l| !l.trim().is_empty()).count() <= 8, "{what}: one clear error, got {e}");
+    }
+    let after = dir_contents(&out);
+    assert!(before == after, "a failed run changed the good results");
+}
+
+#[test]
+fn unknown_case_names_the_known_ones() {
+    let o = run(&["study", "slabb"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("unknown case `slabb`") && e.contains("slab"), "{e}");
+}
+
+#[test]
+fn help_explains_flags_with_defaults_and_units() {
+    let o = run(&["study", "--help"]);
+    assert!(o.status.success());
+    let s = stdout(&o);
+    for w in ["--resolutions", "--schemes", "--out", "default", "reports/<case>", "--param"] {
+        assert!(s.contains(w), "help lacks {w}: {s}");
+    }
+}

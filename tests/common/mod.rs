@@ -1,0 +1,66 @@
+//! Helpers for the end-to-end tests: run the CLI, derive case files from the committed ones.
+
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+pub fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_elpmp-bench"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+pub fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("the binary runs")
+}
+
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// A fresh temporary folder that lives as long as the returned guard.
+pub fn tmp() -> tempfile::TempDir {
+    tempfile::Builder::new().prefix("elpmp-test-").tempdir().expect("temp dir")
+}
+
+pub fn studies(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("studies").join(format!("{name}.toml"))
+}
+
+/// The committed case file `name` with `edit` applied to its TOML table, written into `dir`.
+pub fn derived_case(dir: &Path, name: &str, edit: impl FnOnce(&mut toml::Table)) -> PathBuf {
+    let text = std::fs::read_to_string(studies(name)).expect("case file");
+    let mut table: toml::Table = text.parse().expect("case file parses");
+    edit(&mut table);
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, toml::to_string(&table).expect("serialises")).expect("write case");
+    p
+}
+
+/// Keep only the thresholds for which `keep` holds.
+pub fn filter_thresholds(t: &mut toml::Table, keep: impl Fn(&toml::Table) -> bool) {
+    if let Some(toml::Value::Array(a)) = t.get_mut("threshold") {
+        a.retain(|v| v.as_table().is_some_and(&keep));
+    }
+}
+
+pub fn set(t: &mut toml::Table, section: &str, key: &str, v: toml::Value) {
+    t.get_mut(section).and_then(|s| s.as_table_mut()).expect("section").insert(key.into(), v);
+}
+
+/// Read a CSV file into header + rows.
+pub fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut r = csv::Reader::from_path(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    let h = r.headers().unwrap().iter().map(String::from).collect();
+    let rows = r.records().map(|x| x.unwrap().iter().map(String::from).collect()).collect();
+    (h, rows)
+}
+
+pub fn column(h: &[String], name: &str) -> usize {
+    h.iter().position(|c| c == name).unwrap_or_else(|| panic!("no column {name} in {h:?}"))
+}
