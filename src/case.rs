@@ -86,6 +86,9 @@ pub struct StudySpec {
     /// Times [s] of the profile panels (the output nearest each; default: all outputs).
     #[serde(default)]
     pub profile_figure_times: Vec<f64>,
+    /// Measure the particles' consistency error every this many steps (0: at outputs only).
+    #[serde(default)]
+    pub consistency_every: usize,
 }
 
 #[derive(Debug, Deserialize)]
@@ -205,12 +208,57 @@ pub fn studies_dir() -> PathBuf {
     }
 }
 
-/// Read and validate a case file.
-pub fn load(name_or_path: &str) -> Result<Case> {
+/// Read and validate a case: `NAME`, `PATH`, or either with `:VARIANT` for a file with
+/// `[variants.*]` tables.
+pub fn load(spec: &str) -> Result<Case> {
+    let (name_or_path, variant) = match spec.rsplit_once(':') {
+        Some((a, v)) if !v.contains('/') && !v.is_empty() => (a, Some(v)),
+        _ => (spec, None),
+    };
     let path = locate(name_or_path)?;
-    let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let table: toml::Table = text.parse().map_err(|e| anyhow!("{}: {}", path.display(), e))?;
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = match (table.get("variants"), variant) {
+        (Some(vs), Some(v)) => {
+            text = apply_variant(&path, table.clone(), vs, v)?;
+            format!("{stem}-{v}")
+        }
+        (Some(vs), None) => bail!(
+            "{}: case `{stem}` has variants; name one: {}",
+            path.display(),
+            vs.as_table().map(|t| t.keys().map(|k| format!("{stem}:{k}")).collect::<Vec<_>>().join(", ")).unwrap_or_default()
+        ),
+        (None, Some(v)) => bail!("{}: case `{stem}` has no variants, so `:{v}` names nothing", path.display()),
+        (None, None) => stem,
+    };
     let kind: KindOnly = toml::from_str(&text).map_err(|e| anyhow!("{}: {}", path.display(), e))?;
-    cases::load(&kind.case.kind, &path, &text)
+    let mut case = cases::load(&kind.case.kind, &path, &text)?;
+    case.name = name;
+    Ok(case)
+}
+
+/// The file with variant `v`'s dotted keys (`"materials.fluid.k" = 0.002`) set, as TOML text.
+fn apply_variant(path: &Path, mut table: toml::Table, variants: &toml::Value, v: &str) -> Result<String> {
+    let file = path.display();
+    let all = variants.as_table().ok_or_else(|| anyhow!("{file}: key `variants` must be a table of tables"))?;
+    let chosen = all.get(v).and_then(|x| x.as_table()).ok_or_else(|| {
+        anyhow!("{file}: no variant `{v}` (variants: {})", all.keys().cloned().collect::<Vec<_>>().join(", "))
+    })?;
+    for (dotted, value) in chosen {
+        let parts: Vec<&str> = dotted.split('.').collect();
+        let mut t = &mut table;
+        for p in &parts[..parts.len() - 1] {
+            t = t
+                .entry(p.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                .as_table_mut()
+                .ok_or_else(|| anyhow!("{file}: key `variants.{v}.\"{dotted}\"`: `{p}` is not a table"))?;
+        }
+        t.insert(parts[parts.len() - 1].to_string(), value.clone());
+    }
+    table.remove("variants");
+    Ok(toml::to_string(&table)?)
 }
 
 /// Parse the whole file for a case kind whose `[setup]` is `S`; the case module then checks

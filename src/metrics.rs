@@ -17,6 +17,7 @@ pub const SUMMARY_METRICS: &[&str] = &[
     "overshoot_max_k",
     "order_linf",
     "variance_ratio_final",
+    "consistency_max",
 ];
 
 /// Error norms at one time.

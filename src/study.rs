@@ -74,6 +74,8 @@ pub struct Run {
     pub pairs: u64,
     pub cell_updates: u64,
     pub samples: usize,
+    /// (step, time [s], consistency) for particle schemes.
+    pub consistency: Vec<(usize, f64, schemes::Consistency)>,
 }
 
 impl Run {
@@ -85,6 +87,10 @@ impl Run {
     }
     pub fn overshoot_max(&self) -> f64 {
         self.rows.iter().map(|r| r.overshoot).fold(0.0, f64::max)
+    }
+    /// Largest consistency error over the run (NaN for a scheme without particles).
+    pub fn consistency_max(&self) -> f64 {
+        self.consistency.iter().map(|c| c.2.max).fold(f64::NAN, f64::max)
     }
 }
 
@@ -159,6 +165,12 @@ pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -
         snapshot: snapshot(&s0, exact0),
     }];
     let samples = s0.len();
+    let mut consistency = Vec::new();
+    if let Some(c) = scheme.consistency() {
+        consistency.push((0, 0.0, c));
+    }
+    let every = case.study.consistency_every;
+    let every_step = case.kind.reference_every_step();
     let (mut pairs, mut cells) = (0u64, 0u64);
     let start = Instant::now();
     for step in 1..=last {
@@ -185,10 +197,11 @@ pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -
                 s.z[i]
             );
         }
-        let exact = exact_at(case, &s, time);
+        let is_output = out_steps.contains(&step);
+        let exact = if every_step || is_output { exact_at(case, &s, time) } else { Vec::new() };
         let (mn, mx) = metrics::min_max(s.t);
         let e = metrics::energy(&s);
-        let (linf, l2) = metrics::error_pct(&s, &exact, delta_t);
+        let (linf, l2) = if exact.is_empty() { (f64::NAN, f64::NAN) } else { metrics::error_pct(&s, &exact, delta_t) };
         rows.push(StepRow {
             step,
             time,
@@ -211,6 +224,11 @@ pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -
                 });
             }
         }
+        if is_output || (every > 0 && step % every == 0) {
+            if let Some(c) = scheme.consistency() {
+                consistency.push((step, time, c));
+            }
+        }
         progress.inc(1);
     }
     Ok(Run {
@@ -228,6 +246,7 @@ pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -
         pairs,
         cell_updates: cells,
         samples,
+        consistency,
     })
 }
 
@@ -286,6 +305,8 @@ pub struct SummaryRow {
     pub energy_drift_max: f64,
     pub overshoot_max_k: f64,
     pub variance_ratio_final: f64,
+    /// Largest consistency error of the particles over the run (NaN without particles).
+    pub consistency_max: f64,
 }
 
 impl SummaryRow {
@@ -298,6 +319,7 @@ impl SummaryRow {
             "overshoot_max_k" => self.overshoot_max_k,
             "order_linf" => self.order_linf,
             "variance_ratio_final" => self.variance_ratio_final,
+            "consistency_max" => self.consistency_max,
             _ => return None,
         })
     }
@@ -332,6 +354,7 @@ pub fn summarise(runs: &[Run], phase_names: &[String]) -> Vec<SummaryRow> {
             energy_drift_max: r.energy_drift_max(),
             overshoot_max_k: r.overshoot_max(),
             variance_ratio_final: f.norms.variance / f.norms.variance_exact,
+            consistency_max: r.consistency_max(),
         });
     }
     rows

@@ -21,7 +21,7 @@
 //! continuous kernel has `M = 3`). The textbook M4 kernel at `h = 1.2 dx` on a cubic lattice has
 //! `M / 3 = 0.973` (ERRATA 17), a dx-independent deficit that sets an error floor.
 
-use crate::kernel::{pair_h, ThermalKernel};
+use crate::kernel::{m4_grad_over_r_no_pairing, pair_h, ThermalKernel};
 use crate::mesh::Boundary;
 use crate::neighbours::{image_displacement, CellList, CellVisit};
 use rayon::prelude::*;
@@ -123,8 +123,6 @@ pub struct Workspace {
     sh: Vec<f64>,
     sc: Vec<f64>,
     sp: Vec<u8>,
-    out_a: Vec<f64>,
-    out_b: Vec<f64>,
     out_n: Vec<u64>,
 }
 
@@ -140,8 +138,6 @@ impl Workspace {
             sh: Vec::new(),
             sc: Vec::new(),
             sp: Vec::new(),
-            out_a: Vec::new(),
-            out_b: Vec::new(),
             out_n: Vec::new(),
         })
     }
@@ -164,21 +160,19 @@ impl Workspace {
         self.sp.extend(ord.iter().map(|&i| p.phase[i as usize]));
     }
 
-    /// Run `pair(a, b, r2)` for every sorted particle `a` and every image of every particle
-    /// `b` (its own images included, itself excluded) within the support of the *largest* smoothing length, accumulating two sums
-    /// per particle; returns them in original order with the count of pairs the closure
-    /// reported as inside its own support.
-    fn gather<F>(&mut self, p: &ParticleView, pair: F) -> (Vec<f64>, Vec<f64>, u64)
+    /// Run `pair(a, b, d, r2)` for every sorted particle `a` and every image of every particle
+    /// `b` (its own images included, itself excluded) within the support of the *largest*
+    /// smoothing length, with `d` the displacement from the image of `b` to `a`; sum the `N`
+    /// values it returns per particle. Returns the sums in original order and the number of
+    /// pairs the closure reported as inside its own support.
+    fn gather<const N: usize, F>(&mut self, p: &ParticleView, pair: F) -> (Vec<[f64; N]>, u64)
     where
-        F: Fn(&Sorted, usize, usize, f64) -> Option<(f64, f64)> + Sync,
+        F: Fn(&Sorted, usize, usize, [f64; 3], f64) -> Option<[f64; N]> + Sync,
     {
         self.load(p);
         let np = p.x.len();
         let support2 = self.cells.support() * self.cells.support();
-        self.out_a.clear();
-        self.out_a.resize(np, 0.0);
-        self.out_b.clear();
-        self.out_b.resize(np, 0.0);
+        let mut out: Vec<[f64; N]> = vec![[0.0; N]; np];
         let nc = self.cells.n_cells();
         // groups of whole cells, each a contiguous run of sorted particles
         let target = (np / (8 * rayon::current_num_threads().max(1))).clamp(256, 8192);
@@ -210,23 +204,20 @@ impl Workspace {
         // split the outputs at group boundaries
         let mut jobs = Vec::with_capacity(bounds.len() - 1);
         {
-            let mut ra: &mut [f64] = &mut self.out_a;
-            let mut rb: &mut [f64] = &mut self.out_b;
+            let mut ro: &mut [[f64; N]] = &mut out;
             let mut rn: &mut [u64] = &mut self.out_n;
             let mut offset = 0usize;
             for g in 0..bounds.len() - 1 {
                 let end = cells.start[bounds[g + 1]] as usize;
-                let (a, ra2) = std::mem::take(&mut ra).split_at_mut(end - offset);
-                let (b, rb2) = std::mem::take(&mut rb).split_at_mut(end - offset);
+                let (o, ro2) = std::mem::take(&mut ro).split_at_mut(end - offset);
                 let (n, rn2) = std::mem::take(&mut rn).split_at_mut(1);
-                jobs.push((bounds[g], bounds[g + 1], offset, a, b, n));
-                ra = ra2;
-                rb = rb2;
+                jobs.push((bounds[g], bounds[g + 1], offset, o, n));
+                ro = ro2;
                 rn = rn2;
                 offset = end;
             }
         }
-        jobs.into_par_iter().for_each(|(c0, c1, offset, oa, ob, on)| {
+        jobs.into_par_iter().for_each(|(c0, c1, offset, oo, on)| {
             let mut visits: Vec<CellVisit> = Vec::with_capacity(125);
             let mut count = 0u64;
             for c in c0..c1 {
@@ -237,7 +228,7 @@ impl Workspace {
                 cells.visits(c, &mut visits);
                 for a in s0..s1 {
                     let (xi, yi, zi) = (sorted.x[a], sorted.y[a], sorted.z[a]);
-                    let (mut sa, mut sb) = (0.0, 0.0);
+                    let mut sum = [0.0; N];
                     for v in &visits {
                         for b in v.range.0 as usize..v.range.1 as usize {
                             let dx = image_displacement(xi, sorted.x[b], v.sign[0], v.offset[0]);
@@ -249,28 +240,26 @@ impl Workspace {
                             if r2 >= support2 || (b == a && r2 == 0.0) {
                                 continue;
                             }
-                            if let Some((qa, qb)) = pair(&sorted, a, b, r2) {
-                                sa += qa;
-                                sb += qb;
+                            if let Some(q) = pair(&sorted, a, b, [dx, dy, dz], r2) {
+                                for k in 0..N {
+                                    sum[k] += q[k];
+                                }
                                 count += 1;
                             }
                         }
                     }
-                    oa[a - offset] = sa;
-                    ob[a - offset] = sb;
+                    oo[a - offset] = sum;
                 }
             }
             on[0] = count;
         });
         let pairs = self.out_n.iter().sum();
         // back to original order
-        let mut a = vec![0.0; np];
-        let mut b = vec![0.0; np];
+        let mut orig = vec![[0.0; N]; np];
         for (s, &i) in self.cells.order.iter().enumerate() {
-            a[i as usize] = self.out_a[s];
-            b[i as usize] = self.out_b[s];
+            orig[i as usize] = out[s];
         }
-        (a, b, pairs)
+        (orig, pairs)
     }
 }
 
@@ -291,7 +280,7 @@ impl Operator {
     pub fn pair_sums(&self, ws: &mut Workspace, p: &ParticleView) -> PairSums {
         let close = self.close;
         let kernel = self.kernel;
-        let (heat, cond, pairs) = ws.gather(p, |s, a, b, r2| {
+        let (sums, pairs) = ws.gather(p, |s, a, b, _d, r2| {
             let h = pair_h(s.h[a], s.h[b]);
             if r2 >= 4.0 * h * h {
                 return None;
@@ -302,9 +291,9 @@ impl Operator {
             };
             let w = (s.v[a] * s.v[b]) * self.pair_conductivity(s.p[a], s.p[b]) * (0.5 * (s.c[a] + s.c[b])) * f;
             // an image of the particle itself exchanges nothing and adds no conductance
-            Some((w * (s.t[a] - s.t[b]), if a == b { 0.0 } else { -w }))
+            Some([w * (s.t[a] - s.t[b]), if a == b { 0.0 } else { -w }])
         });
-        PairSums { heat, conductance: cond, pairs }
+        PairSums { heat: sums.iter().map(|q| q[0]).collect(), conductance: sums.iter().map(|q| q[1]).collect(), pairs }
     }
 
     /// The second moment `M_i = sum_j V_j (-F_ij) r_ij^2` of the kernel at every particle,
@@ -312,7 +301,7 @@ impl Operator {
     pub fn second_moment(&self, ws: &mut Workspace, p: &ParticleView) -> Vec<f64> {
         let close = self.close;
         let kernel = self.kernel;
-        ws.gather(p, |s, a, b, r2| {
+        ws.gather(p, |s, a, b, _d, r2| {
             let h = pair_h(s.h[a], s.h[b]);
             if r2 >= 4.0 * h * h {
                 return None;
@@ -321,28 +310,46 @@ impl Operator {
                 CloseRange::Cut => kernel.grad_over_r(r2, h),
                 CloseRange::Eta2(e) => kernel.grad_over_r(r2, h) * r2 / (r2 + e * h * h),
             };
-            Some((-s.v[b] * f * r2 * (0.5 * (s.c[a] + s.c[b])), 0.0))
+            Some([-s.v[b] * f * r2 * (0.5 * (s.c[a] + s.c[b]))])
         })
         .0
+        .iter()
+        .map(|m| m[0])
+        .collect()
     }
 
-    /// SPH density `rho(X_i) = sum_j M_j W_ij` (Eq. 2) including the particle itself, with the
-    /// textbook M4 kernel (no cut, no `c_n`); `mass` in original order [kg]. Returns kg/m^3.
-    pub fn sph_density(ws: &mut Workspace, p: &ParticleView, mass: &[f64]) -> Vec<f64> {
-        // the gather skips self: add the self term afterwards. Mass rides in the `c` slot.
-        let view = ParticleView { cn: mass, ..*p };
+    /// Volume sum `phi_i = sum_j V_j W_ij` including the particle itself, with the textbook
+    /// M4 kernel (no cut, no `c_n`) at the pair smoothing length. For one phase it is
+    /// `rho_SPH(X_i) / rho` of Eq. (2); consistency asks for 1.
+    pub fn volume_sum(ws: &mut Workspace, p: &ParticleView) -> Vec<f64> {
         let k = ThermalKernel::TEXTBOOK;
-        let (mut rho, _, _) = ws.gather(&view, |s, a, b, r2| {
+        let (phi, _) = ws.gather(p, |s, a, b, _d, r2| {
             let h = pair_h(s.h[a], s.h[b]);
             if r2 >= 4.0 * h * h {
                 return None;
             }
-            Some((s.c[b] * k.w(r2.sqrt(), h), 0.0))
+            Some([s.v[b] * k.w(r2.sqrt(), h)])
         });
-        for i in 0..rho.len() {
-            rho[i] += mass[i] * k.w(0.0, p.h[i]);
-        }
-        rho
+        phi.iter().enumerate().map(|(i, v)| v[0] + p.volume[i] * k.w(0.0, p.h[i])).collect()
+    }
+
+    /// The consistency-pressure push of the residual-velocity closure (see [`crate::elpmp`]):
+    /// `G_i = -h_i sum_j V_j (p_i + p_j) grad_i W_ij` with `p = phi - phi_0`, textbook M4
+    /// kernel with the no-pairing gradient ([`crate::kernel::m4_grad_over_r_no_pairing`]).
+    /// Dimensionless; pair terms are antisymmetric.
+    pub fn consistency_push(ws: &mut Workspace, p: &ParticleView, pressure: &[f64]) -> Vec<[f64; 3]> {
+        // the pressure rides in the `t` slot
+        let view = ParticleView { t: pressure, ..*p };
+        let (g, _) = ws.gather(&view, |s, a, b, d, r2| {
+            let h = pair_h(s.h[a], s.h[b]);
+            if r2 >= 4.0 * h * h {
+                return None;
+            }
+            // grad_i W_ij = d (1/r) dW/dr
+            let f = -s.v[b] * (s.t[a] + s.t[b]) * m4_grad_over_r_no_pairing(r2, h) * s.h[a];
+            Some([f * d[0], f * d[1], f * d[2]])
+        });
+        g
     }
 }
 
@@ -497,7 +504,7 @@ mod tests {
         assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
     }
 
-    /// SPH density of a regular lattice of uniform mass: close to rho with the textbook kernel.
+    /// The volume sum of a regular lattice is close to 1 with the textbook kernel.
     #[test]
     fn lattice_density() {
         let n = 10;
@@ -517,11 +524,14 @@ mod tests {
                 }
             }
         }
-        let mass = vec![dx * dx * dx * 2.0; n * n * n];
         let mut ws = Workspace::new([1.0; 3], [Boundary::Periodic; 3], 2.4 * dx).unwrap();
-        let rho = Operator::sph_density(&mut ws, &c.view(), &mass);
-        for r in rho {
-            assert!((r / 2.0 - 1.0).abs() < 0.01, "rho = {r}");
+        let phi = Operator::volume_sum(&mut ws, &c.view());
+        for r in &phi {
+            assert!((r - 1.0).abs() < 0.01, "phi = {r}");
         }
+        // on a perfect lattice the consistency push vanishes
+        let p: Vec<f64> = phi.iter().map(|v| v - phi[0]).collect();
+        let g = Operator::consistency_push(&mut ws, &c.view(), &p);
+        assert!(g.iter().all(|v| v.iter().all(|c| c.abs() < 1e-12)));
     }
 }

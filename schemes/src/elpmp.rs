@@ -8,7 +8,7 @@
 //! 1. **move**: `X^{n+1/2} = X^{n-1/2} + U_i dt` (Eq. 3) with `U_i` the interpolated Eulerian
 //!    velocity `u_bar_i` of the staggered face velocities, advanced with the explicit midpoint
 //!    rule. Moving a particle never changes its `T` or `M`, so advection is exactly
-//!    conservative and bounded. (The residual-velocity term `u'_i` of Eq. 4 enters here.)
+//!    conservative and bounded. With the residual-velocity closure (below) `U_i = u_bar_i + u'_i`.
 //! 2. **diffuse**: `T_i^{n+1/2} = T_i^{n-1/2} + dt D_i` (Eq. 10–11) with the Cleary–Monaghan
 //!    operator of [`crate::cleary_monaghan`] evaluated on the new positions and old
 //!    temperatures, with the thermal kernel of Eq. (8)–(9).
@@ -18,6 +18,33 @@
 //! non-negative because `F_ij < 0`); [`Transport::stable_dt`] returns that limit and `advance`
 //! refuses a larger step.
 //!
+//! ## The residual-velocity closure (ours)
+//! Reference [6] of the paper, which closes Eq. (4), is not available; this closure is ours.
+//! Eq. (4) reads `U_i^n = u_bar_i^n + (F'_i + P'_i)^n dt + u'_i^(n-1)`. The constraint to keep is
+//! Eq. (2): the particles' SPH density equals the Eulerian one. In volume form (exact for one
+//! phase, and phase-consistent across an interface) that is `phi_i = sum_j V_j W_ij = 1` with
+//! the textbook M4 kernel at the pair smoothing length, the particle itself included.
+//!
+//! - `P'` is a consistency pressure `p_i = phi_i - phi_0` (`phi_0` the mean of the initial
+//!   arrangement, so a perfect lattice feels nothing) acting through the symmetric SPH gradient,
+//!   `G_i = -h_i sum_j V_j (p_i + p_j) grad_i W_ij` (dimensionless), which pushes particles from
+//!   clumps (p > 0) into voids (p < 0). Its pair terms are antisymmetric, so it moves no net
+//!   volume anywhere.
+//! - `F'` is a linear drag that keeps the fraction `closure_memory` (beta) of the residual
+//!   velocity from one step to the next: `F'_i dt = -(1 - beta) u'_i^(n-1)`.
+//!
+//! Together, per step: the particles are first moved to predicted positions
+//! `X* = X + dt (u_bar_mid + beta u'^(n-1))`; then, where they now are, the push
+//! `X* += kappa h_i G_i(X*)` is repeated until every `|phi_i - phi_0| <= closure_tolerance` or
+//! `closure_iterations` pushes are spent; `u'^n = beta u'^(n-1) + (sum of pushes) / dt` is what
+//! was applied and is carried to the next step. Pushing the *predicted* positions corrects the
+//! distortion of the step itself; a push per iteration of `kappa h G` with `kappa = 1` moves a
+//! particle by about `h |grad phi| h`, and pushes above `kappa = 1.5` overshoot (measured on the
+//! `cellular` case: `kappa = 2` diverges). The closure only moves particles: it never changes a
+//! particle's `T`, `M` or `c`, so energy stays conserved to round-off and temperatures stay
+//! bounded exactly as without it. Moving particles off their material paths is its price: on a
+//! passive discontinuous field it raises the L_2 error (see the `cellular` study).
+//!
 //! Parameters (a scheme rejects any other):
 //! - `normalisation` = `"fixed"` (default: the kernel pre-factor `c_n`) or `"computed"` (ours,
 //!   beyond the paper: per particle `c_i = 3 / M_i` from the kernel's second moment
@@ -26,19 +53,25 @@
 //! - `c_n` (default 1.1, only with `fixed`);
 //! - `h_factor` (default 1.2): `h_i = h_factor V_i^(1/3)`;
 //! - `q_cut` (default 0.1);
-//! - `conductivity_mean` = `"harmonic"` (default) or `"arithmetic"` (wrong; for tests).
+//! - `conductivity_mean` = `"harmonic"` (default) or `"arithmetic"` (wrong; for tests);
+//! - `motion` = `"closure"` (default: `u_bar + u'`) or `"interpolated"` (`u_bar` only);
+//! - `closure_gain` kappa (default 1.0), `closure_memory` beta (default 0.5),
+//!   `closure_iterations` (at most, default 8) and `closure_tolerance` (default 0.03).
 
 use crate::cleary_monaghan::{CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
 use crate::kernel::ThermalKernel;
 use crate::mesh::{Flow, Mesh};
 use crate::particles::{seed, Particles};
-use crate::{ParamReader, Params, Problem, SchemeError, Samples, Transport, Work};
+use crate::{Consistency, ParamReader, Params, Problem, SchemeError, Samples, Transport, Work};
 
 /// How particles move.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Motion {
     /// `U_i = u_bar_i`: the interpolated Eulerian velocity.
     Interpolated,
+    /// `U_i = u_bar_i + u'_i` with the residual-velocity closure (gain kappa, memory beta,
+    /// pushes per step).
+    Closure { gain: f64, memory: f64, iterations: usize, tolerance: f64 },
 }
 
 /// The kernel normalisation.
@@ -67,7 +100,7 @@ impl Default for ElpmpOptions {
             h_factor: 1.2,
             q_cut: 0.1,
             mean: ConductivityMean::Harmonic,
-            motion: Motion::Interpolated,
+            motion: Motion::Closure { gain: 1.0, memory: 0.5, iterations: 8, tolerance: 0.03 },
         }
     }
 }
@@ -88,14 +121,28 @@ impl ElpmpOptions {
         let h_factor = r.num("h_factor", 1.2, |v| v > 0.0 && v <= 4.0, "in (0, 4]")?;
         let q_cut = r.num("q_cut", 0.1, |v| (0.0..1.0).contains(&v), "in [0, 1)")?;
         let mean = r.choice("conductivity_mean", &["harmonic", "arithmetic"], 0)?;
-        r.choice("motion", &["interpolated"], 0)?;
+        let motion = r.choice("motion", &["closure", "interpolated"], 0)?;
+        let gain = r.num("closure_gain", 1.0, |v| (0.0..=1.5).contains(&v), "in [0, 1.5]")?;
+        let memory = r.num("closure_memory", 0.5, |v| (0.0..1.0).contains(&v), "in [0, 1)")?;
+        let iterations =
+            r.num("closure_iterations", 8.0, |v| (1.0..=32.0).contains(&v) && v.fract() == 0.0, "a whole number in [1, 32]")?
+                as usize;
+        let tolerance = r.num("closure_tolerance", 0.03, |v| v > 0.0 && v < 1.0, "in (0, 1)")?;
+        let closure_keys = ["closure_gain", "closure_memory", "closure_iterations", "closure_tolerance"];
+        if motion == 1 && closure_keys.iter().any(|k| r.has(k)) {
+            return Err(SchemeError::BadParam {
+                scheme: "elpmp".into(),
+                key: "motion".into(),
+                msg: format!("{} need motion = \"closure\"", closure_keys.join(", ")),
+            });
+        }
         r.finish()?;
         Ok(Self {
             normalisation: if norm == 0 { Normalisation::Fixed(c_n) } else { Normalisation::Computed },
             h_factor,
             q_cut,
             mean: if mean == 0 { ConductivityMean::Harmonic } else { ConductivityMean::Arithmetic },
-            motion: Motion::Interpolated,
+            motion: if motion == 0 { Motion::Closure { gain, memory, iterations, tolerance } } else { Motion::Interpolated },
         })
     }
 }
@@ -111,6 +158,12 @@ pub struct Elpmp {
     ws: Workspace,
     dt_limit: f64,
     work: Work,
+    /// Residual velocity u' [m/s].
+    residual: Vec<[f64; 3]>,
+    /// Mean volume sum of the initial arrangement.
+    phi0: f64,
+    /// Whether any material conducts (else the diffusion pass is skipped).
+    conducts: bool,
 }
 
 impl Elpmp {
@@ -148,7 +201,13 @@ impl Elpmp {
             ws,
             dt_limit: f64::INFINITY,
             work: Work::default(),
+            residual: Vec::new(),
+            phi0: 1.0,
+            conducts: problem.materials.iter().any(|m| m.k > 0.0),
         };
+        s.residual = vec![[0.0; 3]; s.p.len()];
+        let phi = s.volume_sum();
+        s.phi0 = phi.iter().sum::<f64>() / phi.len().max(1) as f64;
         if opts.normalisation == Normalisation::Computed {
             let m = s.second_moment();
             if let Some(bad) = m.iter().position(|&v| !(v > 0.0)) {
@@ -180,6 +239,17 @@ impl Elpmp {
         self.op.second_moment(&mut self.ws, &view)
     }
 
+    /// `phi_i = sum_j V_j W_ij` at the current positions (1 when consistent with Eq. 2).
+    pub fn volume_sum(&mut self) -> Vec<f64> {
+        let v = view(&self.p, &self.h, &self.cn);
+        Operator::volume_sum(&mut self.ws, &v)
+    }
+
+    /// Mean volume sum of the initial arrangement.
+    pub fn initial_volume_sum(&self) -> f64 {
+        self.phi0
+    }
+
     /// `dT_i/dt` [K/s] of the diffusion operator applied to the field `t` on the current
     /// particle positions (for consistency studies).
     pub fn diffusion_rate(&mut self, t: &[f64]) -> Vec<f64> {
@@ -195,22 +265,50 @@ impl Elpmp {
         limit(&sums.conductance, &self.p.heat_capacity)
     }
 
+    /// `X += dt U` with `U = u_bar + u'`: the interpolated velocity by the explicit midpoint
+    /// rule plus the carried residual `beta u'^(n-1)` gives predicted positions; the closure
+    /// then pushes them by `kappa h G` evaluated where they are, until every `|phi - phi_0|` is
+    /// within the tolerance or `iterations` pushes are spent, and the pushes over `dt` join
+    /// `u'^n` (see the module doc).
     fn move_particles(&mut self, flow: &Flow, dt: f64) {
+        let (gain, memory, iterations, tolerance) = match self.opts.motion {
+            Motion::Closure { gain, memory, iterations, tolerance } => (gain, memory, iterations, tolerance),
+            Motion::Interpolated => (0.0, 0.0, 0, 0.0),
+        };
         let mesh = &self.mesh;
         let p = &mut self.p;
-        match self.opts.motion {
-            Motion::Interpolated => {
-                for i in 0..p.len() {
-                    let x0 = [p.x[i], p.y[i], p.z[i]];
-                    let u0 = flow.velocity_at(x0);
-                    let mut xm = [0.0; 3];
-                    for a in 0..3 {
-                        xm[a] = mesh.wrap(a, x0[a] + 0.5 * dt * u0[a]);
-                    }
-                    let um = flow.velocity_at(xm);
-                    p.x[i] = mesh.wrap(0, x0[0] + dt * um[0]);
-                    p.y[i] = mesh.wrap(1, x0[1] + dt * um[1]);
-                    p.z[i] = mesh.wrap(2, x0[2] + dt * um[2]);
+        for i in 0..p.len() {
+            let x0 = [p.x[i], p.y[i], p.z[i]];
+            let u0 = flow.velocity_at(x0);
+            let mut xm = [0.0; 3];
+            for a in 0..3 {
+                xm[a] = mesh.wrap(a, x0[a] + 0.5 * dt * u0[a]);
+            }
+            let mut u = flow.velocity_at(xm);
+            for a in 0..3 {
+                self.residual[i][a] *= memory;
+                u[a] += self.residual[i][a];
+            }
+            p.x[i] = mesh.wrap(0, x0[0] + dt * u[0]);
+            p.y[i] = mesh.wrap(1, x0[1] + dt * u[1]);
+            p.z[i] = mesh.wrap(2, x0[2] + dt * u[2]);
+        }
+        for _ in 0..iterations {
+            let phi = self.volume_sum();
+            let pressure: Vec<f64> = phi.iter().map(|v| v - self.phi0).collect();
+            if pressure.iter().all(|p| p.abs() <= tolerance) {
+                break;
+            }
+            let v = view(&self.p, &self.h, &self.cn);
+            let g = Operator::consistency_push(&mut self.ws, &v, &pressure);
+            let p = &mut self.p;
+            for i in 0..p.len() {
+                let s = gain * self.h[i];
+                p.x[i] = self.mesh.wrap(0, p.x[i] + s * g[i][0]);
+                p.y[i] = self.mesh.wrap(1, p.y[i] + s * g[i][1]);
+                p.z[i] = self.mesh.wrap(2, p.z[i] + s * g[i][2]);
+                for a in 0..3 {
+                    self.residual[i][a] += s * g[i][a] / dt;
                 }
             }
         }
@@ -251,6 +349,10 @@ impl Transport for Elpmp {
 
     fn advance(&mut self, flow: &Flow, dt: f64) -> Result<(), SchemeError> {
         self.move_particles(flow, dt);
+        if !self.conducts {
+            self.work = Work::default();
+            return Ok(());
+        }
         let view = view(&self.p, &self.h, &self.cn);
         let sums = self.op.pair_sums(&mut self.ws, &view);
         self.dt_limit = limit(&sums.conductance, &self.p.heat_capacity);
@@ -277,6 +379,10 @@ impl Transport for Elpmp {
 
     fn work(&self) -> Work {
         self.work
+    }
+
+    fn consistency(&mut self) -> Option<Consistency> {
+        Some(Consistency::of(&self.volume_sum()))
     }
 }
 

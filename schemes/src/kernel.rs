@@ -83,6 +83,24 @@ impl ThermalKernel {
     }
 }
 
+/// `(1/r) dW/dr` of the textbook M4 kernel with the Thomas & Couchman (1992) gradient: for
+/// `q < 2/3` the slope `dW/dq` is held at its value at `q = 2/3` (`-1/(pi h^4)`), so the
+/// repulsion between close particles does not fade as they approach (no pairing). Zero at
+/// `r = 0`, where the direction is undefined.
+#[inline(always)]
+pub fn m4_grad_over_r_no_pairing(r2: f64, h: f64) -> f64 {
+    let q2 = r2 / (h * h);
+    if q2 >= 4.0 || r2 == 0.0 {
+        return 0.0;
+    }
+    if q2 < 4.0 / 9.0 {
+        let q = q2.sqrt();
+        -1.0 / (PI * h.powi(5) * q)
+    } else {
+        ThermalKernel::TEXTBOOK.grad_over_r(r2, h)
+    }
+}
+
 /// The pair-symmetric smoothing length `h_ij = (h_i + h_j) / 2` (ERRATA 10): the same value
 /// whichever particle computes it, so pair exchanges stay exactly antisymmetric.
 #[inline(always)]
@@ -136,6 +154,21 @@ mod tests {
         // c_n scales the kernel
         let a = ThermalKernel { c_n: 1.0, q_cut: 0.1 }.w(0.5, h);
         assert!((k.w(0.5, h) / a - 1.1).abs() < 1e-15);
+    }
+
+    /// The no-pairing gradient equals the M4 one beyond q = 2/3 and is continuous there.
+    #[test]
+    fn no_pairing_gradient() {
+        let h = 1.0;
+        for q in [0.7, 1.0, 1.5, 1.99] {
+            assert_eq!(m4_grad_over_r_no_pairing(q * q, h), ThermalKernel::TEXTBOOK.grad_over_r(q * q, h));
+        }
+        let a = m4_grad_over_r_no_pairing((2.0f64 / 3.0 - 1e-9).powi(2), h);
+        let b = ThermalKernel::TEXTBOOK.grad_over_r((2.0f64 / 3.0 + 1e-9).powi(2), h);
+        assert!((a - b).abs() < 1e-6 * b.abs(), "{a} vs {b}");
+        // |grad W| = r |F| stays at 1/(pi h^4) as r -> 0
+        let r = 1e-3;
+        assert!((r * m4_grad_over_r_no_pairing(r * r, h) * PI + 1.0).abs() < 1e-12);
     }
 
     #[test]

@@ -122,6 +122,24 @@ pub struct Work {
     pub cell_updates: u64,
 }
 
+/// How far particles are from the consistency constraint (Eq. 2):
+/// `|rho_SPH(X_i) / rho_Euler(X_i) - 1|`, in the volume form `|sum_j V_j W_ij - 1|` (the two are
+/// the same for one phase).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Consistency {
+    pub mean: f64,
+    pub max: f64,
+}
+
+impl Consistency {
+    /// From the volume sums `phi_i`.
+    pub fn of(phi: &[f64]) -> Self {
+        let n = phi.len().max(1) as f64;
+        let e = phi.iter().map(|v| (v - 1.0).abs());
+        Self { mean: compensated_sum(e.clone()) / n, max: e.fold(0.0, f64::max) }
+    }
+}
+
 /// One scalar-transport scheme.
 pub trait Transport: Send {
     /// Registry name of the scheme.
@@ -137,6 +155,10 @@ pub trait Transport: Send {
     /// Work done in the last step.
     fn work(&self) -> Work {
         Work::default()
+    }
+    /// Consistency of the sample distribution with the Eulerian density (particle schemes).
+    fn consistency(&mut self) -> Option<Consistency> {
+        None
     }
     /// Heat-capacity-weighted mean temperature of the samples in each mesh cell [K]
     /// (NaN in a cell with no sample).

@@ -181,7 +181,7 @@ impl Flow {
     }
 
     /// On periodic axes the last face is the first one: copy it so both agree exactly.
-    fn enforce_periodic_faces(&mut self) {
+    pub fn enforce_periodic_faces(&mut self) {
         let [nx, ny, nz] = self.mesh.n;
         if self.mesh.bc[0] == Boundary::Periodic {
             for j in 0..ny {

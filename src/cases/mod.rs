@@ -3,6 +3,8 @@
 //!
 //! Adding a case: one file here, one line in [`KINDS`], one TOML in `studies/`.
 
+pub mod cellular;
+pub mod gaussian;
 pub mod slab;
 
 use crate::case::Case;
@@ -25,6 +27,10 @@ pub trait CaseKind: Send + Sync {
     fn advective_speed(&self) -> f64 {
         0.0
     }
+    /// Whether the reference is cheap enough to evaluate at every step (else: at outputs only).
+    fn reference_every_step(&self) -> bool {
+        true
+    }
     /// Reference temperature at `p` and time `t` [K].
     fn exact(&self, p: [f64; 3], t: f64) -> f64;
     /// The reference with every diffusivity multiplied by `scale`, where the case has one in
@@ -45,8 +51,11 @@ pub trait CaseKind: Send + Sync {
 type Loader = fn(&Path, &str) -> Result<Case>;
 
 /// The case kinds: name, description, loader.
-pub const KINDS: &[(&str, &str, Loader)] =
-    &[("slab", "multiphase slab conduction (paper Sec. 3.1)", slab::load)];
+pub const KINDS: &[(&str, &str, Loader)] = &[
+    ("slab", "multiphase slab conduction (paper Sec. 3.1)", slab::load),
+    ("gaussian", "Gaussian advection-diffusion in a periodic tube (paper Sec. 3.2)", gaussian::load),
+    ("cellular", "particle consistency in a steady cellular straining flow (ours)", cellular::load),
+];
 
 pub fn load(kind: &str, path: &Path, text: &str) -> Result<Case> {
     match KINDS.iter().find(|(k, _, _)| *k == kind) {

@@ -112,7 +112,7 @@ pub fn summary(rows: &[SummaryRow], phases: &[String]) -> Result<Vec<u8>> {
         "scheme", "resolution", "formal_order", "dx_m", "dt_s", "steps", "t_final_s", "linf_final_pct", "l2_final_pct",
     ]);
     header.extend(phases.iter().map(|p| format!("linf_{p}_final_pct")));
-    header.extend(h(&["order_linf", "order_l2", "energy_drift_max", "overshoot_max_K", "variance_ratio_final"]));
+    header.extend(h(&["order_linf", "order_l2", "energy_drift_max", "overshoot_max_K", "variance_ratio_final", "consistency_max"]));
     table(
         &header,
         rows.iter().map(|r| {
@@ -128,7 +128,10 @@ pub fn summary(rows: &[SummaryRow], phases: &[String]) -> Result<Vec<u8>> {
                 f(r.l2_final_pct),
             ];
             v.extend(r.linf_phase_final_pct.iter().map(|(_, x)| f(*x)));
-            v.extend([r.order_linf, r.order_l2, r.energy_drift_max, r.overshoot_max_k, r.variance_ratio_final].map(f));
+            v.extend(
+                [r.order_linf, r.order_l2, r.energy_drift_max, r.overshoot_max_k, r.variance_ratio_final, r.consistency_max]
+                    .map(f),
+            );
             v
         }),
     )
@@ -183,6 +186,19 @@ pub fn consistency(rows: &[ConsistencyRow]) -> Result<Vec<u8>> {
                 f(r.predicted_linf_pct),
                 f(r.t_final),
             ]
+        }),
+    )
+}
+
+/// Consistency error `|rho_SPH / rho_Euler - 1|` of particle schemes against time.
+pub fn consistency_series(runs: &[Run]) -> Result<Vec<u8>> {
+    let header = h(&["scheme", "resolution", "step", "time_s", "consistency_mean", "consistency_max"]);
+    table(
+        &header,
+        runs.iter().flat_map(|r| {
+            r.consistency.iter().map(move |(step, t, c)| {
+                vec![r.label.clone(), r.resolution.to_string(), step.to_string(), f(*t), f(c.mean), f(c.max)]
+            })
         }),
     )
 }

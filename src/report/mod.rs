@@ -60,6 +60,9 @@ pub fn write_study(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
     if let Some(c) = &s.consistency {
         put("operator_consistency.csv", csv::consistency(c)?)?;
     }
+    if s.runs.iter().any(|r| !r.consistency.is_empty()) {
+        put("consistency.csv", csv::consistency_series(&s.runs)?)?;
+    }
     let json = serde_json::json!({
         "case": s.case.name,
         "title": s.case.meta.title,

@@ -3,7 +3,8 @@
 //! - `fig1_particles_<scheme>`: samples coloured by T at the particle-figure times (paper Fig. 1);
 //! - `fig2_profiles_<scheme>`: T(x) of the samples with the reference line (paper Fig. 2, 4);
 //! - `fig3_linf_time_<scheme>`: L_inf against time for every resolution (paper Fig. 3);
-//! - `fig4_convergence`: L_inf at the last output against dx, every scheme, with slope guides.
+//! - `fig4_convergence`: L_inf at the last output against dx, every scheme, with slope guides;
+//! - `fig5_consistency`: the particles' consistency error against time (particle schemes).
 
 use super::{temp_path, write_atomic, StudyOutput};
 use crate::study::{OutputRow, Run};
@@ -377,7 +378,7 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
             .map(|r| {
                 (
                     format!("{res_name} = {}", r.resolution),
-                    r.rows.iter().skip(1).map(|row| (row.time, row.linf_pct)).collect(),
+                    r.rows.iter().skip(1).filter(|row| row.linf_pct.is_finite()).map(|row| (row.time, row.linf_pct)).collect(),
                 )
             })
             .collect();
@@ -390,6 +391,29 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
             guides: vec![],
         };
         written.extend(save(&fig, out, &format!("fig3_linf_time_{label}"))?);
+    }
+    // consistency of the particle distributions, every particle scheme at the figure resolution
+    let series: Vec<(String, Vec<(f64, f64)>)> = labels
+        .iter()
+        .filter_map(|label| figure_runs(s, label))
+        .filter(|r| r.consistency.len() > 1)
+        .flat_map(|r| {
+            [
+                (format!("{} max", r.label), r.consistency.iter().map(|c| (c.1, c.2.max)).collect()),
+                (format!("{} mean", r.label), r.consistency.iter().map(|c| (c.1, c.2.mean)).collect()),
+            ]
+        })
+        .collect();
+    if !series.is_empty() {
+        let fig = Lines {
+            title: format!("{}: consistency |rho_SPH/rho_Euler - 1|", s.case.meta.title),
+            x_desc: "t [s]".into(),
+            y_desc: "consistency error".into(),
+            series,
+            log_x: false,
+            guides: vec![],
+        };
+        written.extend(save(&fig, out, "fig5_consistency")?);
     }
     let series = labels
         .iter()
