@@ -32,12 +32,16 @@ pub struct CaseMeta {
     pub citation: String,
 }
 
+/// A material: numbers, or `from` a table of the case's `materials_file` (properties from
+/// cantera, `reference/materials.py`) with `specific_heat` naming `c_p` or `c_v`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialSpec {
-    pub rho: f64,
-    pub k: f64,
-    pub c: f64,
+    pub rho: Option<f64>,
+    pub k: Option<f64>,
+    pub c: Option<f64>,
+    pub from: Option<String>,
+    pub specific_heat: Option<String>,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
@@ -115,6 +119,8 @@ pub struct Threshold {
 #[serde(deny_unknown_fields)]
 struct CaseFile<S> {
     case: CaseMeta,
+    /// Materials table that `[materials.*] from = ...` reads, relative to the case file.
+    materials_file: Option<String>,
     setup: S,
     #[serde(default)]
     materials: BTreeMap<String, MaterialSpec>,
@@ -134,6 +140,12 @@ struct KindOnly {
 #[derive(Deserialize)]
 struct KindMeta {
     kind: String,
+}
+
+struct MaterialValues {
+    rho: f64,
+    k: f64,
+    c: f64,
 }
 
 /// A scheme as a study runs it: the label reports use, the registry name, its parameters.
@@ -267,7 +279,46 @@ pub fn parse<S: DeserializeOwned>(path: &Path, text: &str) -> Result<(Parsed<S>,
     let f: CaseFile<S> = toml::from_str(text).map_err(|e| anyhow!("{}: {}", path.display(), e))?;
     let file = path.display().to_string();
     let mut materials = BTreeMap::new();
+    let library: Option<(PathBuf, toml::Table)> = match &f.materials_file {
+        None => None,
+        Some(rel) => {
+            let p = path.parent().unwrap_or(Path::new(".")).join(rel);
+            let text = std::fs::read_to_string(&p)
+                .with_context(|| format!("{file}: key `materials_file`: cannot read {}", p.display()))?;
+            let t: toml::Table = text.parse().map_err(|e| anyhow!("{}: {e}", p.display()))?;
+            Some((p, t))
+        }
+    };
     for (name, m) in f.materials {
+        let (rho, k, c) = match (&m.from, m.rho, m.k, m.c) {
+            (None, Some(rho), Some(k), Some(c)) => (rho, k, c),
+            (None, ..) => bail!("{file}: table `materials.{name}` needs `rho`, `k` and `c`, or `from`"),
+            (Some(src), None, None, None) => {
+                let (lp, lib) = library
+                    .as_ref()
+                    .ok_or_else(|| anyhow!("{file}: key `materials.{name}.from` needs a top-level `materials_file`"))?;
+                let t = lib.get(src).and_then(|v| v.as_table()).ok_or_else(|| {
+                    anyhow!("{file}: key `materials.{name}.from` = `{src}`: no table `[{src}]` in {}", lp.display())
+                })?;
+                let which = m.specific_heat.as_deref().ok_or_else(|| {
+                    anyhow!("{file}: table `materials.{name}` reads `{src}`: say `specific_heat = \"c_p\"` or `\"c_v\"`")
+                })?;
+                if which != "c_p" && which != "c_v" {
+                    bail!("{file}: key `materials.{name}.specific_heat` = `{which}`: must be `c_p` or `c_v`");
+                }
+                let get = |key: &str| -> Result<f64> {
+                    t.get(key).and_then(|v| v.as_float()).ok_or_else(|| {
+                        anyhow!("{file}: material `{name}`: {} has no `{src}.{key}`", lp.display())
+                    })
+                };
+                (get("rho")?, get("k")?, get(which)?)
+            }
+            (Some(_), ..) => bail!("{file}: table `materials.{name}`: give `from` or numbers, not both"),
+        };
+        if m.from.is_none() && m.specific_heat.is_some() {
+            bail!("{file}: key `materials.{name}.specific_heat` only goes with `from`");
+        }
+        let m = MaterialValues { rho, k, c };
         for (key, v, ok) in [("rho", m.rho, m.rho > 0.0), ("k", m.k, m.k >= 0.0), ("c", m.c, m.c > 0.0)] {
             if !(v.is_finite() && ok) {
                 bail!(

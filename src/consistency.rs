@@ -93,10 +93,11 @@ pub fn run(case: &Case, resolutions: &[usize]) -> Result<Vec<ConsistencyRow>> {
                 normalisation: match norm {
                     Normalisation::Fixed(_) => "fixed".into(),
                     Normalisation::Computed => "computed".into(),
+                    Normalisation::Current => "current".into(),
                 },
                 c_n: match norm {
                     Normalisation::Fixed(c) => c,
-                    Normalisation::Computed => f64::NAN,
+                    Normalisation::Computed | Normalisation::Current => f64::NAN,
                 },
                 moment_ratio,
                 ratio_quadratic,

@@ -159,6 +159,15 @@ fn summary_table(s: &report::StudyOutput) -> String {
             run.wall_s
         );
     }
+    if let Some(name) = s.case.kind.second_reference_name() {
+        t += &format!("against the second reference ({name}) at the last output:\n");
+        for r in &s.summary {
+            t += &format!(
+                "  {:<16} N={:<5} L_inf vs {name} {:.4e} %   |analytic - {name}| {:.3e} %\n",
+                r.scheme, r.resolution, r.linf_second_final_pct, r.reference_diff_final_pct
+            );
+        }
+    }
     if let Some(c) = &s.consistency {
         t += "operator consistency (discrete / exact Laplacian; predicted L_inf from that alone):\n";
         for r in c {

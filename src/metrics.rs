@@ -18,6 +18,7 @@ pub const SUMMARY_METRICS: &[&str] = &[
     "order_linf",
     "variance_ratio_final",
     "consistency_max",
+    "linf_second_final_pct",
 ];
 
 /// Error norms at one time.

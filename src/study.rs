@@ -51,6 +51,9 @@ pub struct OutputRow {
     /// The time reached, n dt [s].
     pub time: f64,
     pub norms: Norms,
+    /// Against the case's second reference: (L_inf [% of delta T], max |reference - second|
+    /// [% of delta T]); NaN without one.
+    pub second: (f64, f64),
     pub snapshot: Snapshot,
 }
 
@@ -136,6 +139,7 @@ pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -
         );
     }
     let out_steps = output_steps(&case.time.outputs, dt);
+    case.kind.check_second_reference(n, &out_steps).with_context(|| format!("{file}: key `time.outputs`"))?;
     let last = *out_steps.iter().max().unwrap();
     let delta_t = case.kind.delta_t();
     let bounds = problem.bounds;
@@ -162,6 +166,7 @@ pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -
         step: 0,
         time: 0.0,
         norms: metrics::norms(&s0, &exact0, delta_t, n_phase),
+        second: (f64::NAN, f64::NAN),
         snapshot: snapshot(&s0, exact0),
     }];
     let samples = s0.len();
@@ -215,11 +220,19 @@ pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -
         });
         for (k, &os) in out_steps.iter().enumerate() {
             if os == step {
+                let second = match case.kind.second_reference(n, step, s.x)? {
+                    None => (f64::NAN, f64::NAN),
+                    Some(r) => (metrics::error_pct(&s, &r, delta_t).0, {
+                        let d = exact.iter().zip(&r).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                        100.0 * d / delta_t
+                    }),
+                };
                 outputs.push(OutputRow {
                     target: case.time.outputs[k],
                     step,
                     time,
                     norms: metrics::norms(&s, &exact, delta_t, n_phase),
+                    second,
                     snapshot: snapshot(&s, exact.clone()),
                 });
             }
@@ -307,6 +320,10 @@ pub struct SummaryRow {
     pub variance_ratio_final: f64,
     /// Largest consistency error of the particles over the run (NaN without particles).
     pub consistency_max: f64,
+    /// L_inf against the second reference at the last output (NaN without one).
+    pub linf_second_final_pct: f64,
+    /// max |reference - second reference| at the last output [% of delta T].
+    pub reference_diff_final_pct: f64,
 }
 
 impl SummaryRow {
@@ -320,6 +337,7 @@ impl SummaryRow {
             "order_linf" => self.order_linf,
             "variance_ratio_final" => self.variance_ratio_final,
             "consistency_max" => self.consistency_max,
+            "linf_second_final_pct" => self.linf_second_final_pct,
             _ => return None,
         })
     }
@@ -355,6 +373,8 @@ pub fn summarise(runs: &[Run], phase_names: &[String]) -> Vec<SummaryRow> {
             overshoot_max_k: r.overshoot_max(),
             variance_ratio_final: f.norms.variance / f.norms.variance_exact,
             consistency_max: r.consistency_max(),
+            linf_second_final_pct: f.second.0,
+            reference_diff_final_pct: f.second.1,
         });
     }
     rows

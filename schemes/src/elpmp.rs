@@ -50,6 +50,8 @@
 //!   beyond the paper: per particle `c_i = 3 / M_i` from the kernel's second moment
 //!   `M_i = sum_j V_j (-F_ij) r_ij^2` on the **initial** arrangement, pair value the mean of
 //!   the two, so the discrete Laplacian is exact for quadratic fields on that arrangement);
+//!   or `"current"` (ours: the same, recomputed on the current arrangement before every
+//!   diffusion step, so it follows a sheared or disordered arrangement; one more pair pass);
 //! - `c_n` (default 1.1, only with `fixed`);
 //! - `h_factor` (default 1.2): `h_i = h_factor V_i^(1/3)`;
 //! - `q_cut` (default 0.1);
@@ -81,6 +83,8 @@ pub enum Normalisation {
     Fixed(f64),
     /// `c_i = 3 / M_i` on the initial arrangement (ours).
     Computed,
+    /// `c_i = 3 / M_i` recomputed on the current arrangement before every diffusion step (ours).
+    Current,
 }
 
 /// Options of the ELPMP scheme (see the module doc).
@@ -108,14 +112,14 @@ impl Default for ElpmpOptions {
 impl ElpmpOptions {
     pub fn from_params(params: &Params) -> Result<Self, SchemeError> {
         let mut r = ParamReader::new("elpmp", params);
-        let norm = r.choice("normalisation", &["fixed", "computed"], 0)?;
+        let norm = r.choice("normalisation", &["fixed", "computed", "current"], 0)?;
         let c_n_given = r.has("c_n");
         let c_n = r.num("c_n", 1.1, |v| v > 0.0, "positive")?;
-        if norm == 1 && c_n_given {
+        if norm > 0 && c_n_given {
             return Err(SchemeError::BadParam {
                 scheme: "elpmp".into(),
                 key: "c_n".into(),
-                msg: "is computed when normalisation = \"computed\"; remove it".into(),
+                msg: "is computed when normalisation is \"computed\" or \"current\"; remove it".into(),
             });
         }
         let h_factor = r.num("h_factor", 1.2, |v| v > 0.0 && v <= 4.0, "in (0, 4]")?;
@@ -138,7 +142,11 @@ impl ElpmpOptions {
         }
         r.finish()?;
         Ok(Self {
-            normalisation: if norm == 0 { Normalisation::Fixed(c_n) } else { Normalisation::Computed },
+            normalisation: match norm {
+                0 => Normalisation::Fixed(c_n),
+                1 => Normalisation::Computed,
+                _ => Normalisation::Current,
+            },
             h_factor,
             q_cut,
             mean: if mean == 0 { ConductivityMean::Harmonic } else { ConductivityMean::Arithmetic },
@@ -187,7 +195,7 @@ impl Elpmp {
         let conductivity: Vec<f64> = problem.materials.iter().map(|m| m.k).collect();
         let kernel_cn = match opts.normalisation {
             Normalisation::Fixed(c) => c,
-            Normalisation::Computed => 1.0,
+            Normalisation::Computed | Normalisation::Current => 1.0,
         };
         let kernel = ThermalKernel { c_n: kernel_cn, q_cut: opts.q_cut };
         let op = Operator::new(kernel, CloseRange::Cut, &conductivity, opts.mean);
@@ -208,15 +216,23 @@ impl Elpmp {
         s.residual = vec![[0.0; 3]; s.p.len()];
         let phi = s.volume_sum();
         s.phi0 = phi.iter().sum::<f64>() / phi.len().max(1) as f64;
-        if opts.normalisation == Normalisation::Computed {
-            let m = s.second_moment();
-            if let Some(bad) = m.iter().position(|&v| !(v > 0.0)) {
-                return Err(SchemeError::Setup(format!("particle {bad} has no neighbour inside its support")));
-            }
-            s.cn = m.iter().map(|&v| 3.0 / v).collect();
+        if opts.normalisation != Normalisation::Fixed(kernel_cn) {
+            s.renormalise()?;
         }
         s.dt_limit = s.current_dt_limit();
         Ok(s)
+    }
+
+    /// `c_i = 3 / M_i` from the kernel's second moment on the current arrangement.
+    fn renormalise(&mut self) -> Result<(), SchemeError> {
+        let ones = vec![1.0; self.p.len()];
+        let v = view(&self.p, &self.h, &ones);
+        let m = self.op.second_moment(&mut self.ws, &v);
+        if let Some(bad) = m.iter().position(|&v| !(v > 0.0)) {
+            return Err(SchemeError::Setup(format!("particle {bad} has no neighbour inside its support")));
+        }
+        self.cn = m.iter().map(|&v| 3.0 / v).collect();
+        Ok(())
     }
 
     pub fn particles(&self) -> &Particles {
@@ -338,7 +354,7 @@ impl Transport for Elpmp {
     /// `c_n` the operator returns `M/3 != 1` times the Laplacian whatever dx: order 0.
     fn formal_order(&self) -> f64 {
         match self.opts.normalisation {
-            Normalisation::Computed => 2.0,
+            Normalisation::Computed | Normalisation::Current => 2.0,
             Normalisation::Fixed(_) => 0.0,
         }
     }
@@ -352,6 +368,9 @@ impl Transport for Elpmp {
         if !self.conducts {
             self.work = Work::default();
             return Ok(());
+        }
+        if self.opts.normalisation == Normalisation::Current {
+            self.renormalise()?;
         }
         let view = view(&self.p, &self.h, &self.cn);
         let sums = self.op.pair_sums(&mut self.ws, &view);

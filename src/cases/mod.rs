@@ -38,6 +38,18 @@ pub trait CaseKind: Send + Sync {
     fn exact_scaled(&self, _p: [f64; 3], _t: f64, _scale: f64) -> Option<f64> {
         None
     }
+    /// Name of the second, independent reference (e.g. `fem`), if the case has one.
+    fn second_reference_name(&self) -> Option<&str> {
+        None
+    }
+    /// Fail early when the second reference lacks resolution `n` at one of `steps`.
+    fn check_second_reference(&self, _n: usize, _steps: &[usize]) -> Result<()> {
+        Ok(())
+    }
+    /// The second reference at the samples `x` of resolution `n` at `step` [K].
+    fn second_reference(&self, _n: usize, _step: usize, _x: &[f64]) -> Result<Option<Vec<f64>>> {
+        Ok(None)
+    }
     /// Temperature difference errors are expressed in percent of [K].
     fn delta_t(&self) -> f64;
     /// Names of the phases, by phase index.

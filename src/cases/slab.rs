@@ -30,7 +30,8 @@ use libm::{erf, erfc};
 use schemes::mesh::{Boundary, Flow, Mesh};
 use schemes::{Material, Problem};
 use serde::Deserialize;
-use std::path::Path;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 #[derive(Debug, Deserialize)]
@@ -51,6 +52,35 @@ struct Setup {
     t_liquid: f64,
     /// Eq. (13) on or off.
     shear: bool,
+    /// Finite-element reference (reference/fem_slab.py), relative to the case file's folder.
+    #[serde(default)]
+    fem_reference: Option<String>,
+}
+
+/// FEM temperatures by (Nx, step): particle x [m] and T [K], sorted by x.
+type FemTable = BTreeMap<(usize, usize), Vec<(f64, f64)>>;
+
+fn read_fem(path: &Path) -> Result<FemTable> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        anyhow::anyhow!("{}: cannot read the FEM reference ({e}); regenerate it with `python reference/fem_slab.py` (reference/README.md)", path.display())
+    })?;
+    let body: String = text.lines().filter(|l| !l.starts_with('#')).map(|l| format!("{l}\n")).collect();
+    let mut r = csv::Reader::from_reader(body.as_bytes());
+    let mut t = FemTable::new();
+    for (i, rec) in r.records().enumerate() {
+        let rec = rec.map_err(|e| anyhow::anyhow!("{}: row {}: {e}", path.display(), i + 1))?;
+        let num = |k: usize| -> Result<f64> {
+            rec.get(k).and_then(|v| v.parse().ok()).ok_or_else(|| anyhow::anyhow!("{}: row {}: column {} is not a number", path.display(), i + 1, k + 1))
+        };
+        t.entry((num(0)? as usize, num(1)? as usize)).or_default().push((num(3)?, num(4)?));
+    }
+    for v in t.values_mut() {
+        v.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
+    }
+    if t.is_empty() {
+        bail!("{}: the FEM reference holds no rows", path.display());
+    }
+    Ok(t)
 }
 
 /// The slab case, validated.
@@ -64,6 +94,7 @@ pub struct Slab {
     t_g: f64,
     t_l: f64,
     shear: bool,
+    fem: Option<(PathBuf, FemTable)>,
 }
 
 pub fn load(path: &Path, text: &str) -> Result<Case> {
@@ -106,6 +137,14 @@ pub fn load(path: &Path, text: &str) -> Result<Case> {
         t_g: s.t_gas,
         t_l: s.t_liquid,
         shear: s.shear,
+        fem: match &s.fem_reference {
+            None => None,
+            Some(rel) => {
+                let p = path.parent().unwrap_or(Path::new(".")).join(rel);
+                let table = read_fem(&p).map_err(|e| anyhow::anyhow!("{file}: key `setup.fem_reference`: {e}"))?;
+                Some((p, table))
+            }
+        },
     };
     for m in [&slab.gas, &slab.liquid] {
         if m.k == 0.0 {
@@ -186,6 +225,46 @@ impl super::CaseKind for Slab {
         Some(self.solution(p[0], t, scale))
     }
 
+    fn second_reference_name(&self) -> Option<&str> {
+        self.fem.as_ref().map(|_| "fem")
+    }
+
+    fn check_second_reference(&self, n: usize, steps: &[usize]) -> Result<()> {
+        if let Some((p, t)) = &self.fem {
+            if let Some(s) = steps.iter().find(|s| !t.contains_key(&(n, **s))) {
+                let have: Vec<usize> = t.keys().map(|k| k.0).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
+                bail!(
+                    "{} has no Nx = {n} at step {s} (it holds Nx = {have:?}); regenerate it for these resolutions \
+                     with `python reference/fem_slab.py` (reference/README.md) or remove `setup.fem_reference`",
+                    p.display()
+                );
+            }
+        }
+        Ok(())
+    }
+
+    fn second_reference(&self, n: usize, step: usize, x: &[f64]) -> Result<Option<Vec<f64>>> {
+        let Some((p, t)) = &self.fem else { return Ok(None) };
+        if step == 0 {
+            return Ok(None);
+        }
+        let rows = t.get(&(n, step)).ok_or_else(|| anyhow::anyhow!("{} has no Nx = {n} at step {step}", p.display()))?;
+        x.iter()
+            .map(|&xi| {
+                let k = rows.partition_point(|r| r.0 < xi);
+                let best = [k.saturating_sub(1), k.min(rows.len() - 1)]
+                    .into_iter()
+                    .min_by(|&a, &b| (rows[a].0 - xi).abs().partial_cmp(&(rows[b].0 - xi).abs()).unwrap())
+                    .unwrap();
+                if (rows[best].0 - xi).abs() > 1e-9 {
+                    bail!("{}: no FEM value at x = {xi} m (Nx = {n}): the reference is at the particles' initial x", p.display());
+                }
+                Ok(rows[best].1)
+            })
+            .collect::<Result<Vec<f64>>>()
+            .map(Some)
+    }
+
     fn delta_t(&self) -> f64 {
         (self.t_l - self.t_g).abs()
     }
@@ -209,7 +288,8 @@ mod tests {
             liquid: Material { name: "water".into(), rho: 1000.0, k: 0.598, c: 4181.3 },
             t_g: 300.0,
             t_l: 301.0,
-        shear: true,
+            shear: true,
+            fem: None,
         }
     }
 

@@ -55,7 +55,7 @@ pub fn series(runs: &[Run]) -> Result<Vec<u8>> {
 pub fn outputs(runs: &[Run], phases: &[String]) -> Result<Vec<u8>> {
     let mut header = h(&["scheme", "resolution", "target_time_s", "step", "time_s", "linf_pct", "l2_pct"]);
     header.extend(phases.iter().map(|p| format!("linf_{p}_pct")));
-    header.extend(h(&["variance_K2", "variance_exact_K2", "variance_ratio"]));
+    header.extend(h(&["variance_K2", "variance_exact_K2", "variance_ratio", "linf_second_ref_pct", "reference_diff_pct"]));
     table(
         &header,
         runs.iter().flat_map(|r| {
@@ -73,6 +73,8 @@ pub fn outputs(runs: &[Run], phases: &[String]) -> Result<Vec<u8>> {
                 v.push(f(o.norms.variance));
                 v.push(f(o.norms.variance_exact));
                 v.push(f(o.norms.variance / o.norms.variance_exact));
+                v.push(f(o.second.0));
+                v.push(f(o.second.1));
                 v
             })
         }),
@@ -112,7 +114,16 @@ pub fn summary(rows: &[SummaryRow], phases: &[String]) -> Result<Vec<u8>> {
         "scheme", "resolution", "formal_order", "dx_m", "dt_s", "steps", "t_final_s", "linf_final_pct", "l2_final_pct",
     ]);
     header.extend(phases.iter().map(|p| format!("linf_{p}_final_pct")));
-    header.extend(h(&["order_linf", "order_l2", "energy_drift_max", "overshoot_max_K", "variance_ratio_final", "consistency_max"]));
+    header.extend(h(&[
+        "order_linf",
+        "order_l2",
+        "energy_drift_max",
+        "overshoot_max_K",
+        "variance_ratio_final",
+        "consistency_max",
+        "linf_second_ref_final_pct",
+        "reference_diff_final_pct",
+    ]));
     table(
         &header,
         rows.iter().map(|r| {
@@ -129,8 +140,17 @@ pub fn summary(rows: &[SummaryRow], phases: &[String]) -> Result<Vec<u8>> {
             ];
             v.extend(r.linf_phase_final_pct.iter().map(|(_, x)| f(*x)));
             v.extend(
-                [r.order_linf, r.order_l2, r.energy_drift_max, r.overshoot_max_k, r.variance_ratio_final, r.consistency_max]
-                    .map(f),
+                [
+                    r.order_linf,
+                    r.order_l2,
+                    r.energy_drift_max,
+                    r.overshoot_max_k,
+                    r.variance_ratio_final,
+                    r.consistency_max,
+                    r.linf_second_final_pct,
+                    r.reference_diff_final_pct,
+                ]
+                .map(f),
             );
             v
         }),
