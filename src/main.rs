@@ -246,9 +246,23 @@ fn list() -> Result<Outcome> {
         .collect();
     entries.sort();
     for p in entries {
-        match case::load(&p.display().to_string()) {
-            Ok(c) => println!("  {:<16} {}", c.name, c.meta.title),
-            Err(e) => println!("  {:<16} (does not load: {e})", p.file_stem().unwrap().to_string_lossy()),
+        let stem = p.file_stem().unwrap().to_string_lossy().into_owned();
+        let variants: Vec<String> = std::fs::read_to_string(&p)
+            .ok()
+            .and_then(|t| t.parse::<toml::Table>().ok())
+            .and_then(|t| t.get("variants").and_then(|v| v.as_table()).map(|v| v.keys().cloned().collect()))
+            .unwrap_or_default();
+        let specs: Vec<String> = if variants.is_empty() {
+            vec![p.display().to_string()]
+        } else {
+            variants.iter().map(|v| format!("{}:{v}", p.display())).collect()
+        };
+        for (k, spec) in specs.iter().enumerate() {
+            let shown = if variants.is_empty() { stem.clone() } else { format!("{stem}:{}", variants[k]) };
+            match case::load(spec) {
+                Ok(c) => println!("  {shown:<18} {}", c.meta.title),
+                Err(e) => println!("  {shown:<18} (does not load: {e})"),
+            }
         }
     }
     println!("schemes:");
