@@ -6,6 +6,7 @@
 //! Units throughout: SI. Lengths m, time s, temperature K, density kg/m^3, specific heat
 //! J/(kg K), conductivity W/(m K), heat capacity J/K, velocity m/s.
 
+pub mod bquick;
 pub mod cleary_monaghan;
 pub mod elpmp;
 pub mod kernel;
@@ -227,11 +228,33 @@ impl<'a> ParamReader<'a> {
 type Builder = fn(&Problem, &Params) -> Result<Box<dyn Transport>, SchemeError>;
 
 /// The one registry: name, one-line description, constructor.
-pub const REGISTRY: &[(&str, &str, Builder)] = &[(
-    "elpmp",
-    "Eulerian mesh + Lagrangian point-mass particles, Cleary-Monaghan diffusion (paper Sec. 2)",
-    |p, q| Ok(Box::new(elpmp::Elpmp::new(p, q)?)),
-)];
+pub const REGISTRY: &[(&str, &str, Builder)] = &[
+    (
+        "elpmp",
+        "Eulerian mesh + Lagrangian point-mass particles, Cleary-Monaghan diffusion (paper Sec. 2)",
+        |p, q| Ok(Box::new(elpmp::Elpmp::new(p, q)?)),
+    ),
+    (
+        "upwind",
+        "finite volume, first-order upwind faces, SSP-RK3",
+        |p, q| Ok(Box::new(bquick::FiniteVolume::new(bquick::Variant::Upwind, p, q)?)),
+    ),
+    (
+        "quick",
+        "finite volume, QUICK faces (cell-average form, 3rd order, unbounded), SSP-RK3",
+        |p, q| Ok(Box::new(bquick::FiniteVolume::new(bquick::Variant::Quick, p, q)?)),
+    ),
+    (
+        "bquick",
+        "finite volume, QUICK with out-of-bounds cells switched to upwind (Herrmann et al. 2006)",
+        |p, q| Ok(Box::new(bquick::FiniteVolume::new(bquick::Variant::Bquick, p, q)?)),
+    ),
+    (
+        "vanleer",
+        "finite volume, MUSCL faces with van Leer's limiter (TVD baseline), SSP-RK3",
+        |p, q| Ok(Box::new(bquick::FiniteVolume::new(bquick::Variant::VanLeer, p, q)?)),
+    ),
+];
 
 /// Build scheme `name` for `problem` with `params`.
 pub fn build(name: &str, problem: &Problem, params: &Params) -> Result<Box<dyn Transport>, SchemeError> {
