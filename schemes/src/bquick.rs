@@ -927,8 +927,11 @@ impl Transport for FiniteVolume {
         let mut s2 = std::mem::take(&mut self.s2);
         self.stage(&t0, &t0, &mut s1, 0.0, 1.0, dt);
         self.stage(&t0, &s1, &mut s2, 0.75, 0.25, dt);
-        // the third stage reads t0 and s2 only: s1 takes the result
-        self.stage(&t0, &s2, &mut s1, 1.0 / 3.0, 2.0 / 3.0, dt);
+        // the third stage reads t0 and s2 only: s1 takes the result. Its weights must sum to
+        // exactly 1: the rounded 1/3 and 2/3 sum to 1 - 2^-54, which would drain the heat
+        // content by 6e-17 of itself every step.
+        let beta = 2.0 / 3.0;
+        self.stage(&t0, &s2, &mut s1, 1.0 - beta, beta, dt);
         self.t = s1;
         self.s1 = t0;
         self.s2 = s2;
@@ -1016,6 +1019,12 @@ mod tests {
                 run(&mut s, &flow, dt, 25);
                 let rel = (energy(&s) - e0).abs() / e0;
                 assert!(rel <= 1e-13, "{bc:?} {}: relative energy change {rel:e}", v.name());
+                // no drift either: RK3 weights that summed to 1 - 2^-54 lost 6e-17 per step,
+                // 6e-14 over these 1000 steps
+                run(&mut s, &flow, dt, 975);
+                let rel_long = (energy(&s) - e0).abs() / e0;
+                eprintln!("{bc:?} {}: relative energy change {rel:.1e} after 25 steps, {rel_long:.1e} after 1000", v.name());
+                assert!(rel_long <= 1e-14, "{bc:?} {}: relative energy change {rel_long:e} after 1000 steps", v.name());
             }
         }
     }
@@ -1131,6 +1140,47 @@ mod tests {
         let dt = s.stable_dt(&flow);
         let (lo, hi) = run(&mut s, &flow, dt, 60);
         assert!(lo < -1e-3 && hi > 1.0 + 1e-3, "quick: [{lo:e}, {hi}]");
+    }
+
+    /// A closed box (walls in x and y) stirred by a discretely divergence-free vortex, from a
+    /// streamfunction at the cell corners, with no flow through the walls: the mirrored
+    /// stencils next to the walls keep upwind and BQUICK bounded, van Leer bounded at half the
+    /// limit, energy conserved; QUICK leaves the bounds.
+    #[test]
+    fn closed_box_with_walls() {
+        let n = 32;
+        let dx = 1.0 / n as f64;
+        let mesh = Mesh::new([n, n, 1], [1.0, 1.0, dx], [Boundary::Wall, Boundary::Wall, Boundary::Periodic]).unwrap();
+        let psi = |i: usize, j: usize| (PI * i as f64 * dx).sin() * (PI * j as f64 * dx).sin() / PI;
+        let mut flow = Flow::at_rest(&mesh);
+        for i in 0..=n {
+            for j in 0..n {
+                flow.u[[i, j, 0]] = (psi(i, j + 1) - psi(i, j)) / dx;
+            }
+        }
+        for i in 0..n {
+            for j in 0..=n {
+                flow.v[[i, j, 0]] = -(psi(i + 1, j) - psi(i, j)) / dx;
+            }
+        }
+        assert!(flow.max_divergence() < 1e-12);
+        let init = |p: [f64; 3]| if (0.1..0.4).contains(&p[0]) && (0.3..0.6).contains(&p[1]) { 1.0 } else { 0.0 };
+        let p = problem(mesh, vec![mat(1.0, 1.0, 1e-5)], Arc::new(|_| 0), Arc::new(init), (0.0, 1.0));
+        for (v, courant) in [(Variant::Upwind, 1.0), (Variant::Bquick, 1.0), (Variant::VanLeer, 0.5), (Variant::Quick, 1.0)] {
+            let mut s = fv(v, &p);
+            let e0 = energy(&s);
+            let dt = courant * s.stable_dt(&flow);
+            let (lo, hi) = run(&mut s, &flow, dt, 150);
+            let over = (hi - 1.0).max(-lo);
+            let rel = (energy(&s) - e0).abs() / e0;
+            eprintln!("{} in a closed box at Courant {courant}: overshoot {over:e}, energy change {rel:e}", v.name());
+            assert!(rel <= 1e-13, "{}: energy {rel:e}", v.name());
+            if v == Variant::Quick {
+                assert!(over > 1e-3, "quick: {over:e}");
+            } else {
+                assert!(over <= 1e-12, "{}: {over:e}", v.name());
+            }
+        }
     }
 
     /// With bounds the field never reaches, BQUICK is QUICK, bit for bit.
