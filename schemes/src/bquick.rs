@@ -899,8 +899,8 @@ impl Transport for FiniteVolume {
         }
     }
 
-    /// The upwind + diffusion convex-combination limit `1 / max_c s_c` (module doc); 0 for a
-    /// flow on another mesh.
+    /// The upwind + diffusion convex-combination limit `1 / max_c s_c` (module doc), the same
+    /// for every variant; 0 for a flow on another mesh or with a non-finite face velocity.
     fn stable_dt(&self, flow: &Flow) -> f64 {
         let mut ua = std::array::from_fn(|a| vec![0.0; self.axes[a].n_faces()]);
         match self.face_velocities(flow, &mut ua) {
@@ -1225,9 +1225,9 @@ mod tests {
     /// Semi-infinite media in contact (walls in x far away, no flow), `rho c` 1000 : 1 and
     /// `k` 100 : 1: the profile follows the erf solution with the contact temperature
     /// `T_i = (e_A T_A + e_B T_B) / (e_A + e_B)`, `e = sqrt(k rho c)`; the heat flux
-    /// `k dT/dx` is continuous across the interface and equals the exact one (the arithmetic
-    /// mean of `k` would carry 25 times the flux through the interface face); energy is
-    /// conserved.
+    /// `k dT/dx` is continuous across the interface and equals the exact one at the faces
+    /// either side of it and at the interface face (where the arithmetic mean of `k` would
+    /// put 25 times the harmonic conductance); energy is conserved.
     #[test]
     fn two_materials_flux_is_continuous() {
         let n = 200;
