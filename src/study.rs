@@ -2,7 +2,7 @@
 //! norms and snapshots that the convergence, boundedness, conservation and dissipation studies
 //! read. Nothing here knows a scheme's internals: it sees [`Transport`] and [`Samples`] only.
 
-use crate::case::{Case, SchemeRun};
+use crate::case::{Case, SchemeRun, Substeps};
 use crate::metrics::{self, Norms};
 use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -63,12 +63,17 @@ pub struct Run {
     pub label: String,
     pub scheme: String,
     pub formal_order: f64,
+    pub claims_bounded: bool,
     pub resolution: usize,
     /// [m]
     pub dx: f64,
     /// [s]
     pub dt: f64,
     pub stable_dt: f64,
+    /// Scheme steps per case step.
+    pub substeps: usize,
+    /// Advective Courant number of a scheme step, `sum_axes max|u| dt / dx`.
+    pub courant: f64,
     pub steps: usize,
     pub rows: Vec<StepRow>,
     /// The initial state (step 0) first, then one per output time.
@@ -93,13 +98,19 @@ impl Run {
     }
     /// Largest consistency error over the run (NaN for a scheme without particles).
     pub fn consistency_max(&self) -> f64 {
-        self.consistency.iter().map(|c| c.2.max).fold(f64::NAN, f64::max)
+        self.consistency
+            .iter()
+            .map(|c| c.2.max)
+            .fold(f64::NAN, f64::max)
     }
 }
 
 /// Output steps: the step nearest each output time (at least 1).
 pub fn output_steps(outputs: &[f64], dt: f64) -> Vec<usize> {
-    outputs.iter().map(|t| ((t / dt).round() as usize).max(1)).collect()
+    outputs
+        .iter()
+        .map(|t| ((t / dt).round() as usize).max(1))
+        .collect()
 }
 
 fn snapshot(s: &Samples, exact: Vec<f64>) -> Snapshot {
@@ -114,13 +125,18 @@ fn snapshot(s: &Samples, exact: Vec<f64>) -> Snapshot {
 }
 
 fn exact_at(case: &Case, s: &Samples, t: f64) -> Vec<f64> {
-    (0..s.len()).map(|i| case.kind.exact([s.x[i], s.y[i], s.z[i]], t)).collect()
+    (0..s.len())
+        .map(|i| case.kind.exact([s.x[i], s.y[i], s.z[i]], t))
+        .collect()
 }
 
 /// Run one scheme at one resolution.
 pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -> Result<Run> {
     let file = case.path.display().to_string();
-    let problem = case.kind.problem(n, case.n_pc).with_context(|| format!("{file}: resolution {n}"))?;
+    let problem = case
+        .kind
+        .problem(n, case.n_pc)
+        .with_context(|| format!("{file}: resolution {n}"))?;
     let mesh = problem.mesh.clone();
     let dx = mesh.dx(0);
     let dt = case.dt(dx, problem.alpha_max(), case.kind.advective_speed())?;
@@ -128,18 +144,31 @@ pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -
         .map_err(|e| anyhow!("{file}: table `schemes.{}`: {e}", run.label))?;
     let mut flow = case.kind.flow(&mesh, 0.5 * dt, dt);
     let stable = scheme.stable_dt(&flow);
-    if dt > stable {
+    let substeps = match run.substeps {
+        Substeps::Fixed(k) => k,
+        Substeps::Auto { fraction } => {
+            ((dt / (fraction * stable)) * (1.0 - 1e-12)).ceil().max(1.0) as usize
+        }
+    };
+    let dt_sub = dt / substeps as f64;
+    if dt_sub > stable {
         bail!(
-            "{file}: key `time.factor` = {}: dt = {dt:.6e} s at {} = {n} exceeds the stable limit \
-             {stable:.6e} s of scheme `{}` (largest stable factor {:.4})",
+            "{file}: key `time.factor` = {}: dt = {dt_sub:.6e} s at {} = {n} exceeds the stable limit \
+             {stable:.6e} s of scheme `{}` (largest stable factor {:.4}; or set `substeps` in \
+             `[schemes.{}]`)",
             case.time.factor,
             case.kind.resolution_name(),
             run.label,
-            case.time.factor * stable / dt
+            case.time.factor * stable / dt_sub,
+            run.label
         );
     }
+    let speed = flow.max_speed();
+    let courant = (0..3).map(|a| speed[a] * dt_sub / mesh.dx(a)).sum::<f64>();
     let out_steps = output_steps(&case.time.outputs, dt);
-    case.kind.check_second_reference(n, &out_steps).with_context(|| format!("{file}: key `time.outputs`"))?;
+    case.kind
+        .check_second_reference(n, &out_steps)
+        .with_context(|| format!("{file}: key `time.outputs`"))?;
     let last = *out_steps.iter().max().unwrap();
     let delta_t = case.kind.delta_t();
     let bounds = problem.bounds;
@@ -183,12 +212,18 @@ pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -
         if !case.kind.steady_flow() {
             flow = case.kind.flow(&mesh, time - 0.5 * dt, dt);
         }
-        scheme.advance(&flow, dt).map_err(|e| {
-            anyhow!("scheme `{}` at {} = {n}, step {step} (t = {time:.6e} s): {e}", run.label, case.kind.resolution_name())
-        })?;
-        let w = scheme.work();
-        pairs += w.pairs;
-        cells += w.cell_updates;
+        for _ in 0..substeps {
+            scheme.advance(&flow, dt_sub).map_err(|e| {
+                anyhow!(
+                    "scheme `{}` at {} = {n}, step {step} (t = {time:.6e} s): {e}",
+                    run.label,
+                    case.kind.resolution_name()
+                )
+            })?;
+            let w = scheme.work();
+            pairs += w.pairs;
+            cells += w.cell_updates;
+        }
         let s = scheme.samples();
         if let Some(i) = s.t.iter().position(|t| !t.is_finite()) {
             bail!(
@@ -203,10 +238,18 @@ pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -
             );
         }
         let is_output = out_steps.contains(&step);
-        let exact = if every_step || is_output { exact_at(case, &s, time) } else { Vec::new() };
+        let exact = if every_step || is_output {
+            exact_at(case, &s, time)
+        } else {
+            Vec::new()
+        };
         let (mn, mx) = metrics::min_max(s.t);
         let e = metrics::energy(&s);
-        let (linf, l2) = if exact.is_empty() { (f64::NAN, f64::NAN) } else { metrics::error_pct(&s, &exact, delta_t) };
+        let (linf, l2) = if exact.is_empty() {
+            (f64::NAN, f64::NAN)
+        } else {
+            metrics::error_pct(&s, &exact, delta_t)
+        };
         rows.push(StepRow {
             step,
             time,
@@ -223,7 +266,11 @@ pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -
                 let second = match case.kind.second_reference(n, step, s.x)? {
                     None => (f64::NAN, f64::NAN),
                     Some(r) => (metrics::error_pct(&s, &r, delta_t).0, {
-                        let d = exact.iter().zip(&r).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                        let d = exact
+                            .iter()
+                            .zip(&r)
+                            .map(|(a, b)| (a - b).abs())
+                            .fold(0.0, f64::max);
                         100.0 * d / delta_t
                     }),
                 };
@@ -248,10 +295,13 @@ pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -
         label: run.label.clone(),
         scheme: run.scheme.clone(),
         formal_order: scheme.formal_order(),
+        claims_bounded: scheme.claims_bounded(),
         resolution: n,
         dx,
         dt,
         stable_dt: stable,
+        substeps,
+        courant,
         steps: last,
         rows,
         outputs,
@@ -266,7 +316,11 @@ pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -
 /// The steps a run at resolution `n` will take (for the progress bar).
 fn planned_steps(case: &Case, n: usize) -> Result<u64> {
     let problem = case.kind.problem(n, case.n_pc)?;
-    let dt = case.dt(problem.mesh.dx(0), problem.alpha_max(), case.kind.advective_speed())?;
+    let dt = case.dt(
+        problem.mesh.dx(0),
+        problem.alpha_max(),
+        case.kind.advective_speed(),
+    )?;
     Ok(*output_steps(&case.time.outputs, dt).iter().max().unwrap() as u64)
 }
 
@@ -275,14 +329,17 @@ pub fn run_all(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Result
     crate::case::validate_resolutions(resolutions).map_err(|e| anyhow!("--resolutions: {e}"))?;
     let mut total = 0;
     for &n in resolutions {
-        total += planned_steps(case, n).with_context(|| format!("{}: resolution {n}", case.path.display()))?
+        total += planned_steps(case, n)
+            .with_context(|| format!("{}: resolution {n}", case.path.display()))?
             * runs.len() as u64;
     }
     let pb = ProgressBar::new(total);
     pb.set_style(
-        ProgressStyle::with_template("{msg:24} [{bar:40}] {pos}/{len} steps, {elapsed} elapsed, ~{eta} to go")
-            .expect("valid template")
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "{msg:24} [{bar:40}] {pos}/{len} steps, {elapsed} elapsed, ~{eta} to go",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
     );
     let mut out = Vec::new();
     for run in runs {
@@ -301,11 +358,14 @@ pub struct SummaryRow {
     pub scheme: String,
     pub resolution: usize,
     pub formal_order: f64,
+    pub claims_bounded: bool,
     /// [m]
     pub dx: f64,
     /// [s]
     pub dt: f64,
     pub steps: usize,
+    pub substeps: usize,
+    pub courant: f64,
     /// The time reached at the last output, n dt [s].
     pub t_final: f64,
     pub linf_final_pct: f64,
@@ -353,20 +413,29 @@ pub fn summarise(runs: &[Run], phase_names: &[String]) -> Vec<SummaryRow> {
             .filter(|q| q.label == r.label && q.resolution < r.resolution)
             .max_by_key(|q| q.resolution);
         let order = |get: fn(&Norms) -> f64| {
-            prev.map(|p| metrics::observed_order(get(&p.final_output().norms), get(&f.norms), p.dx, r.dx))
-                .unwrap_or(f64::NAN)
+            prev.map(|p| {
+                metrics::observed_order(get(&p.final_output().norms), get(&f.norms), p.dx, r.dx)
+            })
+            .unwrap_or(f64::NAN)
         };
         rows.push(SummaryRow {
             scheme: r.label.clone(),
             resolution: r.resolution,
             formal_order: r.formal_order,
+            claims_bounded: r.claims_bounded,
             dx: r.dx,
             dt: r.dt,
             steps: r.steps,
+            substeps: r.substeps,
+            courant: r.courant,
             t_final: f.time,
             linf_final_pct: f.norms.linf_pct,
             l2_final_pct: f.norms.l2_pct,
-            linf_phase_final_pct: phase_names.iter().cloned().zip(f.norms.linf_phase_pct.iter().cloned()).collect(),
+            linf_phase_final_pct: phase_names
+                .iter()
+                .cloned()
+                .zip(f.norms.linf_phase_pct.iter().cloned())
+                .collect(),
             order_linf: order(|n| n.linf_pct),
             order_l2: order(|n| n.l2_pct),
             energy_drift_max: r.energy_drift_max(),

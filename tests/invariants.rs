@@ -4,29 +4,58 @@
 mod common;
 use common::*;
 
-/// Every row of series.csv: relative energy drift <= 1e-12, overshoot <= 1e-12 K.
+/// Every row of series.csv: relative energy drift <= 1e-12 for every scheme, overshoot
+/// <= 1e-12 K for every scheme that claims boundedness (summary.csv says which). A scheme that
+/// makes no claim must be seen to overshoot somewhere, or the case does not test boundedness.
 fn assert_every_step_conserves_and_bounds(dir: &std::path::Path) -> usize {
+    let (hs, summary) = read_csv(&dir.join("summary.csv"));
+    let claim = column(&hs, "claims_bounded");
+    let bounded = |label: &str| summary.iter().any(|r| r[0] == label && r[claim] == "true");
     let (h, rows) = read_csv(&dir.join("series.csv"));
     let (drift, over, step) = (column(&h, "energy_rel_drift"), column(&h, "overshoot_K"), column(&h, "step"));
+    let mut unbounded_overshoot = 0.0f64;
     for r in &rows {
         let (d, o): (f64, f64) = (r[drift].parse().unwrap(), r[over].parse().unwrap());
-        assert!(d <= 1e-12, "{}: energy drift {d} at step {} of {} {}", dir.display(), r[step], r[0], r[1]);
-        assert!(o <= 1e-12, "{}: overshoot {o} K at step {} of {} {}", dir.display(), r[step], r[0], r[1]);
+        let at = format!("{}: step {} of {} {}", dir.display(), r[step], r[0], r[1]);
+        assert!(d <= 1e-12, "{at}: energy drift {d}");
+        if bounded(&r[0]) {
+            assert!(o <= 1e-12, "{at}: overshoot {o} K");
+        } else {
+            unbounded_overshoot = unbounded_overshoot.max(o);
+        }
+    }
+    if summary.iter().any(|r| r[claim] == "false") {
+        assert!(unbounded_overshoot > 1e-6, "{}: the unbounded scheme never overshot", dir.display());
     }
     rows.len()
 }
 
 /// (case, resolutions): every scheme each case file lists, with the closure on where it is.
-const RUNS: &[(&str, &str)] = &[("gaussian:zero", "45"), ("gaussian:high", "45,90"), ("slab-cantera", "30"), ("cellular", "16")];
+const RUNS: &[(&str, &str)] = &[
+    ("gaussian:zero", "45"),
+    ("gaussian:high", "45,90"),
+    ("slab-cantera", "30"),
+    ("cellular", "16"),
+];
 
 #[test]
 fn every_case_conserves_energy_and_stays_bounded_at_every_step() {
     let d = tmp();
     for (case, res) in RUNS {
         let out = d.path().join(case.replace(':', "-"));
-        let o = run(&["study", case, "--resolutions", res, "--out", out.to_str().unwrap()]);
+        let o = run(&[
+            "study",
+            case,
+            "--resolutions",
+            res,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
         assert!(o.status.success(), "{case}: {}", stderr(&o));
-        assert!(assert_every_step_conserves_and_bounds(&out) > 10, "{case}: too few steps recorded");
+        assert!(
+            assert_every_step_conserves_and_bounds(&out) > 10,
+            "{case}: too few steps recorded"
+        );
     }
 }
 
@@ -37,7 +66,16 @@ fn zero_diffusivity_gaussian_keeps_its_variance() {
     let o = run(&["check", "gaussian:zero"]);
     assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
     let d = tmp();
-    let o = run(&["study", "gaussian:zero", "--resolutions", "90", "--schemes", "elpmp", "--out", d.path().to_str().unwrap()]);
+    let o = run(&[
+        "study",
+        "gaussian:zero",
+        "--resolutions",
+        "90",
+        "--schemes",
+        "elpmp",
+        "--out",
+        d.path().to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let (h, rows) = read_csv(&d.path().join("summary.csv"));
     let linf: f64 = rows[0][column(&h, "linf_final_pct")].parse().unwrap();
@@ -57,14 +95,28 @@ fn high_diffusivity_gaussian_thresholds_hold() {
 #[test]
 fn closure_keeps_particles_consistent_in_a_straining_flow() {
     let d = tmp();
-    let o = run(&["study", "cellular", "--resolutions", "32", "--out", d.path().to_str().unwrap()]);
+    let o = run(&[
+        "study",
+        "cellular",
+        "--resolutions",
+        "32",
+        "--out",
+        d.path().to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let (h, rows) = read_csv(&d.path().join("summary.csv"));
     let c = column(&h, "consistency_max");
-    let get = |label: &str| -> f64 { rows.iter().find(|r| r[0] == label).unwrap()[c].parse().unwrap() };
+    let get = |label: &str| -> f64 {
+        rows.iter().find(|r| r[0] == label).unwrap()[c]
+            .parse()
+            .unwrap()
+    };
     let (closure, ubar) = (get("elpmp"), get("elpmp-ubar"));
     assert!(closure < 0.05, "closure: max consistency error {closure}");
-    assert!(ubar > 0.20, "u_bar only: max consistency error {ubar} (the case should distort them)");
+    assert!(
+        ubar > 0.20,
+        "u_bar only: max consistency error {ubar} (the case should distort them)"
+    );
 }
 
 /// Every committed case file loads (a malformed one would show in `list`).
@@ -74,7 +126,13 @@ fn every_case_file_loads() {
     assert!(o.status.success());
     let s = stdout(&o);
     assert!(!s.contains("does not load"), "{s}");
-    for c in ["slab ", "slab-cantera", "gaussian:high", "gaussian:zero", "cellular"] {
+    for c in [
+        "slab ",
+        "slab-cantera",
+        "gaussian:high",
+        "gaussian:zero",
+        "cellular",
+    ] {
         assert!(s.contains(c), "{c} missing from list: {s}");
     }
 }

@@ -56,7 +56,12 @@ pub struct Operator {
 
 impl Operator {
     /// `conductivity[p]` is phase `p`'s k [W/(m K)].
-    pub fn new(kernel: ThermalKernel, close: CloseRange, conductivity: &[f64], mean: ConductivityMean) -> Self {
+    pub fn new(
+        kernel: ThermalKernel,
+        close: CloseRange,
+        conductivity: &[f64],
+        mean: ConductivityMean,
+    ) -> Self {
         let n = conductivity.len();
         let mut k_pair = vec![0.0; n * n];
         for a in 0..n {
@@ -77,7 +82,12 @@ impl Operator {
                 k_pair[b * n + a] = k;
             }
         }
-        Self { kernel, close, n_phase: n, k_pair }
+        Self {
+            kernel,
+            close,
+            n_phase: n,
+            k_pair,
+        }
     }
 
     #[inline(always)]
@@ -165,6 +175,7 @@ impl Workspace {
     /// smoothing length, with `d` the displacement from the image of `b` to `a`; sum the `N`
     /// values it returns per particle. Returns the sums in original order and the number of
     /// pairs the closure reported as inside its own support.
+    #[inline(always)]
     fn gather<const N: usize, F>(&mut self, p: &ParticleView, pair: F) -> (Vec<[f64; N]>, u64)
     where
         F: Fn(&Sorted, usize, usize, [f64; 3], f64) -> Option<[f64; N]> + Sync,
@@ -280,20 +291,70 @@ impl Operator {
     pub fn pair_sums(&self, ws: &mut Workspace, p: &ParticleView) -> PairSums {
         let close = self.close;
         let kernel = self.kernel;
-        let (sums, pairs) = ws.gather(p, |s, a, b, _d, r2| {
-            let h = pair_h(s.h[a], s.h[b]);
-            if r2 >= 4.0 * h * h {
-                return None;
-            }
-            let f = match close {
-                CloseRange::Cut => kernel.grad_over_r(r2, h),
-                CloseRange::Eta2(e) => kernel.grad_over_r(r2, h) * r2 / (r2 + e * h * h),
-            };
-            let w = (s.v[a] * s.v[b]) * self.pair_conductivity(s.p[a], s.p[b]) * (0.5 * (s.c[a] + s.c[b])) * f;
+        let exchange = |s: &Sorted, a: usize, b: usize, f: f64| {
+            let w = (s.v[a] * s.v[b])
+                * self.pair_conductivity(s.p[a], s.p[b])
+                * (0.5 * (s.c[a] + s.c[b]))
+                * f;
             // an image of the particle itself exchanges nothing and adds no conductance
             Some([w * (s.t[a] - s.t[b]), if a == b { 0.0 } else { -w }])
-        });
-        PairSums { heat: sums.iter().map(|q| q[0]).collect(), conductance: sums.iter().map(|q| q[1]).collect(), pairs }
+        };
+        let uniform = p.h.first().is_some_and(|&h0| p.h.iter().all(|&h| h == h0));
+        let (sums, pairs) = if uniform {
+            // one smoothing length: the kernel's constants once, no division per pair
+            let h = p.h[0];
+            let (four_h2, inv_h2) = (4.0 * h * h, 1.0 / (h * h));
+            let cut2 = match close {
+                CloseRange::Cut => kernel.q_cut * kernel.q_cut,
+                CloseRange::Eta2(_) => 0.0,
+            };
+            let eta2 = match close {
+                CloseRange::Cut => 0.0,
+                CloseRange::Eta2(e) => e * h * h,
+            };
+            let coef = kernel.c_n * inv_h2 * inv_h2 / (h * std::f64::consts::PI);
+            ws.gather(p, |s, a, b, _d, r2| {
+                if r2 >= four_h2 {
+                    return None;
+                }
+                let q2 = r2 * inv_h2;
+                let f = if q2 < cut2 {
+                    0.0
+                } else {
+                    let q = q2.sqrt();
+                    let g = if q < 1.0 {
+                        -3.0 + 2.25 * q
+                    } else {
+                        let t = 2.0 - q;
+                        -0.75 * t * t / q
+                    };
+                    let f = coef * g;
+                    if eta2 > 0.0 {
+                        f * r2 / (r2 + eta2)
+                    } else {
+                        f
+                    }
+                };
+                exchange(s, a, b, f)
+            })
+        } else {
+            ws.gather(p, |s, a, b, _d, r2| {
+                let h = pair_h(s.h[a], s.h[b]);
+                if r2 >= 4.0 * h * h {
+                    return None;
+                }
+                let f = match close {
+                    CloseRange::Cut => kernel.grad_over_r(r2, h),
+                    CloseRange::Eta2(e) => kernel.grad_over_r(r2, h) * r2 / (r2 + e * h * h),
+                };
+                exchange(s, a, b, f)
+            })
+        };
+        PairSums {
+            heat: sums.iter().map(|q| q[0]).collect(),
+            conductance: sums.iter().map(|q| q[1]).collect(),
+            pairs,
+        }
     }
 
     /// The second moment `M_i = sum_j V_j (-F_ij) r_ij^2` of the kernel at every particle,
@@ -330,14 +391,21 @@ impl Operator {
             }
             Some([s.v[b] * k.w(r2.sqrt(), h)])
         });
-        phi.iter().enumerate().map(|(i, v)| v[0] + p.volume[i] * k.w(0.0, p.h[i])).collect()
+        phi.iter()
+            .enumerate()
+            .map(|(i, v)| v[0] + p.volume[i] * k.w(0.0, p.h[i]))
+            .collect()
     }
 
     /// The consistency-pressure push of the residual-velocity closure (see [`crate::elpmp`]):
     /// `G_i = -h_i sum_j V_j (p_i + p_j) grad_i W_ij` with `p = phi - phi_0`, textbook M4
     /// kernel with the no-pairing gradient ([`crate::kernel::m4_grad_over_r_no_pairing`]).
     /// Dimensionless; pair terms are antisymmetric.
-    pub fn consistency_push(ws: &mut Workspace, p: &ParticleView, pressure: &[f64]) -> Vec<[f64; 3]> {
+    pub fn consistency_push(
+        ws: &mut Workspace,
+        p: &ParticleView,
+        pressure: &[f64],
+    ) -> Vec<[f64; 3]> {
         // the pressure rides in the `t` slot
         let view = ParticleView { t: pressure, ..*p };
         let (g, _) = ws.gather(&view, |s, a, b, d, r2| {
@@ -365,7 +433,9 @@ mod tests {
     use super::*;
 
     fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (*seed >> 11) as f64 / (1u64 << 53) as f64
     }
 
@@ -384,7 +454,16 @@ mod tests {
         /// Random particles with unequal volumes and smoothing lengths, two phases.
         fn random(n: usize, len: [f64; 3], seed: u64) -> Self {
             let mut s = seed;
-            let mut c = Cloud { x: vec![], y: vec![], z: vec![], t: vec![], v: vec![], h: vec![], c: vec![], p: vec![] };
+            let mut c = Cloud {
+                x: vec![],
+                y: vec![],
+                z: vec![],
+                t: vec![],
+                v: vec![],
+                h: vec![],
+                c: vec![],
+                p: vec![],
+            };
             for _ in 0..n {
                 c.x.push(lcg(&mut s) * len[0]);
                 c.y.push(lcg(&mut s) * len[1]);
@@ -399,12 +478,26 @@ mod tests {
             c
         }
         fn view(&self) -> ParticleView<'_> {
-            ParticleView { x: &self.x, y: &self.y, z: &self.z, t: &self.t, volume: &self.v, h: &self.h, cn: &self.c, phase: &self.p }
+            ParticleView {
+                x: &self.x,
+                y: &self.y,
+                z: &self.z,
+                t: &self.t,
+                volume: &self.v,
+                h: &self.h,
+                cn: &self.c,
+                phase: &self.p,
+            }
         }
     }
 
     fn op() -> Operator {
-        Operator::new(ThermalKernel::PAPER, CloseRange::Cut, &[0.02587, 0.598], ConductivityMean::Harmonic)
+        Operator::new(
+            ThermalKernel::PAPER,
+            CloseRange::Cut,
+            &[0.02587, 0.598],
+            ConductivityMean::Harmonic,
+        )
     }
 
     /// Unequal volumes and smoothing lengths, two phases, walls and periodic axes: the heat
@@ -414,18 +507,31 @@ mod tests {
         let len = [0.3, 0.2, 0.1];
         let cloud = Cloud::random(800, len, 3);
         let hmax = cloud.h.iter().cloned().fold(0.0, f64::max);
-        let mut ws = Workspace::new(len, [Boundary::Wall, Boundary::Periodic, Boundary::Periodic], 2.0 * hmax).unwrap();
+        let mut ws = Workspace::new(
+            len,
+            [Boundary::Wall, Boundary::Periodic, Boundary::Periodic],
+            2.0 * hmax,
+        )
+        .unwrap();
         let s = op().pair_sums(&mut ws, &cloud.view());
         let total: f64 = s.heat.iter().sum();
         let scale: f64 = s.heat.iter().map(|q| q.abs()).sum();
         assert!(scale > 0.0 && s.pairs > 10_000);
         assert!(total.abs() < 1e-14 * scale, "net heat {total} of {scale}");
         // A deliberately non-symmetric smoothing length breaks it: the test can fail.
-        let bad_h: Vec<f64> = cloud.h.iter().enumerate().map(|(i, h)| h * (1.0 + 0.01 * (i % 3) as f64)).collect();
+        let bad_h: Vec<f64> = cloud
+            .h
+            .iter()
+            .enumerate()
+            .map(|(i, h)| h * (1.0 + 0.01 * (i % 3) as f64))
+            .collect();
         let mut view = cloud.view();
         view.h = &bad_h;
         let sums = one_sided(&op(), &view, len);
-        assert!(sums.abs() > 1e-10 * scale, "one-sided h should not conserve: {sums}");
+        assert!(
+            sums.abs() > 1e-10 * scale,
+            "one-sided h should not conserve: {sums}"
+        );
     }
 
     /// Net heat when each side uses its own h (not the pair mean): brute force, all images.
@@ -445,7 +551,11 @@ mod tests {
                             let dz = image_displacement(p.z[i], p.z[j], -1.0, mz as f64 * len[2]);
                             let r2 = dx * dx + dy * dy + dz * dz;
                             let f = op.kernel.grad_over_r(r2, p.h[i]);
-                            total += p.volume[i] * p.volume[j] * op.pair_conductivity(p.phase[i], p.phase[j]) * f * (p.t[i] - p.t[j]);
+                            total += p.volume[i]
+                                * p.volume[j]
+                                * op.pair_conductivity(p.phase[i], p.phase[j])
+                                * f
+                                * (p.t[i] - p.t[j]);
                         }
                     }
                 }
@@ -461,10 +571,24 @@ mod tests {
         let len = [0.6, 0.3, 0.2];
         let c = Cloud::random(300, len, 11);
         let hmax = c.h.iter().cloned().fold(0.0, f64::max);
-        let mut ws = Workspace::new(len, [Boundary::Wall, Boundary::Periodic, Boundary::Periodic], 2.0 * hmax).unwrap();
+        let mut ws = Workspace::new(
+            len,
+            [Boundary::Wall, Boundary::Periodic, Boundary::Periodic],
+            2.0 * hmax,
+        )
+        .unwrap();
         let walled = op().pair_sums(&mut ws, &c.view());
         // doubled domain [0, 2L): original shifted by L, mirror at L - x
-        let mut d = Cloud { x: vec![], y: vec![], z: vec![], t: vec![], v: vec![], h: vec![], c: vec![], p: vec![] };
+        let mut d = Cloud {
+            x: vec![],
+            y: vec![],
+            z: vec![],
+            t: vec![],
+            v: vec![],
+            h: vec![],
+            c: vec![],
+            p: vec![],
+        };
         for i in 0..c.x.len() {
             for x in [len[0] + c.x[i], len[0] - c.x[i]] {
                 d.x.push(x);
@@ -482,7 +606,10 @@ mod tests {
         let doubled = op().pair_sums(&mut ws2, &d.view());
         for i in 0..c.x.len() {
             let (a, b) = (walled.heat[i], doubled.heat[2 * i]);
-            assert!((a - b).abs() <= 1e-12 * (a.abs() + b.abs() + 1e-30) + 1e-20, "particle {i}: {a} vs {b}");
+            assert!(
+                (a - b).abs() <= 1e-12 * (a.abs() + b.abs() + 1e-30) + 1e-20,
+                "particle {i}: {a} vs {b}"
+            );
         }
     }
 
@@ -493,7 +620,10 @@ mod tests {
         let c = Cloud::random(3000, len, 5);
         let hmax = c.h.iter().cloned().fold(0.0, f64::max);
         let run = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
             pool.install(|| {
                 let mut ws = Workspace::new(len, [Boundary::Periodic; 3], 2.0 * hmax).unwrap();
                 op().pair_sums(&mut ws, &c.view()).heat
@@ -509,7 +639,16 @@ mod tests {
     fn lattice_density() {
         let n = 10;
         let dx = 0.1;
-        let mut c = Cloud { x: vec![], y: vec![], z: vec![], t: vec![], v: vec![], h: vec![], c: vec![], p: vec![] };
+        let mut c = Cloud {
+            x: vec![],
+            y: vec![],
+            z: vec![],
+            t: vec![],
+            v: vec![],
+            h: vec![],
+            c: vec![],
+            p: vec![],
+        };
         for i in 0..n {
             for j in 0..n {
                 for k in 0..n {

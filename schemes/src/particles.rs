@@ -71,7 +71,15 @@ pub fn seed(problem: &Problem) -> Result<Particles, SchemeError> {
     let v_p = mesh.cell_volume() / problem.n_pc as f64;
     let np = mesh.n_cells() * offsets.len();
     let mut p = Particles::default();
-    for v in [&mut p.x, &mut p.y, &mut p.z, &mut p.t, &mut p.mass, &mut p.volume, &mut p.heat_capacity] {
+    for v in [
+        &mut p.x,
+        &mut p.y,
+        &mut p.z,
+        &mut p.t,
+        &mut p.mass,
+        &mut p.volume,
+        &mut p.heat_capacity,
+    ] {
         v.reserve(np);
     }
     for i in 0..mesh.n[0] {

@@ -26,8 +26,17 @@ fn f(v: f64) -> String {
 /// Every step of every run: extremes, energy, error.
 pub fn series(runs: &[Run]) -> Result<Vec<u8>> {
     let header = h(&[
-        "scheme", "resolution", "step", "time_s", "t_min_K", "t_max_K", "energy_J", "energy_rel_drift",
-        "overshoot_K", "linf_pct", "l2_pct",
+        "scheme",
+        "resolution",
+        "step",
+        "time_s",
+        "t_min_K",
+        "t_max_K",
+        "energy_J",
+        "energy_rel_drift",
+        "overshoot_K",
+        "linf_pct",
+        "l2_pct",
     ]);
     table(
         &header,
@@ -53,9 +62,23 @@ pub fn series(runs: &[Run]) -> Result<Vec<u8>> {
 
 /// Norms at each output time, per phase too.
 pub fn outputs(runs: &[Run], phases: &[String]) -> Result<Vec<u8>> {
-    let mut header = h(&["scheme", "resolution", "target_time_s", "step", "time_s", "linf_pct", "l2_pct"]);
+    let mut header = h(&[
+        "scheme",
+        "resolution",
+        "target_time_s",
+        "step",
+        "time_s",
+        "linf_pct",
+        "l2_pct",
+    ]);
     header.extend(phases.iter().map(|p| format!("linf_{p}_pct")));
-    header.extend(h(&["variance_K2", "variance_exact_K2", "variance_ratio", "linf_second_ref_pct", "reference_diff_pct"]));
+    header.extend(h(&[
+        "variance_K2",
+        "variance_exact_K2",
+        "variance_ratio",
+        "linf_second_ref_pct",
+        "reference_diff_pct",
+    ]));
     table(
         &header,
         runs.iter().flat_map(|r| {
@@ -84,7 +107,17 @@ pub fn outputs(runs: &[Run], phases: &[String]) -> Result<Vec<u8>> {
 /// Samples against the reference at each output time, for the first layer of cells in z
 /// (`z < dz`; the cases are uniform in z).
 pub fn profiles(runs: &[Run]) -> Result<Vec<u8>> {
-    let header = h(&["scheme", "resolution", "time_s", "x_m", "y_m", "z_m", "phase", "t_K", "t_exact_K"]);
+    let header = h(&[
+        "scheme",
+        "resolution",
+        "time_s",
+        "x_m",
+        "y_m",
+        "z_m",
+        "phase",
+        "t_K",
+        "t_exact_K",
+    ]);
     table(
         &header,
         runs.iter().flat_map(|r| {
@@ -111,7 +144,18 @@ pub fn profiles(runs: &[Run]) -> Result<Vec<u8>> {
 
 pub fn summary(rows: &[SummaryRow], phases: &[String]) -> Result<Vec<u8>> {
     let mut header = h(&[
-        "scheme", "resolution", "formal_order", "dx_m", "dt_s", "steps", "t_final_s", "linf_final_pct", "l2_final_pct",
+        "scheme",
+        "resolution",
+        "formal_order",
+        "claims_bounded",
+        "dx_m",
+        "dt_s",
+        "steps",
+        "substeps",
+        "courant",
+        "t_final_s",
+        "linf_final_pct",
+        "l2_final_pct",
     ]);
     header.extend(phases.iter().map(|p| format!("linf_{p}_final_pct")));
     header.extend(h(&[
@@ -131,9 +175,12 @@ pub fn summary(rows: &[SummaryRow], phases: &[String]) -> Result<Vec<u8>> {
                 r.scheme.clone(),
                 r.resolution.to_string(),
                 f(r.formal_order),
+                r.claims_bounded.to_string(),
                 f(r.dx),
                 f(r.dt),
                 r.steps.to_string(),
+                r.substeps.to_string(),
+                f(r.courant),
                 f(r.t_final),
                 f(r.linf_final_pct),
                 f(r.l2_final_pct),
@@ -160,8 +207,19 @@ pub fn summary(rows: &[SummaryRow], phases: &[String]) -> Result<Vec<u8>> {
 /// Cost of each run (kept apart: timings differ between runs, the other tables do not).
 pub fn timing(runs: &[Run]) -> Result<Vec<u8>> {
     let header = h(&[
-        "scheme", "registry_scheme", "resolution", "samples", "steps", "dt_s", "stable_dt_s", "wall_s", "ns_per_sample_step", "pair_interactions",
-        "pairs_per_s", "cell_updates_per_s", "threads",
+        "scheme",
+        "registry_scheme",
+        "resolution",
+        "samples",
+        "steps",
+        "dt_s",
+        "stable_dt_s",
+        "wall_s",
+        "ns_per_sample_step",
+        "pair_interactions",
+        "pairs_per_s",
+        "cell_updates_per_s",
+        "threads",
     ]);
     let threads = rayon::current_num_threads();
     table(
@@ -189,8 +247,15 @@ pub fn timing(runs: &[Run]) -> Result<Vec<u8>> {
 
 pub fn consistency(rows: &[ConsistencyRow]) -> Result<Vec<u8>> {
     let header = h(&[
-        "resolution", "h_over_dx", "normalisation", "c_n", "moment_ratio", "ratio_quadratic", "ratio_cosine",
-        "predicted_linf_pct", "t_final_s",
+        "resolution",
+        "h_over_dx",
+        "normalisation",
+        "c_n",
+        "moment_ratio",
+        "ratio_quadratic",
+        "ratio_cosine",
+        "predicted_linf_pct",
+        "t_final_s",
     ]);
     table(
         &header,
@@ -212,12 +277,26 @@ pub fn consistency(rows: &[ConsistencyRow]) -> Result<Vec<u8>> {
 
 /// Consistency error `|rho_SPH / rho_Euler - 1|` of particle schemes against time.
 pub fn consistency_series(runs: &[Run]) -> Result<Vec<u8>> {
-    let header = h(&["scheme", "resolution", "step", "time_s", "consistency_mean", "consistency_max"]);
+    let header = h(&[
+        "scheme",
+        "resolution",
+        "step",
+        "time_s",
+        "consistency_mean",
+        "consistency_max",
+    ]);
     table(
         &header,
         runs.iter().flat_map(|r| {
             r.consistency.iter().map(move |(step, t, c)| {
-                vec![r.label.clone(), r.resolution.to_string(), step.to_string(), f(*t), f(c.mean), f(c.max)]
+                vec![
+                    r.label.clone(),
+                    r.resolution.to_string(),
+                    step.to_string(),
+                    f(*t),
+                    f(c.mean),
+                    f(c.max),
+                ]
             })
         }),
     )

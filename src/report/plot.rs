@@ -21,7 +21,8 @@ fn register_font() -> Result<()> {
     static ONCE: Once = Once::new();
     let mut result = Ok(());
     ONCE.call_once(|| {
-        if plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_err() {
+        if plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_err()
+        {
             result = Err(anyhow!("the embedded DejaVu Sans font could not be loaded"));
         }
     });
@@ -152,7 +153,10 @@ impl Figure for Particles<'_> {
         cb.draw_series((0..n).map(|k| {
             let a = lo + (hi - lo) * k as f64 / n as f64;
             let b = lo + (hi - lo) * (k + 1) as f64 / n as f64;
-            Rectangle::new([(0.0, a), (1.0, b)], ViridisRGB::get_color_normalized(0.5 * (a + b), lo, hi).filled())
+            Rectangle::new(
+                [(0.0, a), (1.0, b)],
+                ViridisRGB::get_color_normalized(0.5 * (a + b), lo, hi).filled(),
+            )
         }))
         .map_err(err)?;
         Ok(())
@@ -169,14 +173,20 @@ struct Profiles<'a> {
 
 impl Figure for Profiles<'_> {
     fn size(&self) -> (u32, u32) {
-        (600 * self.panels.len().clamp(1, 3) as u32, 560 * self.panels.len().div_ceil(3).max(1) as u32)
+        (
+            600 * self.panels.len().clamp(1, 3) as u32,
+            560 * self.panels.len().div_ceil(3).max(1) as u32,
+        )
     }
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
     where
         DB::ErrorType: 'static,
     {
         let root = root.titled(&self.title, (FONT, 28)).map_err(err)?;
-        let (r, c) = (self.panels.len().div_ceil(3).max(1), self.panels.len().clamp(1, 3));
+        let (r, c) = (
+            self.panels.len().div_ceil(3).max(1),
+            self.panels.len().clamp(1, 3),
+        );
         let pad = 0.04 * (self.t_range.1 - self.t_range.0);
         for (area, (o, line)) in root.split_evenly((r, c)).iter().zip(&self.panels) {
             let mut ch = ChartBuilder::on(area)
@@ -184,7 +194,10 @@ impl Figure for Profiles<'_> {
                 .margin(12)
                 .x_label_area_size(45)
                 .y_label_area_size(75)
-                .build_cartesian_2d(0.0..self.x_max, (self.t_range.0 - pad)..(self.t_range.1 + pad))
+                .build_cartesian_2d(
+                    0.0..self.x_max,
+                    (self.t_range.0 - pad)..(self.t_range.1 + pad),
+                )
                 .map_err(err)?;
             ch.configure_mesh()
                 .x_desc("x [m]")
@@ -196,7 +209,9 @@ impl Figure for Profiles<'_> {
                 .map_err(err)?;
             let s = &o.snapshot;
             ch.draw_series(
-                (0..s.t.len()).filter(|&i| s.z[i] < self.dx).map(|i| Circle::new((s.x[i], s.t[i]), 3, RED.filled())),
+                (0..s.t.len())
+                    .filter(|&i| s.z[i] < self.dx)
+                    .map(|i| Circle::new((s.x[i], s.t[i]), 3, RED.filled())),
             )
             .map_err(err)?
             .label("samples")
@@ -204,7 +219,9 @@ impl Figure for Profiles<'_> {
             ch.draw_series(LineSeries::new(line.iter().cloned(), BLACK.stroke_width(2)))
                 .map_err(err)?
                 .label("reference")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+                .legend(|(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2))
+                });
             ch.configure_series_labels()
                 .position(SeriesLabelPosition::LowerRight)
                 .label_font((FONT, 16))
@@ -229,7 +246,9 @@ struct Lines {
 }
 
 fn positive_range(v: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = v.filter(|x| *x > 0.0 && x.is_finite()).fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(x), b.max(x)));
+    let (lo, hi) = v
+        .filter(|x| *x > 0.0 && x.is_finite())
+        .fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(x), b.max(x)));
     if lo.is_finite() {
         (lo / 1.5, hi * 1.5)
     } else {
@@ -250,10 +269,15 @@ impl Figure for Lines {
         let xlo = xs().fold(f64::INFINITY, f64::min);
         let xhi = xs().fold(f64::NEG_INFINITY, f64::max);
         let mut b = ChartBuilder::on(root);
-        b.caption(&self.title, (FONT, 26)).margin(20).x_label_area_size(55).y_label_area_size(90);
+        b.caption(&self.title, (FONT, 26))
+            .margin(20)
+            .x_label_area_size(55)
+            .y_label_area_size(90);
         if self.log_x {
             let (xl, xh) = (xlo / 1.3, xhi * 1.3);
-            let mut ch = b.build_cartesian_2d((xl..xh).log_scale(), (ylo..yhi).log_scale()).map_err(err)?;
+            let mut ch = b
+                .build_cartesian_2d((xl..xh).log_scale(), (ylo..yhi).log_scale())
+                .map_err(err)?;
             ch.configure_mesh()
                 .x_desc(&self.x_desc)
                 .y_desc(&self.y_desc)
@@ -268,10 +292,17 @@ impl Figure for Lines {
                 ch.draw_series(LineSeries::new(pts.iter().cloned(), col.stroke_width(3)))
                     .map_err(err)?
                     .label(name.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(3)));
-                ch.draw_series(pts.iter().map(|p| Circle::new(*p, 5, col.filled()))).map_err(err)?;
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(3))
+                    });
+                ch.draw_series(pts.iter().map(|p| Circle::new(*p, 5, col.filled())))
+                    .map_err(err)?;
             }
-            if let Some(anchor) = self.series.first().and_then(|s| s.1.iter().cloned().max_by(|a, b| a.0.partial_cmp(&b.0).unwrap())) {
+            if let Some(anchor) = self.series.first().and_then(|s| {
+                s.1.iter()
+                    .cloned()
+                    .max_by(|a, b| a.0.partial_cmp(&b.0).unwrap())
+            }) {
                 for (k, &order) in self.guides.iter().enumerate() {
                     let f = |x: f64| anchor.1 * 0.5 * (x / anchor.0).powf(order);
                     let line = vec![(xlo, f(xlo)), (anchor.0, f(anchor.0))];
@@ -280,7 +311,10 @@ impl Figure for Lines {
                         .map_err(err)?
                         .label(format!("slope {order}"))
                         .legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.3 + 0.3 * k as f64).stroke_width(2))
+                            PathElement::new(
+                                vec![(x, y), (x + 20, y)],
+                                BLACK.mix(0.3 + 0.3 * k as f64).stroke_width(2),
+                            )
                         });
                 }
             }
@@ -292,7 +326,9 @@ impl Figure for Lines {
                 .draw()
                 .map_err(err)?;
         } else {
-            let mut ch = b.build_cartesian_2d(xlo..xhi, (ylo..yhi).log_scale()).map_err(err)?;
+            let mut ch = b
+                .build_cartesian_2d(xlo..xhi, (ylo..yhi).log_scale())
+                .map_err(err)?;
             ch.configure_mesh()
                 .x_desc(&self.x_desc)
                 .y_desc(&self.y_desc)
@@ -306,7 +342,9 @@ impl Figure for Lines {
                 ch.draw_series(LineSeries::new(pts.iter().cloned(), col.stroke_width(3)))
                     .map_err(err)?
                     .label(name.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(3)));
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(3))
+                    });
             }
             ch.configure_series_labels()
                 .position(SeriesLabelPosition::UpperRight)
@@ -323,7 +361,8 @@ impl Figure for Lines {
 fn figure_runs<'a>(s: &'a StudyOutput, label: &str) -> Option<&'a Run> {
     let mine: Vec<&Run> = s.runs.iter().filter(|r| r.label == label).collect();
     let want = s.case.study.figure_resolution;
-    want.and_then(|n| mine.iter().find(|r| r.resolution == n).copied()).or_else(|| mine.get(mine.len() / 2).copied())
+    want.and_then(|n| mine.iter().find(|r| r.resolution == n).copied())
+        .or_else(|| mine.get(mine.len() / 2).copied())
 }
 
 /// All figures of a study.
@@ -336,14 +375,29 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         }
     }
     let res_name = s.case.kind.resolution_name();
-    let (t_lo, t_hi) = s.runs[0].outputs[0].snapshot.t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-    let t_range = if t_hi > t_lo { (t_lo, t_hi) } else { (t_lo - 0.5, t_hi + 0.5) };
+    let (t_lo, t_hi) = s.runs[0].outputs[0]
+        .snapshot
+        .t
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let t_range = if t_hi > t_lo {
+        (t_lo, t_hi)
+    } else {
+        (t_lo - 0.5, t_hi + 0.5)
+    };
     for label in &labels {
-        let Some(run) = figure_runs(s, label) else { continue };
+        let Some(run) = figure_runs(s, label) else {
+            continue;
+        };
         let problem = s.case.kind.problem(run.resolution, s.case.n_pc)?;
         let extent = (problem.mesh.len[0], problem.mesh.len[1]);
         let fig = Particles {
-            title: format!("{}: {label}, {res_name} = {}", s.case.meta.title, run.resolution),
+            title: format!(
+                "{}: {label}, {res_name} = {}",
+                s.case.meta.title, run.resolution
+            ),
             panels: pick(&run.outputs, &s.case.study.particle_figure_times),
             extent,
             t_range,
@@ -364,7 +418,10 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
             })
             .collect();
         let fig = Profiles {
-            title: format!("{}: {label}, {res_name} = {}", s.case.meta.title, run.resolution),
+            title: format!(
+                "{}: {label}, {res_name} = {}",
+                s.case.meta.title, run.resolution
+            ),
             panels,
             x_max: extent.0,
             t_range,
@@ -378,7 +435,12 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
             .map(|r| {
                 (
                     format!("{res_name} = {}", r.resolution),
-                    r.rows.iter().skip(1).filter(|row| row.linf_pct.is_finite()).map(|row| (row.time, row.linf_pct)).collect(),
+                    r.rows
+                        .iter()
+                        .skip(1)
+                        .filter(|row| row.linf_pct.is_finite())
+                        .map(|row| (row.time, row.linf_pct))
+                        .collect(),
                 )
             })
             .collect();
@@ -399,8 +461,14 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         .filter(|r| r.consistency.len() > 1)
         .flat_map(|r| {
             [
-                (format!("{} max", r.label), r.consistency.iter().map(|c| (c.1, c.2.max)).collect()),
-                (format!("{} mean", r.label), r.consistency.iter().map(|c| (c.1, c.2.mean)).collect()),
+                (
+                    format!("{} max", r.label),
+                    r.consistency.iter().map(|c| (c.1, c.2.max)).collect(),
+                ),
+                (
+                    format!("{} mean", r.label),
+                    r.consistency.iter().map(|c| (c.1, c.2.mean)).collect(),
+                ),
             ]
         })
         .collect();
@@ -420,12 +488,19 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         .map(|label| {
             (
                 label.to_string(),
-                s.summary.iter().filter(|r| &r.scheme == label).map(|r| (r.dx, r.linf_final_pct)).collect::<Vec<_>>(),
+                s.summary
+                    .iter()
+                    .filter(|r| &r.scheme == label)
+                    .map(|r| (r.dx, r.linf_final_pct))
+                    .collect::<Vec<_>>(),
             )
         })
         .collect();
     let fig = Lines {
-        title: format!("{}: L_inf at t = {:.4} s against dx", s.case.meta.title, s.summary[0].t_final),
+        title: format!(
+            "{}: L_inf at t = {:.4} s against dx",
+            s.case.meta.title, s.summary[0].t_final
+        ),
         x_desc: "dx [m]".into(),
         y_desc: "L_inf [% of ΔT]".into(),
         series,

@@ -25,21 +25,38 @@ pub fn stdout(o: &Output) -> String {
 
 /// A fresh temporary folder that lives as long as the returned guard.
 pub fn tmp() -> tempfile::TempDir {
-    tempfile::Builder::new().prefix("elpmp-test-").tempdir().expect("temp dir")
+    tempfile::Builder::new()
+        .prefix("elpmp-test-")
+        .tempdir()
+        .expect("temp dir")
 }
 
 pub fn studies(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("studies").join(format!("{name}.toml"))
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("studies")
+        .join(format!("{name}.toml"))
 }
 
 /// The committed case file `name` with `edit` applied to its TOML table, written into `dir`.
 pub fn derived_case(dir: &Path, name: &str, edit: impl FnOnce(&mut toml::Table)) -> PathBuf {
     let text = std::fs::read_to_string(studies(name)).expect("case file");
     let mut table: toml::Table = text.parse().expect("case file parses");
+    absolutise(&mut table, &studies(name).parent().unwrap().to_path_buf());
     edit(&mut table);
     let p = dir.join(format!("{name}.toml"));
     std::fs::write(&p, toml::to_string(&table).expect("serialises")).expect("write case");
     p
+}
+
+/// Paths in a case file are relative to its folder: make them absolute for a copy elsewhere.
+fn absolutise(t: &mut toml::Table, dir: &Path) {
+    for (_, v) in t.iter_mut() {
+        match v {
+            toml::Value::String(s) if s.starts_with("../") => *s = dir.join(&*s).display().to_string(),
+            toml::Value::Table(inner) => absolutise(inner, dir),
+            _ => {}
+        }
+    }
 }
 
 /// Keep only the thresholds for which `keep` holds.
@@ -50,17 +67,25 @@ pub fn filter_thresholds(t: &mut toml::Table, keep: impl Fn(&toml::Table) -> boo
 }
 
 pub fn set(t: &mut toml::Table, section: &str, key: &str, v: toml::Value) {
-    t.get_mut(section).and_then(|s| s.as_table_mut()).expect("section").insert(key.into(), v);
+    t.get_mut(section)
+        .and_then(|s| s.as_table_mut())
+        .expect("section")
+        .insert(key.into(), v);
 }
 
 /// Read a CSV file into header + rows.
 pub fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let mut r = csv::Reader::from_path(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
     let h = r.headers().unwrap().iter().map(String::from).collect();
-    let rows = r.records().map(|x| x.unwrap().iter().map(String::from).collect()).collect();
+    let rows = r
+        .records()
+        .map(|x| x.unwrap().iter().map(String::from).collect())
+        .collect();
     (h, rows)
 }
 
 pub fn column(h: &[String], name: &str) -> usize {
-    h.iter().position(|c| c == name).unwrap_or_else(|| panic!("no column {name} in {h:?}"))
+    h.iter()
+        .position(|c| c == name)
+        .unwrap_or_else(|| panic!("no column {name} in {h:?}"))
 }

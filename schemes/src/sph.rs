@@ -1,0 +1,198 @@
+//! Plain SPH conduction: the same particles and Cleary–Monaghan operator as ELPMP in its
+//! textbook form (Cleary & Monaghan 1999; Monaghan 1992), as a baseline.
+//!
+//! Differences from [`crate::elpmp`]:
+//! - density by summation, recomputed every step on the current positions. Summing
+//!   `sum_j M_j W_ij` across an air/water interface would give an air particle next to water a
+//!   density hundreds of times its own, so the multiphase form is used: the number density
+//!   `rho_i = M_i sum_j W_ij` (particle itself included; Hu & Adams 2006), which is the
+//!   summation density in each phase and stays sharp at an interface. Volumes are
+//!   `V_i = M_i / rho_i = 1 / sum_j W_ij`;
+//! - the textbook M4 kernel with no pre-factor (`c_n = 1`), and the `eta^2 = 0.01 h^2`
+//!   regularisation `F_ij r^2 / (r^2 + eta^2)` instead of the `q < 0.1` cut;
+//! - particles follow the interpolated Eulerian velocity only (no residual velocity).
+//!
+//! The heat exchanged is `Q_ij = V_i V_j K_ij (T_i - T_j) F_ij`, exactly antisymmetric as in
+//! ELPMP, so energy is conserved to round-off; the step is bounded while
+//! `dt <= M_i c_i / sum_j V_i V_j K_ij |F_ij|` ([`Transport::stable_dt`]).
+//!
+//! On a cubic lattice at `h = 1.2 dx` this operator returns 0.9734 of the Laplacian (ERRATA 17):
+//! inconsistent at fixed `h / dx`, so its formal order is 0.
+//!
+//! Parameters: `h_factor` (default 1.2), `eta2` (default 0.01, in units of `h^2`).
+
+use crate::cleary_monaghan::{CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
+use crate::kernel::ThermalKernel;
+use crate::mesh::{Flow, Mesh};
+use crate::particles::{seed, Particles};
+use crate::{Consistency, ParamReader, Params, Problem, Samples, SchemeError, Transport, Work};
+
+pub struct Sph {
+    mesh: Mesh,
+    p: Particles,
+    h: Vec<f64>,
+    ones: Vec<f64>,
+    /// Volumes as seeded, `M_i / rho_phase` [m^3].
+    seeded_volume: Vec<f64>,
+    op: Operator,
+    ws: Workspace,
+    dt_limit: f64,
+    work: Work,
+    conducts: bool,
+}
+
+impl Sph {
+    pub fn new(problem: &Problem, params: &Params) -> Result<Self, SchemeError> {
+        let mut r = ParamReader::new("sph", params);
+        let h_factor = r.num("h_factor", 1.2, |v| v > 0.0 && v <= 4.0, "in (0, 4]")?;
+        let eta2 = r.num("eta2", 0.01, |v| v > 0.0 && v < 1.0, "in (0, 1)")?;
+        r.finish()?;
+        let p = seed(problem)?;
+        let h: Vec<f64> = p.volume.iter().map(|v| h_factor * v.cbrt()).collect();
+        let hmax = h.iter().cloned().fold(0.0, f64::max);
+        let ws = Workspace::new(
+            problem.mesh.len,
+            problem.mesh.bc,
+            ThermalKernel::support(hmax),
+        )?;
+        let k: Vec<f64> = problem.materials.iter().map(|m| m.k).collect();
+        let op = Operator::new(
+            ThermalKernel::TEXTBOOK,
+            CloseRange::Eta2(eta2),
+            &k,
+            ConductivityMean::Harmonic,
+        );
+        let mut s = Self {
+            mesh: problem.mesh.clone(),
+            ones: vec![1.0; p.len()],
+            seeded_volume: p.volume.clone(),
+            p,
+            h,
+            op,
+            ws,
+            dt_limit: f64::INFINITY,
+            work: Work::default(),
+            conducts: problem.materials.iter().any(|m| m.k > 0.0),
+        };
+        s.sum_density();
+        let v = view(&s.p, &s.h, &s.ones);
+        let sums = s.op.pair_sums(&mut s.ws, &v);
+        s.dt_limit = limit(&sums.conductance, &s.p.heat_capacity);
+        Ok(s)
+    }
+
+    /// `V_i = 1 / sum_j W_ij` on the current positions (number-density summation).
+    fn sum_density(&mut self) {
+        let unit = ParticleView {
+            volume: &self.ones,
+            ..view(&self.p, &self.h, &self.ones)
+        };
+        let n = Operator::volume_sum(&mut self.ws, &unit);
+        for (v, s) in self.p.volume.iter_mut().zip(&n) {
+            *v = 1.0 / s;
+        }
+    }
+}
+
+fn view<'a>(p: &'a Particles, h: &'a [f64], ones: &'a [f64]) -> ParticleView<'a> {
+    ParticleView {
+        x: &p.x,
+        y: &p.y,
+        z: &p.z,
+        t: &p.t,
+        volume: &p.volume,
+        h,
+        cn: ones,
+        phase: &p.phase,
+    }
+}
+
+fn limit(conductance: &[f64], heat_capacity: &[f64]) -> f64 {
+    conductance
+        .iter()
+        .zip(heat_capacity)
+        .filter(|(g, _)| **g > 0.0)
+        .map(|(g, c)| c / g)
+        .fold(f64::INFINITY, f64::min)
+}
+
+impl Transport for Sph {
+    fn name(&self) -> &'static str {
+        "sph"
+    }
+
+    fn formal_order(&self) -> f64 {
+        0.0
+    }
+
+    fn stable_dt(&self, _flow: &Flow) -> f64 {
+        self.dt_limit
+    }
+
+    fn advance(&mut self, flow: &Flow, dt: f64) -> Result<(), SchemeError> {
+        let mesh = &self.mesh;
+        let p = &mut self.p;
+        for i in 0..p.len() {
+            let x0 = [p.x[i], p.y[i], p.z[i]];
+            let u0 = flow.velocity_at(x0);
+            let xm = std::array::from_fn(|a| mesh.wrap(a, x0[a] + 0.5 * dt * u0[a]));
+            let u = flow.velocity_at(xm);
+            p.x[i] = mesh.wrap(0, x0[0] + dt * u[0]);
+            p.y[i] = mesh.wrap(1, x0[1] + dt * u[1]);
+            p.z[i] = mesh.wrap(2, x0[2] + dt * u[2]);
+        }
+        if !self.conducts {
+            self.work = Work::default();
+            return Ok(());
+        }
+        self.sum_density();
+        let v = view(&self.p, &self.h, &self.ones);
+        let sums = self.op.pair_sums(&mut self.ws, &v);
+        self.dt_limit = limit(&sums.conductance, &self.p.heat_capacity);
+        if dt > self.dt_limit {
+            return Err(SchemeError::Unstable {
+                scheme: "sph".into(),
+                dt,
+                limit: self.dt_limit,
+            });
+        }
+        for ((t, q), c) in self
+            .p
+            .t
+            .iter_mut()
+            .zip(&sums.heat)
+            .zip(&self.p.heat_capacity)
+        {
+            *t += dt * q / c;
+        }
+        self.work = Work {
+            pairs: sums.pairs,
+            cell_updates: 0,
+        };
+        Ok(())
+    }
+
+    fn samples(&self) -> Samples<'_> {
+        Samples {
+            x: &self.p.x,
+            y: &self.p.y,
+            z: &self.p.z,
+            t: &self.p.t,
+            w: &self.p.heat_capacity,
+            phase: &self.p.phase,
+        }
+    }
+
+    fn work(&self) -> Work {
+        self.work
+    }
+
+    /// The same measure as ELPMP's: `|sum_j V_j W_ij - 1|` with the seeded volumes.
+    fn consistency(&mut self) -> Option<Consistency> {
+        let v = ParticleView {
+            volume: &self.seeded_volume,
+            ..view(&self.p, &self.h, &self.ones)
+        };
+        Some(Consistency::of(&Operator::volume_sum(&mut self.ws, &v)))
+    }
+}
