@@ -18,18 +18,8 @@ fn slab(nx: usize) -> Problem {
         )
         .unwrap(),
         materials: vec![
-            Material {
-                name: "air".into(),
-                rho: 1.275,
-                k: 0.02587,
-                c: 718.0,
-            },
-            Material {
-                name: "water".into(),
-                rho: 1000.0,
-                k: 0.598,
-                c: 4181.3,
-            },
+            Material { name: "air".into(), rho: 1.275, k: 0.02587, c: 718.0 },
+            Material { name: "water".into(), rho: 1000.0, k: 0.598, c: 4181.3 },
         ],
         phase: Arc::new(|p| usize::from(p[0] >= 0.75)),
         initial_t: Arc::new(|p| if p[0] < 0.75 { 300.0 } else { 301.0 }),
@@ -48,9 +38,7 @@ fn step(c: &mut Criterion) {
         let mut s = Elpmp::new(&p, &Params::new()).unwrap();
         s.advance(&flow, dt).unwrap();
         g.throughput(Throughput::Elements(s.work().pairs));
-        g.bench_function(format!("nx{nx}"), |b| {
-            b.iter(|| s.advance(&flow, dt).unwrap())
-        });
+        g.bench_function(format!("nx{nx}"), |b| b.iter(|| s.advance(&flow, dt).unwrap()));
     }
     g.finish();
 }

@@ -19,34 +19,20 @@ pub fn run(
     if steps == 0 {
         return Err(anyhow!("--steps must be at least 1"));
     }
-    let run = case
-        .select_schemes(Some(std::slice::from_ref(&scheme)))?
-        .remove(0);
+    let run = case.select_schemes(Some(std::slice::from_ref(&scheme)))?.remove(0);
     let threads = rayon::current_num_threads();
     let mut csv = String::from(
         "scheme,resolution,samples,steps,ms_per_step,pairs_per_step,pairs_per_s,pairs_per_s_per_core,ns_per_sample_step,threads\n",
     );
     println!(
         "{:<12} {:>6} {:>9} {:>11} {:>13} {:>12} {:>16} {:>16}",
-        "scheme",
-        "N",
-        "samples",
-        "ms/step",
-        "pairs/step",
-        "pairs/s",
-        "pairs/s/core",
-        "ns/sample-step"
+        "scheme", "N", "samples", "ms/step", "pairs/step", "pairs/s", "pairs/s/core", "ns/sample-step"
     );
     for n in resolutions {
         let problem = case.kind.problem(n, case.n_pc)?;
-        let dt = case.dt(
-            problem.mesh.dx(0),
-            problem.alpha_max(),
-            case.kind.advective_speed(),
-        )?;
+        let dt = case.dt(problem.mesh.dx(0), problem.alpha_max(), case.kind.advective_speed())?;
         let flow = case.kind.flow(&problem.mesh, 0.5 * dt, dt);
-        let mut s =
-            schemes::build(&run.scheme, &problem, &run.params).map_err(|e| anyhow!("{e}"))?;
+        let mut s = schemes::build(&run.scheme, &problem, &run.params).map_err(|e| anyhow!("{e}"))?;
         s.advance(&flow, dt).map_err(|e| anyhow!("{e}"))?;
         let np = s.samples().len();
         let mut pairs = 0u64;
@@ -82,9 +68,6 @@ pub fn run(
     let dir = out.unwrap_or_else(|| PathBuf::from("reports/bench"));
     std::fs::create_dir_all(&dir)?;
     write_atomic(&dir.join("bench.csv"), csv.as_bytes())?;
-    println!(
-        "threads: {threads}; wrote {}",
-        dir.join("bench.csv").display()
-    );
+    println!("threads: {threads}; wrote {}", dir.join("bench.csv").display());
     Ok(())
 }

@@ -179,27 +179,14 @@ fn scheme_run(label: &str, spec: &SchemeSpec) -> std::result::Result<SchemeRun, 
             let fraction = match f {
                 None => 1.0,
                 Some(toml::Value::Float(v)) if v > 0.0 && v <= 1.0 => v,
-                Some(other) => {
-                    return Err(format!(
-                        "key `stable_fraction` = {other}: must be a number in (0, 1]"
-                    ))
-                }
+                Some(other) => return Err(format!("key `stable_fraction` = {other}: must be a number in (0, 1]")),
             };
             Substeps::Auto { fraction }
         }
         (None, Some(_)) => return Err("key `stable_fraction` needs `substeps = \"auto\"`".into()),
-        (Some(other), _) => {
-            return Err(format!(
-                "key `substeps` = {other}: must be a whole number >= 1 or \"auto\""
-            ))
-        }
+        (Some(other), _) => return Err(format!("key `substeps` = {other}: must be a whole number >= 1 or \"auto\"")),
     };
-    Ok(SchemeRun {
-        label: label.to_string(),
-        scheme: spec.scheme.clone(),
-        params: to_params(&params)?,
-        substeps,
-    })
+    Ok(SchemeRun { label: label.to_string(), scheme: spec.scheme.clone(), params: to_params(&params)?, substeps })
 }
 
 /// A parsed, validated case.
@@ -252,11 +239,7 @@ pub fn locate(name_or_path: &str) -> Result<PathBuf> {
         "unknown case `{name_or_path}`: no such file, and no `{}`; cases in {}: {}",
         candidate.display(),
         dir.display(),
-        if known.is_empty() {
-            "none".into()
-        } else {
-            known.join(", ")
-        }
+        if known.is_empty() { "none".into() } else { known.join(", ") }
     )
 }
 
@@ -278,15 +261,9 @@ pub fn load(spec: &str) -> Result<Case> {
         _ => (spec, None),
     };
     let path = locate(name_or_path)?;
-    let mut text = std::fs::read_to_string(&path)
-        .with_context(|| format!("cannot read {}", path.display()))?;
-    let table: toml::Table = text
-        .parse()
-        .map_err(|e| anyhow!("{}: {}", path.display(), e))?;
-    let stem = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let mut text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let table: toml::Table = text.parse().map_err(|e| anyhow!("{}: {}", path.display(), e))?;
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let name = match (table.get("variants"), variant) {
         (Some(vs), Some(v)) => {
             text = apply_variant(&path, table.clone(), vs, v)?;
@@ -296,17 +273,10 @@ pub fn load(spec: &str) -> Result<Case> {
             "{}: case `{stem}` has variants; name one: {}",
             path.display(),
             vs.as_table()
-                .map(|t| t
-                    .keys()
-                    .map(|k| format!("{stem}:{k}"))
-                    .collect::<Vec<_>>()
-                    .join(", "))
+                .map(|t| t.keys().map(|k| format!("{stem}:{k}")).collect::<Vec<_>>().join(", "))
                 .unwrap_or_default()
         ),
-        (None, Some(v)) => bail!(
-            "{}: case `{stem}` has no variants, so `:{v}` names nothing",
-            path.display()
-        ),
+        (None, Some(v)) => bail!("{}: case `{stem}` has no variants, so `:{v}` names nothing", path.display()),
         (None, None) => stem,
     };
     let kind: KindOnly = toml::from_str(&text).map_err(|e| anyhow!("{}: {}", path.display(), e))?;
@@ -316,21 +286,11 @@ pub fn load(spec: &str) -> Result<Case> {
 }
 
 /// The file with variant `v`'s dotted keys (`"materials.fluid.k" = 0.002`) set, as TOML text.
-fn apply_variant(
-    path: &Path,
-    mut table: toml::Table,
-    variants: &toml::Value,
-    v: &str,
-) -> Result<String> {
+fn apply_variant(path: &Path, mut table: toml::Table, variants: &toml::Value, v: &str) -> Result<String> {
     let file = path.display();
-    let all = variants
-        .as_table()
-        .ok_or_else(|| anyhow!("{file}: key `variants` must be a table of tables"))?;
+    let all = variants.as_table().ok_or_else(|| anyhow!("{file}: key `variants` must be a table of tables"))?;
     let chosen = all.get(v).and_then(|x| x.as_table()).ok_or_else(|| {
-        anyhow!(
-            "{file}: no variant `{v}` (variants: {})",
-            all.keys().cloned().collect::<Vec<_>>().join(", ")
-        )
+        anyhow!("{file}: no variant `{v}` (variants: {})", all.keys().cloned().collect::<Vec<_>>().join(", "))
     })?;
     for (dotted, value) in chosen {
         let parts: Vec<&str> = dotted.split('.').collect();
@@ -340,9 +300,7 @@ fn apply_variant(
                 .entry(p.to_string())
                 .or_insert_with(|| toml::Value::Table(toml::Table::new()))
                 .as_table_mut()
-                .ok_or_else(|| {
-                    anyhow!("{file}: key `variants.{v}.\"{dotted}\"`: `{p}` is not a table")
-                })?;
+                .ok_or_else(|| anyhow!("{file}: key `variants.{v}.\"{dotted}\"`: `{p}` is not a table"))?;
         }
         t.insert(parts[parts.len() - 1].to_string(), value.clone());
     }
@@ -360,9 +318,8 @@ pub fn parse<S: DeserializeOwned>(path: &Path, text: &str) -> Result<(Parsed<S>,
         None => None,
         Some(rel) => {
             let p = path.parent().unwrap_or(Path::new(".")).join(rel);
-            let text = std::fs::read_to_string(&p).with_context(|| {
-                format!("{file}: key `materials_file`: cannot read {}", p.display())
-            })?;
+            let text = std::fs::read_to_string(&p)
+                .with_context(|| format!("{file}: key `materials_file`: cannot read {}", p.display()))?;
             let t: toml::Table = text.parse().map_err(|e| anyhow!("{}: {e}", p.display()))?;
             Some((p, t))
         }
@@ -374,30 +331,24 @@ pub fn parse<S: DeserializeOwned>(path: &Path, text: &str) -> Result<(Parsed<S>,
                 bail!("{file}: table `materials.{name}` needs `rho`, `k` and `c`, or `from`")
             }
             (Some(src), None, None, None) => {
-                let (lp, lib) = library.as_ref().ok_or_else(|| {
-                    anyhow!(
-                        "{file}: key `materials.{name}.from` needs a top-level `materials_file`"
-                    )
-                })?;
+                let (lp, lib) = library
+                    .as_ref()
+                    .ok_or_else(|| anyhow!("{file}: key `materials.{name}.from` needs a top-level `materials_file`"))?;
                 let t = lib.get(src).and_then(|v| v.as_table()).ok_or_else(|| {
-                    anyhow!(
-                        "{file}: key `materials.{name}.from` = `{src}`: no table `[{src}]` in {}",
-                        lp.display()
-                    )
+                    anyhow!("{file}: key `materials.{name}.from` = `{src}`: no table `[{src}]` in {}", lp.display())
                 })?;
                 let which = m.specific_heat.as_deref().ok_or_else(|| {
-                    anyhow!("{file}: table `materials.{name}` reads `{src}`: say `specific_heat = \"c_p\"` or `\"c_v\"`")
+                    anyhow!(
+                        "{file}: table `materials.{name}` reads `{src}`: say `specific_heat = \"c_p\"` or `\"c_v\"`"
+                    )
                 })?;
                 if which != "c_p" && which != "c_v" {
                     bail!("{file}: key `materials.{name}.specific_heat` = `{which}`: must be `c_p` or `c_v`");
                 }
                 let get = |key: &str| -> Result<f64> {
-                    t.get(key).and_then(|v| v.as_float()).ok_or_else(|| {
-                        anyhow!(
-                            "{file}: material `{name}`: {} has no `{src}.{key}`",
-                            lp.display()
-                        )
-                    })
+                    t.get(key)
+                        .and_then(|v| v.as_float())
+                        .ok_or_else(|| anyhow!("{file}: material `{name}`: {} has no `{src}.{key}`", lp.display()))
                 };
                 (get("rho")?, get("k")?, get(which)?)
             }
@@ -409,60 +360,31 @@ pub fn parse<S: DeserializeOwned>(path: &Path, text: &str) -> Result<(Parsed<S>,
             bail!("{file}: key `materials.{name}.specific_heat` only goes with `from`");
         }
         let m = MaterialValues { rho, k, c };
-        for (key, v, ok) in [
-            ("rho", m.rho, m.rho > 0.0),
-            ("k", m.k, m.k >= 0.0),
-            ("c", m.c, m.c > 0.0),
-        ] {
+        for (key, v, ok) in [("rho", m.rho, m.rho > 0.0), ("k", m.k, m.k >= 0.0), ("c", m.c, m.c > 0.0)] {
             if !(v.is_finite() && ok) {
                 bail!(
                     "{file}: key `materials.{name}.{key}` = {v}: must be finite and {}",
-                    if key == "k" {
-                        "non-negative"
-                    } else {
-                        "positive"
-                    }
+                    if key == "k" { "non-negative" } else { "positive" }
                 );
             }
         }
-        materials.insert(
-            name.clone(),
-            Material {
-                name,
-                rho: m.rho,
-                k: m.k,
-                c: m.c,
-            },
-        );
+        materials.insert(name.clone(), Material { name, rho: m.rho, k: m.k, c: m.c });
     }
     if !(f.time.factor.is_finite() && f.time.factor > 0.0) {
-        bail!(
-            "{file}: key `time.factor` = {}: must be positive",
-            f.time.factor
-        );
+        bail!("{file}: key `time.factor` = {}: must be positive", f.time.factor);
     }
     if f.time.outputs.is_empty() {
         bail!("{file}: key `time.outputs` is empty: give at least one output time [s]");
     }
     for w in f.time.outputs.windows(2) {
         if !(w[1] > w[0]) {
-            bail!(
-                "{file}: key `time.outputs` must increase, got {} then {}",
-                w[0],
-                w[1]
-            );
+            bail!("{file}: key `time.outputs` must increase, got {} then {}", w[0], w[1]);
         }
     }
-    if let Some(t) = f
-        .time
-        .outputs
-        .iter()
-        .find(|t| !(t.is_finite() && **t > 0.0))
-    {
+    if let Some(t) = f.time.outputs.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
         bail!("{file}: key `time.outputs` holds {t}: output times must be positive [s]");
     }
-    validate_resolutions(&f.study.resolutions)
-        .map_err(|e| anyhow!("{file}: key `study.resolutions`: {e}"))?;
+    validate_resolutions(&f.study.resolutions).map_err(|e| anyhow!("{file}: key `study.resolutions`: {e}"))?;
     let mut schemes = Vec::new();
     for label in &f.study.schemes {
         let spec = f.schemes.get(label).ok_or_else(|| {
@@ -471,33 +393,19 @@ pub fn parse<S: DeserializeOwned>(path: &Path, text: &str) -> Result<(Parsed<S>,
                 f.schemes.keys().cloned().collect::<Vec<_>>().join(", ")
             )
         })?;
-        schemes.push(
-            scheme_run(label, spec).map_err(|e| anyhow!("{file}: table `schemes.{label}`: {e}"))?,
-        );
+        schemes.push(scheme_run(label, spec).map_err(|e| anyhow!("{file}: table `schemes.{label}`: {e}"))?);
     }
     for (label, spec) in &f.schemes {
         if !f.study.schemes.contains(label) {
-            schemes.push(
-                scheme_run(label, spec)
-                    .map_err(|e| anyhow!("{file}: table `schemes.{label}`: {e}"))?,
-            );
+            schemes.push(scheme_run(label, spec).map_err(|e| anyhow!("{file}: table `schemes.{label}`: {e}"))?);
         }
     }
     for (i, t) in f.threshold.iter().enumerate() {
         if t.max.is_none() == t.min.is_none() {
-            bail!(
-                "{file}: threshold {} ({} {}): give exactly one of `max` or `min`",
-                i + 1,
-                t.scheme,
-                t.metric
-            );
+            bail!("{file}: threshold {} ({} {}): give exactly one of `max` or `min`", i + 1, t.scheme, t.metric);
         }
         if !f.schemes.contains_key(&t.scheme) {
-            bail!(
-                "{file}: threshold {}: key `scheme` = `{}` is not a `[schemes.*]` label",
-                i + 1,
-                t.scheme
-            );
+            bail!("{file}: threshold {}: key `scheme` = `{}` is not a `[schemes.*]` label", i + 1, t.scheme);
         }
         if !crate::metrics::SUMMARY_METRICS.contains(&t.metric.as_str()) {
             bail!(
@@ -508,15 +416,9 @@ pub fn parse<S: DeserializeOwned>(path: &Path, text: &str) -> Result<(Parsed<S>,
             );
         }
     }
-    let name = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     Ok((
-        Parsed {
-            setup: f.setup,
-            materials,
-        },
+        Parsed { setup: f.setup, materials },
         CaseCommon {
             path: path.to_path_buf(),
             name,
@@ -563,9 +465,7 @@ pub fn validate_resolutions(r: &[usize]) -> std::result::Result<(), String> {
         return Err("no resolutions given".into());
     }
     if let Some(z) = r.iter().find(|n| **n == 0) {
-        return Err(format!(
-            "a resolution must be a positive number of cells, got {z}"
-        ));
+        return Err(format!("a resolution must be a positive number of cells, got {z}"));
     }
     Ok(())
 }
@@ -576,30 +476,18 @@ fn to_param(v: &toml::Value) -> std::result::Result<Param, String> {
         toml::Value::Integer(i) => Ok(Param::Num(*i as f64)),
         toml::Value::Boolean(b) => Ok(Param::Bool(*b)),
         toml::Value::String(s) => Ok(Param::Text(s.clone())),
-        other => Err(format!(
-            "parameter value {other} must be a number, a boolean or a string"
-        )),
+        other => Err(format!("parameter value {other} must be a number, a boolean or a string")),
     }
 }
 
 fn to_params(m: &BTreeMap<String, toml::Value>) -> std::result::Result<Params, String> {
-    m.iter()
-        .map(|(k, v)| {
-            to_param(v)
-                .map(|p| (k.clone(), p))
-                .map_err(|e| format!("key `{k}`: {e}"))
-        })
-        .collect()
+    m.iter().map(|(k, v)| to_param(v).map(|p| (k.clone(), p)).map_err(|e| format!("key `{k}`: {e}"))).collect()
 }
 
 /// Parse a `--param LABEL.KEY=VALUE` override.
 pub fn parse_override(s: &str) -> Result<(String, String, Param)> {
-    let (lhs, value) = s
-        .split_once('=')
-        .ok_or_else(|| anyhow!("--param `{s}`: expected LABEL.KEY=VALUE"))?;
-    let (label, key) = lhs
-        .split_once('.')
-        .ok_or_else(|| anyhow!("--param `{s}`: expected LABEL.KEY=VALUE"))?;
+    let (lhs, value) = s.split_once('=').ok_or_else(|| anyhow!("--param `{s}`: expected LABEL.KEY=VALUE"))?;
+    let (label, key) = lhs.split_once('.').ok_or_else(|| anyhow!("--param `{s}`: expected LABEL.KEY=VALUE"))?;
     let param = if let Ok(v) = value.parse::<f64>() {
         Param::Num(v)
     } else if let Ok(b) = value.parse::<bool>() {
@@ -615,21 +503,11 @@ impl Case {
     pub fn apply_overrides(&mut self, overrides: &[String]) -> Result<()> {
         for o in overrides {
             let (label, key, value) = parse_override(o)?;
-            let labels = self
-                .schemes
-                .iter()
-                .map(|s| s.label.as_str())
-                .collect::<Vec<_>>()
-                .join(", ");
+            let labels = self.schemes.iter().map(|s| s.label.as_str()).collect::<Vec<_>>().join(", ");
             let path = self.path.display().to_string();
-            let run = self
-                .schemes
-                .iter_mut()
-                .find(|s| s.label == label)
-                .ok_or_else(|| {
-                    anyhow!(
-                        "--param `{o}`: no scheme labelled `{label}` in {path} (labels: {labels})"
-                    )
+            let run =
+                self.schemes.iter_mut().find(|s| s.label == label).ok_or_else(|| {
+                    anyhow!("--param `{o}`: no scheme labelled `{label}` in {path} (labels: {labels})")
                 })?;
             run.params.insert(key, value);
         }
@@ -639,12 +517,7 @@ impl Case {
     /// The scheme runs for `--schemes` (labels from the case file, or bare registry names).
     pub fn select_schemes(&self, wanted: Option<&[String]>) -> Result<Vec<SchemeRun>> {
         let Some(wanted) = wanted else {
-            return Ok(self
-                .schemes
-                .iter()
-                .filter(|s| self.study.schemes.contains(&s.label))
-                .cloned()
-                .collect());
+            return Ok(self.schemes.iter().filter(|s| self.study.schemes.contains(&s.label)).cloned().collect());
         };
         wanted
             .iter()
@@ -663,16 +536,8 @@ impl Case {
                 bail!(
                     "unknown scheme `{w}`: not a label in {} ({}) nor a registered scheme ({})",
                     self.path.display(),
-                    self.schemes
-                        .iter()
-                        .map(|s| s.label.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                    schemes::REGISTRY
-                        .iter()
-                        .map(|(n, _, _)| *n)
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    self.schemes.iter().map(|s| s.label.as_str()).collect::<Vec<_>>().join(", "),
+                    schemes::REGISTRY.iter().map(|(n, _, _)| *n).collect::<Vec<_>>().join(", ")
                 )
             })
             .collect()
@@ -683,19 +548,13 @@ impl Case {
         let dt = match self.time.rule {
             DtRule::Diffusive => {
                 if !(alpha_max > 0.0) {
-                    bail!(
-                        "{}: key `time.rule` = \"diffusive\" but no material conducts heat",
-                        self.path.display()
-                    );
+                    bail!("{}: key `time.rule` = \"diffusive\" but no material conducts heat", self.path.display());
                 }
                 self.time.factor * dx * dx / alpha_max
             }
             DtRule::Advective => {
                 if !(u_max > 0.0) {
-                    bail!(
-                        "{}: key `time.rule` = \"advective\" but the flow is at rest",
-                        self.path.display()
-                    );
+                    bail!("{}: key `time.rule` = \"advective\" but the flow is at rest", self.path.display());
                 }
                 self.time.factor * dx / u_max
             }

@@ -25,11 +25,7 @@ pub fn evaluate(thresholds: &[Threshold], lookup: &Lookup) -> Vec<Verdict> {
                 None => false,
                 Some(v) => t.max.is_none_or(|m| v <= m) && t.min.is_none_or(|m| v >= m),
             };
-            Verdict {
-                threshold: t.clone(),
-                value,
-                pass,
-            }
+            Verdict { threshold: t.clone(), value, pass }
         })
         .collect()
 }
@@ -37,17 +33,12 @@ pub fn evaluate(thresholds: &[Threshold], lookup: &Lookup) -> Vec<Verdict> {
 /// Read the metrics of a `summary.json` written by `study`.
 pub fn read_summary(dir: &Path) -> Result<serde_json::Value> {
     let p = dir.join("summary.json");
-    let text = std::fs::read_to_string(&p)
-        .with_context(|| format!("cannot read {} (run `study` first)", p.display()))?;
+    let text =
+        std::fs::read_to_string(&p).with_context(|| format!("cannot read {} (run `study` first)", p.display()))?;
     serde_json::from_str(&text).map_err(|e| anyhow!("{}: {e}", p.display()))
 }
 
-pub fn lookup_json(
-    v: &serde_json::Value,
-    scheme: &str,
-    resolution: usize,
-    metric: &str,
-) -> Option<f64> {
+pub fn lookup_json(v: &serde_json::Value, scheme: &str, resolution: usize, metric: &str) -> Option<f64> {
     v.get("summary")?
         .as_array()?
         .iter()
@@ -62,10 +53,7 @@ pub fn lookup_json(
 /// The table `check` prints.
 pub fn table(case: &Case, verdicts: &[Verdict]) -> String {
     let mut s = format!("check {} ({})\n", case.name, case.path.display());
-    s += &format!(
-        "{:<18} {:>6} {:<22} {:>12} {:>14}  {}\n",
-        "scheme", "N", "metric", "value", "bound", "status"
-    );
+    s += &format!("{:<18} {:>6} {:<22} {:>12} {:>14}  {}\n", "scheme", "N", "metric", "value", "bound", "status");
     for v in verdicts {
         let t = &v.threshold;
         let bound = match (t.max, t.min) {
@@ -73,10 +61,7 @@ pub fn table(case: &Case, verdicts: &[Verdict]) -> String {
             (_, Some(m)) => format!(">= {m:.4e}"),
             _ => unreachable!("validated when the case was read"),
         };
-        let value = v
-            .value
-            .map(|x| format!("{x:.4e}"))
-            .unwrap_or_else(|| "missing".into());
+        let value = v.value.map(|x| format!("{x:.4e}")).unwrap_or_else(|| "missing".into());
         s += &format!(
             "{:<18} {:>6} {:<22} {:>12} {:>14}  {}\n",
             t.scheme,
@@ -88,10 +73,6 @@ pub fn table(case: &Case, verdicts: &[Verdict]) -> String {
         );
     }
     let failed = verdicts.iter().filter(|v| !v.pass).count();
-    s += &format!(
-        "thresholds: {} within bounds, {} exceeded or missing\n",
-        verdicts.len() - failed,
-        failed
-    );
+    s += &format!("thresholds: {} within bounds, {} exceeded or missing\n", verdicts.len() - failed, failed);
     s
 }

@@ -42,11 +42,7 @@ pub struct ConsistencyRow {
 pub fn variants() -> Vec<(f64, Normalisation)> {
     let mut v = Vec::new();
     for h in [1.2, 1.5] {
-        for n in [
-            Normalisation::Fixed(1.0),
-            Normalisation::Fixed(1.1),
-            Normalisation::Computed,
-        ] {
+        for n in [Normalisation::Fixed(1.0), Normalisation::Fixed(1.1), Normalisation::Computed] {
             v.push((h, n));
         }
     }
@@ -57,42 +53,24 @@ pub fn run(case: &Case, resolutions: &[usize]) -> Result<Vec<ConsistencyRow>> {
     let mut rows = Vec::new();
     for &n in resolutions {
         let real = case.kind.problem(n, case.n_pc)?;
-        let dt = case.dt(
-            real.mesh.dx(0),
-            real.alpha_max(),
-            case.kind.advective_speed(),
-        )?;
+        let dt = case.dt(real.mesh.dx(0), real.alpha_max(), case.kind.advective_speed())?;
         let t_final = *output_steps(&case.time.outputs, dt).iter().max().unwrap() as f64 * dt;
         let mut unit = real.clone();
-        unit.materials = vec![Material {
-            name: "unit".into(),
-            rho: 1.0,
-            k: 1.0,
-            c: 1.0,
-        }];
+        unit.materials = vec![Material { name: "unit".into(), rho: 1.0, k: 1.0, c: 1.0 }];
         unit.phase = Arc::new(|_| 0);
         let lx = unit.mesh.len[0];
         for (h_factor, norm) in variants() {
-            let opts = ElpmpOptions {
-                normalisation: norm,
-                h_factor,
-                ..ElpmpOptions::default()
-            };
-            let mut e = Elpmp::with_options(&unit, opts)
-                .map_err(|e| anyhow!("operator study at {n}: {e}"))?;
+            let opts = ElpmpOptions { normalisation: norm, h_factor, ..ElpmpOptions::default() };
+            let mut e = Elpmp::with_options(&unit, opts).map_err(|e| anyhow!("operator study at {n}: {e}"))?;
             let x = e.particles().x.clone();
             let h = h_factor * e.particles().volume[0].cbrt();
             let support = ThermalKernel::support(h);
-            let interior: Vec<usize> = (0..x.len())
-                .filter(|&i| x[i] > support && x[i] < lx - support)
-                .collect();
+            let interior: Vec<usize> = (0..x.len()).filter(|&i| x[i] > support && x[i] < lx - support).collect();
             let m = e.second_moment();
-            let moment_ratio =
-                interior.iter().map(|&i| m[i] / 3.0).sum::<f64>() / interior.len() as f64;
+            let moment_ratio = interior.iter().map(|&i| m[i] / 3.0).sum::<f64>() / interior.len() as f64;
             let quad: Vec<f64> = x.iter().map(|x| (x - 0.5 * lx).powi(2)).collect();
             let rq = e.diffusion_rate(&quad);
-            let ratio_quadratic =
-                interior.iter().map(|&i| rq[i] / 2.0).sum::<f64>() / interior.len() as f64;
+            let ratio_quadratic = interior.iter().map(|&i| rq[i] / 2.0).sum::<f64>() / interior.len() as f64;
             let k = 2.0 * std::f64::consts::PI / lx;
             let cosf: Vec<f64> = x.iter().map(|x| (k * x).cos()).collect();
             let rc = e.diffusion_rate(&cosf);

@@ -117,26 +117,12 @@ fn run_study(a: StudyArgs) -> Result<Outcome> {
     let mut case = case::load(&a.case)?;
     case.apply_overrides(&a.params)?;
     let runs = case.select_schemes(a.schemes.as_deref())?;
-    let resolutions = a
-        .resolutions
-        .unwrap_or_else(|| case.study.resolutions.clone());
+    let resolutions = a.resolutions.unwrap_or_else(|| case.study.resolutions.clone());
     let results = study::run_all(&case, &runs, &resolutions)?;
     let summary = study::summarise(&results, &case.kind.phase_names());
-    let consistency = if case.study.operator_consistency {
-        Some(consistency::run(&case, &resolutions)?)
-    } else {
-        None
-    };
-    let out = a
-        .out
-        .unwrap_or_else(|| PathBuf::from("reports").join(&case.name));
-    let output = report::StudyOutput {
-        case: &case,
-        command: command_line(),
-        runs: results,
-        summary,
-        consistency,
-    };
+    let consistency = if case.study.operator_consistency { Some(consistency::run(&case, &resolutions)?) } else { None };
+    let out = a.out.unwrap_or_else(|| PathBuf::from("reports").join(&case.name));
+    let output = report::StudyOutput { case: &case, command: command_line(), runs: results, summary, consistency };
     let written = report::write_study(&out, &output)?;
     print!("{}", summary_table(&output));
     println!("wrote {} files to {}", written.len(), out.display());
@@ -163,12 +149,7 @@ fn summary_table(s: &report::StudyOutput) -> String {
         "wall [s]"
     );
     for (r, run) in s.summary.iter().zip(&s.runs) {
-        let per = r
-            .linf_phase_final_pct
-            .iter()
-            .map(|(_, v)| format!("{v:.3e}"))
-            .collect::<Vec<_>>()
-            .join("/");
+        let per = r.linf_phase_final_pct.iter().map(|(_, v)| format!("{v:.3e}")).collect::<Vec<_>>().join("/");
         t += &format!(
             "{:<16} {:>5} {:>10.4e} {:>6} {:>4} {:>6.3} {:>10.4} {:>10.4e} {:>7.3} {:>22} {:>10.2e} {:>10.2e} {:>8.2}\n",
             r.scheme,
@@ -196,8 +177,7 @@ fn summary_table(s: &report::StudyOutput) -> String {
         }
     }
     if let Some(c) = &s.consistency {
-        t +=
-            "operator consistency (discrete / exact Laplacian; predicted L_inf from that alone):\n";
+        t += "operator consistency (discrete / exact Laplacian; predicted L_inf from that alone):\n";
         for r in c {
             t += &format!(
                 "  N={:<4} h={:.1}dx {:<8} c_n={:<4} moment {:.4}  quadratic {:.4}  cosine {:.4}  -> {:.3} % at {:.1} s\n",
@@ -220,19 +200,16 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
     let mut case = case::load(&a.case)?;
     case.apply_overrides(&a.params)?;
     if case.thresholds.is_empty() {
-        return Err(anyhow!(
-            "{}: no [[threshold]] entries to check",
-            case.path.display()
-        ));
+        return Err(anyhow!("{}: no [[threshold]] entries to check", case.path.display()));
     }
     let verdicts = if let Some(dir) = &a.from {
         if !a.params.is_empty() || a.out.is_some() {
-            return Err(anyhow!("--param and --out change or write a run; --from reads a finished one: use one or the other"));
+            return Err(anyhow!(
+                "--param and --out change or write a run; --from reads a finished one: use one or the other"
+            ));
         }
         let json = check::read_summary(dir)?;
-        check::evaluate(&case.thresholds, &|s, n, m| {
-            check::lookup_json(&json, s, n, m)
-        })
+        check::evaluate(&case.thresholds, &|s, n, m| check::lookup_json(&json, s, n, m))
     } else {
         let mut labels: Vec<String> = Vec::new();
         let mut resolutions: Vec<usize> = Vec::new();
@@ -259,29 +236,17 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
         let results = study::run_all(&case, &runs, &resolutions)?;
         let summary = study::summarise(&results, &case.kind.phase_names());
         let v = check::evaluate(&case.thresholds, &|s, n, m| {
-            summary
-                .iter()
-                .find(|r| r.scheme == s && r.resolution == n)
-                .and_then(|r| r.metric(m))
+            summary.iter().find(|r| r.scheme == s && r.resolution == n).and_then(|r| r.metric(m))
         });
         if let Some(out) = &a.out {
-            let output = report::StudyOutput {
-                case: &case,
-                command: command_line(),
-                runs: results,
-                summary,
-                consistency: None,
-            };
+            let output =
+                report::StudyOutput { case: &case, command: command_line(), runs: results, summary, consistency: None };
             report::write_study(out, &output)?;
         }
         v
     };
     print!("{}", check::table(&case, &verdicts));
-    Ok(if verdicts.iter().all(|v| v.pass) {
-        Outcome::Ok
-    } else {
-        Outcome::ThresholdsFailed
-    })
+    Ok(if verdicts.iter().all(|v| v.pass) { Outcome::Ok } else { Outcome::ThresholdsFailed })
 }
 
 fn list() -> Result<Outcome> {
@@ -296,26 +261,15 @@ fn list() -> Result<Outcome> {
         let variants: Vec<String> = std::fs::read_to_string(&p)
             .ok()
             .and_then(|t| t.parse::<toml::Table>().ok())
-            .and_then(|t| {
-                t.get("variants")
-                    .and_then(|v| v.as_table())
-                    .map(|v| v.keys().cloned().collect())
-            })
+            .and_then(|t| t.get("variants").and_then(|v| v.as_table()).map(|v| v.keys().cloned().collect()))
             .unwrap_or_default();
         let specs: Vec<String> = if variants.is_empty() {
             vec![p.display().to_string()]
         } else {
-            variants
-                .iter()
-                .map(|v| format!("{}:{v}", p.display()))
-                .collect()
+            variants.iter().map(|v| format!("{}:{v}", p.display())).collect()
         };
         for (k, spec) in specs.iter().enumerate() {
-            let shown = if variants.is_empty() {
-                stem.clone()
-            } else {
-                format!("{stem}:{}", variants[k])
-            };
+            let shown = if variants.is_empty() { stem.clone() } else { format!("{stem}:{}", variants[k]) };
             match case::load(spec) {
                 Ok(c) => println!("  {shown:<18} {}", c.meta.title),
                 Err(e) => println!("  {shown:<18} (does not load: {e})"),
@@ -343,10 +297,7 @@ fn main() -> ExitCode {
             eprintln!("error: --threads must be at least 1");
             return ExitCode::from(2);
         }
-        if let Err(e) = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build_global()
-        {
+        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
             eprintln!("error: cannot start {n} threads: {e}");
             return ExitCode::from(2);
         }
@@ -354,9 +305,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Study(a) => run_study(a),
         Command::Check(a) => run_check(a),
-        Command::Bench(a) => {
-            bench::run(a.case, a.resolutions, a.scheme, a.steps, a.out).map(|_| Outcome::Ok)
-        }
+        Command::Bench(a) => bench::run(a.case, a.resolutions, a.scheme, a.steps, a.out).map(|_| Outcome::Ok),
         Command::List => list(),
     };
     match result {

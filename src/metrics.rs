@@ -42,10 +42,7 @@ pub fn energy(s: &Samples) -> f64 {
 }
 
 pub fn min_max(t: &[f64]) -> (f64, f64) {
-    t.iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        })
+    t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)))
 }
 
 /// Overshoot beyond the bounds [K] (0 inside).
@@ -100,14 +97,7 @@ mod tests {
     use super::*;
 
     fn samples<'a>(t: &'a [f64], w: &'a [f64], ph: &'a [u8]) -> Samples<'a> {
-        Samples {
-            x: t,
-            y: t,
-            z: t,
-            t,
-            w,
-            phase: ph,
-        }
+        Samples { x: t, y: t, z: t, t, w, phase: ph }
     }
 
     #[test]

@@ -98,45 +98,27 @@ impl Run {
     }
     /// Largest consistency error over the run (NaN for a scheme without particles).
     pub fn consistency_max(&self) -> f64 {
-        self.consistency
-            .iter()
-            .map(|c| c.2.max)
-            .fold(f64::NAN, f64::max)
+        self.consistency.iter().map(|c| c.2.max).fold(f64::NAN, f64::max)
     }
 }
 
 /// Output steps: the step nearest each output time (at least 1).
 pub fn output_steps(outputs: &[f64], dt: f64) -> Vec<usize> {
-    outputs
-        .iter()
-        .map(|t| ((t / dt).round() as usize).max(1))
-        .collect()
+    outputs.iter().map(|t| ((t / dt).round() as usize).max(1)).collect()
 }
 
 fn snapshot(s: &Samples, exact: Vec<f64>) -> Snapshot {
-    Snapshot {
-        x: s.x.to_vec(),
-        y: s.y.to_vec(),
-        z: s.z.to_vec(),
-        t: s.t.to_vec(),
-        exact,
-        phase: s.phase.to_vec(),
-    }
+    Snapshot { x: s.x.to_vec(), y: s.y.to_vec(), z: s.z.to_vec(), t: s.t.to_vec(), exact, phase: s.phase.to_vec() }
 }
 
 fn exact_at(case: &Case, s: &Samples, t: f64) -> Vec<f64> {
-    (0..s.len())
-        .map(|i| case.kind.exact([s.x[i], s.y[i], s.z[i]], t))
-        .collect()
+    (0..s.len()).map(|i| case.kind.exact([s.x[i], s.y[i], s.z[i]], t)).collect()
 }
 
 /// Run one scheme at one resolution.
 pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -> Result<Run> {
     let file = case.path.display().to_string();
-    let problem = case
-        .kind
-        .problem(n, case.n_pc)
-        .with_context(|| format!("{file}: resolution {n}"))?;
+    let problem = case.kind.problem(n, case.n_pc).with_context(|| format!("{file}: resolution {n}"))?;
     let mesh = problem.mesh.clone();
     let dx = mesh.dx(0);
     let dt = case.dt(dx, problem.alpha_max(), case.kind.advective_speed())?;
@@ -146,9 +128,7 @@ pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -
     let stable = scheme.stable_dt(&flow);
     let substeps = match run.substeps {
         Substeps::Fixed(k) => k,
-        Substeps::Auto { fraction } => {
-            ((dt / (fraction * stable)) * (1.0 - 1e-12)).ceil().max(1.0) as usize
-        }
+        Substeps::Auto { fraction } => ((dt / (fraction * stable)) * (1.0 - 1e-12)).ceil().max(1.0) as usize,
     };
     let dt_sub = dt / substeps as f64;
     if dt_sub > stable {
@@ -166,9 +146,7 @@ pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -
     let speed = flow.max_speed();
     let courant = (0..3).map(|a| speed[a] * dt_sub / mesh.dx(a)).sum::<f64>();
     let out_steps = output_steps(&case.time.outputs, dt);
-    case.kind
-        .check_second_reference(n, &out_steps)
-        .with_context(|| format!("{file}: key `time.outputs`"))?;
+    case.kind.check_second_reference(n, &out_steps).with_context(|| format!("{file}: key `time.outputs`"))?;
     let last = *out_steps.iter().max().unwrap();
     let delta_t = case.kind.delta_t();
     let bounds = problem.bounds;
@@ -238,18 +216,10 @@ pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -
             );
         }
         let is_output = out_steps.contains(&step);
-        let exact = if every_step || is_output {
-            exact_at(case, &s, time)
-        } else {
-            Vec::new()
-        };
+        let exact = if every_step || is_output { exact_at(case, &s, time) } else { Vec::new() };
         let (mn, mx) = metrics::min_max(s.t);
         let e = metrics::energy(&s);
-        let (linf, l2) = if exact.is_empty() {
-            (f64::NAN, f64::NAN)
-        } else {
-            metrics::error_pct(&s, &exact, delta_t)
-        };
+        let (linf, l2) = if exact.is_empty() { (f64::NAN, f64::NAN) } else { metrics::error_pct(&s, &exact, delta_t) };
         rows.push(StepRow {
             step,
             time,
@@ -266,11 +236,7 @@ pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -
                 let second = match case.kind.second_reference(n, step, s.x)? {
                     None => (f64::NAN, f64::NAN),
                     Some(r) => (metrics::error_pct(&s, &r, delta_t).0, {
-                        let d = exact
-                            .iter()
-                            .zip(&r)
-                            .map(|(a, b)| (a - b).abs())
-                            .fold(0.0, f64::max);
+                        let d = exact.iter().zip(&r).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
                         100.0 * d / delta_t
                     }),
                 };
@@ -316,11 +282,7 @@ pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -
 /// The steps a run at resolution `n` will take (for the progress bar).
 fn planned_steps(case: &Case, n: usize) -> Result<u64> {
     let problem = case.kind.problem(n, case.n_pc)?;
-    let dt = case.dt(
-        problem.mesh.dx(0),
-        problem.alpha_max(),
-        case.kind.advective_speed(),
-    )?;
+    let dt = case.dt(problem.mesh.dx(0), problem.alpha_max(), case.kind.advective_speed())?;
     Ok(*output_steps(&case.time.outputs, dt).iter().max().unwrap() as u64)
 }
 
@@ -329,17 +291,14 @@ pub fn run_all(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Result
     crate::case::validate_resolutions(resolutions).map_err(|e| anyhow!("--resolutions: {e}"))?;
     let mut total = 0;
     for &n in resolutions {
-        total += planned_steps(case, n)
-            .with_context(|| format!("{}: resolution {n}", case.path.display()))?
+        total += planned_steps(case, n).with_context(|| format!("{}: resolution {n}", case.path.display()))?
             * runs.len() as u64;
     }
     let pb = ProgressBar::new(total);
     pb.set_style(
-        ProgressStyle::with_template(
-            "{msg:24} [{bar:40}] {pos}/{len} steps, {elapsed} elapsed, ~{eta} to go",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
+        ProgressStyle::with_template("{msg:24} [{bar:40}] {pos}/{len} steps, {elapsed} elapsed, ~{eta} to go")
+            .expect("valid template")
+            .progress_chars("=> "),
     );
     let mut out = Vec::new();
     for run in runs {
@@ -384,6 +343,9 @@ pub struct SummaryRow {
     pub linf_second_final_pct: f64,
     /// max |reference - second reference| at the last output [% of delta T].
     pub reference_diff_final_pct: f64,
+    /// Cost: wall time of the run and per case step [s, ms] (these vary from run to run).
+    pub wall_s: f64,
+    pub ms_per_step: f64,
 }
 
 impl SummaryRow {
@@ -408,15 +370,11 @@ pub fn summarise(runs: &[Run], phase_names: &[String]) -> Vec<SummaryRow> {
     let mut rows: Vec<SummaryRow> = Vec::new();
     for r in runs {
         let f = r.final_output();
-        let prev = runs
-            .iter()
-            .filter(|q| q.label == r.label && q.resolution < r.resolution)
-            .max_by_key(|q| q.resolution);
+        let prev =
+            runs.iter().filter(|q| q.label == r.label && q.resolution < r.resolution).max_by_key(|q| q.resolution);
         let order = |get: fn(&Norms) -> f64| {
-            prev.map(|p| {
-                metrics::observed_order(get(&p.final_output().norms), get(&f.norms), p.dx, r.dx)
-            })
-            .unwrap_or(f64::NAN)
+            prev.map(|p| metrics::observed_order(get(&p.final_output().norms), get(&f.norms), p.dx, r.dx))
+                .unwrap_or(f64::NAN)
         };
         rows.push(SummaryRow {
             scheme: r.label.clone(),
@@ -431,11 +389,7 @@ pub fn summarise(runs: &[Run], phase_names: &[String]) -> Vec<SummaryRow> {
             t_final: f.time,
             linf_final_pct: f.norms.linf_pct,
             l2_final_pct: f.norms.l2_pct,
-            linf_phase_final_pct: phase_names
-                .iter()
-                .cloned()
-                .zip(f.norms.linf_phase_pct.iter().cloned())
-                .collect(),
+            linf_phase_final_pct: phase_names.iter().cloned().zip(f.norms.linf_phase_pct.iter().cloned()).collect(),
             order_linf: order(|n| n.linf_pct),
             order_l2: order(|n| n.l2_pct),
             energy_drift_max: r.energy_drift_max(),
@@ -444,6 +398,8 @@ pub fn summarise(runs: &[Run], phase_names: &[String]) -> Vec<SummaryRow> {
             consistency_max: r.consistency_max(),
             linf_second_final_pct: f.second.0,
             reference_diff_final_pct: f.second.1,
+            wall_s: r.wall_s,
+            ms_per_step: 1e3 * r.wall_s / r.steps.max(1) as f64,
         });
     }
     rows

@@ -14,12 +14,7 @@ enum Bad {
 /// (what, how, extra CLI args, substrings the error must contain)
 fn cases() -> Vec<(&'static str, Bad, Vec<&'static str>, Vec<&'static str>)> {
     vec![
-        (
-            "malformed TOML",
-            Bad::Text("[case\nkind = \"slab\"\n"),
-            vec![],
-            vec!["slab.toml", "line"],
-        ),
+        ("malformed TOML", Bad::Text("[case\nkind = \"slab\"\n"), vec![], vec!["slab.toml", "line"]),
         (
             "unknown key",
             Bad::Edit(|t| set(t, "setup", "lenght_x", Value::Float(1.5))),
@@ -29,9 +24,7 @@ fn cases() -> Vec<(&'static str, Bad, Vec<&'static str>, Vec<&'static str>)> {
         (
             "negative conductivity",
             Bad::Edit(|t| {
-                let m = t["materials"].as_table_mut().unwrap()["air"]
-                    .as_table_mut()
-                    .unwrap();
+                let m = t["materials"].as_table_mut().unwrap()["air"].as_table_mut().unwrap();
                 m.insert("k".into(), Value::Float(-0.02587));
             }),
             vec![],
@@ -60,14 +53,7 @@ fn cases() -> Vec<(&'static str, Bad, Vec<&'static str>, Vec<&'static str>)> {
         ),
         (
             "scheme label without a table",
-            Bad::Edit(|t| {
-                set(
-                    t,
-                    "study",
-                    "schemes",
-                    Value::Array(vec![Value::String("nope".into())]),
-                )
-            }),
+            Bad::Edit(|t| set(t, "study", "schemes", Value::Array(vec![Value::String("nope".into())]))),
             vec![],
             vec!["study.schemes", "nope"],
         ),
@@ -77,24 +63,9 @@ fn cases() -> Vec<(&'static str, Bad, Vec<&'static str>, Vec<&'static str>)> {
             vec!["--schemes", "bquik"],
             vec!["unknown scheme `bquik`"],
         ),
-        (
-            "unknown scheme parameter",
-            Bad::Edit(|_| {}),
-            vec!["--param", "elpmp.bogus=1"],
-            vec!["bogus", "elpmp"],
-        ),
-        (
-            "resolution of zero",
-            Bad::Edit(|_| {}),
-            vec!["--resolutions", "0"],
-            vec!["--resolutions", "positive"],
-        ),
-        (
-            "resolution not a number",
-            Bad::Edit(|_| {}),
-            vec!["--resolutions", "sixty"],
-            vec!["sixty"],
-        ),
+        ("unknown scheme parameter", Bad::Edit(|_| {}), vec!["--param", "elpmp.bogus=1"], vec!["bogus", "elpmp"]),
+        ("resolution of zero", Bad::Edit(|_| {}), vec!["--resolutions", "0"], vec!["--resolutions", "positive"]),
+        ("resolution not a number", Bad::Edit(|_| {}), vec!["--resolutions", "sixty"], vec!["sixty"]),
         (
             "resolution without whole Ny",
             Bad::Edit(|_| {}),
@@ -122,14 +93,7 @@ fn every_bad_input_is_a_clear_error_and_keeps_good_results() {
     let d = tmp();
     let out = d.path().join("results");
     // good results first
-    let o = run(&[
-        "study",
-        "slab",
-        "--resolutions",
-        "30",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = run(&["study", "slab", "--resolutions", "30", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let before = dir_contents(&out);
     for (what, bad, args, want) in cases() {
@@ -143,32 +107,19 @@ fn every_bad_input_is_a_clear_error_and_keeps_good_results() {
                 p
             }
         };
-        let mut a = vec![
-            "study",
-            case.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ];
+        let mut a = vec!["study", case.to_str().unwrap(), "--out", out.to_str().unwrap()];
         if !args.contains(&"--resolutions") {
             a.extend(["--resolutions", "30"]);
         }
         a.extend(args.iter());
         let o = run(&a);
         let e = stderr(&o);
-        assert_eq!(
-            o.status.code(),
-            Some(2),
-            "{what}: exit {:?}, stderr {e}",
-            o.status.code()
-        );
+        assert_eq!(o.status.code(), Some(2), "{what}: exit {:?}, stderr {e}", o.status.code());
         assert!(!e.contains("panicked"), "{what}: panicked: {e}");
         for w in want {
             assert!(e.contains(w), "{what}: error should mention `{w}`: {e}");
         }
-        assert!(
-            e.lines().filter(|l| !l.trim().is_empty()).count() <= 8,
-            "{what}: one clear error, got {e}"
-        );
+        assert!(e.lines().filter(|l| !l.trim().is_empty()).count() <= 8, "{what}: one clear error, got {e}");
     }
     let after = dir_contents(&out);
     assert!(before == after, "a failed run changed the good results");
@@ -179,10 +130,7 @@ fn unknown_case_names_the_known_ones() {
     let o = run(&["study", "slabb"]);
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
-    assert!(
-        e.contains("unknown case `slabb`") && e.contains("slab"),
-        "{e}"
-    );
+    assert!(e.contains("unknown case `slabb`") && e.contains("slab"), "{e}");
 }
 
 #[test]
@@ -190,14 +138,7 @@ fn help_explains_flags_with_defaults_and_units() {
     let o = run(&["study", "--help"]);
     assert!(o.status.success());
     let s = stdout(&o);
-    for w in [
-        "--resolutions",
-        "--schemes",
-        "--out",
-        "default",
-        "reports/<case>",
-        "--param",
-    ] {
+    for w in ["--resolutions", "--schemes", "--out", "default", "reports/<case>", "--param"] {
         assert!(s.contains(w), "help lacks {w}: {s}");
     }
 }

@@ -31,31 +31,17 @@ fn assert_every_step_conserves_and_bounds(dir: &std::path::Path) -> usize {
 }
 
 /// (case, resolutions): every scheme each case file lists, with the closure on where it is.
-const RUNS: &[(&str, &str)] = &[
-    ("gaussian:zero", "45"),
-    ("gaussian:high", "45,90"),
-    ("slab-cantera", "30"),
-    ("cellular", "16"),
-];
+const RUNS: &[(&str, &str)] =
+    &[("gaussian:zero", "45"), ("gaussian:high", "45,90"), ("slab-cantera", "30"), ("cellular", "16")];
 
 #[test]
 fn every_case_conserves_energy_and_stays_bounded_at_every_step() {
     let d = tmp();
     for (case, res) in RUNS {
         let out = d.path().join(case.replace(':', "-"));
-        let o = run(&[
-            "study",
-            case,
-            "--resolutions",
-            res,
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        let o = run(&["study", case, "--resolutions", res, "--out", out.to_str().unwrap()]);
         assert!(o.status.success(), "{case}: {}", stderr(&o));
-        assert!(
-            assert_every_step_conserves_and_bounds(&out) > 10,
-            "{case}: too few steps recorded"
-        );
+        assert!(assert_every_step_conserves_and_bounds(&out) > 10, "{case}: too few steps recorded");
     }
 }
 
@@ -95,28 +81,14 @@ fn high_diffusivity_gaussian_thresholds_hold() {
 #[test]
 fn closure_keeps_particles_consistent_in_a_straining_flow() {
     let d = tmp();
-    let o = run(&[
-        "study",
-        "cellular",
-        "--resolutions",
-        "32",
-        "--out",
-        d.path().to_str().unwrap(),
-    ]);
+    let o = run(&["study", "cellular", "--resolutions", "32", "--out", d.path().to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let (h, rows) = read_csv(&d.path().join("summary.csv"));
     let c = column(&h, "consistency_max");
-    let get = |label: &str| -> f64 {
-        rows.iter().find(|r| r[0] == label).unwrap()[c]
-            .parse()
-            .unwrap()
-    };
+    let get = |label: &str| -> f64 { rows.iter().find(|r| r[0] == label).unwrap()[c].parse().unwrap() };
     let (closure, ubar) = (get("elpmp"), get("elpmp-ubar"));
     assert!(closure < 0.05, "closure: max consistency error {closure}");
-    assert!(
-        ubar > 0.20,
-        "u_bar only: max consistency error {ubar} (the case should distort them)"
-    );
+    assert!(ubar > 0.20, "u_bar only: max consistency error {ubar} (the case should distort them)");
 }
 
 /// Every committed case file loads (a malformed one would show in `list`).
@@ -126,13 +98,7 @@ fn every_case_file_loads() {
     assert!(o.status.success());
     let s = stdout(&o);
     assert!(!s.contains("does not load"), "{s}");
-    for c in [
-        "slab ",
-        "slab-cantera",
-        "gaussian:high",
-        "gaussian:zero",
-        "cellular",
-    ] {
+    for c in ["slab ", "slab-cantera", "gaussian:high", "gaussian:zero", "cellular"] {
         assert!(s.contains(c), "{c} missing from list: {s}");
     }
 }

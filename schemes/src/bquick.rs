@@ -250,16 +250,7 @@ fn face_run<R: Recon>(
     out: &mut [f64],
 ) {
     let n = out.len();
-    let (a, b, c, d, tl, tr, ua, g) = (
-        &a[..n],
-        &b[..n],
-        &c[..n],
-        &d[..n],
-        &tl[..n],
-        &tr[..n],
-        &ua[..n],
-        &g[..n],
-    );
+    let (a, b, c, d, tl, tr, ua, g) = (&a[..n], &b[..n], &c[..n], &d[..n], &tl[..n], &tr[..n], &ua[..n], &g[..n]);
     for m in 0..n {
         let u = ua[m];
         out[m] = u * R::face(a[m], b[m], c[m], d[m], u) - g[m] * (tr[m] - tl[m]);
@@ -318,17 +309,7 @@ impl Axis {
             })
             .collect();
         let edge = (0..=n).filter(|&f| n < 4 || f < 2 || f > n - 2).collect();
-        Self {
-            n,
-            outer,
-            inner,
-            periodic,
-            active,
-            area: mesh.cell_volume() / mesh.dx(a),
-            dx: mesh.dx(a),
-            stencil,
-            edge,
-        }
+        Self { n, outer, inner, periodic, active, area: mesh.cell_volume() / mesh.dx(a), dx: mesh.dx(a), stencil, edge }
     }
 
     fn n_faces(&self) -> usize {
@@ -343,11 +324,7 @@ impl Axis {
         let r = rem % self.inner;
         let s = self.stencil[f]?;
         let face = (o * (self.n + 1) + f) * self.inner + r;
-        Some((
-            face,
-            (o * self.n + s[1]) * self.inner + r,
-            (o * self.n + s[2]) * self.inner + r,
-        ))
+        Some((face, (o * self.n + s[1]) * self.inner + r, (o * self.n + s[2]) * self.inner + r))
     }
 
     /// Position along the axis of cell `c`.
@@ -373,8 +350,7 @@ impl Axis {
                         let (c, fi) = (l * n, l * (n + 1) + f);
                         let (q, t) = (&q[c..c + n], &t[c..c + n]);
                         let u = ua[fi];
-                        out[fi] =
-                            u * R::face(q[s0], q[s1], q[s2], q[s3], u) - g[fi] * (t[s2] - t[s1]);
+                        out[fi] = u * R::face(q[s0], q[s1], q[s2], q[s3], u) - g[fi] * (t[s2] - t[s1]);
                     }
                 }
             }
@@ -425,16 +401,9 @@ impl Axis {
 const SHORT_LINE: usize = 8;
 
 /// Apply `f(index, chunk)` to every `chunk`-sized piece of `out`, in parallel or not.
-fn for_chunks(
-    out: &mut [f64],
-    chunk: usize,
-    parallel: bool,
-    f: impl Fn(usize, &mut [f64]) + Sync + Send,
-) {
+fn for_chunks(out: &mut [f64], chunk: usize, parallel: bool, f: impl Fn(usize, &mut [f64]) + Sync + Send) {
     if parallel {
-        out.par_chunks_mut(chunk)
-            .enumerate()
-            .for_each(|(i, c)| f(i, c));
+        out.par_chunks_mut(chunk).enumerate().for_each(|(i, c)| f(i, c));
     } else {
         out.chunks_mut(chunk).enumerate().for_each(|(i, c)| f(i, c));
     }
@@ -483,12 +452,7 @@ impl FiniteVolume {
         ParamReader::new(variant.name(), params).finish()?;
         let mesh = problem.mesh.clone();
         for m in &problem.materials {
-            let ok = m.k >= 0.0
-                && m.rho > 0.0
-                && m.c > 0.0
-                && m.k.is_finite()
-                && m.rho.is_finite()
-                && m.c.is_finite();
+            let ok = m.k >= 0.0 && m.rho > 0.0 && m.c > 0.0 && m.k.is_finite() && m.rho.is_finite() && m.c.is_finite();
             if !ok {
                 return Err(SchemeError::Setup(format!(
                     "material `{}` needs rho > 0, c > 0, k >= 0 (got rho {}, c {}, k {})",
@@ -498,19 +462,13 @@ impl FiniteVolume {
         }
         let (lo, hi) = problem.bounds;
         if variant == Variant::Bquick && !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-            return Err(SchemeError::Setup(format!(
-                "bquick needs finite bounds T_min <= T_max, got [{lo}, {hi}]"
-            )));
+            return Err(SchemeError::Setup(format!("bquick needs finite bounds T_min <= T_max, got [{lo}, {hi}]")));
         }
         // a few ulps of the bounds: the claim is boundedness to 1e-12 K at 300-400 K (ulp 5.7e-14)
         let tol = 4.0 * f64::EPSILON * lo.abs().max(hi.abs()).max(hi - lo);
         let nc = mesh.n_cells();
         let vol = mesh.cell_volume();
-        let (mut x, mut y, mut z) = (
-            Vec::with_capacity(nc),
-            Vec::with_capacity(nc),
-            Vec::with_capacity(nc),
-        );
+        let (mut x, mut y, mut z) = (Vec::with_capacity(nc), Vec::with_capacity(nc), Vec::with_capacity(nc));
         let (mut t, mut rc) = (Vec::with_capacity(nc), Vec::with_capacity(nc));
         let (mut kc, mut phase) = (Vec::with_capacity(nc), Vec::with_capacity(nc));
         for i in 0..mesh.n[0] {
@@ -518,15 +476,12 @@ impl FiniteVolume {
                 for k in 0..mesh.n[2] {
                     let p = mesh.cell_centre(i, j, k);
                     let ph = problem.phase_at(p)?;
-                    let ph8 = u8::try_from(ph).map_err(|_| {
-                        SchemeError::Setup(format!("phase {ph} does not fit in u8"))
-                    })?;
+                    let ph8 =
+                        u8::try_from(ph).map_err(|_| SchemeError::Setup(format!("phase {ph} does not fit in u8")))?;
                     let m = &problem.materials[ph];
                     let tv = (problem.initial_t)(p);
                     if !tv.is_finite() {
-                        return Err(SchemeError::Setup(format!(
-                            "initial temperature {tv} at {p:?} is not finite"
-                        )));
+                        return Err(SchemeError::Setup(format!("initial temperature {tv} at {p:?} is not finite")));
                     }
                     if variant == Variant::Bquick && (tv < lo - tol || tv > hi + tol) {
                         return Err(SchemeError::Setup(format!(
@@ -545,11 +500,7 @@ impl FiniteVolume {
         }
         let cap: Vec<f64> = rc.iter().map(|r| r * vol).collect();
         let inv_cap = cap.iter().map(|c| 1.0 / c).collect();
-        let axes = [
-            Axis::new(&mesh, 0),
-            Axis::new(&mesh, 1),
-            Axis::new(&mesh, 2),
-        ];
+        let axes = [Axis::new(&mesh, 0), Axis::new(&mesh, 1), Axis::new(&mesh, 2)];
         let g = std::array::from_fn(|a| {
             let ax = &axes[a];
             let mut g = vec![0.0; ax.n_faces()];
@@ -557,21 +508,13 @@ impl FiniteVolume {
                 let s = ax.position(c);
                 if let Some((face, l, r)) = ax.face_of(c, s) {
                     let (kl, kr) = (kc[l], kc[r]);
-                    let kf = if kl + kr > 0.0 {
-                        2.0 * kl * kr / (kl + kr)
-                    } else {
-                        0.0
-                    };
+                    let kf = if kl + kr > 0.0 { 2.0 * kl * kr / (kl + kr) } else { 0.0 };
                     g[face] = kf * ax.area / ax.dx;
                 }
                 if s + 1 == ax.n {
                     if let Some((face, l, r)) = ax.face_of(c, s + 1) {
                         let (kl, kr) = (kc[l], kc[r]);
-                        let kf = if kl + kr > 0.0 {
-                            2.0 * kl * kr / (kl + kr)
-                        } else {
-                            0.0
-                        };
+                        let kf = if kl + kr > 0.0 { 2.0 * kl * kr / (kl + kr) } else { 0.0 };
                         g[face] = kf * ax.area / ax.dx;
                     }
                 }
@@ -633,9 +576,7 @@ impl FiniteVolume {
             let vel = vel.as_standard_layout();
             let vel = vel.as_slice().expect("standard layout");
             if let Some(bad) = vel.iter().find(|v| !v.is_finite()) {
-                return Err(SchemeError::Setup(format!(
-                    "face velocity {bad} on axis {a} is not finite"
-                )));
+                return Err(SchemeError::Setup(format!("face velocity {bad} on axis {a} is not finite")));
             }
             let out = &mut ua[a];
             out.clear();
@@ -669,18 +610,10 @@ impl FiniteVolume {
         let out = |u0: f64, u1: f64| u1.max(0.0) + (-u0).max(0.0);
         // s_c of the cells of plane i into r; returns their largest
         let body = |i: usize, r: &mut [f64]| -> f64 {
-            let (ux0, ux1, gx0, gx1) = (
-                &ux[i * p..][..p],
-                &ux[(i + 1) * p..][..p],
-                &gx[i * p..][..p],
-                &gx[(i + 1) * p..][..p],
-            );
-            let (uy0, uy1, gy0, gy1) = (
-                &uy[i * fy..][..p],
-                &uy[i * fy + nz..][..p],
-                &gy[i * fy..][..p],
-                &gy[i * fy + nz..][..p],
-            );
+            let (ux0, ux1, gx0, gx1) =
+                (&ux[i * p..][..p], &ux[(i + 1) * p..][..p], &gx[i * p..][..p], &gx[(i + 1) * p..][..p]);
+            let (uy0, uy1, gy0, gy1) =
+                (&uy[i * fy..][..p], &uy[i * fy + nz..][..p], &gy[i * fy..][..p], &gy[i * fy + nz..][..p]);
             let ic = &self.inv_cap[i * p..][..p];
             for m in 0..p {
                 r[m] = (out(ux0[m], ux1[m]) + out(uy0[m], uy1[m])) * inv_v
@@ -688,9 +621,7 @@ impl FiniteVolume {
             }
             let (uzp, gzp) = (&uz[i * fz..][..fz], &gz[i * fz..][..fz]);
             let rows = r.chunks_exact_mut(nz).zip(ic.chunks_exact(nz));
-            for ((rr, icr), (u, g)) in
-                rows.zip(uzp.chunks_exact(nz + 1).zip(gzp.chunks_exact(nz + 1)))
-            {
+            for ((rr, icr), (u, g)) in rows.zip(uzp.chunks_exact(nz + 1).zip(gzp.chunks_exact(nz + 1))) {
                 for k in 0..nz {
                     rr[k] += out(u[k], u[k + 1]) * inv_v + (g[k] + g[k + 1]) * icr[k];
                 }
@@ -707,15 +638,9 @@ impl FiniteVolume {
             acc.iter().fold(tail, |a, &b| a.max(b))
         };
         let worst = if self.parallel {
-            rate.par_chunks_mut(p)
-                .enumerate()
-                .map(|(i, r)| body(i, r))
-                .reduce(|| 0.0, f64::max)
+            rate.par_chunks_mut(p).enumerate().map(|(i, r)| body(i, r)).reduce(|| 0.0, f64::max)
         } else {
-            rate.chunks_mut(p)
-                .enumerate()
-                .map(|(i, r)| body(i, r))
-                .fold(0.0, f64::max)
+            rate.chunks_mut(p).enumerate().map(|(i, r)| body(i, r)).fold(0.0, f64::max)
         };
         if worst > 0.0 {
             1.0 / worst
@@ -754,13 +679,7 @@ impl FiniteVolume {
             let fl = (ny + 1) * nz;
             for_chunks(fy, fl, par, |i, o| {
                 let (cells, faces) = (i * p..(i + 1) * p, i * fl..(i + 1) * fl);
-                ay.line::<R>(
-                    &q[cells.clone()],
-                    &ts[cells],
-                    &ua[faces.clone()],
-                    &g[faces],
-                    o,
-                );
+                ay.line::<R>(&q[cells.clone()], &ts[cells], &ua[faces.clone()], &g[faces], o);
             });
         }
         if az.active {
@@ -769,13 +688,7 @@ impl FiniteVolume {
             for_chunks(fz, fl, par, |i, o| {
                 if nz < SHORT_LINE {
                     let (cells, faces) = (i * p..(i + 1) * p, i * fl..(i + 1) * fl);
-                    az.short_lines::<R>(
-                        &q[cells.clone()],
-                        &ts[cells],
-                        &ua[faces.clone()],
-                        &g[faces],
-                        o,
-                    );
+                    az.short_lines::<R>(&q[cells.clone()], &ts[cells], &ua[faces.clone()], &g[faces], o);
                     return;
                 }
                 for j in 0..ny {
@@ -826,11 +739,7 @@ impl FiniteVolume {
                     }
                 }
             }
-            let (t0p, tsp, icp) = (
-                &t0[i * p..(i + 1) * p],
-                &ts[i * p..(i + 1) * p],
-                &inv_cap[i * p..(i + 1) * p],
-            );
+            let (t0p, tsp, icp) = (&t0[i * p..(i + 1) * p], &ts[i * p..(i + 1) * p], &inv_cap[i * p..(i + 1) * p]);
             let mut count = 0u64;
             for m in 0..p {
                 let v = alpha * t0p[m] + beta * (tsp[m] + dt * o[m] * icp[m]);
@@ -844,17 +753,9 @@ impl FiniteVolume {
             count
         };
         if self.parallel {
-            out.par_chunks_mut(p)
-                .zip(flag.par_chunks_mut(p))
-                .enumerate()
-                .map(|(i, (o, fl))| body(i, o, fl))
-                .sum()
+            out.par_chunks_mut(p).zip(flag.par_chunks_mut(p)).enumerate().map(|(i, (o, fl))| body(i, o, fl)).sum()
         } else {
-            out.chunks_mut(p)
-                .zip(flag.chunks_mut(p))
-                .enumerate()
-                .map(|(i, (o, fl))| body(i, o, fl))
-                .sum()
+            out.chunks_mut(p).zip(flag.chunks_mut(p)).enumerate().map(|(i, (o, fl))| body(i, o, fl)).sum()
         }
     }
 
@@ -862,12 +763,7 @@ impl FiniteVolume {
     /// ones from `ts`; the cells beside those faces go to `touched` (each once, marked in
     /// `self.seen`). Returns (faces newly switched, cells with a newly switched face, cells
     /// that had none left to switch).
-    fn switch_cells(
-        &mut self,
-        cells: &[usize],
-        ts: &[f64],
-        touched: &mut Vec<usize>,
-    ) -> (u64, u64, u64) {
+    fn switch_cells(&mut self, cells: &[usize], ts: &[f64], touched: &mut Vec<usize>) -> (u64, u64, u64) {
         let [_, ny, nz] = self.mesh.n;
         let p = ny * nz;
         let (mut faces, mut switched_cells, mut stuck) = (0u64, 0u64, 0u64);
@@ -889,11 +785,7 @@ impl FiniteVolume {
                 }
                 for f in [s, s + 1] {
                     // on a periodic axis faces 0 and n are one face
-                    let twins: &[usize] = if ax.periodic && (f == 0 || f == ax.n) {
-                        &[0, ax.n]
-                    } else {
-                        &[f]
-                    };
+                    let twins: &[usize] = if ax.periodic && (f == 0 || f == ax.n) { &[0, ax.n] } else { &[f] };
                     let mut new = false;
                     for &ff in twins {
                         let Some(st) = ax.stencil[ff] else { continue };
@@ -1046,11 +938,7 @@ impl Transport for FiniteVolume {
         self.q = scratch;
         let ok = dt >= 0.0 && dt <= limit;
         if !ok {
-            return Err(SchemeError::Unstable {
-                scheme: self.variant.name().into(),
-                dt,
-                limit,
-            });
+            return Err(SchemeError::Unstable { scheme: self.variant.name().into(), dt, limit });
         }
         self.switching = Switching::default();
         let t0 = std::mem::take(&mut self.t);
@@ -1066,22 +954,12 @@ impl Transport for FiniteVolume {
         self.t = s1;
         self.s1 = t0;
         self.s2 = s2;
-        self.work = Work {
-            pairs: 0,
-            cell_updates: self.switching.evaluated,
-        };
+        self.work = Work { pairs: 0, cell_updates: self.switching.evaluated };
         Ok(())
     }
 
     fn samples(&self) -> Samples<'_> {
-        Samples {
-            x: &self.x,
-            y: &self.y,
-            z: &self.z,
-            t: &self.t,
-            w: &self.cap,
-            phase: &self.phase,
-        }
+        Samples { x: &self.x, y: &self.y, z: &self.z, t: &self.t, w: &self.cap, phase: &self.phase }
     }
 
     fn work(&self) -> Work {
@@ -1096,20 +974,10 @@ mod tests {
     use std::f64::consts::PI;
     use std::sync::Arc;
 
-    const ALL: [Variant; 4] = [
-        Variant::Upwind,
-        Variant::Quick,
-        Variant::Bquick,
-        Variant::VanLeer,
-    ];
+    const ALL: [Variant; 4] = [Variant::Upwind, Variant::Quick, Variant::Bquick, Variant::VanLeer];
 
     fn mat(rho: f64, c: f64, k: f64) -> Material {
-        Material {
-            name: format!("rho{rho}-c{c}-k{k}"),
-            rho,
-            k,
-            c,
-        }
+        Material { name: format!("rho{rho}-c{c}-k{k}"), rho, k, c }
     }
 
     fn problem(
@@ -1119,14 +987,7 @@ mod tests {
         initial_t: Field<f64>,
         bounds: (f64, f64),
     ) -> Problem {
-        Problem {
-            mesh,
-            materials,
-            phase,
-            initial_t,
-            n_pc: 1,
-            bounds,
-        }
+        Problem { mesh, materials, phase, initial_t, n_pc: 1, bounds }
     }
 
     fn fv(v: Variant, p: &Problem) -> FiniteVolume {
@@ -1140,9 +1001,7 @@ mod tests {
 
     /// Deterministic pseudo-random numbers in [0, 1) from a position.
     fn noise(p: [f64; 3]) -> f64 {
-        let mut h = (p[0] * 1e4) as u64
-            ^ ((p[1] * 1e4) as u64).rotate_left(21)
-            ^ ((p[2] * 1e4) as u64).rotate_left(42);
+        let mut h = (p[0] * 1e4) as u64 ^ ((p[1] * 1e4) as u64).rotate_left(21) ^ ((p[2] * 1e4) as u64).rotate_left(42);
         h = h.wrapping_mul(0x9E37_79B9_7F4A_7C15);
         h ^= h >> 29;
         h = h.wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -1167,16 +1026,9 @@ mod tests {
     /// `sum rho c V T` changes by round-off only, on periodic axes and with walls.
     #[test]
     fn conserves_energy() {
-        for bc in [
-            [Boundary::Periodic; 3],
-            [Boundary::Wall, Boundary::Periodic, Boundary::Wall],
-        ] {
+        for bc in [[Boundary::Periodic; 3], [Boundary::Wall, Boundary::Periodic, Boundary::Wall]] {
             let mesh = Mesh::new([12, 10, 3], [1.2, 1.0, 0.3], bc).unwrap();
-            let vel = if bc[0] == Boundary::Wall {
-                [0.0, -0.4, 0.0]
-            } else {
-                [0.7, -0.4, 0.2]
-            };
+            let vel = if bc[0] == Boundary::Wall { [0.0, -0.4, 0.0] } else { [0.7, -0.4, 0.2] };
             let flow = Flow::from_fn(&mesh, 0.0, |_| vel);
             let p = problem(
                 mesh,
@@ -1191,21 +1043,16 @@ mod tests {
                 let dt = 0.9 * s.stable_dt(&flow);
                 run(&mut s, &flow, dt, 25);
                 let rel = (energy(&s) - e0).abs() / e0;
-                assert!(
-                    rel <= 1e-13,
-                    "{bc:?} {}: relative energy change {rel:e}",
-                    v.name()
-                );
+                assert!(rel <= 1e-13, "{bc:?} {}: relative energy change {rel:e}", v.name());
                 // no drift either: RK3 weights that summed to 1 - 2^-54 lost 6e-17 per step,
                 // 6e-14 over these 1000 steps
                 run(&mut s, &flow, dt, 975);
                 let rel_long = (energy(&s) - e0).abs() / e0;
-                eprintln!("{bc:?} {}: relative energy change {rel:.1e} after 25 steps, {rel_long:.1e} after 1000", v.name());
-                assert!(
-                    rel_long <= 1e-14,
-                    "{bc:?} {}: relative energy change {rel_long:e} after 1000 steps",
+                eprintln!(
+                    "{bc:?} {}: relative energy change {rel:.1e} after 25 steps, {rel_long:.1e} after 1000",
                     v.name()
                 );
+                assert!(rel_long <= 1e-14, "{bc:?} {}: relative energy change {rel_long:e} after 1000 steps", v.name());
             }
         }
     }
@@ -1217,25 +1064,14 @@ mod tests {
         let mesh = Mesh::new([n, 1, 1], [1.0, dx, dx], [Boundary::Periodic; 3]).unwrap();
         let flow = Flow::from_fn(&mesh, 0.0, |_| [1.0, 0.0, 0.0]);
         let exact = |p: [f64; 3]| (2.0 * PI * p[0]).sin();
-        let p = problem(
-            mesh,
-            vec![mat(1.0, 1.0, 0.0)],
-            Arc::new(|_| 0),
-            Arc::new(exact),
-            (-1.0, 1.0),
-        );
+        let p = problem(mesh, vec![mat(1.0, 1.0, 0.0)], Arc::new(|_| 0), Arc::new(exact), (-1.0, 1.0));
         let mut s = fv(v, &p);
         let limit = s.stable_dt(&flow);
         assert!((limit - dx).abs() < 1e-12 * dx);
         let steps = (1.0 / (courant * limit)).round() as usize;
         run(&mut s, &flow, 1.0 / steps as f64, steps);
         let smp = s.samples();
-        let e2: f64 = smp
-            .x
-            .iter()
-            .zip(smp.t)
-            .map(|(&x, &t)| (t - exact([x, 0.0, 0.0])).powi(2))
-            .sum();
+        let e2: f64 = smp.x.iter().zip(smp.t).map(|(&x, &t)| (t - exact([x, 0.0, 0.0])).powi(2)).sum();
         (e2 / n as f64).sqrt()
     }
 
@@ -1292,13 +1128,7 @@ mod tests {
                 0.0
             }
         };
-        let p = problem(
-            mesh,
-            vec![mat(1.0, 1.0, 0.0)],
-            Arc::new(|_| 0),
-            Arc::new(init),
-            (0.0, 1.0),
-        );
+        let p = problem(mesh, vec![mat(1.0, 1.0, 0.0)], Arc::new(|_| 0), Arc::new(init), (0.0, 1.0));
         let mut s = fv(v, &p);
         let dt = courant * s.stable_dt(&flow);
         let (lo, hi) = run(&mut s, &flow, dt, (1.0 / dt).round() as usize);
@@ -1311,12 +1141,7 @@ mod tests {
     #[test]
     fn boundedness_of_a_square_wave() {
         for courant in [0.5, 1.0] {
-            for v in [
-                Variant::Upwind,
-                Variant::Bquick,
-                Variant::VanLeer,
-                Variant::Quick,
-            ] {
+            for v in [Variant::Upwind, Variant::Bquick, Variant::VanLeer, Variant::Quick] {
                 let (over, s) = square_wave(v, courant);
                 eprintln!(
                     "{} at Courant {courant}: overshoot {over:e}, last step {:?}",
@@ -1328,31 +1153,14 @@ mod tests {
                     Variant::VanLeer if courant > 0.5 => {
                         assert!(over > 1e-3, "vanleer at {courant}: {over:e}")
                     }
-                    _ => assert!(
-                        over <= 1e-12,
-                        "{} at Courant {courant}: overshoot {over:e}",
-                        v.name()
-                    ),
+                    _ => assert!(over <= 1e-12, "{} at Courant {courant}: overshoot {over:e}", v.name()),
                 }
                 let sw = s.switched_last_step();
                 if v == Variant::Bquick {
-                    assert!(
-                        sw.faces > 0 && sw.cells > 0 && sw.passes > 3 && sw.unresolved == 0,
-                        "{sw:?}"
-                    );
-                    assert!(
-                        sw.evaluated > 64 * 3 && sw.evaluated <= 64 * 3 + 2 * sw.faces,
-                        "{sw:?}"
-                    );
+                    assert!(sw.faces > 0 && sw.cells > 0 && sw.passes > 3 && sw.unresolved == 0, "{sw:?}");
+                    assert!(sw.evaluated > 64 * 3 && sw.evaluated <= 64 * 3 + 2 * sw.faces, "{sw:?}");
                 } else {
-                    assert_eq!(
-                        sw,
-                        Switching {
-                            passes: 3,
-                            evaluated: 64 * 3,
-                            ..Switching::default()
-                        }
-                    );
+                    assert_eq!(sw, Switching { passes: 3, evaluated: 64 * 3, ..Switching::default() });
                 }
                 assert_eq!(s.work().cell_updates, sw.evaluated);
             }
@@ -1371,22 +1179,12 @@ mod tests {
                 0.0
             }
         };
-        let p = problem(
-            mesh,
-            vec![mat(1.0, 1.0, 1e-4)],
-            Arc::new(|_| 0),
-            Arc::new(init),
-            (0.0, 1.0),
-        );
+        let p = problem(mesh, vec![mat(1.0, 1.0, 1e-4)], Arc::new(|_| 0), Arc::new(init), (0.0, 1.0));
         for v in [Variant::Bquick, Variant::Upwind] {
             let mut s = fv(v, &p);
             let dt = s.stable_dt(&flow);
             let (lo, hi) = run(&mut s, &flow, dt, 60);
-            assert!(
-                lo >= -1e-12 && hi <= 1.0 + 1e-12,
-                "{}: [{lo:e}, {hi}]",
-                v.name()
-            );
+            assert!(lo >= -1e-12 && hi <= 1.0 + 1e-12, "{}: [{lo:e}, {hi}]", v.name());
         }
         let mut s = fv(Variant::Quick, &p);
         let dt = s.stable_dt(&flow);
@@ -1402,12 +1200,7 @@ mod tests {
     fn closed_box_with_walls() {
         let n = 32;
         let dx = 1.0 / n as f64;
-        let mesh = Mesh::new(
-            [n, n, 1],
-            [1.0, 1.0, dx],
-            [Boundary::Wall, Boundary::Wall, Boundary::Periodic],
-        )
-        .unwrap();
+        let mesh = Mesh::new([n, n, 1], [1.0, 1.0, dx], [Boundary::Wall, Boundary::Wall, Boundary::Periodic]).unwrap();
         let psi = |i: usize, j: usize| (PI * i as f64 * dx).sin() * (PI * j as f64 * dx).sin() / PI;
         let mut flow = Flow::at_rest(&mesh);
         for i in 0..=n {
@@ -1428,19 +1221,10 @@ mod tests {
                 0.0
             }
         };
-        let p = problem(
-            mesh,
-            vec![mat(1.0, 1.0, 1e-5)],
-            Arc::new(|_| 0),
-            Arc::new(init),
-            (0.0, 1.0),
-        );
-        for (v, courant) in [
-            (Variant::Upwind, 1.0),
-            (Variant::Bquick, 1.0),
-            (Variant::VanLeer, 0.5),
-            (Variant::Quick, 1.0),
-        ] {
+        let p = problem(mesh, vec![mat(1.0, 1.0, 1e-5)], Arc::new(|_| 0), Arc::new(init), (0.0, 1.0));
+        for (v, courant) in
+            [(Variant::Upwind, 1.0), (Variant::Bquick, 1.0), (Variant::VanLeer, 0.5), (Variant::Quick, 1.0)]
+        {
             let mut s = fv(v, &p);
             let e0 = energy(&s);
             let dt = courant * s.stable_dt(&flow);
@@ -1462,12 +1246,8 @@ mod tests {
     fn bquick_with_loose_bounds_is_quick() {
         let n = 32;
         let dx = 1.0 / n as f64;
-        let mesh = Mesh::new(
-            [n, 4, 1],
-            [1.0, 4.0 * dx, dx],
-            [Boundary::Periodic, Boundary::Wall, Boundary::Periodic],
-        )
-        .unwrap();
+        let mesh = Mesh::new([n, 4, 1], [1.0, 4.0 * dx, dx], [Boundary::Periodic, Boundary::Wall, Boundary::Periodic])
+            .unwrap();
         let flow = Flow::from_fn(&mesh, 0.0, |_| [1.0, 0.0, 0.0]);
         let p = problem(
             mesh,
@@ -1480,20 +1260,8 @@ mod tests {
         let dt = a.stable_dt(&flow);
         run(&mut a, &flow, dt, 40);
         run(&mut b, &flow, dt, 40);
-        assert!(a
-            .samples()
-            .t
-            .iter()
-            .zip(b.samples().t)
-            .all(|(x, y)| x.to_bits() == y.to_bits()));
-        assert_eq!(
-            b.switched_last_step(),
-            Switching {
-                passes: 3,
-                evaluated: 3 * 128,
-                ..Switching::default()
-            }
-        );
+        assert!(a.samples().t.iter().zip(b.samples().t).all(|(x, y)| x.to_bits() == y.to_bits()));
+        assert_eq!(b.switched_last_step(), Switching { passes: 3, evaluated: 3 * 128, ..Switching::default() });
     }
 
     /// erf by its Taylor series (|x| < 3) and asymptotic tail (error below 1e-6 there).
@@ -1523,12 +1291,8 @@ mod tests {
     fn two_materials_flux_is_continuous() {
         let n = 200;
         let dx = 1.0 / n as f64;
-        let mesh = Mesh::new(
-            [n, 1, 1],
-            [1.0, dx, dx],
-            [Boundary::Wall, Boundary::Periodic, Boundary::Periodic],
-        )
-        .unwrap();
+        let mesh =
+            Mesh::new([n, 1, 1], [1.0, dx, dx], [Boundary::Wall, Boundary::Periodic, Boundary::Periodic]).unwrap();
         let (ma, mb) = (mat(1.0, 1000.0, 1.0), mat(1.0, 1.0, 0.01));
         let (ta, tb) = (1.0, 0.0);
         let p = problem(
@@ -1562,9 +1326,7 @@ mod tests {
                     ti + (tb - ti) * erf((x - 0.5) / (2.0 * (mb.alpha() * time).sqrt()))
                 }
             };
-            let err = (0..n)
-                .map(|i| (t[i] - exact((i as f64 + 0.5) * dx)).abs())
-                .fold(0.0, f64::max);
+            let err = (0..n).map(|i| (t[i] - exact((i as f64 + 0.5) * dx)).abs()).fold(0.0, f64::max);
             // fluxes [W/m^2] through the face inside A next to the interface, the interface
             // face and the face inside B next to it
             let m = n / 2;
@@ -1586,11 +1348,7 @@ mod tests {
             // in T, 0.5 % in the fluxes
             assert!(err < 5e-4, "{}: max error {err:e}", v.name());
             for (f, e) in [(fa, ea_face), (fi, fexact), (fb, eb_face)] {
-                assert!(
-                    (f / e - 1.0).abs() < 5e-3,
-                    "{}: flux {f:e} vs {e:e}",
-                    v.name()
-                );
+                assert!((f / e - 1.0).abs() < 5e-3, "{}: flux {f:e} vs {e:e}", v.name());
             }
         }
     }
@@ -1599,22 +1357,11 @@ mod tests {
     /// is refused.
     #[test]
     fn refuses_unstable_step() {
-        let mesh = Mesh::new(
-            [8, 6, 3],
-            [1.0, 0.75, 0.375],
-            [Boundary::Wall, Boundary::Periodic, Boundary::Periodic],
-        )
-        .unwrap();
+        let mesh =
+            Mesh::new([8, 6, 3], [1.0, 0.75, 0.375], [Boundary::Wall, Boundary::Periodic, Boundary::Periodic]).unwrap();
         let flow = Flow::from_fn(&mesh, 0.0, |p| [0.0, 1.0 + p[0], 0.3]);
-        let p = problem(
-            mesh,
-            vec![mat(2.0, 3.0, 0.05)],
-            Arc::new(|_| 0),
-            Arc::new(noise),
-            (0.0, 1.0),
-        );
-        let other =
-            Flow::at_rest(&Mesh::new([8, 6, 4], [1.0; 3], [Boundary::Periodic; 3]).unwrap());
+        let p = problem(mesh, vec![mat(2.0, 3.0, 0.05)], Arc::new(|_| 0), Arc::new(noise), (0.0, 1.0));
+        let other = Flow::at_rest(&Mesh::new([8, 6, 4], [1.0; 3], [Boundary::Periodic; 3]).unwrap());
         for v in ALL {
             let mut s = fv(v, &p);
             let lim = s.stable_dt(&flow);
@@ -1624,22 +1371,11 @@ mod tests {
             let vmax = 1.0 + 7.5 * dx;
             let rc = 6.0;
             let s_max = (vmax + 0.3) / dx + 0.05 * 5.0 / (rc * dx * dx);
-            assert!(
-                (lim * s_max - 1.0).abs() < 1e-12,
-                "{} limit {lim} vs {}",
-                v.name(),
-                1.0 / s_max
-            );
-            assert!(matches!(
-                s.advance(&flow, 1.01 * lim),
-                Err(SchemeError::Unstable { .. })
-            ));
+            assert!((lim * s_max - 1.0).abs() < 1e-12, "{} limit {lim} vs {}", v.name(), 1.0 / s_max);
+            assert!(matches!(s.advance(&flow, 1.01 * lim), Err(SchemeError::Unstable { .. })));
             assert!(s.advance(&flow, lim).is_ok());
             assert!(s.advance(&flow, 0.5 * lim).is_ok());
-            assert!(matches!(
-                s.advance(&other, 0.5 * lim),
-                Err(SchemeError::Setup(_))
-            ));
+            assert!(matches!(s.advance(&other, 0.5 * lim), Err(SchemeError::Setup(_))));
             assert_eq!(s.stable_dt(&other), 0.0);
         }
     }
@@ -1664,11 +1400,7 @@ mod tests {
                     let mut cells = if a == 3 { [3, 3, 3] } else { [1, 1, 1] };
                     let ax = if a == 3 { 0 } else { ax };
                     cells[ax] = n;
-                    let mut len = [
-                        cells[0] as f64 * dx,
-                        cells[1] as f64 * dx,
-                        cells[2] as f64 * dx,
-                    ];
+                    let mut len = [cells[0] as f64 * dx, cells[1] as f64 * dx, cells[2] as f64 * dx];
                     len[ax] = 1.0;
                     let mut bcs = [Boundary::Periodic; 3];
                     bcs[ax] = bc;
@@ -1706,12 +1438,7 @@ mod tests {
                 })
                 .collect();
             for (a, r) in runs.iter().enumerate().skip(1) {
-                assert!(
-                    r.iter()
-                        .zip(&runs[0])
-                        .all(|(x, y)| x.to_bits() == y.to_bits()),
-                    "{bc:?}: run {a}"
-                );
+                assert!(r.iter().zip(&runs[0]).all(|(x, y)| x.to_bits() == y.to_bits()), "{bc:?}: run {a}");
             }
         }
     }
@@ -1720,11 +1447,9 @@ mod tests {
     #[test]
     fn small_axes_work() {
         for cells in [[1, 1, 1], [2, 1, 2], [5, 2, 1], [3, 2, 3]] {
-            for bc in [
-                [Boundary::Wall; 3],
-                [Boundary::Periodic; 3],
-                [Boundary::Periodic, Boundary::Wall, Boundary::Periodic],
-            ] {
+            for bc in
+                [[Boundary::Wall; 3], [Boundary::Periodic; 3], [Boundary::Periodic, Boundary::Wall, Boundary::Periodic]]
+            {
                 let mesh = Mesh::new(cells, [1.0, 0.7, 0.4], bc).unwrap();
                 let vel = |a: usize| {
                     if bc[a] == Boundary::Periodic {
@@ -1734,24 +1459,14 @@ mod tests {
                     }
                 };
                 let flow = Flow::from_fn(&mesh, 0.0, |_| [vel(0), vel(1), vel(2)]);
-                let p = problem(
-                    mesh,
-                    vec![mat(1.0, 2.0, 0.01)],
-                    Arc::new(|_| 0),
-                    Arc::new(noise),
-                    (0.0, 1.0),
-                );
+                let p = problem(mesh, vec![mat(1.0, 2.0, 0.01)], Arc::new(|_| 0), Arc::new(noise), (0.0, 1.0));
                 for v in ALL {
                     let mut s = fv(v, &p);
                     let e0 = energy(&s);
                     let dt = s.stable_dt(&flow).min(1.0);
                     let (lo, hi) = run(&mut s, &flow, dt, 5);
                     assert!(lo.is_finite() && hi.is_finite());
-                    assert!(
-                        (energy(&s) - e0).abs() <= 1e-13 * e0,
-                        "{cells:?} {bc:?} {}",
-                        v.name()
-                    );
+                    assert!((energy(&s) - e0).abs() <= 1e-13 * e0, "{cells:?} {bc:?} {}", v.name());
                 }
             }
         }
@@ -1762,9 +1477,7 @@ mod tests {
     fn bit_identical_across_thread_counts() {
         let mesh = Mesh::new([64, 64, 4], [1.0, 1.0, 1.0 / 16.0], [Boundary::Periodic; 3]).unwrap();
         assert!(mesh.n_cells() >= PARALLEL_MIN_CELLS);
-        let flow = Flow::from_fn(&mesh, 0.0, |p| {
-            [(2.0 * PI * p[1]).sin(), (2.0 * PI * p[0]).sin(), 0.0]
-        });
+        let flow = Flow::from_fn(&mesh, 0.0, |p| [(2.0 * PI * p[1]).sin(), (2.0 * PI * p[0]).sin(), 0.0]);
         let init = |p: [f64; 3]| {
             if (0.2..0.6).contains(&p[0]) && (0.3..0.5).contains(&p[1]) {
                 1.0
@@ -1772,19 +1485,10 @@ mod tests {
                 noise(p) * 0.1
             }
         };
-        let p = problem(
-            mesh,
-            vec![mat(1.0, 1.0, 1e-4)],
-            Arc::new(|_| 0),
-            Arc::new(init),
-            (0.0, 1.0),
-        );
+        let p = problem(mesh, vec![mat(1.0, 1.0, 1e-4)], Arc::new(|_| 0), Arc::new(init), (0.0, 1.0));
         for v in ALL {
             let go = |threads: usize| {
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .unwrap();
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
                 pool.install(|| {
                     let mut s = fv(v, &p);
                     let dt = s.stable_dt(&flow);
@@ -1794,11 +1498,7 @@ mod tests {
             };
             let (a, sa) = go(1);
             let (b, sb) = go(2);
-            assert!(
-                a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
-                "{}",
-                v.name()
-            );
+            assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "{}", v.name());
             assert_eq!(sa, sb);
             if v == Variant::Bquick {
                 assert!(sa.faces > 0, "{sa:?}");
@@ -1808,12 +1508,8 @@ mod tests {
 
     #[test]
     fn registry_samples_and_params() {
-        let mesh = Mesh::new(
-            [4, 3, 2],
-            [2.0, 1.5, 1.0],
-            [Boundary::Wall, Boundary::Periodic, Boundary::Periodic],
-        )
-        .unwrap();
+        let mesh =
+            Mesh::new([4, 3, 2], [2.0, 1.5, 1.0], [Boundary::Wall, Boundary::Periodic, Boundary::Periodic]).unwrap();
         let p = problem(
             mesh,
             vec![mat(1.0, 2.0, 0.1), mat(3.0, 5.0, 0.2)],
@@ -1838,10 +1534,7 @@ mod tests {
             assert!(e.contains("unknown parameter `limiter`"), "{e}");
         }
         // bquick needs the initial field inside the bounds
-        let bad = Problem {
-            bounds: (300.0, 301.0),
-            ..p
-        };
+        let bad = Problem { bounds: (300.0, 301.0), ..p };
         assert!(FiniteVolume::new(Variant::Bquick, &bad, &Params::new()).is_err());
         assert!(FiniteVolume::new(Variant::Quick, &bad, &Params::new()).is_ok());
     }
@@ -1851,9 +1544,7 @@ mod tests {
     #[ignore]
     fn throughput() {
         let mesh = Mesh::new([96, 96, 3], [1.0, 1.0, 3.0 / 96.0], [Boundary::Periodic; 3]).unwrap();
-        let flow = Flow::from_fn(&mesh, 0.0, |p| {
-            [(2.0 * PI * p[1]).sin(), (2.0 * PI * p[0]).sin(), 0.0]
-        });
+        let flow = Flow::from_fn(&mesh, 0.0, |p| [(2.0 * PI * p[1]).sin(), (2.0 * PI * p[0]).sin(), 0.0]);
         let init = |p: [f64; 3]| {
             if (0.2..0.6).contains(&p[0]) && (0.3..0.5).contains(&p[1]) {
                 1.0
@@ -1861,17 +1552,8 @@ mod tests {
                 0.0
             }
         };
-        let p = problem(
-            mesh,
-            vec![mat(1.0, 1.0, 1e-4)],
-            Arc::new(|_| 0),
-            Arc::new(init),
-            (0.0, 1.0),
-        );
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .unwrap();
+        let p = problem(mesh, vec![mat(1.0, 1.0, 1e-4)], Arc::new(|_| 0), Arc::new(init), (0.0, 1.0));
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
         pool.install(|| {
             for v in ALL {
                 let mut s = fv(v, &p);

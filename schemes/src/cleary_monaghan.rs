@@ -56,12 +56,7 @@ pub struct Operator {
 
 impl Operator {
     /// `conductivity[p]` is phase `p`'s k [W/(m K)].
-    pub fn new(
-        kernel: ThermalKernel,
-        close: CloseRange,
-        conductivity: &[f64],
-        mean: ConductivityMean,
-    ) -> Self {
+    pub fn new(kernel: ThermalKernel, close: CloseRange, conductivity: &[f64], mean: ConductivityMean) -> Self {
         let n = conductivity.len();
         let mut k_pair = vec![0.0; n * n];
         for a in 0..n {
@@ -82,12 +77,7 @@ impl Operator {
                 k_pair[b * n + a] = k;
             }
         }
-        Self {
-            kernel,
-            close,
-            n_phase: n,
-            k_pair,
-        }
+        Self { kernel, close, n_phase: n, k_pair }
     }
 
     #[inline(always)]
@@ -292,10 +282,7 @@ impl Operator {
         let close = self.close;
         let kernel = self.kernel;
         let exchange = |s: &Sorted, a: usize, b: usize, f: f64| {
-            let w = (s.v[a] * s.v[b])
-                * self.pair_conductivity(s.p[a], s.p[b])
-                * (0.5 * (s.c[a] + s.c[b]))
-                * f;
+            let w = (s.v[a] * s.v[b]) * self.pair_conductivity(s.p[a], s.p[b]) * (0.5 * (s.c[a] + s.c[b])) * f;
             // an image of the particle itself exchanges nothing and adds no conductance
             Some([w * (s.t[a] - s.t[b]), if a == b { 0.0 } else { -w }])
         };
@@ -350,11 +337,7 @@ impl Operator {
                 exchange(s, a, b, f)
             })
         };
-        PairSums {
-            heat: sums.iter().map(|q| q[0]).collect(),
-            conductance: sums.iter().map(|q| q[1]).collect(),
-            pairs,
-        }
+        PairSums { heat: sums.iter().map(|q| q[0]).collect(), conductance: sums.iter().map(|q| q[1]).collect(), pairs }
     }
 
     /// The second moment `M_i = sum_j V_j (-F_ij) r_ij^2` of the kernel at every particle,
@@ -391,21 +374,14 @@ impl Operator {
             }
             Some([s.v[b] * k.w(r2.sqrt(), h)])
         });
-        phi.iter()
-            .enumerate()
-            .map(|(i, v)| v[0] + p.volume[i] * k.w(0.0, p.h[i]))
-            .collect()
+        phi.iter().enumerate().map(|(i, v)| v[0] + p.volume[i] * k.w(0.0, p.h[i])).collect()
     }
 
     /// The consistency-pressure push of the residual-velocity closure (see [`crate::elpmp`]):
     /// `G_i = -h_i sum_j V_j (p_i + p_j) grad_i W_ij` with `p = phi - phi_0`, textbook M4
     /// kernel with the no-pairing gradient ([`crate::kernel::m4_grad_over_r_no_pairing`]).
     /// Dimensionless; pair terms are antisymmetric.
-    pub fn consistency_push(
-        ws: &mut Workspace,
-        p: &ParticleView,
-        pressure: &[f64],
-    ) -> Vec<[f64; 3]> {
+    pub fn consistency_push(ws: &mut Workspace, p: &ParticleView, pressure: &[f64]) -> Vec<[f64; 3]> {
         // the pressure rides in the `t` slot
         let view = ParticleView { t: pressure, ..*p };
         let (g, _) = ws.gather(&view, |s, a, b, d, r2| {
@@ -433,9 +409,7 @@ mod tests {
     use super::*;
 
     fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         (*seed >> 11) as f64 / (1u64 << 53) as f64
     }
 
@@ -454,16 +428,8 @@ mod tests {
         /// Random particles with unequal volumes and smoothing lengths, two phases.
         fn random(n: usize, len: [f64; 3], seed: u64) -> Self {
             let mut s = seed;
-            let mut c = Cloud {
-                x: vec![],
-                y: vec![],
-                z: vec![],
-                t: vec![],
-                v: vec![],
-                h: vec![],
-                c: vec![],
-                p: vec![],
-            };
+            let mut c =
+                Cloud { x: vec![], y: vec![], z: vec![], t: vec![], v: vec![], h: vec![], c: vec![], p: vec![] };
             for _ in 0..n {
                 c.x.push(lcg(&mut s) * len[0]);
                 c.y.push(lcg(&mut s) * len[1]);
@@ -492,12 +458,7 @@ mod tests {
     }
 
     fn op() -> Operator {
-        Operator::new(
-            ThermalKernel::PAPER,
-            CloseRange::Cut,
-            &[0.02587, 0.598],
-            ConductivityMean::Harmonic,
-        )
+        Operator::new(ThermalKernel::PAPER, CloseRange::Cut, &[0.02587, 0.598], ConductivityMean::Harmonic)
     }
 
     /// Unequal volumes and smoothing lengths, two phases, walls and periodic axes: the heat
@@ -507,31 +468,18 @@ mod tests {
         let len = [0.3, 0.2, 0.1];
         let cloud = Cloud::random(800, len, 3);
         let hmax = cloud.h.iter().cloned().fold(0.0, f64::max);
-        let mut ws = Workspace::new(
-            len,
-            [Boundary::Wall, Boundary::Periodic, Boundary::Periodic],
-            2.0 * hmax,
-        )
-        .unwrap();
+        let mut ws = Workspace::new(len, [Boundary::Wall, Boundary::Periodic, Boundary::Periodic], 2.0 * hmax).unwrap();
         let s = op().pair_sums(&mut ws, &cloud.view());
         let total: f64 = s.heat.iter().sum();
         let scale: f64 = s.heat.iter().map(|q| q.abs()).sum();
         assert!(scale > 0.0 && s.pairs > 10_000);
         assert!(total.abs() < 1e-14 * scale, "net heat {total} of {scale}");
         // A deliberately non-symmetric smoothing length breaks it: the test can fail.
-        let bad_h: Vec<f64> = cloud
-            .h
-            .iter()
-            .enumerate()
-            .map(|(i, h)| h * (1.0 + 0.01 * (i % 3) as f64))
-            .collect();
+        let bad_h: Vec<f64> = cloud.h.iter().enumerate().map(|(i, h)| h * (1.0 + 0.01 * (i % 3) as f64)).collect();
         let mut view = cloud.view();
         view.h = &bad_h;
         let sums = one_sided(&op(), &view, len);
-        assert!(
-            sums.abs() > 1e-10 * scale,
-            "one-sided h should not conserve: {sums}"
-        );
+        assert!(sums.abs() > 1e-10 * scale, "one-sided h should not conserve: {sums}");
     }
 
     /// Net heat when each side uses its own h (not the pair mean): brute force, all images.
@@ -571,24 +519,10 @@ mod tests {
         let len = [0.6, 0.3, 0.2];
         let c = Cloud::random(300, len, 11);
         let hmax = c.h.iter().cloned().fold(0.0, f64::max);
-        let mut ws = Workspace::new(
-            len,
-            [Boundary::Wall, Boundary::Periodic, Boundary::Periodic],
-            2.0 * hmax,
-        )
-        .unwrap();
+        let mut ws = Workspace::new(len, [Boundary::Wall, Boundary::Periodic, Boundary::Periodic], 2.0 * hmax).unwrap();
         let walled = op().pair_sums(&mut ws, &c.view());
         // doubled domain [0, 2L): original shifted by L, mirror at L - x
-        let mut d = Cloud {
-            x: vec![],
-            y: vec![],
-            z: vec![],
-            t: vec![],
-            v: vec![],
-            h: vec![],
-            c: vec![],
-            p: vec![],
-        };
+        let mut d = Cloud { x: vec![], y: vec![], z: vec![], t: vec![], v: vec![], h: vec![], c: vec![], p: vec![] };
         for i in 0..c.x.len() {
             for x in [len[0] + c.x[i], len[0] - c.x[i]] {
                 d.x.push(x);
@@ -606,10 +540,7 @@ mod tests {
         let doubled = op().pair_sums(&mut ws2, &d.view());
         for i in 0..c.x.len() {
             let (a, b) = (walled.heat[i], doubled.heat[2 * i]);
-            assert!(
-                (a - b).abs() <= 1e-12 * (a.abs() + b.abs() + 1e-30) + 1e-20,
-                "particle {i}: {a} vs {b}"
-            );
+            assert!((a - b).abs() <= 1e-12 * (a.abs() + b.abs() + 1e-30) + 1e-20, "particle {i}: {a} vs {b}");
         }
     }
 
@@ -620,10 +551,7 @@ mod tests {
         let c = Cloud::random(3000, len, 5);
         let hmax = c.h.iter().cloned().fold(0.0, f64::max);
         let run = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             pool.install(|| {
                 let mut ws = Workspace::new(len, [Boundary::Periodic; 3], 2.0 * hmax).unwrap();
                 op().pair_sums(&mut ws, &c.view()).heat
@@ -639,16 +567,7 @@ mod tests {
     fn lattice_density() {
         let n = 10;
         let dx = 0.1;
-        let mut c = Cloud {
-            x: vec![],
-            y: vec![],
-            z: vec![],
-            t: vec![],
-            v: vec![],
-            h: vec![],
-            c: vec![],
-            p: vec![],
-        };
+        let mut c = Cloud { x: vec![], y: vec![], z: vec![], t: vec![], v: vec![], h: vec![], c: vec![], p: vec![] };
         for i in 0..n {
             for j in 0..n {
                 for k in 0..n {

@@ -74,12 +74,7 @@ pub enum Motion {
     Interpolated,
     /// `U_i = u_bar_i + u'_i` with the residual-velocity closure (gain kappa, memory beta,
     /// pushes per step).
-    Closure {
-        gain: f64,
-        memory: f64,
-        iterations: usize,
-        tolerance: f64,
-    },
+    Closure { gain: f64, memory: f64, iterations: usize, tolerance: f64 },
 }
 
 /// The kernel normalisation.
@@ -110,12 +105,7 @@ impl Default for ElpmpOptions {
             h_factor: 1.2,
             q_cut: 0.1,
             mean: ConductivityMean::Harmonic,
-            motion: Motion::Closure {
-                gain: 1.0,
-                memory: 0.5,
-                iterations: 8,
-                tolerance: 0.03,
-            },
+            motion: Motion::Closure { gain: 1.0, memory: 0.5, iterations: 8, tolerance: 0.03 },
         }
     }
 }
@@ -130,44 +120,23 @@ impl ElpmpOptions {
             return Err(SchemeError::BadParam {
                 scheme: "elpmp".into(),
                 key: "c_n".into(),
-                msg: "is computed when normalisation is \"computed\" or \"current\"; remove it"
-                    .into(),
+                msg: "is computed when normalisation is \"computed\" or \"current\"; remove it".into(),
             });
         }
         let h_factor = r.num("h_factor", 1.2, |v| v > 0.0 && v <= 4.0, "in (0, 4]")?;
         let q_cut = r.num("q_cut", 0.1, |v| (0.0..1.0).contains(&v), "in [0, 1)")?;
         let mean = r.choice("conductivity_mean", &["harmonic", "arithmetic"], 0)?;
         let motion = r.choice("motion", &["closure", "interpolated"], 0)?;
-        let gain = r.num(
-            "closure_gain",
-            1.0,
-            |v| (0.0..=1.5).contains(&v),
-            "in [0, 1.5]",
-        )?;
-        let memory = r.num(
-            "closure_memory",
-            0.5,
-            |v| (0.0..1.0).contains(&v),
-            "in [0, 1)",
-        )?;
+        let gain = r.num("closure_gain", 1.0, |v| (0.0..=1.5).contains(&v), "in [0, 1.5]")?;
+        let memory = r.num("closure_memory", 0.5, |v| (0.0..1.0).contains(&v), "in [0, 1)")?;
         let iterations = r.num(
             "closure_iterations",
             8.0,
             |v| (1.0..=32.0).contains(&v) && v.fract() == 0.0,
             "a whole number in [1, 32]",
         )? as usize;
-        let tolerance = r.num(
-            "closure_tolerance",
-            0.03,
-            |v| v > 0.0 && v < 1.0,
-            "in (0, 1)",
-        )?;
-        let closure_keys = [
-            "closure_gain",
-            "closure_memory",
-            "closure_iterations",
-            "closure_tolerance",
-        ];
+        let tolerance = r.num("closure_tolerance", 0.03, |v| v > 0.0 && v < 1.0, "in (0, 1)")?;
+        let closure_keys = ["closure_gain", "closure_memory", "closure_iterations", "closure_tolerance"];
         if motion == 1 && closure_keys.iter().any(|k| r.has(k)) {
             return Err(SchemeError::BadParam {
                 scheme: "elpmp".into(),
@@ -184,18 +153,9 @@ impl ElpmpOptions {
             },
             h_factor,
             q_cut,
-            mean: if mean == 0 {
-                ConductivityMean::Harmonic
-            } else {
-                ConductivityMean::Arithmetic
-            },
+            mean: if mean == 0 { ConductivityMean::Harmonic } else { ConductivityMean::Arithmetic },
             motion: if motion == 0 {
-                Motion::Closure {
-                    gain,
-                    memory,
-                    iterations,
-                    tolerance,
-                }
+                Motion::Closure { gain, memory, iterations, tolerance }
             } else {
                 Motion::Interpolated
             },
@@ -230,9 +190,7 @@ impl Elpmp {
     pub fn with_options(problem: &Problem, opts: ElpmpOptions) -> Result<Self, SchemeError> {
         let p = seed(problem)?;
         for m in &problem.materials {
-            if !(m.k >= 0.0 && m.rho > 0.0 && m.c > 0.0)
-                || !(m.k.is_finite() && m.rho.is_finite() && m.c.is_finite())
-            {
+            if !(m.k >= 0.0 && m.rho > 0.0 && m.c > 0.0) || !(m.k.is_finite() && m.rho.is_finite() && m.c.is_finite()) {
                 return Err(SchemeError::Setup(format!(
                     "material `{}` needs rho > 0, c > 0, k >= 0 (got rho {}, c {}, k {})",
                     m.name, m.rho, m.c, m.k
@@ -241,20 +199,13 @@ impl Elpmp {
         }
         let h: Vec<f64> = p.volume.iter().map(|v| opts.h_factor * v.cbrt()).collect();
         let hmax = h.iter().cloned().fold(0.0, f64::max);
-        let ws = Workspace::new(
-            problem.mesh.len,
-            problem.mesh.bc,
-            ThermalKernel::support(hmax),
-        )?;
+        let ws = Workspace::new(problem.mesh.len, problem.mesh.bc, ThermalKernel::support(hmax))?;
         let conductivity: Vec<f64> = problem.materials.iter().map(|m| m.k).collect();
         let kernel_cn = match opts.normalisation {
             Normalisation::Fixed(c) => c,
             Normalisation::Computed | Normalisation::Current => 1.0,
         };
-        let kernel = ThermalKernel {
-            c_n: kernel_cn,
-            q_cut: opts.q_cut,
-        };
+        let kernel = ThermalKernel { c_n: kernel_cn, q_cut: opts.q_cut };
         let op = Operator::new(kernel, CloseRange::Cut, &conductivity, opts.mean);
         let mut s = Self {
             opts,
@@ -286,9 +237,7 @@ impl Elpmp {
         let v = view(&self.p, &self.h, &ones);
         let m = self.op.second_moment(&mut self.ws, &v);
         if let Some(bad) = m.iter().position(|&v| !(v > 0.0)) {
-            return Err(SchemeError::Setup(format!(
-                "particle {bad} has no neighbour inside its support"
-            )));
+            return Err(SchemeError::Setup(format!("particle {bad} has no neighbour inside its support")));
         }
         self.cn = m.iter().map(|&v| 3.0 / v).collect();
         Ok(())
@@ -329,16 +278,9 @@ impl Elpmp {
     /// particle positions (for consistency studies).
     pub fn diffusion_rate(&mut self, t: &[f64]) -> Vec<f64> {
         assert_eq!(t.len(), self.p.len());
-        let view = ParticleView {
-            t,
-            ..view(&self.p, &self.h, &self.cn)
-        };
+        let view = ParticleView { t, ..view(&self.p, &self.h, &self.cn) };
         let sums = self.op.pair_sums(&mut self.ws, &view);
-        sums.heat
-            .iter()
-            .zip(&self.p.heat_capacity)
-            .map(|(q, c)| q / c)
-            .collect()
+        sums.heat.iter().zip(&self.p.heat_capacity).map(|(q, c)| q / c).collect()
     }
 
     fn current_dt_limit(&mut self) -> f64 {
@@ -354,25 +296,14 @@ impl Elpmp {
     /// `u'^n` (see the module doc).
     fn move_particles(&mut self, flow: &Flow, dt: f64) {
         let (gain, memory, iterations, tolerance) = match self.opts.motion {
-            Motion::Closure {
-                gain,
-                memory,
-                iterations,
-                tolerance,
-            } => (gain, memory, iterations, tolerance),
+            Motion::Closure { gain, memory, iterations, tolerance } => (gain, memory, iterations, tolerance),
             Motion::Interpolated => (0.0, 0.0, 0, 0.0),
         };
         let mesh = &self.mesh;
         let p = &mut self.p;
         // each particle on its own: parallel, and the same bits whatever the thread count
-        (
-            &mut p.x[..],
-            &mut p.y[..],
-            &mut p.z[..],
-            &mut self.residual[..],
-        )
-            .into_par_iter()
-            .for_each(|(x, y, z, res)| {
+        (&mut p.x[..], &mut p.y[..], &mut p.z[..], &mut self.residual[..]).into_par_iter().for_each(
+            |(x, y, z, res)| {
                 let x0 = [*x, *y, *z];
                 let u0 = flow.velocity_at(x0);
                 let xm: [f64; 3] = std::array::from_fn(|a| mesh.wrap(a, x0[a] + 0.5 * dt * u0[a]));
@@ -384,7 +315,8 @@ impl Elpmp {
                 *x = mesh.wrap(0, x0[0] + dt * u[0]);
                 *y = mesh.wrap(1, x0[1] + dt * u[1]);
                 *z = mesh.wrap(2, x0[2] + dt * u[2]);
-            });
+            },
+        );
         for _ in 0..iterations {
             let phi = self.volume_sum();
             let pressure: Vec<f64> = phi.iter().map(|v| v - self.phi0).collect();
@@ -408,25 +340,11 @@ impl Elpmp {
 }
 
 fn view<'a>(p: &'a Particles, h: &'a [f64], cn: &'a [f64]) -> ParticleView<'a> {
-    ParticleView {
-        x: &p.x,
-        y: &p.y,
-        z: &p.z,
-        t: &p.t,
-        volume: &p.volume,
-        h,
-        cn,
-        phase: &p.phase,
-    }
+    ParticleView { x: &p.x, y: &p.y, z: &p.z, t: &p.t, volume: &p.volume, h, cn, phase: &p.phase }
 }
 
 fn limit(conductance: &[f64], heat_capacity: &[f64]) -> f64 {
-    conductance
-        .iter()
-        .zip(heat_capacity)
-        .filter(|(g, _)| **g > 0.0)
-        .map(|(g, c)| c / g)
-        .fold(f64::INFINITY, f64::min)
+    conductance.iter().zip(heat_capacity).filter(|(g, _)| **g > 0.0).map(|(g, c)| c / g).fold(f64::INFINITY, f64::min)
 }
 
 impl Transport for Elpmp {
@@ -461,25 +379,12 @@ impl Transport for Elpmp {
         let sums = self.op.pair_sums(&mut self.ws, &view);
         self.dt_limit = limit(&sums.conductance, &self.p.heat_capacity);
         if dt > self.dt_limit {
-            return Err(SchemeError::Unstable {
-                scheme: "elpmp".into(),
-                dt,
-                limit: self.dt_limit,
-            });
+            return Err(SchemeError::Unstable { scheme: "elpmp".into(), dt, limit: self.dt_limit });
         }
-        for ((t, q), c) in self
-            .p
-            .t
-            .iter_mut()
-            .zip(&sums.heat)
-            .zip(&self.p.heat_capacity)
-        {
+        for ((t, q), c) in self.p.t.iter_mut().zip(&sums.heat).zip(&self.p.heat_capacity) {
             *t += dt * q / c;
         }
-        self.work = Work {
-            pairs: sums.pairs,
-            cell_updates: 0,
-        };
+        self.work = Work { pairs: sums.pairs, cell_updates: 0 };
         Ok(())
     }
 
@@ -511,20 +416,10 @@ mod tests {
     use std::sync::Arc;
 
     fn lattice_problem(n: usize) -> Problem {
-        let mesh = Mesh::new(
-            [n, n, 3],
-            [1.0, 1.0, 3.0 / n as f64],
-            [Boundary::Periodic; 3],
-        )
-        .unwrap();
+        let mesh = Mesh::new([n, n, 3], [1.0, 1.0, 3.0 / n as f64], [Boundary::Periodic; 3]).unwrap();
         Problem {
             mesh,
-            materials: vec![Material {
-                name: "m".into(),
-                rho: 1.0,
-                k: 1.0,
-                c: 1.0,
-            }],
+            materials: vec![Material { name: "m".into(), rho: 1.0, k: 1.0, c: 1.0 }],
             phase: Arc::new(|_| 0),
             initial_t: Arc::new(|p| p[0] * p[0]),
             n_pc: 1,
@@ -541,11 +436,7 @@ mod tests {
             .iter()
             .map(|&(r2, n): &(f64, f64)| {
                 let q = r2.sqrt() / h;
-                let g = if q < 1.0 {
-                    -3.0 + 2.25 * q
-                } else {
-                    -0.75 * (2.0 - q).powi(2) / q
-                };
+                let g = if q < 1.0 { -3.0 + 2.25 * q } else { -0.75 * (2.0 - q).powi(2) / q };
                 n * r2 * (-g) / (std::f64::consts::PI * h.powi(5)) * r2 / (r2 + eta2 * h * h)
             })
             .sum()
@@ -561,20 +452,10 @@ mod tests {
         params.insert("c_n".into(), Param::Num(1.0));
         let mut e = Elpmp::new(&prob, &params).unwrap();
         let m = e.second_moment();
-        assert!(
-            (m[0] - shell_moment(0.0)).abs() < 1e-12,
-            "{} vs {}",
-            m[0],
-            shell_moment(0.0)
-        );
+        assert!((m[0] - shell_moment(0.0)).abs() < 1e-12, "{} vs {}", m[0], shell_moment(0.0));
         assert!((m[0] / 3.0 - 0.9817).abs() < 1e-4);
         assert!(m.iter().all(|v| (v - m[0]).abs() < 1e-12 * m[0]));
-        let eta = Operator::new(
-            ThermalKernel::TEXTBOOK,
-            CloseRange::Eta2(0.01),
-            &[1.0],
-            ConductivityMean::Harmonic,
-        );
+        let eta = Operator::new(ThermalKernel::TEXTBOOK, CloseRange::Eta2(0.01), &[1.0], ConductivityMean::Harmonic);
         let v = view(&e.p, &e.h, &e.cn);
         let me = eta.second_moment(&mut e.ws, &v);
         assert!((me[0] - shell_moment(0.01)).abs() < 1e-12);
@@ -582,10 +463,7 @@ mod tests {
         let mut params = Params::new();
         params.insert("normalisation".into(), Param::Text("computed".into()));
         let mut e = Elpmp::new(&prob, &params).unwrap();
-        assert!(e
-            .second_moment()
-            .iter()
-            .all(|v| (v / 3.0 - 1.0).abs() < 1e-12));
+        assert!(e.second_moment().iter().all(|v| (v / 3.0 - 1.0).abs() < 1e-12));
     }
 
     #[test]
@@ -601,11 +479,7 @@ mod tests {
         assert!(Elpmp::new(&prob, &params).is_err());
         let mut params = Params::new();
         params.insert("c_n".into(), Param::Num(-1.0));
-        assert!(Elpmp::new(&prob, &params)
-            .err()
-            .unwrap()
-            .to_string()
-            .contains("c_n"));
+        assert!(Elpmp::new(&prob, &params).err().unwrap().to_string().contains("c_n"));
     }
 
     /// A step above the bounded limit is refused.
@@ -616,10 +490,7 @@ mod tests {
         let flow = Flow::at_rest(&prob.mesh);
         let lim = e.stable_dt(&flow);
         assert!(lim.is_finite() && lim > 0.0);
-        assert!(matches!(
-            e.advance(&flow, 1.01 * lim),
-            Err(SchemeError::Unstable { .. })
-        ));
+        assert!(matches!(e.advance(&flow, 1.01 * lim), Err(SchemeError::Unstable { .. })));
         assert!(e.advance(&flow, 0.99 * lim).is_ok());
     }
 }

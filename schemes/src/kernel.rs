@@ -35,15 +35,9 @@ pub struct ThermalKernel {
 
 impl ThermalKernel {
     /// The paper's kernel: `c_n = 1.1`, `q_cut = 0.1`.
-    pub const PAPER: Self = Self {
-        c_n: 1.1,
-        q_cut: 0.1,
-    };
+    pub const PAPER: Self = Self { c_n: 1.1, q_cut: 0.1 };
     /// The textbook M4 spline: no pre-factor, no cut.
-    pub const TEXTBOOK: Self = Self {
-        c_n: 1.0,
-        q_cut: 0.0,
-    };
+    pub const TEXTBOOK: Self = Self { c_n: 1.0, q_cut: 0.0 };
 
     /// Support radius for smoothing length `h` [m].
     #[inline]
@@ -158,11 +152,7 @@ mod tests {
         assert!(k.grad_over_r(3.99, h) < 0.0);
         assert_eq!(k.w(0.05, h), 0.0);
         // c_n scales the kernel
-        let a = ThermalKernel {
-            c_n: 1.0,
-            q_cut: 0.1,
-        }
-        .w(0.5, h);
+        let a = ThermalKernel { c_n: 1.0, q_cut: 0.1 }.w(0.5, h);
         assert!((k.w(0.5, h) / a - 1.1).abs() < 1e-15);
     }
 
@@ -171,10 +161,7 @@ mod tests {
     fn no_pairing_gradient() {
         let h = 1.0;
         for q in [0.7, 1.0, 1.5, 1.99] {
-            assert_eq!(
-                m4_grad_over_r_no_pairing(q * q, h),
-                ThermalKernel::TEXTBOOK.grad_over_r(q * q, h)
-            );
+            assert_eq!(m4_grad_over_r_no_pairing(q * q, h), ThermalKernel::TEXTBOOK.grad_over_r(q * q, h));
         }
         let a = m4_grad_over_r_no_pairing((2.0f64 / 3.0 - 1e-9).powi(2), h);
         let b = ThermalKernel::TEXTBOOK.grad_over_r((2.0f64 / 3.0 + 1e-9).powi(2), h);

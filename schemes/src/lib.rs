@@ -26,17 +26,9 @@ pub enum SchemeError {
     #[error("unknown scheme `{name}`; known schemes: {known}")]
     UnknownScheme { name: String, known: String },
     #[error("scheme `{scheme}`: unknown parameter `{key}`; accepted: {accepted}")]
-    UnknownParam {
-        scheme: String,
-        key: String,
-        accepted: String,
-    },
+    UnknownParam { scheme: String, key: String, accepted: String },
     #[error("scheme `{scheme}`: parameter `{key}`: {msg}")]
-    BadParam {
-        scheme: String,
-        key: String,
-        msg: String,
-    },
+    BadParam { scheme: String, key: String, msg: String },
     #[error("{0}")]
     Setup(String),
     #[error("time step {dt:.6e} s exceeds the stable limit {limit:.6e} s of scheme `{scheme}`")]
@@ -94,10 +86,7 @@ impl Problem {
 
     /// Largest thermal diffusivity present [m^2/s].
     pub fn alpha_max(&self) -> f64 {
-        self.materials
-            .iter()
-            .map(Material::alpha)
-            .fold(0.0, f64::max)
+        self.materials.iter().map(Material::alpha).fold(0.0, f64::max)
     }
 }
 
@@ -149,10 +138,7 @@ impl Consistency {
     pub fn of(phi: &[f64]) -> Self {
         let n = phi.len().max(1) as f64;
         let e = phi.iter().map(|v| (v - 1.0).abs());
-        Self {
-            mean: compensated_sum(e.clone()) / n,
-            max: e.fold(0.0, f64::max),
-        }
+        Self { mean: compensated_sum(e.clone()) / n, max: e.fold(0.0, f64::max) }
     }
 }
 
@@ -217,19 +203,11 @@ pub struct ParamReader<'a> {
 
 impl<'a> ParamReader<'a> {
     pub fn new(scheme: &'static str, params: &'a Params) -> Self {
-        Self {
-            scheme,
-            params,
-            accepted: Vec::new(),
-        }
+        Self { scheme, params, accepted: Vec::new() }
     }
 
     fn bad(&self, key: &str, msg: String) -> SchemeError {
-        SchemeError::BadParam {
-            scheme: self.scheme.into(),
-            key: key.into(),
-            msg,
-        }
+        SchemeError::BadParam { scheme: self.scheme.into(), key: key.into(), msg }
     }
 
     /// A number; `check` names the admissible range.
@@ -254,22 +232,15 @@ impl<'a> ParamReader<'a> {
     }
 
     /// One of a fixed set of words; returns its index in `choices`.
-    pub fn choice(
-        &mut self,
-        key: &'static str,
-        choices: &[&str],
-        default: usize,
-    ) -> Result<usize, SchemeError> {
+    pub fn choice(&mut self, key: &'static str, choices: &[&str], default: usize) -> Result<usize, SchemeError> {
         self.accepted.push(key);
         match self.params.get(key) {
             None => Ok(default),
-            Some(Param::Text(s)) => choices.iter().position(|c| c == s).ok_or_else(|| {
-                self.bad(key, format!("`{s}` is not one of {}", choices.join(", ")))
-            }),
-            Some(other) => Err(self.bad(
-                key,
-                format!("must be one of {}, got {other:?}", choices.join(", ")),
-            )),
+            Some(Param::Text(s)) => choices
+                .iter()
+                .position(|c| c == s)
+                .ok_or_else(|| self.bad(key, format!("`{s}` is not one of {}", choices.join(", ")))),
+            Some(other) => Err(self.bad(key, format!("must be one of {}, got {other:?}", choices.join(", ")))),
         }
     }
 
@@ -292,53 +263,35 @@ type Builder = fn(&Problem, &Params) -> Result<Box<dyn Transport>, SchemeError>;
 
 /// The one registry: name, one-line description, constructor.
 pub const REGISTRY: &[(&str, &str, Builder)] = &[
-    (
-        "elpmp",
-        "Eulerian mesh + Lagrangian point-mass particles, Cleary-Monaghan diffusion (paper Sec. 2)",
-        |p, q| Ok(Box::new(elpmp::Elpmp::new(p, q)?)),
-    ),
+    ("elpmp", "Eulerian mesh + Lagrangian point-mass particles, Cleary-Monaghan diffusion (paper Sec. 2)", |p, q| {
+        Ok(Box::new(elpmp::Elpmp::new(p, q)?))
+    }),
     (
         "sph",
         "plain SPH: the same particles and operator in textbook form, no correction (Cleary & Monaghan 1999)",
         |p, q| Ok(Box::new(sph::Sph::new(p, q)?)),
     ),
-    (
-        "upwind",
-        "finite volume, first-order upwind faces, SSP-RK3",
-        |p, q| Ok(Box::new(bquick::FiniteVolume::new(bquick::Variant::Upwind, p, q)?)),
-    ),
-    (
-        "quick",
-        "finite volume, QUICK faces (cell-average form, 3rd order, unbounded), SSP-RK3",
-        |p, q| Ok(Box::new(bquick::FiniteVolume::new(bquick::Variant::Quick, p, q)?)),
-    ),
-    (
-        "bquick",
-        "finite volume, QUICK with out-of-bounds cells switched to upwind (Herrmann et al. 2006)",
-        |p, q| Ok(Box::new(bquick::FiniteVolume::new(bquick::Variant::Bquick, p, q)?)),
-    ),
-    (
-        "vanleer",
-        "finite volume, MUSCL faces with van Leer's limiter (TVD baseline), SSP-RK3",
-        |p, q| Ok(Box::new(bquick::FiniteVolume::new(bquick::Variant::VanLeer, p, q)?)),
-    ),
+    ("upwind", "finite volume, first-order upwind faces, SSP-RK3", |p, q| {
+        Ok(Box::new(bquick::FiniteVolume::new(bquick::Variant::Upwind, p, q)?))
+    }),
+    ("quick", "finite volume, QUICK faces (cell-average form, 3rd order, unbounded), SSP-RK3", |p, q| {
+        Ok(Box::new(bquick::FiniteVolume::new(bquick::Variant::Quick, p, q)?))
+    }),
+    ("bquick", "finite volume, QUICK with out-of-bounds cells switched to upwind (Herrmann et al. 2006)", |p, q| {
+        Ok(Box::new(bquick::FiniteVolume::new(bquick::Variant::Bquick, p, q)?))
+    }),
+    ("vanleer", "finite volume, MUSCL faces with van Leer's limiter (TVD baseline), SSP-RK3", |p, q| {
+        Ok(Box::new(bquick::FiniteVolume::new(bquick::Variant::VanLeer, p, q)?))
+    }),
 ];
 
 /// Build scheme `name` for `problem` with `params`.
-pub fn build(
-    name: &str,
-    problem: &Problem,
-    params: &Params,
-) -> Result<Box<dyn Transport>, SchemeError> {
+pub fn build(name: &str, problem: &Problem, params: &Params) -> Result<Box<dyn Transport>, SchemeError> {
     match REGISTRY.iter().find(|(n, _, _)| *n == name) {
         Some((_, _, b)) => b(problem, params),
         None => Err(SchemeError::UnknownScheme {
             name: name.into(),
-            known: REGISTRY
-                .iter()
-                .map(|(n, _, _)| *n)
-                .collect::<Vec<_>>()
-                .join(", "),
+            known: REGISTRY.iter().map(|(n, _, _)| *n).collect::<Vec<_>>().join(", "),
         }),
     }
 }
@@ -367,12 +320,7 @@ mod tests {
         let mesh = Mesh::new([3, 3, 3], [1.0; 3], [mesh::Boundary::Periodic; 3]).unwrap();
         let p = Problem {
             mesh,
-            materials: vec![Material {
-                name: "m".into(),
-                rho: 1.0,
-                k: 1.0,
-                c: 1.0,
-            }],
+            materials: vec![Material { name: "m".into(), rho: 1.0, k: 1.0, c: 1.0 }],
             phase: Arc::new(|_| 0),
             initial_t: Arc::new(|_| 1.0),
             n_pc: 1,

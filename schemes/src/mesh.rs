@@ -65,11 +65,7 @@ impl Mesh {
 
     /// Centre of cell `(i, j, k)` [m].
     pub fn cell_centre(&self, i: usize, j: usize, k: usize) -> [f64; 3] {
-        [
-            (i as f64 + 0.5) * self.dx(0),
-            (j as f64 + 0.5) * self.dx(1),
-            (k as f64 + 0.5) * self.dx(2),
-        ]
+        [(i as f64 + 0.5) * self.dx(0), (j as f64 + 0.5) * self.dx(1), (k as f64 + 0.5) * self.dx(2)]
     }
 
     /// Linear index of cell `(i, j, k)`, z fastest (the layout of `Array3` indexed `[i, j, k]`).
@@ -82,11 +78,7 @@ impl Mesh {
         let mut c = [0; 3];
         for a in 0..3 {
             let f = (p[a] / self.dx(a)).floor();
-            c[a] = if f < 0.0 {
-                0
-            } else {
-                (f as usize).min(self.n[a] - 1)
-            };
+            c[a] = if f < 0.0 { 0 } else { (f as usize).min(self.n[a] - 1) };
         }
         c
     }
@@ -172,25 +164,13 @@ impl Flow {
         flow.time = time;
         let d = [mesh.dx(0), mesh.dx(1), mesh.dx(2)];
         for ((i, j, k), u) in flow.u.indexed_iter_mut() {
-            *u = f([
-                i as f64 * d[0],
-                (j as f64 + 0.5) * d[1],
-                (k as f64 + 0.5) * d[2],
-            ])[0];
+            *u = f([i as f64 * d[0], (j as f64 + 0.5) * d[1], (k as f64 + 0.5) * d[2]])[0];
         }
         for ((i, j, k), v) in flow.v.indexed_iter_mut() {
-            *v = f([
-                (i as f64 + 0.5) * d[0],
-                j as f64 * d[1],
-                (k as f64 + 0.5) * d[2],
-            ])[1];
+            *v = f([(i as f64 + 0.5) * d[0], j as f64 * d[1], (k as f64 + 0.5) * d[2]])[1];
         }
         for ((i, j, k), w) in flow.w.indexed_iter_mut() {
-            *w = f([
-                (i as f64 + 0.5) * d[0],
-                (j as f64 + 0.5) * d[1],
-                k as f64 * d[2],
-            ])[2];
+            *w = f([(i as f64 + 0.5) * d[0], (j as f64 + 0.5) * d[1], k as f64 * d[2]])[2];
         }
         flow.enforce_periodic_faces();
         flow
@@ -285,12 +265,7 @@ mod tests {
     use super::*;
 
     fn mesh() -> Mesh {
-        Mesh::new(
-            [6, 4, 3],
-            [1.5, 1.0, 0.75],
-            [Boundary::Wall, Boundary::Periodic, Boundary::Periodic],
-        )
-        .unwrap()
+        Mesh::new([6, 4, 3], [1.5, 1.0, 0.75], [Boundary::Wall, Boundary::Periodic, Boundary::Periodic]).unwrap()
     }
 
     /// A field linear in every coordinate is reproduced exactly by the trilinear interpolant
@@ -304,12 +279,7 @@ mod tests {
             let u = flow.velocity_at(p);
             let e = f(p);
             for a in 0..3 {
-                assert!(
-                    (u[a] - e[a]).abs() < 1e-13,
-                    "component {a} at {p:?}: {} vs {}",
-                    u[a],
-                    e[a]
-                );
+                assert!((u[a] - e[a]).abs() < 1e-13, "component {a} at {p:?}: {} vs {}", u[a], e[a]);
             }
         }
     }
@@ -318,9 +288,7 @@ mod tests {
     fn periodic_interpolation_wraps() {
         let m = mesh();
         // v varies periodically in y: sample near y = 0 and y = L must agree
-        let flow = Flow::from_fn(&m, 0.0, |p| {
-            [0.0, (2.0 * std::f64::consts::PI * p[1]).cos(), 0.0]
-        });
+        let flow = Flow::from_fn(&m, 0.0, |p| [0.0, (2.0 * std::f64::consts::PI * p[1]).cos(), 0.0]);
         let a = flow.velocity_at([0.4, 1e-12, 0.3])[1];
         let b = flow.velocity_at([0.4, 1.0 - 1e-12, 0.3])[1];
         assert!((a - b).abs() < 1e-9, "{a} vs {b}");

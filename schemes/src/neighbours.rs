@@ -58,42 +58,23 @@ impl Axis {
                 let u = c as i64 + o as i64 - reach as i64;
                 let ni = n as i64;
                 let v = match bc {
-                    Boundary::Periodic => AxisVisit {
-                        cell: u.rem_euclid(ni) as usize,
-                        sign: -1.0,
-                        offset: u.div_euclid(ni) as f64 * len,
-                    },
+                    Boundary::Periodic => {
+                        AxisVisit { cell: u.rem_euclid(ni) as usize, sign: -1.0, offset: u.div_euclid(ni) as f64 * len }
+                    }
                     Boundary::Wall => {
                         if u < 0 {
-                            AxisVisit {
-                                cell: (-1 - u) as usize,
-                                sign: 1.0,
-                                offset: 0.0,
-                            }
+                            AxisVisit { cell: (-1 - u) as usize, sign: 1.0, offset: 0.0 }
                         } else if u >= ni {
-                            AxisVisit {
-                                cell: (2 * ni - 1 - u) as usize,
-                                sign: 1.0,
-                                offset: 2.0 * len,
-                            }
+                            AxisVisit { cell: (2 * ni - 1 - u) as usize, sign: 1.0, offset: 2.0 * len }
                         } else {
-                            AxisVisit {
-                                cell: u as usize,
-                                sign: -1.0,
-                                offset: 0.0,
-                            }
+                            AxisVisit { cell: u as usize, sign: -1.0, offset: 0.0 }
                         }
                     }
                 };
                 visits.push(v);
             }
         }
-        Ok(Self {
-            n,
-            size,
-            reach,
-            visits,
-        })
+        Ok(Self { n, size, reach, visits })
     }
 
     #[inline]
@@ -137,22 +118,14 @@ impl CellList {
     /// A cell list for the box `[0, len]` with the given boundaries and support radius [m].
     pub fn new(len: [f64; 3], bc: [Boundary; 3], support: f64) -> Result<Self, SchemeError> {
         if !(support.is_finite() && support > 0.0) {
-            return Err(SchemeError::Setup(format!(
-                "kernel support must be positive, got {support}"
-            )));
+            return Err(SchemeError::Setup(format!("kernel support must be positive, got {support}")));
         }
         let axes = [
             Axis::new(len[0], bc[0], support, 0)?,
             Axis::new(len[1], bc[1], support, 1)?,
             Axis::new(len[2], bc[2], support, 2)?,
         ];
-        Ok(Self {
-            axes,
-            support,
-            start: Vec::new(),
-            order: Vec::new(),
-            home: Vec::new(),
-        })
+        Ok(Self { axes, support, start: Vec::new(), order: Vec::new(), home: Vec::new() })
     }
 
     pub fn support(&self) -> f64 {
@@ -175,11 +148,7 @@ impl CellList {
         let [ax, ay, az] = &self.axes;
         let (ny, nz) = (ay.n, az.n);
         self.home.clear();
-        self.home.extend(
-            (0..np).map(|i| {
-                ((ax.cell_of(x[i]) * ny + ay.cell_of(y[i])) * nz + az.cell_of(z[i])) as u32
-            }),
-        );
+        self.home.extend((0..np).map(|i| ((ax.cell_of(x[i]) * ny + ay.cell_of(y[i])) * nz + az.cell_of(z[i])) as u32));
         self.start.clear();
         self.start.resize(nc + 1, 0);
         for &c in &self.home {
@@ -238,13 +207,7 @@ mod tests {
     use super::*;
 
     /// Brute force: every image of every particle inside the support, enumerated explicitly.
-    fn brute(
-        len: [f64; 3],
-        bc: [Boundary; 3],
-        p: &[[f64; 3]],
-        i: usize,
-        support: f64,
-    ) -> Vec<(usize, f64)> {
+    fn brute(len: [f64; 3], bc: [Boundary; 3], p: &[[f64; 3]], i: usize, support: f64) -> Vec<(usize, f64)> {
         let mut out = Vec::new();
         let span = |a: usize| (support / len[a]).ceil() as i64 + 1;
         for (j, pj) in p.iter().enumerate() {
@@ -284,23 +247,14 @@ mod tests {
     }
 
     fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         (*seed >> 11) as f64 / (1u64 << 53) as f64
     }
 
     fn check_against_brute(len: [f64; 3], bc: [Boundary; 3], support: f64, np: usize) {
         let mut seed = 7;
-        let p: Vec<[f64; 3]> = (0..np)
-            .map(|_| {
-                [
-                    lcg(&mut seed) * len[0],
-                    lcg(&mut seed) * len[1],
-                    lcg(&mut seed) * len[2],
-                ]
-            })
-            .collect();
+        let p: Vec<[f64; 3]> =
+            (0..np).map(|_| [lcg(&mut seed) * len[0], lcg(&mut seed) * len[1], lcg(&mut seed) * len[2]]).collect();
         let x: Vec<f64> = p.iter().map(|q| q[0]).collect();
         let y: Vec<f64> = p.iter().map(|q| q[1]).collect();
         let z: Vec<f64> = p.iter().map(|q| q[2]).collect();
@@ -336,12 +290,7 @@ mod tests {
     /// through two images, and the cell list finds both.
     #[test]
     fn thin_periodic_axis_visits_every_image() {
-        check_against_brute(
-            [1.5, 0.5, 0.075],
-            [Boundary::Wall, Boundary::Periodic, Boundary::Periodic],
-            0.06,
-            300,
-        );
+        check_against_brute([1.5, 0.5, 0.075], [Boundary::Wall, Boundary::Periodic, Boundary::Periodic], 0.06, 300);
     }
 
     /// Axes shorter than the support on periodic axes: many images of the same particle.
@@ -367,9 +316,8 @@ mod tests {
         let mut cl = CellList::new(len, [Boundary::Periodic; 3], 2.4 * dx).unwrap();
         cl.update(&x, &y, &z);
         let mut visits = Vec::new();
-        let home = (0..cl.n_cells())
-            .find(|&c| cl.start[c + 1] > cl.start[c] && cl.order[cl.start[c] as usize] == 0)
-            .unwrap();
+        let home =
+            (0..cl.n_cells()).find(|&c| cl.start[c + 1] > cl.start[c] && cl.order[cl.start[c] as usize] == 0).unwrap();
         cl.visits(home, &mut visits);
         let mut dz = Vec::new();
         for v in &visits {

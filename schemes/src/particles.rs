@@ -71,26 +71,14 @@ pub fn seed(problem: &Problem) -> Result<Particles, SchemeError> {
     let v_p = mesh.cell_volume() / problem.n_pc as f64;
     let np = mesh.n_cells() * offsets.len();
     let mut p = Particles::default();
-    for v in [
-        &mut p.x,
-        &mut p.y,
-        &mut p.z,
-        &mut p.t,
-        &mut p.mass,
-        &mut p.volume,
-        &mut p.heat_capacity,
-    ] {
+    for v in [&mut p.x, &mut p.y, &mut p.z, &mut p.t, &mut p.mass, &mut p.volume, &mut p.heat_capacity] {
         v.reserve(np);
     }
     for i in 0..mesh.n[0] {
         for j in 0..mesh.n[1] {
             for k in 0..mesh.n[2] {
                 for o in &offsets {
-                    let pos = [
-                        (i as f64 + o[0]) * d[0],
-                        (j as f64 + o[1]) * d[1],
-                        (k as f64 + o[2]) * d[2],
-                    ];
+                    let pos = [(i as f64 + o[0]) * d[0], (j as f64 + o[1]) * d[1], (k as f64 + o[2]) * d[2]];
                     let ph = problem.phase_at(pos)?;
                     let mat = &problem.materials[ph];
                     let t = (problem.initial_t)(pos);

@@ -50,18 +50,9 @@ impl Sph {
         let p = seed(problem)?;
         let h: Vec<f64> = p.volume.iter().map(|v| h_factor * v.cbrt()).collect();
         let hmax = h.iter().cloned().fold(0.0, f64::max);
-        let ws = Workspace::new(
-            problem.mesh.len,
-            problem.mesh.bc,
-            ThermalKernel::support(hmax),
-        )?;
+        let ws = Workspace::new(problem.mesh.len, problem.mesh.bc, ThermalKernel::support(hmax))?;
         let k: Vec<f64> = problem.materials.iter().map(|m| m.k).collect();
-        let op = Operator::new(
-            ThermalKernel::TEXTBOOK,
-            CloseRange::Eta2(eta2),
-            &k,
-            ConductivityMean::Harmonic,
-        );
+        let op = Operator::new(ThermalKernel::TEXTBOOK, CloseRange::Eta2(eta2), &k, ConductivityMean::Harmonic);
         let mut s = Self {
             mesh: problem.mesh.clone(),
             ones: vec![1.0; p.len()],
@@ -83,10 +74,7 @@ impl Sph {
 
     /// `V_i = 1 / sum_j W_ij` on the current positions (number-density summation).
     fn sum_density(&mut self) {
-        let unit = ParticleView {
-            volume: &self.ones,
-            ..view(&self.p, &self.h, &self.ones)
-        };
+        let unit = ParticleView { volume: &self.ones, ..view(&self.p, &self.h, &self.ones) };
         let n = Operator::volume_sum(&mut self.ws, &unit);
         for (v, s) in self.p.volume.iter_mut().zip(&n) {
             *v = 1.0 / s;
@@ -95,25 +83,11 @@ impl Sph {
 }
 
 fn view<'a>(p: &'a Particles, h: &'a [f64], ones: &'a [f64]) -> ParticleView<'a> {
-    ParticleView {
-        x: &p.x,
-        y: &p.y,
-        z: &p.z,
-        t: &p.t,
-        volume: &p.volume,
-        h,
-        cn: ones,
-        phase: &p.phase,
-    }
+    ParticleView { x: &p.x, y: &p.y, z: &p.z, t: &p.t, volume: &p.volume, h, cn: ones, phase: &p.phase }
 }
 
 fn limit(conductance: &[f64], heat_capacity: &[f64]) -> f64 {
-    conductance
-        .iter()
-        .zip(heat_capacity)
-        .filter(|(g, _)| **g > 0.0)
-        .map(|(g, c)| c / g)
-        .fold(f64::INFINITY, f64::min)
+    conductance.iter().zip(heat_capacity).filter(|(g, _)| **g > 0.0).map(|(g, c)| c / g).fold(f64::INFINITY, f64::min)
 }
 
 impl Transport for Sph {
@@ -150,25 +124,12 @@ impl Transport for Sph {
         let sums = self.op.pair_sums(&mut self.ws, &v);
         self.dt_limit = limit(&sums.conductance, &self.p.heat_capacity);
         if dt > self.dt_limit {
-            return Err(SchemeError::Unstable {
-                scheme: "sph".into(),
-                dt,
-                limit: self.dt_limit,
-            });
+            return Err(SchemeError::Unstable { scheme: "sph".into(), dt, limit: self.dt_limit });
         }
-        for ((t, q), c) in self
-            .p
-            .t
-            .iter_mut()
-            .zip(&sums.heat)
-            .zip(&self.p.heat_capacity)
-        {
+        for ((t, q), c) in self.p.t.iter_mut().zip(&sums.heat).zip(&self.p.heat_capacity) {
             *t += dt * q / c;
         }
-        self.work = Work {
-            pairs: sums.pairs,
-            cell_updates: 0,
-        };
+        self.work = Work { pairs: sums.pairs, cell_updates: 0 };
         Ok(())
     }
 
@@ -189,10 +150,7 @@ impl Transport for Sph {
 
     /// The same measure as ELPMP's: `|sum_j V_j W_ij - 1|` with the seeded volumes.
     fn consistency(&mut self) -> Option<Consistency> {
-        let v = ParticleView {
-            volume: &self.seeded_volume,
-            ..view(&self.p, &self.h, &self.ones)
-        };
+        let v = ParticleView { volume: &self.seeded_volume, ..view(&self.p, &self.h, &self.ones) };
         Some(Consistency::of(&Operator::volume_sum(&mut self.ws, &v)))
     }
 }

@@ -55,13 +55,7 @@ pub struct Cellular {
 }
 
 pub fn load(path: &Path, text: &str) -> Result<Case> {
-    let (
-        Parsed {
-            setup: s,
-            materials,
-        },
-        common,
-    ) = case::parse::<Setup>(path, text)?;
+    let (Parsed { setup: s, materials }, common) = case::parse::<Setup>(path, text)?;
     let file = path.display();
     for (key, v) in [("length", s.length), ("speed", s.speed)] {
         if !(v.is_finite() && v > 0.0) {
@@ -75,17 +69,10 @@ pub fn load(path: &Path, text: &str) -> Result<Case> {
         bail!("{file}: key `setup.cells_z` must be at least 1");
     }
     let fluid = materials.get(&s.fluid).cloned().ok_or_else(|| {
-        anyhow::anyhow!(
-            "{file}: key `setup.fluid` = `{}` has no `[materials.{}]` table",
-            s.fluid,
-            s.fluid
-        )
+        anyhow::anyhow!("{file}: key `setup.fluid` = `{}` has no `[materials.{}]` table", s.fluid, s.fluid)
     })?;
     if !(s.blob[2] > 0.0 && s.blob[2] < 0.5 * s.length) {
-        bail!(
-            "{file}: key `setup.blob` = {:?}: the radius (third entry) must lie in (0, L/2)",
-            s.blob
-        );
+        bail!("{file}: key `setup.blob` = {:?}: the radius (third entry) must lie in (0, L/2)", s.blob);
     }
     Ok(common.into_case(Box::new(Cellular {
         l: s.length,
@@ -106,10 +93,7 @@ impl Cellular {
 
     fn velocity(&self, x: f64, y: f64) -> [f64; 2] {
         let k = 2.0 * PI / self.l;
-        [
-            self.u * (k * x).sin() * (k * y).cos(),
-            -self.u * (k * x).cos() * (k * y).sin(),
-        ]
+        [self.u * (k * x).sin() * (k * y).cos(), -self.u * (k * x).cos() * (k * y).sin()]
     }
 
     fn initial(&self, x: f64, y: f64) -> f64 {
@@ -147,11 +131,7 @@ fn blob(b: [f64; 3], l: f64, x: f64, y: f64, lo: f64, hi: f64) -> f64 {
 impl super::CaseKind for Cellular {
     fn problem(&self, n: usize, n_pc: usize) -> Result<Problem> {
         let dx = self.l / n as f64;
-        let mesh = Mesh::new(
-            [n, n, self.nz],
-            [self.l, self.l, self.nz as f64 * dx],
-            [Boundary::Periodic; 3],
-        )?;
+        let mesh = Mesh::new([n, n, self.nz], [self.l, self.l, self.nz as f64 * dx], [Boundary::Periodic; 3])?;
         let (lo, hi, l, b) = (self.t_low, self.t_high, self.l, self.blob);
         Ok(Problem {
             mesh,
@@ -217,12 +197,7 @@ mod tests {
             t_low: 300.0,
             t_high: 400.0,
             blob: [0.25, 0.4, 0.1],
-            fluid: Material {
-                name: "f".into(),
-                rho: 1.0,
-                k: 0.0,
-                c: 1.0,
-            },
+            fluid: Material { name: "f".into(), rho: 1.0, k: 0.0, c: 1.0 },
         }
     }
 
@@ -244,9 +219,6 @@ mod tests {
         let o = case.origin(0.3, 0.2, 2.0);
         // forward again: trace back with negative time is the same integrator run forwards
         let back = case.origin(o[0], o[1], -2.0);
-        assert!(
-            (back[0] - 0.3).abs() < 1e-8 && (back[1] - 0.2).abs() < 1e-8,
-            "{back:?}"
-        );
+        assert!((back[0] - 0.3).abs() < 1e-8 && (back[1] - 0.2).abs() < 1e-8, "{back:?}");
     }
 }

@@ -62,19 +62,9 @@ pub struct Gaussian {
 }
 
 pub fn load(path: &Path, text: &str) -> Result<Case> {
-    let (
-        Parsed {
-            setup: s,
-            materials,
-        },
-        common,
-    ) = case::parse::<Setup>(path, text)?;
+    let (Parsed { setup: s, materials }, common) = case::parse::<Setup>(path, text)?;
     let file = path.display();
-    for (key, v) in [
-        ("length", s.length),
-        ("sigma", s.sigma),
-        ("amplitude", s.amplitude),
-    ] {
+    for (key, v) in [("length", s.length), ("sigma", s.sigma), ("amplitude", s.amplitude)] {
         if !(v.is_finite() && v > 0.0) {
             bail!("{file}: key `setup.{key}` = {v}: must be positive");
         }
@@ -88,11 +78,7 @@ pub fn load(path: &Path, text: &str) -> Result<Case> {
         bail!("{file}: key `setup.cells_across` must be at least 1");
     }
     let fluid = materials.get(&s.fluid).cloned().ok_or_else(|| {
-        anyhow::anyhow!(
-            "{file}: key `setup.fluid` = `{}` has no `[materials.{}]` table",
-            s.fluid,
-            s.fluid
-        )
+        anyhow::anyhow!("{file}: key `setup.fluid` = `{}` has no `[materials.{}]` table", s.fluid, s.fluid)
     })?;
     Ok(common.into_case(Box::new(Gaussian {
         l: s.length,
@@ -128,11 +114,7 @@ impl super::CaseKind for Gaussian {
     fn problem(&self, n: usize, n_pc: usize) -> Result<Problem> {
         let dx = self.l / n as f64;
         let w = self.n_across as f64 * dx;
-        let mesh = Mesh::new(
-            [n, self.n_across, self.n_across],
-            [self.l, w, w],
-            [Boundary::Periodic; 3],
-        )?;
+        let mesh = Mesh::new([n, self.n_across, self.n_across], [self.l, w, w], [Boundary::Periodic; 3])?;
         let (t0, a, x0, sig, l) = (self.t0, self.a, self.x0, self.sigma, self.l);
         Ok(Problem {
             mesh,
@@ -141,10 +123,7 @@ impl super::CaseKind for Gaussian {
             // the profile of Eq. (15), periodic images included so it is smooth across x = 0
             initial_t: Arc::new(move |p| {
                 let xi = (p[0] - x0 + 0.5 * l).rem_euclid(l) - 0.5 * l;
-                t0 + a
-                    * (-1..=1)
-                        .map(|k| (-(xi - k as f64 * l).powi(2) / (sig * sig)).exp())
-                        .sum::<f64>()
+                t0 + a * (-1..=1).map(|k| (-(xi - k as f64 * l).powi(2) / (sig * sig)).exp()).sum::<f64>()
             }),
             n_pc,
             bounds: (self.t0.min(self.t0 + self.a), self.t0.max(self.t0 + self.a)),
@@ -154,9 +133,7 @@ impl super::CaseKind for Gaussian {
     fn flow(&self, mesh: &Mesh, t: f64, dt: f64) -> Flow {
         let (u0, l, dx) = (self.u0, self.l, mesh.dx(0));
         let shear = self.shear;
-        Flow::from_fn(mesh, t, move |p| {
-            [u0, if shear { (l - p[0]) / l * dx / dt } else { 0.0 }, 0.0]
-        })
+        Flow::from_fn(mesh, t, move |p| [u0, if shear { (l - p[0]) / l * dx / dt } else { 0.0 }, 0.0])
     }
 
     fn advective_speed(&self) -> f64 {
@@ -190,12 +167,7 @@ mod tests {
             a: 50.0,
             x0: 0.125,
             sigma: 0.04,
-            fluid: Material {
-                name: "f".into(),
-                rho: 1.0,
-                k,
-                c: 1.0,
-            },
+            fluid: Material { name: "f".into(), rho: 1.0, k, c: 1.0 },
             shear: true,
         }
     }
@@ -224,12 +196,8 @@ mod tests {
         let d = (c.exact([x, 0.0, 0.0], t) - nearest).abs();
         assert!(d > 0.3 && d < 0.36, "images add {d} K");
         let n = 20_000;
-        let integral = |t: f64| {
-            (0..n)
-                .map(|i| c.exact([(i as f64 + 0.5) / n as f64, 0.0, 0.0], t) - c.t0)
-                .sum::<f64>()
-                / n as f64
-        };
+        let integral =
+            |t: f64| (0..n).map(|i| c.exact([(i as f64 + 0.5) / n as f64, 0.0, 0.0], t) - c.t0).sum::<f64>() / n as f64;
         assert!((integral(0.0) - integral(10.0)).abs() < 1e-9 * integral(0.0));
     }
 }

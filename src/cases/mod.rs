@@ -64,21 +64,9 @@ type Loader = fn(&Path, &str) -> Result<Case>;
 
 /// The case kinds: name, description, loader.
 pub const KINDS: &[(&str, &str, Loader)] = &[
-    (
-        "slab",
-        "multiphase slab conduction (paper Sec. 3.1)",
-        slab::load,
-    ),
-    (
-        "gaussian",
-        "Gaussian advection-diffusion in a periodic tube (paper Sec. 3.2)",
-        gaussian::load,
-    ),
-    (
-        "cellular",
-        "particle consistency in a steady cellular straining flow (ours)",
-        cellular::load,
-    ),
+    ("slab", "multiphase slab conduction (paper Sec. 3.1)", slab::load),
+    ("gaussian", "Gaussian advection-diffusion in a periodic tube (paper Sec. 3.2)", gaussian::load),
+    ("cellular", "particle consistency in a steady cellular straining flow (ours)", cellular::load),
 ];
 
 pub fn load(kind: &str, path: &Path, text: &str) -> Result<Case> {
@@ -87,11 +75,7 @@ pub fn load(kind: &str, path: &Path, text: &str) -> Result<Case> {
         None => bail!(
             "{}: key `case.kind` = `{kind}` is not a known case kind ({})",
             path.display(),
-            KINDS
-                .iter()
-                .map(|(k, _, _)| *k)
-                .collect::<Vec<_>>()
-                .join(", ")
+            KINDS.iter().map(|(k, _, _)| *k).collect::<Vec<_>>().join(", ")
         ),
     }
 }

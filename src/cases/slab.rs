@@ -64,28 +64,17 @@ fn read_fem(path: &Path) -> Result<FemTable> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         anyhow::anyhow!("{}: cannot read the FEM reference ({e}); regenerate it with `python reference/fem_slab.py` (reference/README.md)", path.display())
     })?;
-    let body: String = text
-        .lines()
-        .filter(|l| !l.starts_with('#'))
-        .map(|l| format!("{l}\n"))
-        .collect();
+    let body: String = text.lines().filter(|l| !l.starts_with('#')).map(|l| format!("{l}\n")).collect();
     let mut r = csv::Reader::from_reader(body.as_bytes());
     let mut t = FemTable::new();
     for (i, rec) in r.records().enumerate() {
         let rec = rec.map_err(|e| anyhow::anyhow!("{}: row {}: {e}", path.display(), i + 1))?;
         let num = |k: usize| -> Result<f64> {
-            rec.get(k).and_then(|v| v.parse().ok()).ok_or_else(|| {
-                anyhow::anyhow!(
-                    "{}: row {}: column {} is not a number",
-                    path.display(),
-                    i + 1,
-                    k + 1
-                )
-            })
+            rec.get(k)
+                .and_then(|v| v.parse().ok())
+                .ok_or_else(|| anyhow::anyhow!("{}: row {}: column {} is not a number", path.display(), i + 1, k + 1))
         };
-        t.entry((num(0)? as usize, num(1)? as usize))
-            .or_default()
-            .push((num(3)?, num(4)?));
+        t.entry((num(0)? as usize, num(1)? as usize)).or_default().push((num(3)?, num(4)?));
     }
     for v in t.values_mut() {
         v.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
@@ -111,13 +100,7 @@ pub struct Slab {
 }
 
 pub fn load(path: &Path, text: &str) -> Result<Case> {
-    let (
-        Parsed {
-            setup: s,
-            materials,
-        },
-        common,
-    ) = case::parse::<Setup>(path, text)?;
+    let (Parsed { setup: s, materials }, common) = case::parse::<Setup>(path, text)?;
     let file = path.display();
     for (key, v) in [("length_x", s.length_x), ("length_y", s.length_y)] {
         if !(v.is_finite() && v > 0.0) {
@@ -125,11 +108,7 @@ pub fn load(path: &Path, text: &str) -> Result<Case> {
         }
     }
     if !(s.interface_x > 0.0 && s.interface_x < s.length_x) {
-        bail!(
-            "{file}: key `setup.interface_x` = {}: must lie inside (0, {}) m",
-            s.interface_x,
-            s.length_x
-        );
+        bail!("{file}: key `setup.interface_x` = {}: must lie inside (0, {}) m", s.interface_x, s.length_x);
     }
     if s.cells_z == 0 {
         bail!("{file}: key `setup.cells_z` must be at least 1");
@@ -164,18 +143,14 @@ pub fn load(path: &Path, text: &str) -> Result<Case> {
             None => None,
             Some(rel) => {
                 let p = path.parent().unwrap_or(Path::new(".")).join(rel);
-                let table = read_fem(&p)
-                    .map_err(|e| anyhow::anyhow!("{file}: key `setup.fem_reference`: {e}"))?;
+                let table = read_fem(&p).map_err(|e| anyhow::anyhow!("{file}: key `setup.fem_reference`: {e}"))?;
                 Some((p, table))
             }
         },
     };
     for m in [&slab.gas, &slab.liquid] {
         if m.k == 0.0 {
-            bail!(
-                "{file}: material `{}` has k = 0: the slab needs both phases to conduct",
-                m.name
-            );
+            bail!("{file}: material `{}` has k = 0: the slab needs both phases to conduct", m.name);
         }
     }
     Ok(common.into_case(Box::new(slab)))
@@ -198,8 +173,7 @@ impl Slab {
             tc + (self.t_g - tc) * (erf((self.x_i - x) / s) - erfc((self.x_i + x) / s))
         } else {
             let s = 2.0 * (scale * self.liquid.alpha() * t).sqrt();
-            tc + (self.t_l - tc)
-                * (erf((x - self.x_i) / s) - erfc((2.0 * self.lx - self.x_i - x) / s))
+            tc + (self.t_l - tc) * (erf((x - self.x_i) / s) - erfc((2.0 * self.lx - self.x_i - x) / s))
         }
     }
 
@@ -242,9 +216,7 @@ impl super::CaseKind for Slab {
         }
         let x_m = 0.5 * self.lx;
         let dx = mesh.dx(0);
-        Flow::from_fn(mesh, t, |p| {
-            [0.0, (2.0 * x_m - p[0]) / (2.0 * x_m) * dx / dt, 0.0]
-        })
+        Flow::from_fn(mesh, t, |p| [0.0, (2.0 * x_m - p[0]) / (2.0 * x_m) * dx / dt, 0.0])
     }
 
     fn exact(&self, p: [f64; 3], t: f64) -> f64 {
@@ -262,12 +234,8 @@ impl super::CaseKind for Slab {
     fn check_second_reference(&self, n: usize, steps: &[usize]) -> Result<()> {
         if let Some((p, t)) = &self.fem {
             if let Some(s) = steps.iter().find(|s| !t.contains_key(&(n, **s))) {
-                let have: Vec<usize> = t
-                    .keys()
-                    .map(|k| k.0)
-                    .collect::<std::collections::BTreeSet<_>>()
-                    .into_iter()
-                    .collect();
+                let have: Vec<usize> =
+                    t.keys().map(|k| k.0).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
                 bail!(
                     "{} has no Nx = {n} at step {s} (it holds Nx = {have:?}); regenerate it for these resolutions \
                      with `python reference/fem_slab.py` (reference/README.md) or remove `setup.fem_reference`",
@@ -285,9 +253,8 @@ impl super::CaseKind for Slab {
         if step == 0 {
             return Ok(None);
         }
-        let rows = t
-            .get(&(n, step))
-            .ok_or_else(|| anyhow::anyhow!("{} has no Nx = {n} at step {step}", p.display()))?;
+        let rows =
+            t.get(&(n, step)).ok_or_else(|| anyhow::anyhow!("{} has no Nx = {n} at step {step}", p.display()))?;
         x.iter()
             .map(|&xi| {
                 let k = rows.partition_point(|r| r.0 < xi);
@@ -296,7 +263,10 @@ impl super::CaseKind for Slab {
                     .min_by(|&a, &b| (rows[a].0 - xi).abs().partial_cmp(&(rows[b].0 - xi).abs()).unwrap())
                     .unwrap();
                 if (rows[best].0 - xi).abs() > 1e-9 {
-                    bail!("{}: no FEM value at x = {xi} m (Nx = {n}): the reference is at the particles' initial x", p.display());
+                    bail!(
+                        "{}: no FEM value at x = {xi} m (Nx = {n}): the reference is at the particles' initial x",
+                        p.display()
+                    );
                 }
                 Ok(rows[best].1)
             })
@@ -323,18 +293,8 @@ mod tests {
             ly: 0.5,
             nz: 3,
             x_i: 0.75,
-            gas: Material {
-                name: "air".into(),
-                rho: 1.275,
-                k: 0.02587,
-                c: 718.0,
-            },
-            liquid: Material {
-                name: "water".into(),
-                rho: 1000.0,
-                k: 0.598,
-                c: 4181.3,
-            },
+            gas: Material { name: "air".into(), rho: 1.275, k: 0.02587, c: 718.0 },
+            liquid: Material { name: "water".into(), rho: 1000.0, k: 0.598, c: 4181.3 },
             t_g: 300.0,
             t_l: 301.0,
             shear: true,

@@ -62,15 +62,7 @@ pub fn series(runs: &[Run]) -> Result<Vec<u8>> {
 
 /// Norms at each output time, per phase too.
 pub fn outputs(runs: &[Run], phases: &[String]) -> Result<Vec<u8>> {
-    let mut header = h(&[
-        "scheme",
-        "resolution",
-        "target_time_s",
-        "step",
-        "time_s",
-        "linf_pct",
-        "l2_pct",
-    ]);
+    let mut header = h(&["scheme", "resolution", "target_time_s", "step", "time_s", "linf_pct", "l2_pct"]);
     header.extend(phases.iter().map(|p| format!("linf_{p}_pct")));
     header.extend(h(&[
         "variance_K2",
@@ -107,17 +99,7 @@ pub fn outputs(runs: &[Run], phases: &[String]) -> Result<Vec<u8>> {
 /// Samples against the reference at each output time, for the first layer of cells in z
 /// (`z < dz`; the cases are uniform in z).
 pub fn profiles(runs: &[Run]) -> Result<Vec<u8>> {
-    let header = h(&[
-        "scheme",
-        "resolution",
-        "time_s",
-        "x_m",
-        "y_m",
-        "z_m",
-        "phase",
-        "t_K",
-        "t_exact_K",
-    ]);
+    let header = h(&["scheme", "resolution", "time_s", "x_m", "y_m", "z_m", "phase", "t_K", "t_exact_K"]);
     table(
         &header,
         runs.iter().flat_map(|r| {
@@ -167,6 +149,8 @@ pub fn summary(rows: &[SummaryRow], phases: &[String]) -> Result<Vec<u8>> {
         "consistency_max",
         "linf_second_ref_final_pct",
         "reference_diff_final_pct",
+        "wall_s",
+        "ms_per_step",
     ]));
     table(
         &header,
@@ -196,6 +180,8 @@ pub fn summary(rows: &[SummaryRow], phases: &[String]) -> Result<Vec<u8>> {
                     r.consistency_max,
                     r.linf_second_final_pct,
                     r.reference_diff_final_pct,
+                    r.wall_s,
+                    r.ms_per_step,
                 ]
                 .map(f),
             );
@@ -277,26 +263,12 @@ pub fn consistency(rows: &[ConsistencyRow]) -> Result<Vec<u8>> {
 
 /// Consistency error `|rho_SPH / rho_Euler - 1|` of particle schemes against time.
 pub fn consistency_series(runs: &[Run]) -> Result<Vec<u8>> {
-    let header = h(&[
-        "scheme",
-        "resolution",
-        "step",
-        "time_s",
-        "consistency_mean",
-        "consistency_max",
-    ]);
+    let header = h(&["scheme", "resolution", "step", "time_s", "consistency_mean", "consistency_max"]);
     table(
         &header,
         runs.iter().flat_map(|r| {
             r.consistency.iter().map(move |(step, t, c)| {
-                vec![
-                    r.label.clone(),
-                    r.resolution.to_string(),
-                    step.to_string(),
-                    f(*t),
-                    f(c.mean),
-                    f(c.max),
-                ]
+                vec![r.label.clone(), r.resolution.to_string(), step.to_string(), f(*t), f(c.mean), f(c.max)]
             })
         }),
     )

@@ -4,7 +4,9 @@
 //! - `fig2_profiles_<scheme>`: T(x) of the samples with the reference line (paper Fig. 2, 4);
 //! - `fig3_linf_time_<scheme>`: L_inf against time for every resolution (paper Fig. 3);
 //! - `fig4_convergence`: L_inf at the last output against dx, every scheme, with slope guides;
-//! - `fig5_consistency`: the particles' consistency error against time (particle schemes).
+//! - `fig5_consistency`: the particles' consistency error against time (particle schemes);
+//! - `fig6_profiles_schemes`, `fig7_linf_time_schemes`, `fig8_variance_schemes`: every scheme
+//!   side by side at the figure resolution.
 
 use super::{temp_path, write_atomic, StudyOutput};
 use crate::study::{OutputRow, Run};
@@ -21,8 +23,7 @@ fn register_font() -> Result<()> {
     static ONCE: Once = Once::new();
     let mut result = Ok(());
     ONCE.call_once(|| {
-        if plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_err()
-        {
+        if plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_err() {
             result = Err(anyhow!("the embedded DejaVu Sans font could not be loaded"));
         }
     });
@@ -72,10 +73,7 @@ fn pick<'a>(outputs: &'a [OutputRow], times: &[f64]) -> Vec<&'a OutputRow> {
     times
         .iter()
         .map(|t| {
-            outputs
-                .iter()
-                .min_by(|a, b| (a.time - t).abs().partial_cmp(&(b.time - t).abs()).unwrap())
-                .expect("outputs")
+            outputs.iter().min_by(|a, b| (a.time - t).abs().partial_cmp(&(b.time - t).abs()).unwrap()).expect("outputs")
         })
         .collect()
 }
@@ -153,10 +151,7 @@ impl Figure for Particles<'_> {
         cb.draw_series((0..n).map(|k| {
             let a = lo + (hi - lo) * k as f64 / n as f64;
             let b = lo + (hi - lo) * (k + 1) as f64 / n as f64;
-            Rectangle::new(
-                [(0.0, a), (1.0, b)],
-                ViridisRGB::get_color_normalized(0.5 * (a + b), lo, hi).filled(),
-            )
+            Rectangle::new([(0.0, a), (1.0, b)], ViridisRGB::get_color_normalized(0.5 * (a + b), lo, hi).filled())
         }))
         .map_err(err)?;
         Ok(())
@@ -165,7 +160,8 @@ impl Figure for Particles<'_> {
 
 struct Profiles<'a> {
     title: String,
-    panels: Vec<(&'a OutputRow, Vec<(f64, f64)>)>,
+    /// (caption, output, reference line)
+    panels: Vec<(String, &'a OutputRow, Vec<(f64, f64)>)>,
     x_max: f64,
     t_range: (f64, f64),
     dx: f64,
@@ -173,31 +169,22 @@ struct Profiles<'a> {
 
 impl Figure for Profiles<'_> {
     fn size(&self) -> (u32, u32) {
-        (
-            600 * self.panels.len().clamp(1, 3) as u32,
-            560 * self.panels.len().div_ceil(3).max(1) as u32,
-        )
+        (600 * self.panels.len().clamp(1, 3) as u32, 560 * self.panels.len().div_ceil(3).max(1) as u32)
     }
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
     where
         DB::ErrorType: 'static,
     {
         let root = root.titled(&self.title, (FONT, 28)).map_err(err)?;
-        let (r, c) = (
-            self.panels.len().div_ceil(3).max(1),
-            self.panels.len().clamp(1, 3),
-        );
+        let (r, c) = (self.panels.len().div_ceil(3).max(1), self.panels.len().clamp(1, 3));
         let pad = 0.04 * (self.t_range.1 - self.t_range.0);
-        for (area, (o, line)) in root.split_evenly((r, c)).iter().zip(&self.panels) {
+        for (area, (caption, o, line)) in root.split_evenly((r, c)).iter().zip(&self.panels) {
             let mut ch = ChartBuilder::on(area)
-                .caption(format!("t = {:.4} s", o.time), (FONT, 22))
+                .caption(caption, (FONT, 22))
                 .margin(12)
                 .x_label_area_size(45)
                 .y_label_area_size(75)
-                .build_cartesian_2d(
-                    0.0..self.x_max,
-                    (self.t_range.0 - pad)..(self.t_range.1 + pad),
-                )
+                .build_cartesian_2d(0.0..self.x_max, (self.t_range.0 - pad)..(self.t_range.1 + pad))
                 .map_err(err)?;
             ch.configure_mesh()
                 .x_desc("x [m]")
@@ -209,9 +196,7 @@ impl Figure for Profiles<'_> {
                 .map_err(err)?;
             let s = &o.snapshot;
             ch.draw_series(
-                (0..s.t.len())
-                    .filter(|&i| s.z[i] < self.dx)
-                    .map(|i| Circle::new((s.x[i], s.t[i]), 3, RED.filled())),
+                (0..s.t.len()).filter(|&i| s.z[i] < self.dx).map(|i| Circle::new((s.x[i], s.t[i]), 3, RED.filled())),
             )
             .map_err(err)?
             .label("samples")
@@ -219,9 +204,7 @@ impl Figure for Profiles<'_> {
             ch.draw_series(LineSeries::new(line.iter().cloned(), BLACK.stroke_width(2)))
                 .map_err(err)?
                 .label("reference")
-                .legend(|(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2))
-                });
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
             ch.configure_series_labels()
                 .position(SeriesLabelPosition::LowerRight)
                 .label_font((FONT, 16))
@@ -246,9 +229,8 @@ struct Lines {
 }
 
 fn positive_range(v: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = v
-        .filter(|x| *x > 0.0 && x.is_finite())
-        .fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(x), b.max(x)));
+    let (lo, hi) =
+        v.filter(|x| *x > 0.0 && x.is_finite()).fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(x), b.max(x)));
     if lo.is_finite() {
         (lo / 1.5, hi * 1.5)
     } else {
@@ -269,15 +251,10 @@ impl Figure for Lines {
         let xlo = xs().fold(f64::INFINITY, f64::min);
         let xhi = xs().fold(f64::NEG_INFINITY, f64::max);
         let mut b = ChartBuilder::on(root);
-        b.caption(&self.title, (FONT, 26))
-            .margin(20)
-            .x_label_area_size(55)
-            .y_label_area_size(90);
+        b.caption(&self.title, (FONT, 26)).margin(20).x_label_area_size(55).y_label_area_size(90);
         if self.log_x {
             let (xl, xh) = (xlo / 1.3, xhi * 1.3);
-            let mut ch = b
-                .build_cartesian_2d((xl..xh).log_scale(), (ylo..yhi).log_scale())
-                .map_err(err)?;
+            let mut ch = b.build_cartesian_2d((xl..xh).log_scale(), (ylo..yhi).log_scale()).map_err(err)?;
             ch.configure_mesh()
                 .x_desc(&self.x_desc)
                 .y_desc(&self.y_desc)
@@ -292,17 +269,12 @@ impl Figure for Lines {
                 ch.draw_series(LineSeries::new(pts.iter().cloned(), col.stroke_width(3)))
                     .map_err(err)?
                     .label(name.clone())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(3))
-                    });
-                ch.draw_series(pts.iter().map(|p| Circle::new(*p, 5, col.filled())))
-                    .map_err(err)?;
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(3)));
+                ch.draw_series(pts.iter().map(|p| Circle::new(*p, 5, col.filled()))).map_err(err)?;
             }
-            if let Some(anchor) = self.series.first().and_then(|s| {
-                s.1.iter()
-                    .cloned()
-                    .max_by(|a, b| a.0.partial_cmp(&b.0).unwrap())
-            }) {
+            if let Some(anchor) =
+                self.series.first().and_then(|s| s.1.iter().cloned().max_by(|a, b| a.0.partial_cmp(&b.0).unwrap()))
+            {
                 for (k, &order) in self.guides.iter().enumerate() {
                     let f = |x: f64| anchor.1 * 0.5 * (x / anchor.0).powf(order);
                     let line = vec![(xlo, f(xlo)), (anchor.0, f(anchor.0))];
@@ -311,10 +283,7 @@ impl Figure for Lines {
                         .map_err(err)?
                         .label(format!("slope {order}"))
                         .legend(move |(x, y)| {
-                            PathElement::new(
-                                vec![(x, y), (x + 20, y)],
-                                BLACK.mix(0.3 + 0.3 * k as f64).stroke_width(2),
-                            )
+                            PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.3 + 0.3 * k as f64).stroke_width(2))
                         });
                 }
             }
@@ -326,9 +295,7 @@ impl Figure for Lines {
                 .draw()
                 .map_err(err)?;
         } else {
-            let mut ch = b
-                .build_cartesian_2d(xlo..xhi, (ylo..yhi).log_scale())
-                .map_err(err)?;
+            let mut ch = b.build_cartesian_2d(xlo..xhi, (ylo..yhi).log_scale()).map_err(err)?;
             ch.configure_mesh()
                 .x_desc(&self.x_desc)
                 .y_desc(&self.y_desc)
@@ -342,9 +309,7 @@ impl Figure for Lines {
                 ch.draw_series(LineSeries::new(pts.iter().cloned(), col.stroke_width(3)))
                     .map_err(err)?
                     .label(name.clone())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(3))
-                    });
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(3)));
             }
             ch.configure_series_labels()
                 .position(SeriesLabelPosition::UpperRight)
@@ -361,8 +326,7 @@ impl Figure for Lines {
 fn figure_runs<'a>(s: &'a StudyOutput, label: &str) -> Option<&'a Run> {
     let mine: Vec<&Run> = s.runs.iter().filter(|r| r.label == label).collect();
     let want = s.case.study.figure_resolution;
-    want.and_then(|n| mine.iter().find(|r| r.resolution == n).copied())
-        .or_else(|| mine.get(mine.len() / 2).copied())
+    want.and_then(|n| mine.iter().find(|r| r.resolution == n).copied()).or_else(|| mine.get(mine.len() / 2).copied())
 }
 
 /// All figures of a study.
@@ -379,14 +343,8 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         .snapshot
         .t
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        });
-    let t_range = if t_hi > t_lo {
-        (t_lo, t_hi)
-    } else {
-        (t_lo - 0.5, t_hi + 0.5)
-    };
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let t_range = if t_hi > t_lo { (t_lo, t_hi) } else { (t_lo - 0.5, t_hi + 0.5) };
     for label in &labels {
         let Some(run) = figure_runs(s, label) else {
             continue;
@@ -394,10 +352,7 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         let problem = s.case.kind.problem(run.resolution, s.case.n_pc)?;
         let extent = (problem.mesh.len[0], problem.mesh.len[1]);
         let fig = Particles {
-            title: format!(
-                "{}: {label}, {res_name} = {}",
-                s.case.meta.title, run.resolution
-            ),
+            title: format!("{}: {label}, {res_name} = {}", s.case.meta.title, run.resolution),
             panels: pick(&run.outputs, &s.case.study.particle_figure_times),
             extent,
             t_range,
@@ -414,14 +369,11 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
                         (x, s.case.kind.exact([x, 0.5 * extent.1, 0.0], o.time))
                     })
                     .collect();
-                (o, line)
+                (format!("t = {:.4} s", o.time), o, line)
             })
             .collect();
         let fig = Profiles {
-            title: format!(
-                "{}: {label}, {res_name} = {}",
-                s.case.meta.title, run.resolution
-            ),
+            title: format!("{}: {label}, {res_name} = {}", s.case.meta.title, run.resolution),
             panels,
             x_max: extent.0,
             t_range,
@@ -461,14 +413,8 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         .filter(|r| r.consistency.len() > 1)
         .flat_map(|r| {
             [
-                (
-                    format!("{} max", r.label),
-                    r.consistency.iter().map(|c| (c.1, c.2.max)).collect(),
-                ),
-                (
-                    format!("{} mean", r.label),
-                    r.consistency.iter().map(|c| (c.1, c.2.mean)).collect(),
-                ),
+                (format!("{} max", r.label), r.consistency.iter().map(|c| (c.1, c.2.max)).collect()),
+                (format!("{} mean", r.label), r.consistency.iter().map(|c| (c.1, c.2.mean)).collect()),
             ]
         })
         .collect();
@@ -486,21 +432,19 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
     let series = labels
         .iter()
         .map(|label| {
+            let rows: Vec<_> = s.summary.iter().filter(|r| &r.scheme == label).collect();
+            let order = rows.last().map(|r| r.order_linf).filter(|o| o.is_finite());
             (
-                label.to_string(),
-                s.summary
-                    .iter()
-                    .filter(|r| &r.scheme == label)
-                    .map(|r| (r.dx, r.linf_final_pct))
-                    .collect::<Vec<_>>(),
+                match order {
+                    Some(o) => format!("{label} (order {o:.2})"),
+                    None => label.to_string(),
+                },
+                rows.iter().map(|r| (r.dx, r.linf_final_pct)).collect::<Vec<_>>(),
             )
         })
         .collect();
     let fig = Lines {
-        title: format!(
-            "{}: L_inf at t = {:.4} s against dx",
-            s.case.meta.title, s.summary[0].t_final
-        ),
+        title: format!("{}: L_inf at t = {:.4} s against dx", s.case.meta.title, s.summary[0].t_final),
         x_desc: "dx [m]".into(),
         y_desc: "L_inf [% of ΔT]".into(),
         series,
@@ -508,5 +452,104 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         guides: vec![1.0, 2.0],
     };
     written.extend(save(&fig, out, "fig4_convergence")?);
+    written.extend(comparison_figures(out, s, &labels)?);
+    Ok(written)
+}
+
+/// The schemes side by side at the figure resolution: profiles at the last output, L_inf
+/// against time, and the scalar variance kept against time.
+fn comparison_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    let runs: Vec<&Run> = labels.iter().filter_map(|l| figure_runs(s, l)).collect();
+    if runs.is_empty() {
+        return Ok(written);
+    }
+    let res = runs[0].resolution;
+    let problem = s.case.kind.problem(res, s.case.n_pc)?;
+    let extent = (problem.mesh.len[0], problem.mesh.len[1]);
+    let (t_lo, t_hi) = runs[0].outputs[0]
+        .snapshot
+        .t
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let t_range = if t_hi > t_lo { (t_lo, t_hi) } else { (t_lo - 0.5, t_hi + 0.5) };
+    let panels = runs
+        .iter()
+        .map(|r| {
+            let o = r.final_output();
+            let n = 1500;
+            let line = (0..=n)
+                .map(|k| {
+                    let x = extent.0 * k as f64 / n as f64;
+                    (x, s.case.kind.exact([x, 0.5 * extent.1, 0.0], o.time))
+                })
+                .collect();
+            (
+                format!("{} ({} = {}), t = {:.4} s", r.label, s.case.kind.resolution_name(), r.resolution, o.time),
+                o,
+                line,
+            )
+        })
+        .collect();
+    let fig = Profiles {
+        title: format!("{}: every scheme at the last output", s.case.meta.title),
+        panels,
+        x_max: extent.0,
+        t_range,
+        dx: runs[0].dx,
+    };
+    written.extend(save(&fig, out, "fig6_profiles_schemes")?);
+    let series = runs
+        .iter()
+        .map(|r| {
+            (
+                r.label.clone(),
+                r.rows
+                    .iter()
+                    .skip(1)
+                    .filter(|row| row.linf_pct.is_finite() && row.linf_pct > 0.0)
+                    .map(|row| (row.time, row.linf_pct))
+                    .collect::<Vec<_>>(),
+            )
+        })
+        .filter(|s| !s.1.is_empty())
+        .collect::<Vec<_>>();
+    if !series.is_empty() {
+        let fig = Lines {
+            title: format!("{}: L_inf against time, {} = {res}", s.case.meta.title, s.case.kind.resolution_name()),
+            x_desc: "t [s]".into(),
+            y_desc: "L_inf [% of ΔT]".into(),
+            series,
+            log_x: false,
+            guides: vec![],
+        };
+        written.extend(save(&fig, out, "fig7_linf_time_schemes")?);
+    }
+    let series = runs
+        .iter()
+        .map(|r| {
+            (
+                r.label.clone(),
+                r.outputs
+                    .iter()
+                    .map(|o| (o.time, o.norms.variance / o.norms.variance_exact))
+                    .filter(|p| p.1.is_finite() && p.1 > 0.0)
+                    .collect::<Vec<_>>(),
+            )
+        })
+        .collect();
+    let fig = Lines {
+        title: format!(
+            "{}: scalar variance kept (samples / reference), {} = {res}",
+            s.case.meta.title,
+            s.case.kind.resolution_name()
+        ),
+        x_desc: "t [s]".into(),
+        y_desc: "variance ratio".into(),
+        series,
+        log_x: false,
+        guides: vec![],
+    };
+    written.extend(save(&fig, out, "fig8_variance_schemes")?);
     Ok(written)
 }

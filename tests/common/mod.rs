@@ -25,16 +25,11 @@ pub fn stdout(o: &Output) -> String {
 
 /// A fresh temporary folder that lives as long as the returned guard.
 pub fn tmp() -> tempfile::TempDir {
-    tempfile::Builder::new()
-        .prefix("elpmp-test-")
-        .tempdir()
-        .expect("temp dir")
+    tempfile::Builder::new().prefix("elpmp-test-").tempdir().expect("temp dir")
 }
 
 pub fn studies(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("studies")
-        .join(format!("{name}.toml"))
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("studies").join(format!("{name}.toml"))
 }
 
 /// The committed case file `name` with `edit` applied to its TOML table, written into `dir`.
@@ -67,25 +62,17 @@ pub fn filter_thresholds(t: &mut toml::Table, keep: impl Fn(&toml::Table) -> boo
 }
 
 pub fn set(t: &mut toml::Table, section: &str, key: &str, v: toml::Value) {
-    t.get_mut(section)
-        .and_then(|s| s.as_table_mut())
-        .expect("section")
-        .insert(key.into(), v);
+    t.get_mut(section).and_then(|s| s.as_table_mut()).expect("section").insert(key.into(), v);
 }
 
 /// Read a CSV file into header + rows.
 pub fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let mut r = csv::Reader::from_path(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
     let h = r.headers().unwrap().iter().map(String::from).collect();
-    let rows = r
-        .records()
-        .map(|x| x.unwrap().iter().map(String::from).collect())
-        .collect();
+    let rows = r.records().map(|x| x.unwrap().iter().map(String::from).collect()).collect();
     (h, rows)
 }
 
 pub fn column(h: &[String], name: &str) -> usize {
-    h.iter()
-        .position(|c| c == name)
-        .unwrap_or_else(|| panic!("no column {name} in {h:?}"))
+    h.iter().position(|c| c == name).unwrap_or_else(|| panic!("no column {name} in {h:?}"))
 }
