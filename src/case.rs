@@ -57,6 +57,10 @@ pub struct TimeSpec {
     pub rule: DtRule,
     pub factor: f64,
     pub outputs: Vec<f64>,
+    /// Shorten dt so that every output time is reached exactly (for references tabulated at
+    /// those times); the outputs must then be whole multiples of the first.
+    #[serde(default)]
+    pub exact_outputs: bool,
 }
 
 #[derive(Debug, Deserialize)]
@@ -559,6 +563,20 @@ impl Case {
                 self.time.factor * dx / u_max
             }
         };
+        if !self.time.exact_outputs {
+            return Ok(dt);
+        }
+        let t1 = self.time.outputs[0];
+        let dt = t1 / (t1 / dt).ceil();
+        for t in &self.time.outputs {
+            let n = t / dt;
+            if (n - n.round()).abs() > 1e-9 * n.max(1.0) {
+                bail!(
+                    "{}: key `time.exact_outputs`: output {t} s is not a whole multiple of the first ({t1} s)",
+                    self.path.display()
+                );
+            }
+        }
         Ok(dt)
     }
 }

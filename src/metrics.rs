@@ -19,6 +19,7 @@ pub const SUMMARY_METRICS: &[&str] = &[
     "variance_ratio_final",
     "consistency_max",
     "linf_second_final_pct",
+    "linf_interface_final_pct",
 ];
 
 /// Error norms at one time.
@@ -34,6 +35,8 @@ pub struct Norms {
     pub variance: f64,
     /// Weighted variance of the reference at the same points [K^2].
     pub variance_exact: f64,
+    /// L_inf over the samples near the interface [% of delta T] (NaN when not measured).
+    pub linf_interface_pct: f64,
 }
 
 /// Total heat content `sum w T` [J] (relative to 0 K).
@@ -69,8 +72,8 @@ pub fn error_pct(s: &Samples, exact: &[f64], delta_t: f64) -> (f64, f64) {
     (100.0 * linf / delta_t, 100.0 * l2 / delta_t)
 }
 
-/// All norms (at output times).
-pub fn norms(s: &Samples, exact: &[f64], delta_t: f64, n_phase: usize) -> Norms {
+/// All norms (at output times); `near` marks the samples near an interface, if any.
+pub fn norms(s: &Samples, exact: &[f64], delta_t: f64, n_phase: usize, near: Option<&[bool]>) -> Norms {
     let (linf_pct, l2_pct) = error_pct(s, exact, delta_t);
     let mut per = vec![f64::NAN; n_phase];
     for i in 0..s.len() {
@@ -84,6 +87,9 @@ pub fn norms(s: &Samples, exact: &[f64], delta_t: f64, n_phase: usize) -> Norms 
         linf_phase_pct: per,
         variance: weighted_variance(s.w, s.t),
         variance_exact: weighted_variance(s.w, exact),
+        linf_interface_pct: near.map_or(f64::NAN, |m| {
+            (0..s.len()).filter(|&i| m[i]).map(|i| 100.0 * (s.t[i] - exact[i]).abs() / delta_t).fold(f64::NAN, f64::max)
+        }),
     }
 }
 
@@ -106,12 +112,13 @@ mod tests {
         let e = [1.0, 2.5, 3.0, 3.0];
         let w = [1.0; 4];
         let ph = [0, 0, 1, 1];
-        let n = norms(&samples(&t, &w, &ph), &e, 2.0, 2);
+        let n = norms(&samples(&t, &w, &ph), &e, 2.0, 2, Some(&[false, true, false, false]));
         assert!((n.linf_pct - 50.0).abs() < 1e-12);
         assert!((n.l2_pct - 100.0 * (1.25f64 / 4.0).sqrt() / 2.0).abs() < 1e-12);
         assert!((n.linf_phase_pct[0] - 25.0).abs() < 1e-12);
         assert!((n.linf_phase_pct[1] - 50.0).abs() < 1e-12);
         assert!((n.variance - 1.25).abs() < 1e-12);
+        assert!((n.linf_interface_pct - 25.0).abs() < 1e-12);
     }
 
     #[test]

@@ -115,6 +115,13 @@ fn exact_at(case: &Case, s: &Samples, t: f64) -> Vec<f64> {
     (0..s.len()).map(|i| case.kind.exact([s.x[i], s.y[i], s.z[i]], t)).collect()
 }
 
+/// Samples within two cells of the case's interface (None when the case has none).
+fn near(case: &Case, s: &Samples, dx: f64) -> Option<Vec<bool>> {
+    (0..s.len())
+        .map(|i| case.kind.interface_distance([s.x[i], s.y[i], s.z[i]]).map(|d| d < 2.0 * dx))
+        .collect()
+}
+
 /// Run one scheme at one resolution.
 pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -> Result<Run> {
     let file = case.path.display().to_string();
@@ -172,7 +179,7 @@ pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -
         target: 0.0,
         step: 0,
         time: 0.0,
-        norms: metrics::norms(&s0, &exact0, delta_t, n_phase),
+        norms: metrics::norms(&s0, &exact0, delta_t, n_phase, None),
         second: (f64::NAN, f64::NAN),
         snapshot: snapshot(&s0, exact0),
     }];
@@ -244,7 +251,7 @@ pub fn run_one(case: &Case, run: &SchemeRun, n: usize, progress: &ProgressBar) -
                     target: case.time.outputs[k],
                     step,
                     time,
-                    norms: metrics::norms(&s, &exact, delta_t, n_phase),
+                    norms: metrics::norms(&s, &exact, delta_t, n_phase, near(case, &s, dx).as_deref()),
                     second,
                     snapshot: snapshot(&s, exact.clone()),
                 });
@@ -343,6 +350,8 @@ pub struct SummaryRow {
     pub linf_second_final_pct: f64,
     /// max |reference - second reference| at the last output [% of delta T].
     pub reference_diff_final_pct: f64,
+    /// L_inf near the interface at the last output (NaN where not measured).
+    pub linf_interface_final_pct: f64,
     /// Cost: wall time of the run and per case step [s, ms] (these vary from run to run).
     pub wall_s: f64,
     pub ms_per_step: f64,
@@ -360,6 +369,7 @@ impl SummaryRow {
             "variance_ratio_final" => self.variance_ratio_final,
             "consistency_max" => self.consistency_max,
             "linf_second_final_pct" => self.linf_second_final_pct,
+            "linf_interface_final_pct" => self.linf_interface_final_pct,
             _ => return None,
         })
     }
@@ -398,6 +408,7 @@ pub fn summarise(runs: &[Run], phase_names: &[String]) -> Vec<SummaryRow> {
             consistency_max: r.consistency_max(),
             linf_second_final_pct: f.second.0,
             reference_diff_final_pct: f.second.1,
+            linf_interface_final_pct: f.norms.linf_interface_pct,
             wall_s: r.wall_s,
             ms_per_step: 1e3 * r.wall_s / r.steps.max(1) as f64,
         });

@@ -4,6 +4,7 @@
 //! Adding a case: one file here, one line in [`KINDS`], one TOML in `studies/`.
 
 pub mod cellular;
+pub mod cylinder;
 pub mod gaussian;
 pub mod slab;
 
@@ -50,6 +51,10 @@ pub trait CaseKind: Send + Sync {
     fn second_reference(&self, _n: usize, _step: usize, _x: &[f64]) -> Result<Option<Vec<f64>>> {
         Ok(None)
     }
+    /// Distance of `p` from the phase interface [m], for cases that report the error there.
+    fn interface_distance(&self, _p: [f64; 3]) -> Option<f64> {
+        None
+    }
     /// Temperature difference errors are expressed in percent of [K].
     fn delta_t(&self) -> f64;
     /// Names of the phases, by phase index.
@@ -67,6 +72,7 @@ pub const KINDS: &[(&str, &str, Loader)] = &[
     ("slab", "multiphase slab conduction (paper Sec. 3.1)", slab::load),
     ("gaussian", "Gaussian advection-diffusion in a periodic tube (paper Sec. 3.2)", gaussian::load),
     ("cellular", "particle consistency in a steady cellular straining flow (ours)", cellular::load),
+    ("cylinder", "conduction across a curved interface against an axisymmetric FEM reference (ours)", cylinder::load),
 ];
 
 pub fn load(kind: &str, path: &Path, text: &str) -> Result<Case> {

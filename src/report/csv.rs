@@ -70,6 +70,7 @@ pub fn outputs(runs: &[Run], phases: &[String]) -> Result<Vec<u8>> {
         "variance_ratio",
         "linf_second_ref_pct",
         "reference_diff_pct",
+        "linf_interface_pct",
     ]));
     table(
         &header,
@@ -90,6 +91,7 @@ pub fn outputs(runs: &[Run], phases: &[String]) -> Result<Vec<u8>> {
                 v.push(f(o.norms.variance / o.norms.variance_exact));
                 v.push(f(o.second.0));
                 v.push(f(o.second.1));
+                v.push(f(o.norms.linf_interface_pct));
                 v
             })
         }),
@@ -149,6 +151,7 @@ pub fn summary(rows: &[SummaryRow], phases: &[String]) -> Result<Vec<u8>> {
         "consistency_max",
         "linf_second_ref_final_pct",
         "reference_diff_final_pct",
+        "linf_interface_final_pct",
         "wall_s",
         "ms_per_step",
     ]));
@@ -180,6 +183,7 @@ pub fn summary(rows: &[SummaryRow], phases: &[String]) -> Result<Vec<u8>> {
                     r.consistency_max,
                     r.linf_second_final_pct,
                     r.reference_diff_final_pct,
+                    r.linf_interface_final_pct,
                     r.wall_s,
                     r.ms_per_step,
                 ]

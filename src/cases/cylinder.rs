@@ -1,0 +1,215 @@
+//! # Conduction across a curved interface
+//!
+//! Ours (issue: curved-interface case). A cylinder of radius `radius` of one phase inside the
+//! other, centred in a thin periodic box `L x L x (cells_z dx)`, with the slab's air and water;
+//! variants both ways round (a warm water column in cool air; a warm air column in cool water).
+//! No closed form exists: the reference is the axisymmetric finite-element solution of
+//! `reference/fem_cylinder.py` (radial coordinate with the r weight, adiabatic edge far enough
+//! away), tabulated at the output times and interpolated linearly in r. The periodic box is wide
+//! enough that the images of the cylinder do not matter by the last output.
+//!
+//! ## Invariants the study checks
+//! - energy conserved to round-off, every sample inside `[t_outside, t_inside]`;
+//! - L_inf against the FEM solution at each output, also at the interface (samples within two
+//!   cells of r = R) and per phase.
+
+use crate::case::{self, Case, Parsed};
+use anyhow::{anyhow, bail, Result};
+use schemes::mesh::{Boundary, Flow, Mesh};
+use schemes::{Material, Problem};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::Arc;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Setup {
+    /// Box side [m], periodic in x and y.
+    length: f64,
+    cells_z: usize,
+    /// Cylinder radius [m].
+    radius: f64,
+    inside: String,
+    outside: String,
+    /// [K]
+    t_inside: f64,
+    /// [K]
+    t_outside: f64,
+    /// FEM reference file, relative to the case file's folder.
+    fem_reference: String,
+    /// The variant's name in the reference file.
+    reference_variant: String,
+}
+
+pub struct Cylinder {
+    l: f64,
+    nz: usize,
+    r0: f64,
+    inside: Material,
+    outside: Material,
+    t_in: f64,
+    t_out: f64,
+    /// time [s] -> (r [m], T [K]) sorted by r
+    table: Vec<(f64, Vec<(f64, f64)>)>,
+}
+
+fn read_table(path: &Path, variant: &str) -> Result<Vec<(f64, Vec<(f64, f64)>)>> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        anyhow!("{}: cannot read the FEM reference ({e}); regenerate it with `python reference/fem_cylinder.py`", path.display())
+    })?;
+    let body: String = text.lines().filter(|l| !l.starts_with('#')).map(|l| format!("{l}\n")).collect();
+    let mut r = csv::Reader::from_reader(body.as_bytes());
+    let mut by_time: BTreeMap<u64, Vec<(f64, f64)>> = BTreeMap::new();
+    for (i, rec) in r.records().enumerate() {
+        let rec = rec.map_err(|e| anyhow!("{}: row {}: {e}", path.display(), i + 1))?;
+        if rec.get(0) != Some(variant) {
+            continue;
+        }
+        let num = |k: usize| -> Result<f64> {
+            rec.get(k)
+                .and_then(|v| v.parse().ok())
+                .ok_or_else(|| anyhow!("{}: row {}: column {} is not a number", path.display(), i + 1, k + 1))
+        };
+        by_time.entry(num(1)?.to_bits()).or_default().push((num(2)?, num(3)?));
+    }
+    if by_time.is_empty() {
+        bail!("{}: no rows for variant `{variant}`", path.display());
+    }
+    let mut out: Vec<(f64, Vec<(f64, f64)>)> = by_time.into_iter().map(|(t, v)| (f64::from_bits(t), v)).collect();
+    for (_, v) in out.iter_mut() {
+        v.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
+    }
+    out.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
+    Ok(out)
+}
+
+pub fn load(path: &Path, text: &str) -> Result<Case> {
+    let (Parsed { setup: s, materials }, common) = case::parse::<Setup>(path, text)?;
+    let file = path.display();
+    if !(s.length > 0.0 && s.radius > 0.0 && 2.0 * s.radius < s.length) {
+        bail!("{file}: keys `setup.length`, `setup.radius`: need 0 < 2 radius < length");
+    }
+    if s.cells_z == 0 {
+        bail!("{file}: key `setup.cells_z` must be at least 1");
+    }
+    if !(s.t_inside.is_finite() && s.t_outside.is_finite() && s.t_inside != s.t_outside) {
+        bail!("{file}: keys `setup.t_inside`, `setup.t_outside` must be finite and differ");
+    }
+    let mat = |key: &str, name: &str| -> Result<Material> {
+        materials
+            .get(name)
+            .cloned()
+            .ok_or_else(|| anyhow!("{file}: key `setup.{key}` = `{name}` has no `[materials.{name}]` table"))
+    };
+    let p = path.parent().unwrap_or(Path::new(".")).join(&s.fem_reference);
+    let table =
+        read_table(&p, &s.reference_variant).map_err(|e| anyhow!("{file}: key `setup.fem_reference`: {e}"))?;
+    for t in &common.time.outputs {
+        if !table.iter().any(|(tt, _)| (tt - t).abs() <= 1e-9 * t) {
+            bail!(
+                "{file}: key `time.outputs`: the FEM reference {} has no t = {t} s for `{}` (it holds {:?})",
+                p.display(),
+                s.reference_variant,
+                table.iter().map(|x| x.0).collect::<Vec<_>>()
+            );
+        }
+    }
+    if !common.time.exact_outputs {
+        bail!("{file}: key `time.exact_outputs` must be true: the reference is tabulated at the output times");
+    }
+    Ok(common.into_case(Box::new(Cylinder {
+        l: s.length,
+        nz: s.cells_z,
+        r0: s.radius,
+        inside: mat("inside", &s.inside)?,
+        outside: mat("outside", &s.outside)?,
+        t_in: s.t_inside,
+        t_out: s.t_outside,
+        table,
+    })))
+}
+
+impl Cylinder {
+    fn r(&self, p: [f64; 3]) -> f64 {
+        let c = 0.5 * self.l;
+        ((p[0] - c).powi(2) + (p[1] - c).powi(2)).sqrt()
+    }
+}
+
+/// Linear interpolation in a table sorted by its first entry (clamped at the ends).
+fn interpolate(rows: &[(f64, f64)], x: f64) -> f64 {
+    let k = rows.partition_point(|r| r.0 < x);
+    if k == 0 {
+        return rows[0].1;
+    }
+    if k == rows.len() {
+        return rows[rows.len() - 1].1;
+    }
+    let (a, b) = (rows[k - 1], rows[k]);
+    a.1 + (b.1 - a.1) * (x - a.0) / (b.0 - a.0)
+}
+
+impl super::CaseKind for Cylinder {
+    fn problem(&self, n: usize, n_pc: usize) -> Result<Problem> {
+        let dx = self.l / n as f64;
+        let mesh = Mesh::new([n, n, self.nz], [self.l, self.l, self.nz as f64 * dx], [Boundary::Periodic; 3])?;
+        let (c, r0, ti, to) = (0.5 * self.l, self.r0, self.t_in, self.t_out);
+        let inside = move |p: [f64; 3]| (p[0] - c).powi(2) + (p[1] - c).powi(2) < r0 * r0;
+        Ok(Problem {
+            mesh,
+            materials: vec![self.inside.clone(), self.outside.clone()],
+            phase: Arc::new(move |p| usize::from(!inside(p))),
+            initial_t: Arc::new(move |p| if inside(p) { ti } else { to }),
+            n_pc,
+            bounds: (ti.min(to), ti.max(to)),
+        })
+    }
+
+    fn flow(&self, mesh: &Mesh, t: f64, _dt: f64) -> Flow {
+        let mut f = Flow::at_rest(mesh);
+        f.time = t;
+        f
+    }
+
+    fn reference_every_step(&self) -> bool {
+        false
+    }
+
+    fn exact(&self, p: [f64; 3], t: f64) -> f64 {
+        let r = self.r(p);
+        if t == 0.0 {
+            return if r < self.r0 { self.t_in } else { self.t_out };
+        }
+        match self.table.iter().find(|(tt, _)| (tt - t).abs() <= 1e-9 * t) {
+            Some((_, rows)) => interpolate(rows, r),
+            None => f64::NAN,
+        }
+    }
+
+    fn interface_distance(&self, p: [f64; 3]) -> Option<f64> {
+        Some((self.r(p) - self.r0).abs())
+    }
+
+    fn delta_t(&self) -> f64 {
+        (self.t_in - self.t_out).abs()
+    }
+
+    fn phase_names(&self) -> Vec<String> {
+        vec![format!("{}_inside", self.inside.name), format!("{}_outside", self.outside.name)]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interpolation_is_linear_and_clamped() {
+        let rows = [(0.0, 1.0), (1.0, 3.0), (2.0, 2.0)];
+        assert_eq!(interpolate(&rows, 0.5), 2.0);
+        assert_eq!(interpolate(&rows, 1.5), 2.5);
+        assert_eq!(interpolate(&rows, -1.0), 1.0);
+        assert_eq!(interpolate(&rows, 3.0), 2.0);
+    }
+}
