@@ -71,3 +71,100 @@ pub fn run(
     println!("threads: {threads}; wrote {}", dir.join("bench.csv").display());
     Ok(())
 }
+
+/// Resident memory of this process [bytes] (Linux `/proc/self/statm`; 0 where unavailable).
+fn resident_bytes() -> usize {
+    std::fs::read_to_string("/proc/self/statm")
+        .ok()
+        .and_then(|s| s.split_whitespace().nth(1).and_then(|v| v.parse::<usize>().ok()))
+        .map_or(0, |pages| pages * 4096)
+}
+
+/// One row of the scaling sweep.
+pub struct SweepRow {
+    pub scheme: &'static str,
+    pub samples: usize,
+    pub steps: usize,
+    pub ns_per_sample_step: f64,
+    pub pairs_per_s: f64,
+    pub cell_updates_per_s: f64,
+    pub bytes_per_sample: f64,
+}
+
+/// Cost against size: a periodic cube of air, one particle (or cell) per cell, from 1e3 to 1e6
+/// samples, for ELPMP (fixed c_n, particles at rest: the pair pass and the step around it) and
+/// BQUICK (diffusion at rest).
+pub fn sweep(out: Option<PathBuf>) -> Result<()> {
+    use schemes::mesh::{Boundary, Flow, Mesh};
+    use schemes::{Material, Param, Params, Problem};
+    use std::sync::Arc;
+    let air = Material { name: "air".into(), rho: 1.275, k: 0.02587, c: 718.0 };
+    let threads = rayon::current_num_threads();
+    let mut rows = Vec::new();
+    println!(
+        "{:<8} {:>9} {:>6} {:>16} {:>12} {:>16} {:>12}",
+        "scheme", "samples", "steps", "ns/sample-step", "pairs/s", "cell-updates/s", "bytes/sample"
+    );
+    for n in [10usize, 22, 46, 100] {
+        let dx = 0.01;
+        let mesh = Mesh::new([n, n, n], [n as f64 * dx; 3], [Boundary::Periodic; 3])?;
+        let l = n as f64 * dx;
+        let problem = Problem {
+            mesh: mesh.clone(),
+            materials: vec![air.clone()],
+            phase: Arc::new(|_| 0),
+            initial_t: Arc::new(move |p| 300.0 + (2.0 * std::f64::consts::PI * p[0] / l).sin()),
+            n_pc: 1,
+            bounds: (299.0, 301.0),
+        };
+        let flow = Flow::at_rest(&mesh);
+        let dt = 0.144 * dx * dx / air.alpha();
+        let samples = n * n * n;
+        for scheme in ["elpmp", "bquick"] {
+            let mut params = Params::new();
+            if scheme == "elpmp" {
+                params.insert("motion".into(), Param::Text("interpolated".into()));
+            }
+            let before = resident_bytes();
+            let mut s = schemes::build(scheme, &problem, &params).map_err(|e| anyhow!("{e}"))?;
+            s.advance(&flow, dt).map_err(|e| anyhow!("{e}"))?;
+            let bytes = resident_bytes().saturating_sub(before) as f64 / samples as f64;
+            let steps = (2_000_000 / samples).clamp(2, 200);
+            let (mut pairs, mut cells) = (0u64, 0u64);
+            let t0 = Instant::now();
+            for _ in 0..steps {
+                s.advance(&flow, dt).map_err(|e| anyhow!("{e}"))?;
+                pairs += s.work().pairs;
+                cells += s.work().cell_updates;
+            }
+            let wall = t0.elapsed().as_secs_f64();
+            let row = SweepRow {
+                scheme: if scheme == "elpmp" { "elpmp" } else { "bquick" },
+                samples,
+                steps,
+                ns_per_sample_step: 1e9 * wall / (samples * steps) as f64,
+                pairs_per_s: pairs as f64 / wall,
+                cell_updates_per_s: cells as f64 / wall,
+                bytes_per_sample: bytes,
+            };
+            println!(
+                "{:<8} {:>9} {:>6} {:>16.1} {:>12.4e} {:>16.4e} {:>12.0}",
+                row.scheme, row.samples, row.steps, row.ns_per_sample_step, row.pairs_per_s, row.cell_updates_per_s, row.bytes_per_sample
+            );
+            rows.push(row);
+        }
+    }
+    let dir = out.unwrap_or_else(|| PathBuf::from("reports/bench"));
+    std::fs::create_dir_all(&dir)?;
+    let mut csv = String::from("scheme,samples,steps,ns_per_sample_step,pairs_per_s,cell_updates_per_s,bytes_per_sample,threads\n");
+    for r in &rows {
+        csv += &format!(
+            "{},{},{},{:e},{:e},{:e},{:e},{threads}\n",
+            r.scheme, r.samples, r.steps, r.ns_per_sample_step, r.pairs_per_s, r.cell_updates_per_s, r.bytes_per_sample
+        );
+    }
+    write_atomic(&dir.join("scaling.csv"), csv.as_bytes())?;
+    crate::report::plot::scaling_figure(&dir, &rows)?;
+    println!("threads: {threads}; wrote {} and fig_scaling.png/.svg", dir.join("scaling.csv").display());
+    Ok(())
+}

@@ -101,6 +101,9 @@ struct BenchArgs {
     /// Output folder for bench.csv [default: reports/bench].
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Instead: the scaling sweep, 1e3 to 1e6 particles and cells (scaling.csv, fig_scaling).
+    #[arg(long)]
+    sweep: bool,
 }
 
 /// What `main` maps to an exit code.
@@ -305,6 +308,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Study(a) => run_study(a),
         Command::Check(a) => run_check(a),
+        Command::Bench(a) if a.sweep => bench::sweep(a.out).map(|_| Outcome::Ok),
         Command::Bench(a) => bench::run(a.case, a.resolutions, a.scheme, a.steps, a.out).map(|_| Outcome::Ok),
         Command::List => list(),
     };

@@ -553,3 +553,23 @@ fn comparison_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Ve
     written.extend(save(&fig, out, "fig8_variance_schemes")?);
     Ok(written)
 }
+
+/// Cost per sample-step against the number of samples, log-log (`bench --sweep`).
+pub fn scaling_figure(out: &Path, rows: &[crate::bench::SweepRow]) -> Result<Vec<PathBuf>> {
+    let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    for r in rows {
+        match series.iter_mut().find(|s| s.0 == r.scheme) {
+            Some(s) => s.1.push((r.samples as f64, r.ns_per_sample_step)),
+            None => series.push((r.scheme.to_string(), vec![(r.samples as f64, r.ns_per_sample_step)])),
+        }
+    }
+    let fig = Lines {
+        title: format!("cost per sample-step against size ({} threads)", rayon::current_num_threads()),
+        x_desc: "samples (particles or cells)".into(),
+        y_desc: "ns per sample-step".into(),
+        series,
+        log_x: true,
+        guides: vec![],
+    };
+    save(&fig, out, "fig_scaling")
+}
