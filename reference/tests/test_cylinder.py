@@ -1,0 +1,152 @@
+"""The axisymmetric FEM reference of the cylinder (curved interface): mesh, conservation of
+int rho c T 2 pi r dr, the adiabatic edge, the interface temperature against the planar contact
+temperature, reproduction of the committed reference/data/cylinder_fem.csv and convergence."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import fem_cylinder as fc
+
+P0 = fc.Params()
+
+
+@pytest.fixture(scope="module")
+def runs():
+    """One level-0 run per variant to t = 180 s, recording the energy at every step."""
+    out = {}
+    for v, cy in fc.VARIANTS.items():
+        fem = fc.CylinderFEM(cy, P0)
+        times = fc.time_grid(cy, P0)
+        idx = {int(np.flatnonzero(times == t)[0]): t for t in cy.outputs}
+        energy = []
+        res = fem.run(times, set(idx), on_step=lambda n, th, f=fem: energy.append(f.energy(th)))
+        out[v] = (cy, fem, {idx[i]: th for i, th in res.items()}, np.array(energy))
+    return out
+
+
+def test_variants():
+    wia, aiw = fc.VARIANTS["water-in-air"], fc.VARIANTS["air-in-water"]
+    assert (wia.inner, wia.outer) == (fc.WATER, fc.AIR)
+    assert (aiw.inner, aiw.outer) == (fc.AIR, fc.WATER)
+    for cy in (wia, aiw):
+        assert (cy.t_inner, cy.t_outer, cy.radius, cy.outputs) == (301.0, 300.0, 0.15,
+                                                                   (20.0, 60.0, 180.0))
+    assert (fc.AIR.rho, fc.AIR.k, fc.AIR.c) == (1.275, 0.02587, 718.0)
+    assert (fc.WATER.rho, fc.WATER.k, fc.WATER.c) == (1000.0, 0.598, 4181.3)
+
+
+def test_mesh_and_time_grid(runs):
+    for cy, fem, _, _ in runs.values():
+        assert fem.x[fem.i_interface] == cy.radius
+        assert fem.x[0] == 0.0 and fem.x[-1] == cy.r_max
+        mid = fem.mesh.p[0, fem.mesh.t].mean(axis=0)
+        lo, hi = fem.mesh.p[0, fem.mesh.t].min(axis=0), fem.mesh.p[0, fem.mesh.t].max(axis=0)
+        inside = mid < cy.radius
+        assert np.all(hi[inside] <= cy.radius) and np.all(lo[~inside] >= cy.radius)
+        times = fc.time_grid(cy, P0)
+        assert times[0] == 0.0 and np.all(np.diff(times) > 0)
+        for t in cy.outputs:
+            assert t in times
+    # level 1 nests level 0 in space and time
+    cy = fc.VARIANTS["water-in-air"]
+    r0, r1 = fc.mesh_points(cy, 0), fc.mesh_points(cy, 1)
+    assert len(r1) == 2 * len(r0) - 1 and np.allclose(r1[::2], r0, rtol=1e-13, atol=0)
+    t0, t1 = fc.time_grid(cy, P0), fc.time_grid(cy, replace(P0, level=1))
+    assert len(t1) == 2 * len(t0) - 1 and np.allclose(t1[::2], t0, rtol=1e-13, atol=0)
+
+
+def test_energy_conserved(runs):
+    """int rho c T 2 pi r dr is constant to round-off (adiabatic edge; the r weight makes the
+    axis a no-flux point); the projection gives the exact initial energy."""
+    for v, (cy, fem, _, energy) in runs.items():
+        e0 = fem.energy(fem.initial_theta())
+        exact0 = cy.exact_energy()
+        assert abs(e0 - exact0) <= 1e-12 * exact0, v
+        assert abs(fem.heat_capacity * cy.t_outer + (e0 - fem.heat_capacity * cy.t_outer)
+                   - exact0) <= 1e-12 * exact0
+        drift = np.max(np.abs(energy - e0)) / e0
+        assert drift <= 1e-12, (v, drift)
+        # stricter: the excess int rho c (T - T_outer) 2 pi r dr (the heat of the column)
+        excess0 = e0 - cy.t_outer * fem.heat_capacity
+        excess = energy - cy.t_outer * fem.heat_capacity
+        assert np.max(np.abs(excess - excess0)) <= 1e-12 * excess0, v
+
+
+def test_profile_bounded_and_monotone(runs):
+    """Maximum principle: 300 <= T <= 301 and T non-increasing in r (warm column), to 1e-9 K."""
+    for v, (cy, fem, sol, _) in runs.items():
+        r = fc.table_radii(cy)
+        for t, th in sol.items():
+            T = fem.temperature(th, r)
+            assert T.min() >= cy.t_outer - 1e-9 and T.max() <= cy.t_inner + 1e-9, (v, t)
+            assert np.all(np.diff(T) <= 1e-9), (v, t)
+
+
+def test_interface_temperature_below_planar_contact(runs):
+    """T(R) sits below the planar T_c (the outer phase has more volume per unit r, so the
+    interface cools faster than in the slab), by more at later times; measured
+    -2.9e-4, -4.9e-4, -8.3e-4 K (water-in-air), -3.0e-4, -5.4e-4, -1.03e-3 K (air-in-water)."""
+    expect = {"water-in-air": (-2.86e-4, -4.88e-4, -8.26e-4),
+              "air-in-water": (-3.02e-4, -5.40e-4, -1.03e-3)}
+    for v, (cy, fem, sol, _) in runs.items():
+        d = [cy.t_outer + sol[t][fem.i_interface] - cy.contact_temperature for t in cy.outputs]
+        assert all(x < 0 for x in d) and d[0] > d[1] > d[2], (v, d)
+        assert np.allclose(d, expect[v], rtol=0.01, atol=0), (v, d)
+    assert abs(fc.VARIANTS["water-in-air"].contact_temperature - 300.99693) < 5e-6
+    assert abs(fc.VARIANTS["air-in-water"].contact_temperature - 300.00307) < 5e-6
+
+
+def test_edge_does_not_matter(runs):
+    """r_max = 1.2 m against 2.4 m, water-in-air (air outside: the longer diffusion length;
+    water outside reaches ~1 cm by 180 s): < 1e-7 K at every table radius and output time.
+    (Measured: 0, bit for bit; r_max = 0.6 m would give 4.3e-6 K at r = 0.6 m, 180 s.)"""
+    cy, fem, sol, _ = runs["water-in-air"]
+    fb, _, sb = fc.solve(replace(cy, r_max=2 * cy.r_max), P0)
+    r = fc.table_radii(cy)
+    Pa, Pb = fem.probe(r), fb.probe(r)
+    for t in cy.outputs:
+        d = float(np.max(np.abs(Pa @ sol[t] - Pb @ sb[t])))
+        assert d < 1e-7, (t, d)
+
+
+# K. Round-off: the committed file reproduces bit for bit on this machine (the slab's two
+# round-off variants differ by 6e-15 K); a 10 % change of one grading parameter moves T by
+# 4e-10 K (water h0) to 2e-7 K (air g), see reference/README.md; 1e-10 K separates the two.
+REPRO_TOL = 1e-10
+
+
+def test_committed_csv_is_reproduced(runs):
+    """Regenerate every row of reference/data/cylinder_fem.csv and compare."""
+    committed = fc.read_csv(fc.DATA)
+    fresh = [row for cy, fem, sol, _ in runs.values() for row in fc.rows(cy, fem, sol)]
+    assert len(fresh) == len(committed)
+    worst = 0.0
+    for a, b in zip(committed, fresh):
+        assert a[0] == b[0] and a[1] == b[1] and a[2] == b[2]
+        worst = max(worst, abs(a[3] - b[3]))
+    assert worst < REPRO_TOL, worst
+
+
+def test_table_interpolation_error(runs):
+    """Linear interpolation of the table is within 2e-5 K of the FEM (measured 1.5e-5 K at
+    20 s, water-in-air; the header of the CSV lists every case)."""
+    for v, (cy, fem, sol, _) in runs.items():
+        r = fc.table_radii(cy)
+        for t, th in sol.items():
+            assert fc.interpolation_error(fem, th, r) < 2e-5, (v, t)
+
+
+@pytest.mark.slow
+def test_convergence(runs):
+    """Halving h and dt changes T by < 1e-6 K at every table radius, level-0 dof and output
+    time (measured: see reference/README.md)."""
+    for v, (cy, fem, sol, _) in runs.items():
+        fb, _, sb = fc.solve(cy, replace(P0, level=1))
+        r = fc.table_radii(cy)
+        Pa, Pb, Pn = fem.probe(r), fb.probe(r), fb.probe(fem.x)
+        for t in cy.outputs:
+            dp = float(np.max(np.abs(Pa @ sol[t] - Pb @ sb[t])))
+            dn = float(np.max(np.abs(sol[t] - Pn @ sb[t])))
+            assert max(dp, dn) < 1e-6, (v, t, dp, dn)
