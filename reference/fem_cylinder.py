@@ -39,7 +39,6 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
-import scipy.sparse as sp
 from skfem import Basis, BilinearForm, ElementLineP0, ElementLineP2, LinearForm, MeshLine, asm
 from skfem.helpers import dot, grad
 
@@ -240,6 +239,28 @@ def table_radii(cy: Cylinder) -> np.ndarray:
     return r
 
 
+def exact_uniform(r, t: float, alpha: float, radius: float, d_t: float) -> np.ndarray:
+    """T - T_outer for one material everywhere (a column of excess temperature d_t, radius R,
+    in an infinite medium), the classical axisymmetric Green's-function solution:
+
+        T - T_o = d_t int_0^R (s/(2 a t)) exp(-(r^2 + s^2)/(4 a t)) I_0(r s/(2 a t)) ds,
+
+    evaluated with the scaled Bessel function (I_0(z) e^-z) and adaptive quadrature. Used to
+    check the r-weighted assembly independently of the two-phase case.
+    """
+    from scipy.integrate import quad
+    from scipy.special import i0e
+
+    q = 4.0 * alpha * t
+    out = []
+    for ri in np.atleast_1d(np.asarray(r, dtype=float)):
+        f = lambda s: (2.0 * s / q) * np.exp(-((ri - s) ** 2) / q) * i0e(2.0 * ri * s / q)  # noqa: E731
+        pts = [ri] if 0.0 < ri < radius else None
+        val, _ = quad(f, 0.0, radius, points=pts, limit=400, epsabs=1e-15, epsrel=1e-13)
+        out.append(d_t * val)
+    return np.array(out)
+
+
 def interpolation_error(fem: CylinderFEM, theta: np.ndarray, r: np.ndarray) -> float:
     """max |linear interpolation of the table - FEM| at the midpoints and quarter points."""
     T = fem.temperature(theta, r)
@@ -348,7 +369,28 @@ def check_convergence(p: Params, variants=tuple(VARIANTS)) -> float:
                   f" {cy.contact_temperature:12.7f} {ta - cy.contact_temperature:+10.2e}")
     ok = worst < 1e-6
     print(f"max change on halving h and dt: {worst:.2e} K ({'<' if ok else '>='} 1e-6 K required)")
+    check_uniform(p)
     return worst
+
+
+def uniform_error(material: Material, p: Params) -> dict[float, float]:
+    """{t: max |T_fem - T_exact|} for one material inside and out (exact_uniform), at 0..0.6 m
+    every 5 mm and every 0.5 mm within 2 cm of R."""
+    cy = Cylinder(f"{material.name}-in-{material.name}", inner=material, outer=material)
+    fem, _, sol = solve(cy, p)
+    r = np.unique(np.concatenate([np.arange(121) / 200.0, (260 + np.arange(81)) / 2000.0]))
+    P = fem.probe(r)
+    return {t: float(np.max(np.abs(P @ sol[t] - exact_uniform(r, t, material.alpha, cy.radius,
+                                                               cy.t_inner - cy.t_outer))))
+            for t in cy.outputs}
+
+
+def check_uniform(p: Params) -> None:
+    print("one material inside and out, against the exact axisymmetric solution:")
+    for m in (AIR, WATER):
+        e = uniform_error(m, p)
+        print("  " + m.name + "-in-" + m.name + ": "
+              + ", ".join(f"t = {t:g} s {d:.1e} K" for t, d in e.items()))
 
 
 def edge_effect(variant: str, p: Params, r_max: float | None = None, factor: float = 2.0):

@@ -98,6 +98,18 @@ def test_interface_temperature_below_planar_contact(runs):
     assert abs(fc.VARIANTS["air-in-water"].contact_temperature - 300.00307) < 5e-6
 
 
+@pytest.mark.parametrize("material", [fc.AIR, fc.WATER], ids=["air", "water"])
+def test_uniform_material_matches_exact(material):
+    """One material inside and out: the FEM against the exact axisymmetric solution (Bessel
+    I_0 integral), which checks the 2 pi r weighting independently of the two-phase case.
+    Measured 6.1e-8 K (air) and 4.8e-8 K (water) at worst; 1e-7 K at every output time."""
+    for t, d in fc.uniform_error(material, P0).items():
+        assert d < 1e-7, (material.name, t, d)
+    # the exact solution on the axis: 1 - exp(-R^2/(4 a t))
+    a, R, t = material.alpha, 0.15, 60.0
+    assert abs(fc.exact_uniform(0.0, t, a, R, 1.0)[0] - (-np.expm1(-R * R / (4 * a * t)))) < 1e-13
+
+
 def test_edge_does_not_matter(runs):
     """r_max = 1.2 m against 2.4 m, water-in-air (air outside: the longer diffusion length;
     water outside reaches ~1 cm by 180 s): < 1e-7 K at every table radius and output time.
