@@ -64,8 +64,6 @@ def test_energy_conserved(runs):
         e0 = fem.energy(fem.initial_theta())
         exact0 = cy.exact_energy()
         assert abs(e0 - exact0) <= 1e-12 * exact0, v
-        assert abs(fem.heat_capacity * cy.t_outer + (e0 - fem.heat_capacity * cy.t_outer)
-                   - exact0) <= 1e-12 * exact0
         drift = np.max(np.abs(energy - e0)) / e0
         assert drift <= 1e-12, (v, drift)
         # stricter: the excess int rho c (T - T_outer) 2 pi r dr (the heat of the column)
