@@ -31,8 +31,14 @@ fn assert_every_step_conserves_and_bounds(dir: &std::path::Path) -> usize {
 }
 
 /// (case, resolutions): every scheme each case file lists, with the closure on where it is.
-const RUNS: &[(&str, &str)] =
-    &[("gaussian:zero", "45"), ("gaussian:high", "45,90"), ("slab-cantera", "30"), ("cellular", "16")];
+const RUNS: &[(&str, &str)] = &[
+    ("gaussian:zero", "45"),
+    ("gaussian:high", "45,90"),
+    ("slab-cantera", "30"),
+    ("cellular", "16"),
+    ("cylinder:water-in-air", "32"),
+    ("cylinder:air-in-water", "32"),
+];
 
 #[test]
 fn every_case_conserves_energy_and_stays_bounded_at_every_step() {
@@ -98,7 +104,7 @@ fn every_case_file_loads() {
     assert!(o.status.success());
     let s = stdout(&o);
     assert!(!s.contains("does not load"), "{s}");
-    for c in ["slab ", "slab-cantera", "gaussian:high", "gaussian:zero", "cellular"] {
+    for c in ["slab ", "slab-cantera", "gaussian:high", "gaussian:zero", "cellular", "cylinder:air-in-water"] {
         assert!(s.contains(c), "{c} missing from list: {s}");
     }
 }
