@@ -9,6 +9,7 @@
 pub mod bquick;
 pub mod cleary_monaghan;
 pub mod elpmp;
+pub mod flow;
 pub mod kernel;
 pub mod mesh;
 pub mod neighbours;
