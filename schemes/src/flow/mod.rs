@@ -64,7 +64,12 @@
 //! `dt_a = 1 / (max|u| / dx + max|v| / dy)` (so `cfl` is the usual Courant number
 //! `|u| dt / dx + |v| dt / dy`; RK3 is stable up to about `sqrt 3 = 1.73`) and the viscous limit
 //! `dt_v = 2.5 / (4 nu (1/dx^2 + 1/dy^2))` taken with the same fraction `cfl / sqrt 3` of the
-//! RK3 real-axis bound 2.51. [`Ns2d::step`] refuses steps beyond `cfl = sqrt 3`.
+//! RK3 real-axis bound 2.51. [`Ns2d::step`] refuses steps beyond `cfl = sqrt 3` (a guard
+//! against gross misuse, not a guarantee: with both advection and viscosity the true limit
+//! is tighter than either bound alone, so runs use `cfl` of about 0.5–1).
+//!
+//! All loops run serially in a fixed order and sums are compensated, so a run is reproducible
+//! bit for bit whatever the thread count.
 //!
 //! # Mixing-layer diagnostics
 //!
@@ -73,6 +78,22 @@
 //! vorticity thickness `delta_w = (U1 - U2) / max |dU/dy|` [m]. The tanh profile
 //! `U = (dU/2) tanh(2 y / delta_w)` has vorticity thickness `delta_w` and
 //! `theta = delta_w / 4`.
+//!
+//! # Verification (unit tests in `tests.rs`, release build)
+//!
+//! - Taylor–Green vortex `u = sin x cos y`, `v = -cos x sin y` on `[0, 2 pi] x [0, pi]` (the
+//!   free-slip walls at `y = 0, pi` hold it exactly), `nu = 0.1`, `t = 1`, `dt = 0.004`: max face
+//!   errors 5.2e-4, 1.3e-4, 3.3e-5 on 32x16, 64x32, 128x64 cells, observed orders 1.99, 2.00.
+//! - Scaled divergence after projecting a random field: 4e-16 (and at most 5e-16 after each
+//!   of 20 steps); the tests require 1e-12.
+//! - `sum u . C(u)` is zero to round-off on a solenoidal field, and not on a perturbed one.
+//! - Inviscid kinetic energy over 40 steps at Courant number 0.4: relative change -5.2e-7,
+//!   -6.5e-8 with the step halved (ratio 8.0: the `O(dt^3)` RK3 error and nothing else).
+//! - Kelvin–Helmholtz instability of the tanh layer at `k delta_w = 2 pi / 7.06`, inviscid, box
+//!   `7.06 x 16 delta_w`: growth rate 0.1882 `dU / delta_w` on 32x512 cells, 0.1889 on 64x512,
+//!   Richardson estimate 0.1897, Michalke's (1964, J. Fluid Mech. 19, 543) 0.1897. At
+//!   `Re = dU delta_w / nu = 1e4` the same run gives 0.1826: the mean profile thickens by
+//!   diffusion during the fit window.
 
 pub mod pressure;
 

@@ -278,3 +278,73 @@ fn kelvin_helmholtz_convergence() {
     assert!((extrapolated / 0.1897 - 1.0).abs() < 0.01, "{extrapolated}");
     assert!(viscous < r2);
 }
+
+/// Unpreconditioned conjugate gradients on `-L` (symmetric positive semi-definite, consistent
+/// right-hand side): a stand-in for an iterative variable-density solver behind the same trait.
+struct Cg {
+    nx: usize,
+    ny: usize,
+    dx: f64,
+    dy: f64,
+}
+
+impl PressureSolver for Cg {
+    fn name(&self) -> &'static str {
+        "cg"
+    }
+    fn solve(&mut self, rhs: &[f64], phi: &mut [f64]) -> Result<(), SchemeError> {
+        let n = rhs.len();
+        let lap = |x: &[f64], out: &mut [f64]| {
+            pressure::apply_laplacian(self.nx, self.ny, self.dx, self.dy, x, out);
+            out.iter_mut().for_each(|v| *v = -*v);
+        };
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        phi.iter_mut().for_each(|v| *v = 0.0);
+        let mut r: Vec<f64> = rhs.iter().map(|v| -v).collect();
+        let mut p = r.clone();
+        let mut ap = vec![0.0; n];
+        let mut rr = dot(&r, &r);
+        let stop = 1e-28 * rr;
+        for _ in 0..10 * n {
+            if rr <= stop {
+                break;
+            }
+            lap(&p, &mut ap);
+            let alpha = rr / dot(&p, &ap);
+            for k in 0..n {
+                phi[k] += alpha * p[k];
+                r[k] -= alpha * ap[k];
+            }
+            let rr_new = dot(&r, &r);
+            for k in 0..n {
+                p[k] = r[k] + rr_new / rr * p[k];
+            }
+            rr = rr_new;
+        }
+        let mean = phi.iter().sum::<f64>() / n as f64;
+        phi.iter_mut().for_each(|v| *v -= mean);
+        Ok(())
+    }
+}
+
+/// Another solver of the same operator plugs in through [`PressureSolver`] and gives the same
+/// flow as the direct FFT solver.
+#[test]
+fn pressure_solver_is_replaceable() {
+    let mesh = channel(12, 10, 1.2, 1.0, 1);
+    let (dx, dy) = (mesh.dx(0), mesh.dx(1));
+    let mut a = Ns2d::new(&mesh, 0.01).unwrap();
+    let mut b = Ns2d::with_pressure_solver(&mesh, 0.01, Box::new(Cg { nx: 12, ny: 10, dx, dy })).unwrap();
+    let f = |x: f64, y: f64| ((3.0 * x).sin() + y * y, (2.0 * x).cos() * (PI * y).sin() + 0.3 * x);
+    a.set_velocity(f).unwrap();
+    b.set_velocity(f).unwrap();
+    for _ in 0..3 {
+        let dt = a.stable_dt(0.5);
+        a.step(dt).unwrap();
+        let st = b.step(dt).unwrap();
+        assert!(st.max_divergence < 1e-10, "{}", st.max_divergence);
+    }
+    let diff = a.u.iter().zip(&b.u).chain(a.v.iter().zip(&b.v)).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    eprintln!("FFT vs CG projection: max face difference {diff:e}");
+    assert!(diff < 1e-10, "{diff:e}");
+}
