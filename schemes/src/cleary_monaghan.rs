@@ -80,6 +80,15 @@ impl Operator {
         Self { kernel, close, n_phase: n, k_pair }
     }
 
+    /// `F_ij = (1/r) dW/dr` with this operator's close-range treatment [1/m^5].
+    #[inline(always)]
+    fn grad_over_r(&self, r2: f64, h: f64) -> f64 {
+        match self.close {
+            CloseRange::Cut => self.kernel.grad_over_r(r2, h),
+            CloseRange::Eta2(e) => self.kernel.grad_over_r(r2, h) * r2 / (r2 + e * h * h),
+        }
+    }
+
     #[inline(always)]
     fn pair_conductivity(&self, a: u8, b: u8) -> f64 {
         self.k_pair[a as usize * self.n_phase + b as usize]
@@ -109,6 +118,25 @@ pub struct PairSums {
     pub conductance: Vec<f64>,
     /// Particle-image pairs inside the support in this pass.
     pub pairs: u64,
+}
+
+impl PairSums {
+    /// The largest bounded explicit step, `min_i M_i c_i / conductance_i` [s].
+    pub fn bounded_dt(&self, heat_capacity: &[f64]) -> f64 {
+        self.conductance
+            .iter()
+            .zip(heat_capacity)
+            .filter(|(g, _)| **g > 0.0)
+            .map(|(g, c)| c / g)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The explicit update `T_i += dt Q_i / (M_i c_i)` (Eq. 11).
+    pub fn apply(&self, t: &mut [f64], heat_capacity: &[f64], dt: f64) {
+        for ((t, q), c) in t.iter_mut().zip(&self.heat).zip(heat_capacity) {
+            *t += dt * q / c;
+        }
+    }
 }
 
 /// Neighbour search and particles copied in cell order, reused between steps.
@@ -330,11 +358,7 @@ impl Operator {
                 if r2 >= 4.0 * h * h {
                     return None;
                 }
-                let f = match close {
-                    CloseRange::Cut => kernel.grad_over_r(r2, h),
-                    CloseRange::Eta2(e) => kernel.grad_over_r(r2, h) * r2 / (r2 + e * h * h),
-                };
-                exchange(s, a, b, f)
+                exchange(s, a, b, self.grad_over_r(r2, h))
             })
         };
         PairSums { heat: sums.iter().map(|q| q[0]).collect(), conductance: sums.iter().map(|q| q[1]).collect(), pairs }
@@ -343,18 +367,12 @@ impl Operator {
     /// The second moment `M_i = sum_j V_j (-F_ij) r_ij^2` of the kernel at every particle,
     /// with this operator's kernel and close-range treatment (3 for an exact Laplacian).
     pub fn second_moment(&self, ws: &mut Workspace, p: &ParticleView) -> Vec<f64> {
-        let close = self.close;
-        let kernel = self.kernel;
         ws.gather(p, |s, a, b, _d, r2| {
             let h = pair_h(s.h[a], s.h[b]);
             if r2 >= 4.0 * h * h {
                 return None;
             }
-            let f = match close {
-                CloseRange::Cut => kernel.grad_over_r(r2, h),
-                CloseRange::Eta2(e) => kernel.grad_over_r(r2, h) * r2 / (r2 + e * h * h),
-            };
-            Some([-s.v[b] * f * r2 * (0.5 * (s.c[a] + s.c[b]))])
+            Some([-s.v[b] * self.grad_over_r(r2, h) * r2 * (0.5 * (s.c[a] + s.c[b]))])
         })
         .0
         .iter()

@@ -63,9 +63,8 @@
 use crate::cleary_monaghan::{CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
 use crate::kernel::ThermalKernel;
 use crate::mesh::{Flow, Mesh};
-use crate::particles::{seed, Particles};
+use crate::particles::{advect_midpoint, seed, Particles};
 use crate::{Consistency, ParamReader, Params, Problem, Samples, SchemeError, Transport, Work};
-use rayon::prelude::*;
 
 /// How particles move.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -286,7 +285,7 @@ impl Elpmp {
     fn current_dt_limit(&mut self) -> f64 {
         let view = view(&self.p, &self.h, &self.cn);
         let sums = self.op.pair_sums(&mut self.ws, &view);
-        limit(&sums.conductance, &self.p.heat_capacity)
+        sums.bounded_dt(&self.p.heat_capacity)
     }
 
     /// `X += dt U` with `U = u_bar + u'`: the interpolated velocity by the explicit midpoint
@@ -299,24 +298,7 @@ impl Elpmp {
             Motion::Closure { gain, memory, iterations, tolerance } => (gain, memory, iterations, tolerance),
             Motion::Interpolated => (0.0, 0.0, 0, 0.0),
         };
-        let mesh = &self.mesh;
-        let p = &mut self.p;
-        // each particle on its own: parallel, and the same bits whatever the thread count
-        (&mut p.x[..], &mut p.y[..], &mut p.z[..], &mut self.residual[..]).into_par_iter().for_each(
-            |(x, y, z, res)| {
-                let x0 = [*x, *y, *z];
-                let u0 = flow.velocity_at(x0);
-                let xm: [f64; 3] = std::array::from_fn(|a| mesh.wrap(a, x0[a] + 0.5 * dt * u0[a]));
-                let mut u = flow.velocity_at(xm);
-                for a in 0..3 {
-                    res[a] *= memory;
-                    u[a] += res[a];
-                }
-                *x = mesh.wrap(0, x0[0] + dt * u[0]);
-                *y = mesh.wrap(1, x0[1] + dt * u[1]);
-                *z = mesh.wrap(2, x0[2] + dt * u[2]);
-            },
-        );
+        advect_midpoint(&self.mesh, flow, dt, &mut self.p, &mut self.residual, memory);
         for _ in 0..iterations {
             let phi = self.volume_sum();
             let pressure: Vec<f64> = phi.iter().map(|v| v - self.phi0).collect();
@@ -341,10 +323,6 @@ impl Elpmp {
 
 fn view<'a>(p: &'a Particles, h: &'a [f64], cn: &'a [f64]) -> ParticleView<'a> {
     ParticleView { x: &p.x, y: &p.y, z: &p.z, t: &p.t, volume: &p.volume, h, cn, phase: &p.phase }
-}
-
-fn limit(conductance: &[f64], heat_capacity: &[f64]) -> f64 {
-    conductance.iter().zip(heat_capacity).filter(|(g, _)| **g > 0.0).map(|(g, c)| c / g).fold(f64::INFINITY, f64::min)
 }
 
 impl Transport for Elpmp {
@@ -377,13 +355,11 @@ impl Transport for Elpmp {
         }
         let view = view(&self.p, &self.h, &self.cn);
         let sums = self.op.pair_sums(&mut self.ws, &view);
-        self.dt_limit = limit(&sums.conductance, &self.p.heat_capacity);
+        self.dt_limit = sums.bounded_dt(&self.p.heat_capacity);
         if dt > self.dt_limit {
             return Err(SchemeError::Unstable { scheme: "elpmp".into(), dt, limit: self.dt_limit });
         }
-        for ((t, q), c) in self.p.t.iter_mut().zip(&sums.heat).zip(&self.p.heat_capacity) {
-            *t += dt * q / c;
-        }
+        sums.apply(&mut self.p.t, &self.p.heat_capacity, dt);
         self.work = Work { pairs: sums.pairs, cell_updates: 0 };
         Ok(())
     }

@@ -5,7 +5,8 @@
 //! `m x m x m` sub-lattice. Each particle carries the mass `M_i = rho_phase V_cell / N_pc` [kg],
 //! the phase of the point where it is seeded and the initial temperature there [K].
 
-use crate::mesh::Mesh;
+use crate::mesh::{Flow, Mesh};
+use rayon::prelude::*;
 use crate::{Problem, SchemeError};
 
 /// Particles as a struct of arrays. Positions [m], temperature [K], mass [kg], volume
@@ -35,6 +36,26 @@ impl Particles {
     pub fn position(&self, i: usize) -> [f64; 3] {
         [self.x[i], self.y[i], self.z[i]]
     }
+}
+
+/// `X += dt (u_bar(X_mid) + memory u')` with `X_mid = X + dt/2 u_bar(X)` (the explicit
+/// midpoint rule on the interpolated face velocities), wrapped or reflected into the mesh;
+/// `residual` (u' [m/s]) is scaled by `memory` in place. Each particle on its own: parallel,
+/// and the same bits whatever the thread count.
+pub fn advect_midpoint(mesh: &Mesh, flow: &Flow, dt: f64, p: &mut Particles, residual: &mut [[f64; 3]], memory: f64) {
+    (&mut p.x[..], &mut p.y[..], &mut p.z[..], residual).into_par_iter().for_each(|(x, y, z, res)| {
+        let x0 = [*x, *y, *z];
+        let u0 = flow.velocity_at(x0);
+        let xm: [f64; 3] = std::array::from_fn(|a| mesh.wrap(a, x0[a] + 0.5 * dt * u0[a]));
+        let mut u = flow.velocity_at(xm);
+        for a in 0..3 {
+            res[a] *= memory;
+            u[a] += res[a];
+        }
+        *x = mesh.wrap(0, x0[0] + dt * u[0]);
+        *y = mesh.wrap(1, x0[1] + dt * u[1]);
+        *z = mesh.wrap(2, x0[2] + dt * u[2]);
+    });
 }
 
 /// Offsets of the seeded particles inside a unit cell.

@@ -24,7 +24,7 @@
 use crate::cleary_monaghan::{CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
 use crate::kernel::ThermalKernel;
 use crate::mesh::{Flow, Mesh};
-use crate::particles::{seed, Particles};
+use crate::particles::{advect_midpoint, seed, Particles};
 use crate::{Consistency, ParamReader, Params, Problem, Samples, SchemeError, Transport, Work};
 
 pub struct Sph {
@@ -34,6 +34,8 @@ pub struct Sph {
     ones: Vec<f64>,
     /// Volumes as seeded, `M_i / rho_phase` [m^3].
     seeded_volume: Vec<f64>,
+    /// Always zero: plain SPH has no residual velocity.
+    residual: Vec<[f64; 3]>,
     op: Operator,
     ws: Workspace,
     dt_limit: f64,
@@ -57,6 +59,7 @@ impl Sph {
             mesh: problem.mesh.clone(),
             ones: vec![1.0; p.len()],
             seeded_volume: p.volume.clone(),
+            residual: vec![[0.0; 3]; p.len()],
             p,
             h,
             op,
@@ -68,7 +71,7 @@ impl Sph {
         s.sum_density();
         let v = view(&s.p, &s.h, &s.ones);
         let sums = s.op.pair_sums(&mut s.ws, &v);
-        s.dt_limit = limit(&sums.conductance, &s.p.heat_capacity);
+        s.dt_limit = sums.bounded_dt(&s.p.heat_capacity);
         Ok(s)
     }
 
@@ -86,9 +89,6 @@ fn view<'a>(p: &'a Particles, h: &'a [f64], ones: &'a [f64]) -> ParticleView<'a>
     ParticleView { x: &p.x, y: &p.y, z: &p.z, t: &p.t, volume: &p.volume, h, cn: ones, phase: &p.phase }
 }
 
-fn limit(conductance: &[f64], heat_capacity: &[f64]) -> f64 {
-    conductance.iter().zip(heat_capacity).filter(|(g, _)| **g > 0.0).map(|(g, c)| c / g).fold(f64::INFINITY, f64::min)
-}
 
 impl Transport for Sph {
     fn name(&self) -> &'static str {
@@ -104,17 +104,8 @@ impl Transport for Sph {
     }
 
     fn advance(&mut self, flow: &Flow, dt: f64) -> Result<(), SchemeError> {
-        let mesh = &self.mesh;
-        let p = &mut self.p;
-        for i in 0..p.len() {
-            let x0 = [p.x[i], p.y[i], p.z[i]];
-            let u0 = flow.velocity_at(x0);
-            let xm = std::array::from_fn(|a| mesh.wrap(a, x0[a] + 0.5 * dt * u0[a]));
-            let u = flow.velocity_at(xm);
-            p.x[i] = mesh.wrap(0, x0[0] + dt * u[0]);
-            p.y[i] = mesh.wrap(1, x0[1] + dt * u[1]);
-            p.z[i] = mesh.wrap(2, x0[2] + dt * u[2]);
-        }
+        // u_bar only: the residual velocity stays zero
+        advect_midpoint(&self.mesh, flow, dt, &mut self.p, &mut self.residual, 0.0);
         if !self.conducts {
             self.work = Work::default();
             return Ok(());
@@ -122,13 +113,11 @@ impl Transport for Sph {
         self.sum_density();
         let v = view(&self.p, &self.h, &self.ones);
         let sums = self.op.pair_sums(&mut self.ws, &v);
-        self.dt_limit = limit(&sums.conductance, &self.p.heat_capacity);
+        self.dt_limit = sums.bounded_dt(&self.p.heat_capacity);
         if dt > self.dt_limit {
             return Err(SchemeError::Unstable { scheme: "sph".into(), dt, limit: self.dt_limit });
         }
-        for ((t, q), c) in self.p.t.iter_mut().zip(&sums.heat).zip(&self.p.heat_capacity) {
-            *t += dt * q / c;
-        }
+        sums.apply(&mut self.p.t, &self.p.heat_capacity, dt);
         self.work = Work { pairs: sums.pairs, cell_updates: 0 };
         Ok(())
     }
