@@ -139,6 +139,24 @@ impl PairSums {
     }
 }
 
+/// The pair pass of one explicit diffusion step, refused when `dt` exceeds its bounded limit;
+/// returns the sums (apply them with [`PairSums::apply`]) and the limit [s].
+pub fn bounded_pass(
+    op: &Operator,
+    ws: &mut Workspace,
+    p: &ParticleView,
+    heat_capacity: &[f64],
+    dt: f64,
+    scheme: &str,
+) -> Result<(PairSums, f64), crate::SchemeError> {
+    let sums = op.pair_sums(ws, p);
+    let limit = sums.bounded_dt(heat_capacity);
+    if dt > limit {
+        return Err(crate::SchemeError::Unstable { scheme: scheme.into(), dt, limit });
+    }
+    Ok((sums, limit))
+}
+
 /// Neighbour search and particles copied in cell order, reused between steps.
 #[derive(Clone, Debug)]
 pub struct Workspace {

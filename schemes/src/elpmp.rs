@@ -60,7 +60,7 @@
 //! - `closure_gain` kappa (default 1.0), `closure_memory` beta (default 0.5),
 //!   `closure_iterations` (at most, default 8) and `closure_tolerance` (default 0.03).
 
-use crate::cleary_monaghan::{CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
+use crate::cleary_monaghan::{bounded_pass, CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
 use crate::kernel::ThermalKernel;
 use crate::mesh::{Flow, Mesh};
 use crate::particles::{advect_midpoint, seed, Particles};
@@ -353,26 +353,16 @@ impl Transport for Elpmp {
         if self.opts.normalisation == Normalisation::Current {
             self.renormalise()?;
         }
-        let view = view(&self.p, &self.h, &self.cn);
-        let sums = self.op.pair_sums(&mut self.ws, &view);
-        self.dt_limit = sums.bounded_dt(&self.p.heat_capacity);
-        if dt > self.dt_limit {
-            return Err(SchemeError::Unstable { scheme: "elpmp".into(), dt, limit: self.dt_limit });
-        }
+        let v = view(&self.p, &self.h, &self.cn);
+        let (sums, limit) = bounded_pass(&self.op, &mut self.ws, &v, &self.p.heat_capacity, dt, "elpmp")?;
+        self.dt_limit = limit;
         sums.apply(&mut self.p.t, &self.p.heat_capacity, dt);
         self.work = Work { pairs: sums.pairs, cell_updates: 0 };
         Ok(())
     }
 
     fn samples(&self) -> Samples<'_> {
-        Samples {
-            x: &self.p.x,
-            y: &self.p.y,
-            z: &self.p.z,
-            t: &self.p.t,
-            w: &self.p.heat_capacity,
-            phase: &self.p.phase,
-        }
+        self.p.samples()
     }
 
     fn work(&self) -> Work {

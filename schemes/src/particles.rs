@@ -7,7 +7,7 @@
 
 use crate::mesh::{Flow, Mesh};
 use rayon::prelude::*;
-use crate::{Problem, SchemeError};
+use crate::{Problem, Samples, SchemeError};
 
 /// Particles as a struct of arrays. Positions [m], temperature [K], mass [kg], volume
 /// `V_i = M_i / rho_i` [m^3], smoothing length [m], phase index into `Problem::materials`.
@@ -35,6 +35,11 @@ impl Particles {
 
     pub fn position(&self, i: usize) -> [f64; 3] {
         [self.x[i], self.y[i], self.z[i]]
+    }
+
+    /// The particles as a scheme's sample points (weight: heat capacity `M c`).
+    pub fn samples(&self) -> Samples<'_> {
+        Samples { x: &self.x, y: &self.y, z: &self.z, t: &self.t, w: &self.heat_capacity, phase: &self.phase }
     }
 }
 

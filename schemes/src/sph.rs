@@ -21,7 +21,7 @@
 //!
 //! Parameters: `h_factor` (default 1.2), `eta2` (default 0.01, in units of `h^2`).
 
-use crate::cleary_monaghan::{CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
+use crate::cleary_monaghan::{bounded_pass, CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
 use crate::kernel::ThermalKernel;
 use crate::mesh::{Flow, Mesh};
 use crate::particles::{advect_midpoint, seed, Particles};
@@ -112,25 +112,15 @@ impl Transport for Sph {
         }
         self.sum_density();
         let v = view(&self.p, &self.h, &self.ones);
-        let sums = self.op.pair_sums(&mut self.ws, &v);
-        self.dt_limit = sums.bounded_dt(&self.p.heat_capacity);
-        if dt > self.dt_limit {
-            return Err(SchemeError::Unstable { scheme: "sph".into(), dt, limit: self.dt_limit });
-        }
+        let (sums, limit) = bounded_pass(&self.op, &mut self.ws, &v, &self.p.heat_capacity, dt, "sph")?;
+        self.dt_limit = limit;
         sums.apply(&mut self.p.t, &self.p.heat_capacity, dt);
         self.work = Work { pairs: sums.pairs, cell_updates: 0 };
         Ok(())
     }
 
     fn samples(&self) -> Samples<'_> {
-        Samples {
-            x: &self.p.x,
-            y: &self.p.y,
-            z: &self.p.z,
-            t: &self.p.t,
-            w: &self.p.heat_capacity,
-            phase: &self.p.phase,
-        }
+        self.p.samples()
     }
 
     fn work(&self) -> Work {
