@@ -6,6 +6,7 @@ use crate::case::{Case, SchemeRun, Substeps};
 use crate::metrics::{self, Norms};
 use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
 use schemes::{Samples, Transport};
 use std::time::Instant;
 
@@ -293,7 +294,8 @@ fn planned_steps(case: &Case, n: usize) -> Result<u64> {
     Ok(*output_steps(&case.time.outputs, dt).iter().max().unwrap() as u64)
 }
 
-/// Every scheme at every resolution, in a fixed order (scheme-major, coarse to fine).
+/// Every scheme at every resolution, in a fixed order (scheme-major, coarse to fine). The runs
+/// go in parallel; their results do not depend on it (each run's wall time does).
 pub fn run_all(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Result<Vec<Run>> {
     crate::case::validate_resolutions(resolutions).map_err(|e| anyhow!("--resolutions: {e}"))?;
     let mut total = 0;
@@ -307,15 +309,14 @@ pub fn run_all(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Result
             .expect("valid template")
             .progress_chars("=> "),
     );
-    let mut out = Vec::new();
-    for run in runs {
-        for &n in resolutions {
-            pb.set_message(format!("{} {}={n}", run.label, case.kind.resolution_name()));
-            out.push(run_one(case, run, n, &pb)?);
-        }
-    }
+    // every (scheme, resolution) run is independent: run them side by side (each one's own pair
+    // loops share the same thread pool), and collect them in the fixed scheme-major order
+    let jobs: Vec<(&SchemeRun, usize)> = runs.iter().flat_map(|r| resolutions.iter().map(move |&n| (r, n))).collect();
+    pb.set_message(format!("{} runs", jobs.len()));
+    let out: Vec<Result<Run>> = jobs.into_par_iter().map(|(run, n)| run_one(case, run, n, &pb)).collect();
     pb.finish_and_clear();
-    Ok(out)
+    // the first failure in that order, whichever finished first
+    out.into_iter().collect()
 }
 
 /// One line of the summary: the final-time norms and whole-run extremes of one run.
