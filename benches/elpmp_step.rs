@@ -55,7 +55,9 @@ fn neighbours_and_pairs(c: &mut Criterion) {
         g.throughput(Throughput::Elements(pairs));
         g.bench_function(format!("diffusion_nx{nx}"), |b| b.iter(|| op.pair_sums(&mut ws, &view)));
         g.throughput(Throughput::Elements(parts.len() as u64));
-        g.bench_function(format!("cell_list_build_nx{nx}"), |b| b.iter(|| ws.cells.update(&parts.x, &parts.y, &parts.z)));
+        g.bench_function(format!("cell_list_build_nx{nx}"), |b| {
+            b.iter(|| ws.cells.update(&parts.x, &parts.y, &parts.z))
+        });
     }
     g.finish();
 }

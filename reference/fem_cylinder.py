@@ -194,23 +194,7 @@ class CylinderFEM(fem_slab.SlabFEM):
         M = asm(mass, self.basis, rc=self.rho_c)
         K = asm(stiffness, self.basis, kk=self.k)
         b = asm(initial, self.basis, rc=self.rho_c, ins=self.phase_inner)
-        self.order = np.argsort(self.basis.doflocs[0], kind="stable")
-        o = self.order
-        self.x = self.basis.doflocs[0][o]
-        self.M = M[o][:, o].tocsr()
-        self.K = K[o][:, o].tocsr()
-        self.Mb, self.Kb = _banded(self.M), _banded(self.K)
-        # 1^T K = 0 (adiabatic edge, no condition at r = 0): diagonal = - off-diagonal sum
-        self.k1, self.k2 = self.Kb[1, 1:].copy(), self.Kb[0, 2:].copy()
-        kd = np.zeros(len(self.x))
-        kd[:-1] -= self.k1
-        kd[1:] -= self.k1
-        kd[:-2] -= self.k2
-        kd[2:] -= self.k2
-        self.Kb[2] = kd
-        self.b0 = b[o]
-        self.i_interface = int(np.flatnonzero(self.x == cy.radius)[0])
-        self.heat_capacity = float(self.M.sum())  # int rho c 2 pi r dr [J/(m K)]
+        self._install(M, K, b, cy.radius)  # heat_capacity = int rho c 2 pi r dr [J/(m K)]
 
     def energy(self, theta: np.ndarray) -> float:
         """int rho c T 2 pi r dr [J/m] of the discrete field."""

@@ -163,13 +163,17 @@ class SlabFEM:
         M = asm(mass, self.basis, rc=self.rho_c)
         K = asm(stiffness, self.basis, kk=self.k)
         b = asm(initial, self.basis, rc=self.rho_c, liq=self.phase_liquid)
+        self._install(M, K, b, case.x_i)
+
+    def _install(self, M, K, b, x_interface: float) -> None:
+        """Keep the assembled system with the dofs sorted by position, banded for the solves."""
         self.order = np.argsort(self.basis.doflocs[0], kind="stable")
         o = self.order
         self.x = self.basis.doflocs[0][o]
         self.M = M[o][:, o].tocsr()
         self.K = K[o][:, o].tocsr()
         self.Mb, self.Kb = _banded(self.M), _banded(self.K)
-        # K's rows sum to zero (Neumann ends): take the diagonal as minus the off-diagonal sum,
+        # K's rows sum to zero (adiabatic ends): take the diagonal as minus the off-diagonal sum,
         # so that 1^T K = 0 holds to round-off and K theta can be applied to differences.
         self.k1, self.k2 = self.Kb[1, 1:].copy(), self.Kb[0, 2:].copy()
         kd = np.zeros(len(self.x))
@@ -179,8 +183,8 @@ class SlabFEM:
         kd[2:] -= self.k2
         self.Kb[2] = kd
         self.b0 = b[o]
-        self.i_interface = int(np.flatnonzero(self.x == case.x_i)[0])
-        # exact integral of rho c: 1^T M 1
+        self.i_interface = int(np.flatnonzero(self.x == x_interface)[0])
+        # exact integral of rho c (times the geometric weight): 1^T M 1
         self.heat_capacity = float(self.M.sum())
 
     def initial_theta(self) -> np.ndarray:

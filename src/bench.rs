@@ -149,14 +149,22 @@ pub fn sweep(out: Option<PathBuf>) -> Result<()> {
             };
             println!(
                 "{:<8} {:>9} {:>6} {:>16.1} {:>12.4e} {:>16.4e} {:>12.0}",
-                row.scheme, row.samples, row.steps, row.ns_per_sample_step, row.pairs_per_s, row.cell_updates_per_s, row.bytes_per_sample
+                row.scheme,
+                row.samples,
+                row.steps,
+                row.ns_per_sample_step,
+                row.pairs_per_s,
+                row.cell_updates_per_s,
+                row.bytes_per_sample
             );
             rows.push(row);
         }
     }
     let dir = out.unwrap_or_else(|| PathBuf::from("reports/bench"));
     std::fs::create_dir_all(&dir)?;
-    let mut csv = String::from("scheme,samples,steps,ns_per_sample_step,pairs_per_s,cell_updates_per_s,bytes_per_sample,threads\n");
+    let mut csv = String::from(
+        "scheme,samples,steps,ns_per_sample_step,pairs_per_s,cell_updates_per_s,bytes_per_sample,threads\n",
+    );
     for r in &rows {
         csv += &format!(
             "{},{},{},{:e},{:e},{:e},{:e},{threads}\n",

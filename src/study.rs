@@ -118,9 +118,7 @@ fn exact_at(case: &Case, s: &Samples, t: f64) -> Vec<f64> {
 
 /// Samples within two cells of the case's interface (None when the case has none).
 fn near(case: &Case, s: &Samples, dx: f64) -> Option<Vec<bool>> {
-    (0..s.len())
-        .map(|i| case.kind.interface_distance([s.x[i], s.y[i], s.z[i]]).map(|d| d < 2.0 * dx))
-        .collect()
+    (0..s.len()).map(|i| case.kind.interface_distance([s.x[i], s.y[i], s.z[i]]).map(|d| d < 2.0 * dx)).collect()
 }
 
 /// Run one scheme at one resolution.

@@ -6,8 +6,8 @@
 //! the phase of the point where it is seeded and the initial temperature there [K].
 
 use crate::mesh::{Flow, Mesh};
-use rayon::prelude::*;
 use crate::{Problem, Samples, SchemeError};
+use rayon::prelude::*;
 
 /// Particles as a struct of arrays. Positions [m], temperature [K], mass [kg], volume
 /// `V_i = M_i / rho_i` [m^3], smoothing length [m], phase index into `Problem::materials`.

@@ -89,7 +89,6 @@ fn view<'a>(p: &'a Particles, h: &'a [f64], ones: &'a [f64]) -> ParticleView<'a>
     ParticleView { x: &p.x, y: &p.y, z: &p.z, t: &p.t, volume: &p.volume, h, cn: ones, phase: &p.phase }
 }
 
-
 impl Transport for Sph {
     fn name(&self) -> &'static str {
         "sph"

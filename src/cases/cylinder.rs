@@ -55,22 +55,12 @@ pub struct Cylinder {
 }
 
 fn read_table(path: &Path, variant: &str) -> Result<Vec<(f64, Vec<(f64, f64)>)>> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        anyhow!("{}: cannot read the FEM reference ({e}); regenerate it with `python reference/fem_cylinder.py`", path.display())
-    })?;
-    let body: String = text.lines().filter(|l| !l.starts_with('#')).map(|l| format!("{l}\n")).collect();
-    let mut r = csv::Reader::from_reader(body.as_bytes());
     let mut by_time: BTreeMap<u64, Vec<(f64, f64)>> = BTreeMap::new();
-    for (i, rec) in r.records().enumerate() {
-        let rec = rec.map_err(|e| anyhow!("{}: row {}: {e}", path.display(), i + 1))?;
-        if rec.get(0) != Some(variant) {
+    for (i, row) in super::reference_rows(path, "python reference/fem_cylinder.py")?.iter().enumerate() {
+        if row.first().map(String::as_str) != Some(variant) {
             continue;
         }
-        let num = |k: usize| -> Result<f64> {
-            rec.get(k)
-                .and_then(|v| v.parse().ok())
-                .ok_or_else(|| anyhow!("{}: row {}: column {} is not a number", path.display(), i + 1, k + 1))
-        };
+        let num = |k| super::reference_number(path, i, row, k);
         by_time.entry(num(1)?.to_bits()).or_default().push((num(2)?, num(3)?));
     }
     if by_time.is_empty() {
@@ -103,8 +93,7 @@ pub fn load(path: &Path, text: &str) -> Result<Case> {
             .ok_or_else(|| anyhow!("{file}: key `setup.{key}` = `{name}` has no `[materials.{name}]` table"))
     };
     let p = path.parent().unwrap_or(Path::new(".")).join(&s.fem_reference);
-    let table =
-        read_table(&p, &s.reference_variant).map_err(|e| anyhow!("{file}: key `setup.fem_reference`: {e}"))?;
+    let table = read_table(&p, &s.reference_variant).map_err(|e| anyhow!("{file}: key `setup.fem_reference`: {e}"))?;
     for t in &common.time.outputs {
         if !table.iter().any(|(tt, _)| (tt - t).abs() <= 1e-9 * t) {
             bail!(

@@ -65,6 +65,38 @@ pub trait CaseKind: Send + Sync {
     }
 }
 
+/// The rows of a reference CSV (its leading `#` lines are its provenance); `regenerate` is the
+/// command that writes it, named in the error when the file cannot be read.
+pub fn reference_rows(path: &Path, regenerate: &str) -> Result<Vec<Vec<String>>> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        anyhow::anyhow!(
+            "{}: cannot read the reference ({e}); regenerate it with `{regenerate}` (reference/README.md)",
+            path.display()
+        )
+    })?;
+    let body: String = text.lines().filter(|l| !l.starts_with('#')).map(|l| format!("{l}\n")).collect();
+    let mut r = csv::Reader::from_reader(body.as_bytes());
+    let rows = r
+        .records()
+        .enumerate()
+        .map(|(i, rec)| {
+            rec.map(|rec| rec.iter().map(String::from).collect())
+                .map_err(|e| anyhow::anyhow!("{}: row {}: {e}", path.display(), i + 1))
+        })
+        .collect::<Result<Vec<Vec<String>>>>()?;
+    if rows.is_empty() {
+        bail!("{}: the reference holds no rows", path.display());
+    }
+    Ok(rows)
+}
+
+/// Column `k` of row `i` of a reference CSV as a number.
+pub fn reference_number(path: &Path, i: usize, row: &[String], k: usize) -> Result<f64> {
+    row.get(k)
+        .and_then(|v| v.parse().ok())
+        .ok_or_else(|| anyhow::anyhow!("{}: row {}: column {} is not a number", path.display(), i + 1, k + 1))
+}
+
 type Loader = fn(&Path, &str) -> Result<Case>;
 
 /// The case kinds: name, description, loader.

@@ -61,26 +61,13 @@ struct Setup {
 type FemTable = BTreeMap<(usize, usize), Vec<(f64, f64)>>;
 
 fn read_fem(path: &Path) -> Result<FemTable> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        anyhow::anyhow!("{}: cannot read the FEM reference ({e}); regenerate it with `python reference/fem_slab.py` (reference/README.md)", path.display())
-    })?;
-    let body: String = text.lines().filter(|l| !l.starts_with('#')).map(|l| format!("{l}\n")).collect();
-    let mut r = csv::Reader::from_reader(body.as_bytes());
     let mut t = FemTable::new();
-    for (i, rec) in r.records().enumerate() {
-        let rec = rec.map_err(|e| anyhow::anyhow!("{}: row {}: {e}", path.display(), i + 1))?;
-        let num = |k: usize| -> Result<f64> {
-            rec.get(k)
-                .and_then(|v| v.parse().ok())
-                .ok_or_else(|| anyhow::anyhow!("{}: row {}: column {} is not a number", path.display(), i + 1, k + 1))
-        };
+    for (i, row) in super::reference_rows(path, "python reference/fem_slab.py")?.iter().enumerate() {
+        let num = |k| super::reference_number(path, i, row, k);
         t.entry((num(0)? as usize, num(1)? as usize)).or_default().push((num(3)?, num(4)?));
     }
     for v in t.values_mut() {
         v.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
-    }
-    if t.is_empty() {
-        bail!("{}: the FEM reference holds no rows", path.display());
     }
     Ok(t)
 }

@@ -11,6 +11,8 @@
 use super::{temp_path, write_atomic, StudyOutput};
 use crate::study::{OutputRow, Run};
 use anyhow::{anyhow, Result};
+use plotters::coord::combinators::LogCoord;
+use plotters::coord::ranged1d::Ranged;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
@@ -264,14 +266,7 @@ impl Figure for Lines {
                 .y_label_formatter(&|v| format!("{v:.2e}"))
                 .draw()
                 .map_err(err)?;
-            for (i, (name, pts)) in self.series.iter().enumerate() {
-                let col = Palette99::pick(i).to_rgba();
-                ch.draw_series(LineSeries::new(pts.iter().cloned(), col.stroke_width(3)))
-                    .map_err(err)?
-                    .label(name.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(3)));
-                ch.draw_series(pts.iter().map(|p| Circle::new(*p, 5, col.filled()))).map_err(err)?;
-            }
+            draw_lines(&mut ch, &self.series, true)?;
             if let Some(anchor) =
                 self.series.first().and_then(|s| s.1.iter().cloned().max_by(|a, b| a.0.partial_cmp(&b.0).unwrap()))
             {
@@ -287,13 +282,7 @@ impl Figure for Lines {
                         });
                 }
             }
-            ch.configure_series_labels()
-                .position(SeriesLabelPosition::LowerRight)
-                .label_font((FONT, 18))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(err)?;
+            draw_legend(&mut ch, SeriesLabelPosition::LowerRight)?;
         } else {
             let mut ch = b.build_cartesian_2d(xlo..xhi, (ylo..yhi).log_scale()).map_err(err)?;
             ch.configure_mesh()
@@ -304,23 +293,49 @@ impl Figure for Lines {
                 .y_label_formatter(&|v| format!("{v:.2e}"))
                 .draw()
                 .map_err(err)?;
-            for (i, (name, pts)) in self.series.iter().enumerate() {
-                let col = Palette99::pick(i).to_rgba();
-                ch.draw_series(LineSeries::new(pts.iter().cloned(), col.stroke_width(3)))
-                    .map_err(err)?
-                    .label(name.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(3)));
-            }
-            ch.configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .label_font((FONT, 18))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(err)?;
+            draw_lines(&mut ch, &self.series, false)?;
+            draw_legend(&mut ch, SeriesLabelPosition::UpperRight)?;
         }
         Ok(())
     }
+}
+
+/// One coloured line per series (with point markers if asked), each with its legend entry.
+fn draw_lines<'a, DB: DrawingBackend + 'a, X: Ranged<ValueType = f64>>(
+    ch: &mut ChartContext<'a, DB, Cartesian2d<X, LogCoord<f64>>>,
+    series: &[(String, Vec<(f64, f64)>)],
+    markers: bool,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    for (i, (name, pts)) in series.iter().enumerate() {
+        let col = Palette99::pick(i).to_rgba();
+        ch.draw_series(LineSeries::new(pts.iter().cloned(), col.stroke_width(3)))
+            .map_err(err)?
+            .label(name.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(3)));
+        if markers {
+            ch.draw_series(pts.iter().map(|p| Circle::new(*p, 5, col.filled()))).map_err(err)?;
+        }
+    }
+    Ok(())
+}
+
+fn draw_legend<'a, DB: DrawingBackend + 'a, X: Ranged<ValueType = f64>>(
+    ch: &mut ChartContext<'a, DB, Cartesian2d<X, LogCoord<f64>>>,
+    at: SeriesLabelPosition,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    ch.configure_series_labels()
+        .position(at)
+        .label_font((FONT, 18))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)
 }
 
 fn figure_runs<'a>(s: &'a StudyOutput, label: &str) -> Option<&'a Run> {
@@ -444,7 +459,11 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         })
         .collect();
     let fig = Lines {
-        title: format!("{}: L_inf at t = {:.4} s against dx", s.case.meta.title, s.summary[0].t_final),
+        title: format!(
+            "{}: L_inf at the last output (t = {:.4} s at the finest) against dx",
+            s.case.meta.title,
+            s.summary.iter().max_by_key(|r| r.resolution).map_or(f64::NAN, |r| r.t_final)
+        ),
         x_desc: "dx [m]".into(),
         y_desc: "L_inf [% of ΔT]".into(),
         series,
