@@ -3,7 +3,8 @@
 //! A case file has these tables (every key is checked; an unknown key is an error that names
 //! the file, line and column):
 //!
-//! - `[case]`: `kind` (which case module builds it), `title`, `citation`.
+//! - `[case]`: `kind` (which case module builds it), `title`, `citation`, `base_runs` (the
+//!   base tables of a file with `[variants.*]` run as a case of their own).
 //! - `[setup]`: the case kind's own parameters (geometry, temperatures, flow), with units.
 //! - `[materials.<name>]`: `rho` [kg/m^3], `k` [W/(m K)], `c` [J/(kg K)].
 //! - `[time]`: `rule` (`"diffusive"`: dt = factor dx^2 / alpha_max; `"advective"`:
@@ -11,7 +12,9 @@
 //!   and reports the time it reached, n dt).
 //! - `[particles]`: `per_cell` (N_pc, default 1).
 //! - `[study]`: `resolutions` (cells along the case's main axis), `schemes` (labels),
-//!   `figure_resolution`, `operator_consistency` (run the discrete-Laplacian study).
+//!   `figure_resolution`, `operator_consistency` (run the discrete-Laplacian study), the figure
+//!   times (`particle_figure_times`, `profile_figure_times`, `field_figure_times`) and, for
+//!   cases with mesh fields, `compare_schemes` drawn side by side at `compare_time`.
 //! - `[schemes.<label>]`: `scheme` (registry name) and that scheme's parameters.
 //! - `[[threshold]]`: `scheme`, `resolution`, `metric`, `max` or `min`, `why`.
 
@@ -30,6 +33,10 @@ pub struct CaseMeta {
     pub title: String,
     #[serde(default)]
     pub citation: String,
+    /// Whether the base tables of a file with `[variants.*]` are a case of their own (run by
+    /// naming no variant); otherwise a variant must be named.
+    #[serde(default)]
+    pub base_runs: bool,
 }
 
 /// A material: numbers, or `from` a table of the case's `materials_file` (properties from
@@ -97,6 +104,14 @@ pub struct StudySpec {
     /// Measure the particles' consistency error every this many steps (0: at outputs only).
     #[serde(default)]
     pub consistency_every: usize,
+    /// Times [s] of the mesh-temperature panels, cases with mesh fields (default: all outputs).
+    #[serde(default)]
+    pub field_figure_times: Vec<f64>,
+    /// Schemes (labels) drawn side by side at `compare_time` on the mesh (cases with mesh fields).
+    #[serde(default)]
+    pub compare_schemes: Vec<String>,
+    /// Time [s] of that comparison (the output nearest it; default: the last output).
+    pub compare_time: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -213,7 +228,8 @@ pub struct Parsed<S> {
     pub materials: BTreeMap<String, Material>,
 }
 
-/// Find a case: an existing path, or a name in `studies/`.
+/// Find a case: an existing path, or a name in `studies/` (`-` and `_` alike: `mixing-layer`
+/// is `studies/mixing_layer.toml`).
 pub fn locate(name_or_path: &str) -> Result<PathBuf> {
     let p = Path::new(name_or_path);
     if p.is_file() {
@@ -223,6 +239,10 @@ pub fn locate(name_or_path: &str) -> Result<PathBuf> {
     let candidate = dir.join(format!("{name_or_path}.toml"));
     if candidate.is_file() {
         return Ok(candidate);
+    }
+    let underscored = dir.join(format!("{}.toml", name_or_path.replace('-', "_")));
+    if underscored.is_file() {
+        return Ok(underscored);
     }
     let known: Vec<String> = std::fs::read_dir(&dir)
         .map(|rd| {
@@ -272,6 +292,14 @@ pub fn load(spec: &str) -> Result<Case> {
         (Some(vs), Some(v)) => {
             text = apply_variant(&path, table.clone(), vs, v)?;
             format!("{stem}-{v}")
+        }
+        (Some(_), None)
+            if table.get("case").and_then(|c| c.get("base_runs")).and_then(|b| b.as_bool()) == Some(true) =>
+        {
+            let mut base = table.clone();
+            base.remove("variants");
+            text = toml::to_string(&base)?;
+            stem
         }
         (Some(vs), None) => bail!(
             "{}: case `{stem}` has variants; name one: {}",
@@ -403,6 +431,9 @@ pub fn parse<S: DeserializeOwned>(path: &Path, text: &str) -> Result<(Parsed<S>,
         if !f.study.schemes.contains(label) {
             schemes.push(scheme_run(label, spec).map_err(|e| anyhow!("{file}: table `schemes.{label}`: {e}"))?);
         }
+    }
+    if let Some(label) = f.study.compare_schemes.iter().find(|l| !f.schemes.contains_key(*l)) {
+        bail!("{file}: key `study.compare_schemes` names `{label}`, which has no `[schemes.{label}]` table");
     }
     for (i, t) in f.threshold.iter().enumerate() {
         if t.max.is_none() == t.min.is_none() {

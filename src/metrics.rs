@@ -20,6 +20,7 @@ pub const SUMMARY_METRICS: &[&str] = &[
     "consistency_max",
     "linf_second_final_pct",
     "linf_interface_final_pct",
+    "flow_divergence_max",
 ];
 
 /// Error norms at one time.
@@ -53,10 +54,40 @@ pub fn overshoot(min: f64, max: f64, bounds: (f64, f64)) -> f64 {
     (max - bounds.1).max(bounds.0 - min).max(0.0)
 }
 
-fn weighted_variance(w: &[f64], t: &[f64]) -> f64 {
+/// Heat-capacity-weighted variance `sum w (T - mean)^2 / sum w` [K^2].
+pub fn weighted_variance(w: &[f64], t: &[f64]) -> f64 {
     let sw = compensated_sum(w.iter().cloned());
     let mean = compensated_sum(w.iter().zip(t).map(|(a, b)| a * b)) / sw;
     compensated_sum(w.iter().zip(t).map(|(a, b)| a * (b - mean) * (b - mean))) / sw
+}
+
+/// Heat-capacity fraction of the mixed fluid, `0.05 < Z < 0.95` with `Z = (T - T_min) /
+/// (T_max - T_min)` scaled to the physical bounds.
+pub fn mixed_fraction(s: &Samples, bounds: (f64, f64)) -> f64 {
+    let span = bounds.1 - bounds.0;
+    if span <= 0.0 {
+        return f64::NAN;
+    }
+    let mixed = compensated_sum(s.w.iter().zip(s.t).filter_map(|(w, t)| {
+        let z = (t - bounds.0) / span;
+        (z > 0.05 && z < 0.95).then_some(*w)
+    }));
+    mixed / compensated_sum(s.w.iter().cloned())
+}
+
+impl Norms {
+    /// For a case without a reference: no error norms, and the variance `variance` [K^2]
+    /// compared with the initial one `variance0`.
+    pub fn unreferenced(variance: f64, variance0: f64, n_phase: usize) -> Self {
+        Norms {
+            linf_pct: f64::NAN,
+            l2_pct: f64::NAN,
+            linf_phase_pct: vec![f64::NAN; n_phase],
+            variance,
+            variance_exact: variance0,
+            linf_interface_pct: f64::NAN,
+        }
+    }
 }
 
 /// L_inf and L_2 only (every step).

@@ -4,32 +4,6 @@
 mod common;
 use common::*;
 
-/// Every row of series.csv: relative energy drift <= 1e-12 for every scheme, overshoot
-/// <= 1e-12 K for every scheme that claims boundedness (summary.csv says which). A scheme that
-/// makes no claim must be seen to overshoot somewhere, or the case does not test boundedness.
-fn assert_every_step_conserves_and_bounds(dir: &std::path::Path) -> usize {
-    let (hs, summary) = read_csv(&dir.join("summary.csv"));
-    let claim = column(&hs, "claims_bounded");
-    let bounded = |label: &str| summary.iter().any(|r| r[0] == label && r[claim] == "true");
-    let (h, rows) = read_csv(&dir.join("series.csv"));
-    let (drift, over, step) = (column(&h, "energy_rel_drift"), column(&h, "overshoot_K"), column(&h, "step"));
-    let mut unbounded_overshoot = 0.0f64;
-    for r in &rows {
-        let (d, o): (f64, f64) = (r[drift].parse().unwrap(), r[over].parse().unwrap());
-        let at = format!("{}: step {} of {} {}", dir.display(), r[step], r[0], r[1]);
-        assert!(d <= 1e-12, "{at}: energy drift {d}");
-        if bounded(&r[0]) {
-            assert!(o <= 1e-12, "{at}: overshoot {o} K");
-        } else {
-            unbounded_overshoot = unbounded_overshoot.max(o);
-        }
-    }
-    if summary.iter().any(|r| r[claim] == "false") {
-        assert!(unbounded_overshoot > 1e-6, "{}: the unbounded scheme never overshot", dir.display());
-    }
-    rows.len()
-}
-
 /// (case, resolutions): every scheme each case file lists, with the closure on where it is.
 const RUNS: &[(&str, &str)] = &[
     ("gaussian:zero", "45"),

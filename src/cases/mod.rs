@@ -6,6 +6,7 @@
 pub mod cellular;
 pub mod cylinder;
 pub mod gaussian;
+pub mod mixing_layer;
 pub mod slab;
 
 use crate::case::Case;
@@ -23,6 +24,25 @@ pub trait CaseKind: Send + Sync {
     /// Whether [`CaseKind::flow`] is the same at every time (computed once per run).
     fn steady_flow(&self) -> bool {
         true
+    }
+    /// A flow solved step by step (instead of [`CaseKind::flow`]) on `mesh` with step `dt` [s];
+    /// `None` for a case whose flow is given in closed form. Every scheme of a resolution is
+    /// then advanced by the same solved velocities, in lockstep.
+    fn solved_flow(&self, _mesh: &Mesh, _dt: f64) -> Result<Option<Box<dyn FlowSource>>> {
+        Ok(None)
+    }
+    /// Whether the case solves its flow ([`CaseKind::solved_flow`] returns `Some`).
+    fn solves_flow(&self) -> bool {
+        false
+    }
+    /// Whether the case has a reference solution ([`CaseKind::exact`]); without one, error
+    /// norms are not measured and the variance is compared with the initial variance.
+    fn has_reference(&self) -> bool {
+        true
+    }
+    /// Whether output times record the temperature on the mesh (for field figures).
+    fn mesh_fields(&self) -> bool {
+        false
     }
     /// Speed for the advective time-step rule [m/s].
     fn advective_speed(&self) -> f64 {
@@ -97,6 +117,66 @@ pub fn reference_number(path: &Path, i: usize, row: &[String], k: usize) -> Resu
         .ok_or_else(|| anyhow::anyhow!("{}: row {}: column {} is not a number", path.display(), i + 1, k + 1))
 }
 
+/// What a solved flow reports after each step.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct FlowRow {
+    pub step: usize,
+    /// [s]
+    pub time: f64,
+    /// Largest scaled divergence `max|D u| dx / max|u|` after the solver's projections.
+    pub solver_divergence: f64,
+    /// The same of the face velocities handed to the schemes for this step.
+    pub flow_divergence: f64,
+    /// Domain-averaged kinetic energy [m^2/s^2].
+    pub kinetic_energy: f64,
+    /// Momentum thickness of the mean profile [m].
+    pub momentum_thickness: f64,
+    /// Vorticity thickness of the mean profile [m].
+    pub vorticity_thickness: f64,
+    /// Courant number of the flow step.
+    pub courant: f64,
+}
+
+/// The face velocities of one resolution's runs, step by step.
+pub trait FlowSource: Send {
+    /// Velocities for the stable-step estimate before the first step.
+    fn initial(&self) -> &Flow;
+    /// The velocities that carry the scalar from step `step - 1` to `step`.
+    fn next(&mut self, step: usize) -> Result<&Flow>;
+    /// What the last [`FlowSource::next`] did (solved flows only).
+    fn diagnostics(&self) -> Option<FlowRow> {
+        None
+    }
+}
+
+/// A closed-form flow: [`CaseKind::flow`] at the middle of each step (once if steady).
+struct ClosedForm<'a> {
+    kind: &'a dyn CaseKind,
+    mesh: Mesh,
+    dt: f64,
+    flow: Flow,
+}
+
+impl FlowSource for ClosedForm<'_> {
+    fn initial(&self) -> &Flow {
+        &self.flow
+    }
+    fn next(&mut self, step: usize) -> Result<&Flow> {
+        if !self.kind.steady_flow() {
+            self.flow = self.kind.flow(&self.mesh, (step as f64 - 0.5) * self.dt, self.dt);
+        }
+        Ok(&self.flow)
+    }
+}
+
+/// The flow of `kind` on `mesh` for step `dt` [s]: solved, or in closed form.
+pub fn flow_source<'a>(kind: &'a dyn CaseKind, mesh: &Mesh, dt: f64) -> Result<Box<dyn FlowSource + 'a>> {
+    Ok(match kind.solved_flow(mesh, dt)? {
+        Some(s) => s,
+        None => Box::new(ClosedForm { kind, mesh: mesh.clone(), dt, flow: kind.flow(mesh, 0.5 * dt, dt) }),
+    })
+}
+
 type Loader = fn(&Path, &str) -> Result<Case>;
 
 /// The case kinds: name, description, loader.
@@ -105,6 +185,11 @@ pub const KINDS: &[(&str, &str, Loader)] = &[
     ("gaussian", "Gaussian advection-diffusion in a periodic tube (paper Sec. 3.2)", gaussian::load),
     ("cellular", "particle consistency in a steady cellular straining flow (ours)", cellular::load),
     ("cylinder", "conduction across a curved interface against an axisymmetric FEM reference (ours)", cylinder::load),
+    (
+        "mixing-layer",
+        "scalar in a high-Reynolds temporal mixing layer, one solved flow for every scheme (paper Sec. 3.4)",
+        mixing_layer::load,
+    ),
 ];
 
 pub fn load(kind: &str, path: &Path, text: &str) -> Result<Case> {

@@ -37,6 +37,8 @@ pub fn series(runs: &[Run]) -> Result<Vec<u8>> {
         "overshoot_K",
         "linf_pct",
         "l2_pct",
+        "variance_K2",
+        "mixed_fraction",
     ]);
     table(
         &header,
@@ -54,8 +56,109 @@ pub fn series(runs: &[Run]) -> Result<Vec<u8>> {
                     f(s.overshoot),
                     f(s.linf_pct),
                     f(s.l2_pct),
+                    f(s.variance),
+                    f(s.mixed_fraction),
                 ]
             })
+        }),
+    )
+}
+
+/// The solved flow of each resolution, every step (one set per resolution: every scheme of a
+/// resolution had the same flow).
+pub fn flow(runs: &[Run]) -> Result<Vec<u8>> {
+    let header = h(&[
+        "resolution",
+        "step",
+        "time_s",
+        "solver_divergence",
+        "flow_divergence",
+        "kinetic_energy_m2_s2",
+        "momentum_thickness_m",
+        "vorticity_thickness_m",
+        "courant",
+    ]);
+    let mut seen = Vec::new();
+    let firsts: Vec<&Run> = runs
+        .iter()
+        .filter(|r| {
+            let first = !seen.contains(&r.resolution);
+            seen.push(r.resolution);
+            first
+        })
+        .collect();
+    table(
+        &header,
+        firsts.into_iter().flat_map(|r| {
+            r.flow_rows.iter().map(move |q| {
+                vec![
+                    r.resolution.to_string(),
+                    q.step.to_string(),
+                    f(q.time),
+                    f(q.solver_divergence),
+                    f(q.flow_divergence),
+                    f(q.kinetic_energy),
+                    f(q.momentum_thickness),
+                    f(q.vorticity_thickness),
+                    f(q.courant),
+                ]
+            })
+        }),
+    )
+}
+
+/// Temperature on the mesh (z-averaged) at every output time, for the runs given.
+pub fn fields(runs: &[&Run]) -> Result<Vec<u8>> {
+    let header = h(&["scheme", "resolution", "time_s", "i", "j", "x_m", "y_m", "t_K"]);
+    table(
+        &header,
+        runs.iter().flat_map(|r| {
+            r.outputs.iter().filter_map(|o| o.field.as_ref().map(|fl| (o, fl))).flat_map(move |(o, fl)| {
+                fl.indexed_iter().map(move |((i, j), t)| {
+                    vec![
+                        r.label.clone(),
+                        r.resolution.to_string(),
+                        f(o.time),
+                        i.to_string(),
+                        j.to_string(),
+                        f((i as f64 + 0.5) * r.dx),
+                        f((j as f64 + 0.5) * r.dx),
+                        f(*t),
+                    ]
+                })
+            })
+        }),
+    )
+}
+
+/// Bins of the temperature PDF between the bounds.
+pub const PDF_BINS: usize = 50;
+
+/// Heat-capacity-weighted PDF of T at the last output over [`PDF_BINS`] bins between
+/// `bounds` [K]; samples outside the bounds go to the end bins. Density in 1/K, so that it
+/// integrates to 1.
+pub fn pdf_of(o: &crate::study::OutputRow, bounds: (f64, f64)) -> Vec<(f64, f64)> {
+    let s = &o.snapshot;
+    let width = (bounds.1 - bounds.0) / PDF_BINS as f64;
+    let mut mass = vec![0.0; PDF_BINS];
+    for (t, w) in s.t.iter().zip(&s.w) {
+        let b = (((t - bounds.0) / width).floor().max(0.0) as usize).min(PDF_BINS - 1);
+        mass[b] += w;
+    }
+    let total: f64 = schemes::compensated_sum(s.w.iter().cloned());
+    (0..PDF_BINS).map(|b| (bounds.0 + (b as f64 + 0.5) * width, mass[b] / (total * width))).collect()
+}
+
+/// The PDF of T at the last output of every run.
+pub fn pdf(runs: &[Run], bounds: (f64, f64)) -> Result<Vec<u8>> {
+    let header = h(&["scheme", "resolution", "time_s", "t_K", "pdf_per_K"]);
+    table(
+        &header,
+        runs.iter().flat_map(|r| {
+            let o = r.final_output();
+            pdf_of(o, bounds)
+                .into_iter()
+                .map(move |(t, p)| vec![r.label.clone(), r.resolution.to_string(), f(o.time), f(t), f(p)])
         }),
     )
 }
@@ -152,6 +255,7 @@ pub fn summary(rows: &[SummaryRow], phases: &[String]) -> Result<Vec<u8>> {
         "linf_second_ref_final_pct",
         "reference_diff_final_pct",
         "linf_interface_final_pct",
+        "flow_divergence_max",
         "wall_s",
         "ms_per_step",
     ]));
@@ -184,6 +288,7 @@ pub fn summary(rows: &[SummaryRow], phases: &[String]) -> Result<Vec<u8>> {
                     r.linf_second_final_pct,
                     r.reference_diff_final_pct,
                     r.linf_interface_final_pct,
+                    r.flow_divergence_max,
                     r.wall_s,
                     r.ms_per_step,
                 ]

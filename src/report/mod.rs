@@ -54,7 +54,19 @@ pub fn write_study(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
     };
     put("series.csv", csv::series(&s.runs)?)?;
     put("outputs.csv", csv::outputs(&s.runs, &phase_names)?)?;
-    put("profiles.csv", csv::profiles(&s.runs)?)?;
+    if s.case.kind.has_reference() {
+        put("profiles.csv", csv::profiles(&s.runs)?)?;
+    }
+    if s.runs.iter().any(|r| !r.flow_rows.is_empty()) {
+        put("flow.csv", csv::flow(&s.runs)?)?;
+    }
+    if s.case.kind.mesh_fields() {
+        let at = plot::figure_resolution(s);
+        let runs: Vec<&Run> = s.runs.iter().filter(|r| Some(r.resolution) == at).collect();
+        put("fields.csv", csv::fields(&runs)?)?;
+        let bounds = s.case.kind.problem(s.runs[0].resolution, s.case.n_pc)?.bounds;
+        put("pdf.csv", csv::pdf(&s.runs, bounds)?)?;
+    }
     put("summary.csv", csv::summary(&s.summary, &phase_names)?)?;
     put("timing.csv", csv::timing(&s.runs)?)?;
     if let Some(c) = &s.consistency {

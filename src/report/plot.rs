@@ -6,12 +6,15 @@
 //! - `fig4_convergence`: L_inf at the last output against dx, every scheme, with slope guides;
 //! - `fig5_consistency`: the particles' consistency error against time (particle schemes);
 //! - `fig6_profiles_schemes`, `fig7_linf_time_schemes`, `fig8_variance_schemes`: every scheme
-//!   side by side at the figure resolution.
+//!   side by side at the figure resolution;
+//! - for a case without a reference but with mesh fields (the mixing layer), instead of 1–4 and
+//!   6–8: `fig9_field_<scheme>`, `fig10_field_compare`, `fig11_history`, `fig12_pdf` (see
+//!   [`field_figures`]).
 
 use super::{temp_path, write_atomic, StudyOutput};
 use crate::study::{OutputRow, Run};
 use anyhow::{anyhow, Result};
-use plotters::coord::combinators::LogCoord;
+use ndarray::Array2;
 use plotters::coord::ranged1d::Ranged;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -133,29 +136,137 @@ impl Figure for Particles<'_> {
             }))
             .map_err(err)?;
         }
-        // colour bar
-        let mut cb = ChartBuilder::on(&bar)
-            .margin_top(60)
-            .margin_bottom(60)
-            .margin_right(10)
-            .y_label_area_size(70)
-            .caption("T [K]", (FONT, 20))
-            .build_cartesian_2d(0.0..1.0, lo..hi)
-            .map_err(err)?;
-        cb.configure_mesh()
-            .disable_mesh()
-            .disable_x_axis()
-            .label_style((FONT, 16))
-            .y_label_formatter(&|v| format!("{v:.2}"))
-            .draw()
-            .map_err(err)?;
-        let n = 100;
-        cb.draw_series((0..n).map(|k| {
-            let a = lo + (hi - lo) * k as f64 / n as f64;
-            let b = lo + (hi - lo) * (k + 1) as f64 / n as f64;
-            Rectangle::new([(0.0, a), (1.0, b)], ViridisRGB::get_color_normalized(0.5 * (a + b), lo, hi).filled())
-        }))
+        colour_bar(&bar, lo, hi)?;
+        Ok(())
+    }
+}
+
+/// The vertical T colour bar beside a map.
+fn colour_bar<DB: DrawingBackend>(bar: &DrawingArea<DB, Shift>, lo: f64, hi: f64) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let mut cb = ChartBuilder::on(bar)
+        .margin_top(60)
+        .margin_bottom(60)
+        .margin_right(10)
+        .y_label_area_size(70)
+        .caption("T [K]", (FONT, 20))
+        .build_cartesian_2d(0.0..1.0, lo..hi)
         .map_err(err)?;
+    cb.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .label_style((FONT, 16))
+        .y_label_formatter(&|v| format!("{v:.2}"))
+        .draw()
+        .map_err(err)?;
+    let n = 100;
+    cb.draw_series((0..n).map(|k| {
+        let a = lo + (hi - lo) * k as f64 / n as f64;
+        let b = lo + (hi - lo) * (k + 1) as f64 / n as f64;
+        Rectangle::new([(0.0, a), (1.0, b)], ViridisRGB::get_color_normalized(0.5 * (a + b), lo, hi).filled())
+    }))
+    .map_err(err)?;
+    Ok(())
+}
+
+/// Temperature on the mesh, one panel per field (cells without a sample grey).
+struct Fields<'a> {
+    title: String,
+    /// (caption, `[nx, ny]` field)
+    panels: Vec<(String, &'a Array2<f64>)>,
+    extent: (f64, f64),
+    t_range: (f64, f64),
+}
+
+impl Figure for Fields<'_> {
+    fn size(&self) -> (u32, u32) {
+        let (r, c) = grid(self.panels.len());
+        (620 * c as u32 + 150, 620 * r as u32 + 60)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let root = root.titled(&self.title, (FONT, 28)).map_err(err)?;
+        let (main, bar) = root.split_horizontally(self.size().0 - 150);
+        let (lo, hi) = self.t_range;
+        for (area, (caption, field)) in main.split_evenly(grid(self.panels.len())).iter().zip(&self.panels) {
+            let mut ch = ChartBuilder::on(area)
+                .caption(caption, (FONT, 22))
+                .margin(12)
+                .x_label_area_size(45)
+                .y_label_area_size(60)
+                .build_cartesian_2d(0.0..self.extent.0, 0.0..self.extent.1)
+                .map_err(err)?;
+            ch.configure_mesh()
+                .disable_mesh()
+                .x_desc("x [m]")
+                .y_desc("y [m]")
+                .label_style((FONT, 16))
+                .axis_desc_style((FONT, 18))
+                .draw()
+                .map_err(err)?;
+            let (nx, ny) = field.dim();
+            let (dx, dy) = (self.extent.0 / nx as f64, self.extent.1 / ny as f64);
+            ch.draw_series(field.indexed_iter().map(|((i, j), &t)| {
+                let col =
+                    if t.is_finite() { ViridisRGB::get_color_normalized(t, lo, hi) } else { RGBColor(160, 160, 160) };
+                let (x, y) = (i as f64 * dx, j as f64 * dy);
+                Rectangle::new([(x, y), (x + dx, y + dy)], col.filled())
+            }))
+            .map_err(err)?;
+        }
+        colour_bar(&bar, lo, hi)
+    }
+}
+
+/// Linear-axis line panels sharing an x axis, each with its own series and legend.
+struct Panels {
+    title: String,
+    x_desc: String,
+    /// (y label, series)
+    panels: Vec<(String, Vec<(String, Vec<(f64, f64)>)>)>,
+}
+
+impl Figure for Panels {
+    fn size(&self) -> (u32, u32) {
+        let c = self.panels.len().clamp(1, 2);
+        (760 * c as u32, 520 * self.panels.len().div_ceil(2).max(1) as u32 + 50)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let root = root.titled(&self.title, (FONT, 28)).map_err(err)?;
+        let layout = (self.panels.len().div_ceil(2).max(1), self.panels.len().clamp(1, 2));
+        for (area, (y_desc, series)) in root.split_evenly(layout).iter().zip(&self.panels) {
+            let pts = || series.iter().flat_map(|s| s.1.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
+            let (xlo, xhi) = pts().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
+            let (ylo, yhi) = pts().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
+            if !(xlo.is_finite() && ylo.is_finite()) {
+                return Err(anyhow!("figure `{}`: panel `{y_desc}` has no finite point", self.title));
+            }
+            let pad = 0.06 * (yhi - ylo).max(1e-3 * yhi.abs().max(ylo.abs())).max(1e-300);
+            let xhi = if xhi > xlo { xhi } else { xlo + 1.0 };
+            let mut ch = ChartBuilder::on(area)
+                .margin(15)
+                .x_label_area_size(50)
+                .y_label_area_size(95)
+                .build_cartesian_2d(xlo..xhi, (ylo - pad)..(yhi + pad))
+                .map_err(err)?;
+            ch.configure_mesh()
+                .x_desc(&self.x_desc)
+                .y_desc(y_desc)
+                .label_style((FONT, 16))
+                .axis_desc_style((FONT, 18))
+                .y_label_formatter(&|v| format!("{v:.3e}"))
+                .draw()
+                .map_err(err)?;
+            draw_lines(&mut ch, series, false)?;
+            draw_legend(&mut ch, SeriesLabelPosition::UpperRight)?;
+        }
         Ok(())
     }
 }
@@ -301,8 +412,8 @@ impl Figure for Lines {
 }
 
 /// One coloured line per series (with point markers if asked), each with its legend entry.
-fn draw_lines<'a, DB: DrawingBackend + 'a, X: Ranged<ValueType = f64>>(
-    ch: &mut ChartContext<'a, DB, Cartesian2d<X, LogCoord<f64>>>,
+fn draw_lines<'a, DB: DrawingBackend + 'a, X: Ranged<ValueType = f64>, Y: Ranged<ValueType = f64>>(
+    ch: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
     series: &[(String, Vec<(f64, f64)>)],
     markers: bool,
 ) -> Result<()>
@@ -322,8 +433,8 @@ where
     Ok(())
 }
 
-fn draw_legend<'a, DB: DrawingBackend + 'a, X: Ranged<ValueType = f64>>(
-    ch: &mut ChartContext<'a, DB, Cartesian2d<X, LogCoord<f64>>>,
+fn draw_legend<'a, DB: DrawingBackend + 'a, X: Ranged<ValueType = f64>, Y: Ranged<ValueType = f64>>(
+    ch: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
     at: SeriesLabelPosition,
 ) -> Result<()>
 where
@@ -338,21 +449,41 @@ where
         .map_err(err)
 }
 
+/// The resolution the figures show: `figure_resolution` if it was run, else the middle one.
+pub fn figure_resolution(s: &StudyOutput) -> Option<usize> {
+    let mut res: Vec<usize> = s.runs.iter().map(|r| r.resolution).collect();
+    res.sort_unstable();
+    res.dedup();
+    s.case.study.figure_resolution.filter(|n| res.contains(n)).or_else(|| res.get(res.len() / 2).copied())
+}
+
 fn figure_runs<'a>(s: &'a StudyOutput, label: &str) -> Option<&'a Run> {
     let mine: Vec<&Run> = s.runs.iter().filter(|r| r.label == label).collect();
     let want = s.case.study.figure_resolution;
     want.and_then(|n| mine.iter().find(|r| r.resolution == n).copied()).or_else(|| mine.get(mine.len() / 2).copied())
 }
 
-/// All figures of a study.
-pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
-    let mut written = Vec::new();
+/// The scheme labels in run order.
+fn labels_of<'a>(s: &'a StudyOutput) -> Vec<&'a str> {
     let mut labels: Vec<&str> = Vec::new();
     for r in &s.runs {
         if !labels.contains(&r.label.as_str()) {
             labels.push(&r.label);
         }
     }
+    labels
+}
+
+/// All figures of a study: figures 1–8 for a case with a reference solution; the consistency
+/// figure and figures 9–12 ([`field_figures`]) for a case with mesh fields and no reference.
+pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
+    let labels = labels_of(s);
+    if !s.case.kind.has_reference() {
+        let mut written = consistency_figure(out, s, &labels)?;
+        written.extend(field_figures(out, s, &labels)?);
+        return Ok(written);
+    }
+    let mut written = Vec::new();
     let res_name = s.case.kind.resolution_name();
     let (t_lo, t_hi) = s.runs[0].outputs[0]
         .snapshot
@@ -421,29 +552,7 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         };
         written.extend(save(&fig, out, &format!("fig3_linf_time_{label}"))?);
     }
-    // consistency of the particle distributions, every particle scheme at the figure resolution
-    let series: Vec<(String, Vec<(f64, f64)>)> = labels
-        .iter()
-        .filter_map(|label| figure_runs(s, label))
-        .filter(|r| r.consistency.len() > 1)
-        .flat_map(|r| {
-            [
-                (format!("{} max", r.label), r.consistency.iter().map(|c| (c.1, c.2.max)).collect()),
-                (format!("{} mean", r.label), r.consistency.iter().map(|c| (c.1, c.2.mean)).collect()),
-            ]
-        })
-        .collect();
-    if !series.is_empty() {
-        let fig = Lines {
-            title: format!("{}: consistency |rho_SPH/rho_Euler - 1|", s.case.meta.title),
-            x_desc: "t [s]".into(),
-            y_desc: "consistency error".into(),
-            series,
-            log_x: false,
-            guides: vec![],
-        };
-        written.extend(save(&fig, out, "fig5_consistency")?);
-    }
+    written.extend(consistency_figure(out, s, &labels)?);
     let series = labels
         .iter()
         .map(|label| {
@@ -472,6 +581,35 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
     };
     written.extend(save(&fig, out, "fig4_convergence")?);
     written.extend(comparison_figures(out, s, &labels)?);
+    Ok(written)
+}
+
+/// `fig5_consistency`: the consistency of the particle distributions, every particle scheme at
+/// the figure resolution (nothing for a study without particle schemes).
+fn consistency_figure(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    let series: Vec<(String, Vec<(f64, f64)>)> = labels
+        .iter()
+        .filter_map(|label| figure_runs(s, label))
+        .filter(|r| r.consistency.len() > 1)
+        .flat_map(|r| {
+            [
+                (format!("{} max", r.label), r.consistency.iter().map(|c| (c.1, c.2.max)).collect()),
+                (format!("{} mean", r.label), r.consistency.iter().map(|c| (c.1, c.2.mean)).collect()),
+            ]
+        })
+        .collect();
+    if !series.is_empty() {
+        let fig = Lines {
+            title: format!("{}: consistency |rho_SPH/rho_Euler - 1|", s.case.meta.title),
+            x_desc: "t [s]".into(),
+            y_desc: "consistency error".into(),
+            series,
+            log_x: false,
+            guides: vec![],
+        };
+        written.extend(save(&fig, out, "fig5_consistency")?);
+    }
     Ok(written)
 }
 
@@ -570,6 +708,136 @@ fn comparison_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Ve
         guides: vec![],
     };
     written.extend(save(&fig, out, "fig8_variance_schemes")?);
+    Ok(written)
+}
+
+fn field_of(o: &OutputRow) -> Result<&Array2<f64>> {
+    o.field.as_ref().ok_or_else(|| anyhow!("output at t = {} s holds no mesh field", o.time))
+}
+
+/// Write `<stem>.png` only, atomically (for maps: an SVG would carry one shape per cell).
+fn save_png(fig: &impl Figure, dir: &Path, stem: &str) -> Result<Vec<PathBuf>> {
+    register_font()?;
+    let png = dir.join(format!("{stem}.png"));
+    let tmp = temp_path(dir, &format!("{stem}.png"));
+    {
+        let root = BitMapBackend::new(&tmp, fig.size()).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        fig.draw(&root)?;
+        root.present().map_err(err)?;
+    }
+    std::fs::rename(&tmp, &png).map_err(|e| anyhow!("cannot replace {}: {e}", png.display()))?;
+    Ok(vec![png])
+}
+
+/// Figures of a case with mesh fields and no reference, at the figure resolution:
+///
+/// - `fig9_field_<scheme>`: T on the mesh at the field-figure times (paper Fig. 8 for ELPMP);
+/// - `fig10_field_compare`: the `compare_schemes` side by side at `compare_time` (paper Fig. 9);
+/// - `fig11_history`: variance kept, mixed-fluid fraction, overshoot and energy drift against
+///   time for every scheme, and the flow's momentum thickness at every resolution;
+/// - `fig12_pdf`: the PDF of T at the last output, every scheme.
+///
+/// The maps are PNG only (an SVG would carry one rectangle per cell).
+fn field_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    let runs: Vec<&Run> = labels.iter().filter_map(|l| figure_runs(s, l)).collect();
+    let Some(first) = runs.first() else {
+        return Ok(written);
+    };
+    let res_name = s.case.kind.resolution_name();
+    let problem = s.case.kind.problem(first.resolution, s.case.n_pc)?;
+    let extent = (problem.mesh.len[0], problem.mesh.len[1]);
+    let t_range = problem.bounds;
+    for r in &runs {
+        let panels = pick(&r.outputs, &s.case.study.field_figure_times)
+            .into_iter()
+            .map(|o| Ok((format!("t = {:.3} s", o.time), field_of(o)?)))
+            .collect::<Result<Vec<_>>>()?;
+        let fig = Fields {
+            title: format!("{}: T on the mesh, {}, {res_name} = {}", s.case.meta.title, r.label, r.resolution),
+            panels,
+            extent,
+            t_range,
+        };
+        written.extend(save_png(&fig, out, &format!("fig9_field_{}", r.label))?);
+    }
+    let compare: Vec<&Run> = s
+        .case
+        .study
+        .compare_schemes
+        .iter()
+        .filter_map(|l| {
+            let r = runs.iter().find(|r| &r.label == l).copied();
+            if r.is_none() {
+                eprintln!("fig10_field_compare: scheme `{l}` was not run; the figure leaves it out");
+            }
+            r
+        })
+        .collect();
+    if !compare.is_empty() {
+        let at = s.case.study.compare_time.unwrap_or_else(|| first.final_output().time);
+        let panels = compare
+            .iter()
+            .map(|r| {
+                let o = pick(&r.outputs, &[at])[0];
+                Ok((format!("{}, t = {:.3} s", r.label, o.time), field_of(o)?))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let fig = Fields {
+            title: format!("{}: {res_name} = {}", s.case.meta.title, first.resolution),
+            panels,
+            extent,
+            t_range,
+        };
+        written.extend(save_png(&fig, out, "fig10_field_compare")?);
+    }
+    let per_scheme = |get: fn(&crate::study::StepRow) -> f64| -> Vec<(String, Vec<(f64, f64)>)> {
+        runs.iter().map(|r| (r.label.clone(), r.rows.iter().map(|row| (row.time, get(row))).collect())).collect()
+    };
+    let v0: Vec<f64> = runs.iter().map(|r| r.rows[0].variance).collect();
+    let variance = runs
+        .iter()
+        .zip(&v0)
+        .map(|(r, v0)| (r.label.clone(), r.rows.iter().map(|row| (row.time, row.variance / v0)).collect()))
+        .collect();
+    let mut thickness: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    for r in &s.runs {
+        if !r.flow_rows.is_empty() && !thickness.iter().any(|t| t.0 == format!("{res_name} = {}", r.resolution)) {
+            thickness.push((
+                format!("{res_name} = {}", r.resolution),
+                r.flow_rows.iter().map(|q| (q.time, q.momentum_thickness)).collect(),
+            ));
+        }
+    }
+    let mut panels = vec![
+        ("variance / initial variance".to_string(), variance),
+        ("mixed fraction (0.05 < Z < 0.95)".to_string(), per_scheme(|r| r.mixed_fraction)),
+        ("overshoot beyond the bounds [K]".to_string(), per_scheme(|r| r.overshoot)),
+        ("|E - E0| / |E0|".to_string(), per_scheme(|r| r.energy_drift)),
+    ];
+    if !thickness.is_empty() {
+        panels.push(("momentum thickness [m]".to_string(), thickness));
+    }
+    let fig = Panels {
+        title: format!("{}: every scheme, {res_name} = {}", s.case.meta.title, first.resolution),
+        x_desc: "t [s]".into(),
+        panels,
+    };
+    written.extend(save(&fig, out, "fig11_history")?);
+    let pdfs =
+        runs.iter().map(|r| (r.label.clone(), super::csv::pdf_of(r.final_output(), t_range))).collect::<Vec<_>>();
+    let fig = Panels {
+        title: format!(
+            "{}: PDF of T at t = {:.3} s, {res_name} = {}",
+            s.case.meta.title,
+            first.final_output().time,
+            first.resolution
+        ),
+        x_desc: "T [K]".into(),
+        panels: vec![("PDF [1/K]".to_string(), pdfs)],
+    };
+    written.extend(save(&fig, out, "fig12_pdf")?);
     Ok(written)
 }
 
