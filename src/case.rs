@@ -34,8 +34,10 @@ pub struct CaseMeta {
     #[serde(default)]
     pub citation: String,
     /// Whether the base tables of a file with `[variants.*]` are a case of their own (run by
-    /// naming no variant); otherwise a variant must be named.
+    /// naming no variant); otherwise a variant must be named. Read by [`load`] from the raw
+    /// table, before the variant is chosen; declared here so the key is known.
     #[serde(default)]
+    #[allow(dead_code)]
     pub base_runs: bool,
 }
 
