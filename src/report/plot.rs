@@ -337,6 +337,8 @@ struct Lines {
     y_desc: String,
     series: Vec<(String, Vec<(f64, f64)>)>,
     log_x: bool,
+    /// A marker at every point; a non-finite y breaks a line (a gap).
+    markers: bool,
     /// Slope guides (order, label) anchored at the first series' coarsest point.
     guides: Vec<f64>,
 }
@@ -377,7 +379,7 @@ impl Figure for Lines {
                 .y_label_formatter(&|v| format!("{v:.2e}"))
                 .draw()
                 .map_err(err)?;
-            draw_lines(&mut ch, &self.series, true)?;
+            draw_lines(&mut ch, &self.series, self.markers)?;
             if let Some(anchor) =
                 self.series.first().and_then(|s| s.1.iter().cloned().max_by(|a, b| a.0.partial_cmp(&b.0).unwrap()))
             {
@@ -404,7 +406,7 @@ impl Figure for Lines {
                 .y_label_formatter(&|v| format!("{v:.2e}"))
                 .draw()
                 .map_err(err)?;
-            draw_lines(&mut ch, &self.series, false)?;
+            draw_lines(&mut ch, &self.series, self.markers)?;
             draw_legend(&mut ch, SeriesLabelPosition::UpperRight)?;
         }
         Ok(())
@@ -422,12 +424,19 @@ where
 {
     for (i, (name, pts)) in series.iter().enumerate() {
         let col = Palette99::pick(i).to_rgba();
-        ch.draw_series(LineSeries::new(pts.iter().cloned(), col.stroke_width(3)))
+        // segments between non-finite points; the legend entry goes with the first
+        let mut segments = pts.split(|p| !p.1.is_finite()).filter(|seg| !seg.is_empty());
+        let first = segments.next().unwrap_or(&[]);
+        ch.draw_series(LineSeries::new(first.iter().cloned(), col.stroke_width(3)))
             .map_err(err)?
             .label(name.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(3)));
+        for seg in segments {
+            ch.draw_series(LineSeries::new(seg.iter().cloned(), col.stroke_width(3))).map_err(err)?;
+        }
         if markers {
-            ch.draw_series(pts.iter().map(|p| Circle::new(*p, 5, col.filled()))).map_err(err)?;
+            ch.draw_series(pts.iter().filter(|p| p.1.is_finite()).map(|p| Circle::new(*p, 5, col.filled())))
+                .map_err(err)?;
         }
     }
     Ok(())
@@ -548,6 +557,7 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
             y_desc: "L_inf [% of ΔT]".into(),
             series,
             log_x: false,
+            markers: false,
             guides: vec![],
         };
         written.extend(save(&fig, out, &format!("fig3_linf_time_{label}"))?);
@@ -577,6 +587,7 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         y_desc: "L_inf [% of ΔT]".into(),
         series,
         log_x: true,
+        markers: true,
         guides: vec![1.0, 2.0],
     };
     written.extend(save(&fig, out, "fig4_convergence")?);
@@ -606,6 +617,7 @@ fn consistency_figure(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Ve
             y_desc: "consistency error".into(),
             series,
             log_x: false,
+            markers: false,
             guides: vec![],
         };
         written.extend(save(&fig, out, "fig5_consistency")?);
@@ -678,6 +690,7 @@ fn comparison_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Ve
             y_desc: "L_inf [% of ΔT]".into(),
             series,
             log_x: false,
+            markers: false,
             guides: vec![],
         };
         written.extend(save(&fig, out, "fig7_linf_time_schemes")?);
@@ -705,6 +718,7 @@ fn comparison_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Ve
         y_desc: "variance ratio".into(),
         series,
         log_x: false,
+        markers: false,
         guides: vec![],
     };
     written.extend(save(&fig, out, "fig8_variance_schemes")?);
@@ -825,9 +839,18 @@ fn field_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Vec<Pat
         panels,
     };
     written.extend(save(&fig, out, "fig11_history")?);
-    let pdfs =
-        runs.iter().map(|r| (r.label.clone(), super::csv::pdf_of(r.final_output(), t_range))).collect::<Vec<_>>();
-    let fig = Panels {
+    // log scale: the unmixed end bins hold almost everything; an empty bin is a gap
+    let pdfs = runs
+        .iter()
+        .map(|r| {
+            let p = super::csv::pdf_of(r.final_output(), t_range)
+                .into_iter()
+                .map(|(t, d)| (t, if d > 0.0 { d } else { f64::NAN }))
+                .collect();
+            (r.label.clone(), p)
+        })
+        .collect::<Vec<_>>();
+    let fig = Lines {
         title: format!(
             "{}: PDF of T at t = {:.3} s, {res_name} = {}",
             s.case.meta.title,
@@ -835,7 +858,11 @@ fn field_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Vec<Pat
             first.resolution
         ),
         x_desc: "T [K]".into(),
-        panels: vec![("PDF [1/K]".to_string(), pdfs)],
+        y_desc: "PDF [1/K]".into(),
+        series: pdfs,
+        log_x: false,
+        markers: true,
+        guides: vec![],
     };
     written.extend(save(&fig, out, "fig12_pdf")?);
     Ok(written)
@@ -856,6 +883,7 @@ pub fn scaling_figure(out: &Path, rows: &[crate::bench::SweepRow]) -> Result<Vec
         y_desc: "ns per sample-step".into(),
         series,
         log_x: true,
+        markers: true,
         guides: vec![],
     };
     save(&fig, out, "fig_scaling")
