@@ -170,6 +170,16 @@ fn summary_table(s: &report::StudyOutput) -> String {
             run.wall_s
         );
     }
+    if !s.case.kind.has_reference() {
+        t += "no reference solution: variance kept (of the initial) and mixed fraction at the last output:\n";
+        for (r, run) in s.summary.iter().zip(&s.runs) {
+            let last = run.rows.last().expect("a run has rows");
+            t += &format!(
+                "  {:<16} N={:<5} variance kept {:.5}   mixed fraction {:.4e}   flow divergence max {:.2e}\n",
+                r.scheme, r.resolution, r.variance_ratio_final, last.mixed_fraction, r.flow_divergence_max
+            );
+        }
+    }
     if let Some(name) = s.case.kind.second_reference_name() {
         t += &format!("against the second reference ({name}) at the last output:\n");
         for r in &s.summary {
