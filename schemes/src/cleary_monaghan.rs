@@ -209,12 +209,42 @@ impl Workspace {
     /// Run `pair(a, b, d, r2)` for every sorted particle `a` and every image of every particle
     /// `b` (its own images included, itself excluded) within the support of the *largest*
     /// smoothing length, with `d` the displacement from the image of `b` to `a`; sum the `N`
-    /// values it returns per particle. Returns the sums in original order and the number of
-    /// pairs the closure reported as inside its own support.
+    /// values it returns per particle, in neighbour order. Returns the sums in original order
+    /// and the number of pairs the closure reported as inside its own support.
     #[inline(always)]
     fn gather<const N: usize, F>(&mut self, p: &ParticleView, pair: F) -> (Vec<[f64; N]>, u64)
     where
         F: Fn(&Sorted, usize, usize, [f64; 3], f64) -> Option<[f64; N]> + Sync,
+    {
+        self.gather_lists::<N, true, _>(p, |s, a, nb| {
+            let mut sum = [0.0; N];
+            let mut count = 0u64;
+            for k in 0..nb.b.len() {
+                let d = [nb.d[0][k], nb.d[1][k], nb.d[2][k]];
+                if let Some(q) = pair(s, a, nb.b[k] as usize, d, nb.r2[k]) {
+                    for (s, q) in sum.iter_mut().zip(q) {
+                        *s += q;
+                    }
+                    count += 1;
+                }
+            }
+            (sum, count)
+        })
+    }
+
+    /// For every sorted particle `a`, build its neighbour list (every image of every particle
+    /// within the support of the largest smoothing length, itself excluded; in the fixed visit
+    /// order) and hand it to `eval`, which returns the particle's `N` sums and how many of the
+    /// listed pairs it counted. `D` asks for the displacements in the list. Returns the sums in
+    /// original order and the total count.
+    ///
+    /// The list is built branch-free (every candidate is written, the fill advances only for
+    /// one inside the support), so the distance test costs no mispredicted branches, and `eval`
+    /// runs over a short contiguous list the compiler can vectorise.
+    #[inline(always)]
+    fn gather_lists<const N: usize, const D: bool, E>(&mut self, p: &ParticleView, eval: E) -> (Vec<[f64; N]>, u64)
+    where
+        E: Fn(&Sorted, usize, NbList) -> ([f64; N], u64) + Sync,
     {
         self.load(p);
         let np = p.x.len();
@@ -266,6 +296,9 @@ impl Workspace {
         }
         jobs.into_par_iter().for_each(|(c0, c1, offset, oo, on)| {
             let mut visits: Vec<CellVisit> = Vec::with_capacity(125);
+            let mut lb: Vec<u32> = Vec::new();
+            let mut lr2: Vec<f64> = Vec::new();
+            let mut ld: [Vec<f64>; 3] = Default::default();
             let mut count = 0u64;
             for c in c0..c1 {
                 let (s0, s1) = (cells.start[c] as usize, cells.start[c + 1] as usize);
@@ -273,29 +306,27 @@ impl Workspace {
                     continue;
                 }
                 cells.visits(c, &mut visits);
-                for a in s0..s1 {
-                    let (xi, yi, zi) = (sorted.x[a], sorted.y[a], sorted.z[a]);
-                    let mut sum = [0.0; N];
-                    for v in &visits {
-                        for b in v.range.0 as usize..v.range.1 as usize {
-                            let dx = image_displacement(xi, sorted.x[b], v.sign[0], v.offset[0]);
-                            let dy = image_displacement(yi, sorted.y[b], v.sign[1], v.offset[1]);
-                            let dz = image_displacement(zi, sorted.z[b], v.sign[2], v.offset[2]);
-                            let r2 = dx * dx + dy * dy + dz * dz;
-                            // skip the particle itself; its other images (mirror, periodic) are
-                            // geometric neighbours like any other
-                            if r2 >= support2 || (b == a && r2 == 0.0) {
-                                continue;
-                            }
-                            if let Some(q) = pair(&sorted, a, b, [dx, dy, dz], r2) {
-                                for k in 0..N {
-                                    sum[k] += q[k];
-                                }
-                                count += 1;
-                            }
+                // every candidate is written before the test, so room for all of them
+                let cand: usize = visits.iter().map(|v| (v.range.1 - v.range.0) as usize).sum();
+                if lb.len() < cand {
+                    lb.resize(cand, 0);
+                    lr2.resize(cand, 0.0);
+                    if D {
+                        for d in &mut ld {
+                            d.resize(cand, 0.0);
                         }
                     }
+                }
+                for a in s0..s1 {
+                    let n = build_list::<D>(&sorted, a, &visits, support2, &mut lb, &mut lr2, &mut ld);
+                    let nb = NbList {
+                        b: &lb[..n],
+                        r2: &lr2[..n],
+                        d: if D { [&ld[0][..n], &ld[1][..n], &ld[2][..n]] } else { [&[], &[], &[]] },
+                    };
+                    let (sum, k) = eval(&sorted, a, nb);
                     oo[a - offset] = sum;
+                    count += k;
                 }
             }
             on[0] = count;
@@ -308,6 +339,142 @@ impl Workspace {
         }
         (orig, pairs)
     }
+}
+
+/// The neighbour list of sorted particle `a` over `visits` into `lb`, `lr2` (and `ld` when `D`):
+/// every candidate image inside `support2` but `a` itself, in visit order. Returns its length.
+/// The buffers must hold every candidate.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn build_list<const D: bool>(
+    s: &Sorted,
+    a: usize,
+    visits: &[CellVisit],
+    support2: f64,
+    lb: &mut [u32],
+    lr2: &mut [f64],
+    ld: &mut [Vec<f64>; 3],
+) -> usize {
+    let cand: usize = visits.iter().map(|v| (v.range.1 - v.range.0) as usize).sum();
+    assert!(lb.len() >= cand && lr2.len() >= cand && (!D || ld.iter().all(|d| d.len() >= cand)));
+    assert!(visits.iter().all(|v| v.range.0 <= v.range.1 && v.range.1 as usize <= s.x.len()));
+    assert!(s.y.len() == s.x.len() && s.z.len() == s.x.len() && a < s.x.len());
+    let (xi, yi, zi) = (s.x[a], s.y[a], s.z[a]);
+    let mut n = 0usize;
+    for v in visits {
+        let (r0, r1) = (v.range.0 as usize, v.range.1 as usize);
+        let (bx, by, bz) = (&s.x[r0..r1], &s.y[r0..r1], &s.z[r0..r1]);
+        // no mirror on any axis (the common case): `(x_i + (-1) x_j) - o` is `(x_i - x_j) - o`
+        // exactly, without the multiplications
+        let periodic = v.sign == [-1.0; 3];
+        for k in 0..bx.len() {
+            let b = r0 + k;
+            let (dx, dy, dz) = if periodic {
+                ((xi - bx[k]) - v.offset[0], (yi - by[k]) - v.offset[1], (zi - bz[k]) - v.offset[2])
+            } else {
+                (
+                    image_displacement(xi, bx[k], v.sign[0], v.offset[0]),
+                    image_displacement(yi, by[k], v.sign[1], v.offset[1]),
+                    image_displacement(zi, bz[k], v.sign[2], v.offset[2]),
+                )
+            };
+            let r2 = dx * dx + dy * dy + dz * dz;
+            // SAFETY: `n` is at most the number of candidates seen before this one, and the
+            // buffers hold all of them (asserted above)
+            unsafe {
+                *lb.get_unchecked_mut(n) = b as u32;
+                *lr2.get_unchecked_mut(n) = r2;
+                if D {
+                    *ld[0].get_unchecked_mut(n) = dx;
+                    *ld[1].get_unchecked_mut(n) = dy;
+                    *ld[2].get_unchecked_mut(n) = dz;
+                }
+            }
+            // skip the particle itself; its other images (mirror, periodic) are geometric
+            // neighbours like any other. Written first, kept by advancing: no branch.
+            n += ((r2 < support2) & ((b != a) | (r2 != 0.0))) as usize;
+        }
+    }
+    n
+}
+
+/// The kernel constants of one smoothing length `h` (see [`Operator::pair_sums`]).
+struct UniformKernel {
+    inv_h2: f64,
+    cut2: f64,
+    eta2: f64,
+    coef: f64,
+}
+
+/// Heat received by sorted particle `a` from its listed neighbours, and its conductance, with
+/// one smoothing length: every listed pair is inside the support `2h`. Branch-free (both
+/// kernel branches computed, one selected) and summed in [`LANES`] lanes so it vectorises.
+#[inline(always)]
+fn uniform_exchange(k: &UniformKernel, k_row: &[f64], s: &Sorted, a: usize, nb: NbList) -> [f64; 2] {
+    let (va, ta, ca) = (s.v[a], s.t[a], s.c[a]);
+    // the list holds sorted positions (cell ranges, so `< np`), and `pair_sums` checked once
+    // per pass that every phase indexes `k_row`
+    let np = s.v.len();
+    assert!(s.t.len() == np && s.c.len() == np && s.p.len() == np);
+    debug_assert!(nb.b.iter().all(|&b| (b as usize) < np) && s.p.iter().all(|&p| (p as usize) < k_row.len()));
+    let term = |b: u32, r2: f64| {
+        let b = b as usize;
+        let q2 = r2 * k.inv_h2;
+        let q = q2.sqrt();
+        let t = 2.0 - q;
+        let g = if q < 1.0 { -3.0 + 2.25 * q } else { -0.75 * t * t / q };
+        let mut f = if q2 < k.cut2 { 0.0 } else { k.coef * g };
+        if k.eta2 > 0.0 {
+            f = f * r2 / (r2 + k.eta2);
+        }
+        // SAFETY: `b < np` (a sorted position) and every phase indexes `k_row` (see above)
+        let (vb, tb, cb, kb) = unsafe {
+            (
+                *s.v.get_unchecked(b),
+                *s.t.get_unchecked(b),
+                *s.c.get_unchecked(b),
+                *k_row.get_unchecked(*s.p.get_unchecked(b) as usize),
+            )
+        };
+        let w = (va * vb) * kb * (0.5 * (ca + cb)) * f;
+        // an image of the particle itself exchanges nothing and adds no conductance
+        (w * (ta - tb), if b == a { 0.0 } else { -w })
+    };
+    let (mut heat, mut cond) = ([0.0; LANES], [0.0; LANES]);
+    let mut bs = nb.b.chunks_exact(LANES);
+    let mut rs = nb.r2.chunks_exact(LANES);
+    for (b, r) in (&mut bs).zip(&mut rs) {
+        for l in 0..LANES {
+            let (q, g) = term(b[l], r[l]);
+            heat[l] += q;
+            cond[l] += g;
+        }
+    }
+    for (l, (&b, &r)) in bs.remainder().iter().zip(rs.remainder()).enumerate() {
+        let (q, g) = term(b, r);
+        heat[l] += q;
+        cond[l] += g;
+    }
+    [lane_sum(&heat), lane_sum(&cond)]
+}
+
+/// Partial sums per particle: pair `k` of a list goes to lane `k % LANES`, and the lanes are
+/// summed in a fixed tree ([`lane_sum`]), so the order is fixed by the list alone (not by
+/// threads) and the loop vectorises.
+const LANES: usize = 8;
+
+#[inline(always)]
+fn lane_sum(s: &[f64; LANES]) -> f64 {
+    ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]))
+}
+
+/// One particle's neighbour list in visit order: sorted index `b`, squared distance and (when
+/// asked for) the displacement from the image of `b` to the particle.
+#[derive(Clone, Copy)]
+pub struct NbList<'a> {
+    pub b: &'a [u32],
+    pub r2: &'a [f64],
+    pub d: [&'a [f64]; 3],
 }
 
 /// Particles in cell order (see [`Workspace`]).
@@ -336,7 +503,7 @@ impl Operator {
         let (sums, pairs) = if uniform {
             // one smoothing length: the kernel's constants once, no division per pair
             let h = p.h[0];
-            let (four_h2, inv_h2) = (4.0 * h * h, 1.0 / (h * h));
+            let inv_h2 = 1.0 / (h * h);
             let cut2 = match close {
                 CloseRange::Cut => kernel.q_cut * kernel.q_cut,
                 CloseRange::Eta2(_) => 0.0,
@@ -346,29 +513,13 @@ impl Operator {
                 CloseRange::Eta2(e) => e * h * h,
             };
             let coef = kernel.c_n * inv_h2 * inv_h2 / (h * std::f64::consts::PI);
-            ws.gather(p, |s, a, b, _d, r2| {
-                if r2 >= four_h2 {
-                    return None;
-                }
-                let q2 = r2 * inv_h2;
-                let f = if q2 < cut2 {
-                    0.0
-                } else {
-                    let q = q2.sqrt();
-                    let g = if q < 1.0 {
-                        -3.0 + 2.25 * q
-                    } else {
-                        let t = 2.0 - q;
-                        -0.75 * t * t / q
-                    };
-                    let f = coef * g;
-                    if eta2 > 0.0 {
-                        f * r2 / (r2 + eta2)
-                    } else {
-                        f
-                    }
-                };
-                exchange(s, a, b, f)
+            let uk = UniformKernel { inv_h2, cut2, eta2, coef };
+            // the unchecked table look-ups in `uniform_exchange` rely on this
+            assert!(p.phase.iter().all(|&ph| (ph as usize) < self.n_phase), "particle phase outside the table");
+            let (k_pair, n_phase) = (&self.k_pair[..], self.n_phase);
+            ws.gather_lists::<2, false, _>(p, |s, a, nb| {
+                let pa = s.p[a] as usize;
+                (uniform_exchange(&uk, &k_pair[pa * n_phase..(pa + 1) * n_phase], s, a, nb), nb.b.len() as u64)
             })
         } else {
             ws.gather(p, |s, a, b, _d, r2| {

@@ -173,7 +173,8 @@ impl CellList {
         [c / (ny * nz), (c / nz) % ny, c % nz]
     }
 
-    /// Every neighbour cell (with its image transform) to visit from home cell `c`.
+    /// Every neighbour cell (with its image transform) to visit from home cell `c`; cells that
+    /// follow each other in memory under the same transform are merged into one visit.
     pub fn visits(&self, c: usize, out: &mut Vec<CellVisit>) {
         out.clear();
         let cc = self.cell_coords(c);
@@ -185,11 +186,16 @@ impl CellList {
                     if a == b {
                         continue;
                     }
-                    out.push(CellVisit {
-                        range: (a, b),
-                        sign: [vx.sign, vy.sign, vz.sign],
-                        offset: [vx.offset, vy.offset, vz.offset],
-                    });
+                    let (sign, offset) = ([vx.sign, vy.sign, vz.sign], [vx.offset, vy.offset, vz.offset]);
+                    // a cell that continues the previous one in memory under the same image
+                    // transform extends it: the same particles in the same order, longer runs
+                    if let Some(last) = out.last_mut() {
+                        if last.range.1 == a && last.sign == sign && last.offset == offset {
+                            last.range.1 = b;
+                            continue;
+                        }
+                    }
+                    out.push(CellVisit { range: (a, b), sign, offset });
                 }
             }
         }
