@@ -112,7 +112,13 @@ pub struct CellList {
     /// `order[s]` is the particle at sorted position `s` (stable: by index within a cell).
     pub order: Vec<u32>,
     home: Vec<u32>,
+    /// Rank of x-y column `cx ny + cy` in the tiled column order, and its inverse.
+    column_rank: Vec<u32>,
+    column_at: Vec<u32>,
 }
+
+/// Columns per side of a tile of the column order (see [`CellList::new`]).
+const TILE: usize = 8;
 
 impl CellList {
     /// A cell list for the box `[0, len]` with the given boundaries and support radius [m].
@@ -125,7 +131,26 @@ impl CellList {
             Axis::new(len[1], bc[1], support, 1)?,
             Axis::new(len[2], bc[2], support, 2)?,
         ];
-        Ok(Self { axes, support, start: Vec::new(), order: Vec::new(), home: Vec::new() })
+        // Cells are numbered column by column (z fastest, so a column is contiguous and runs of
+        // cells merge into one visit), and the x-y columns in tiles of TILE x TILE: the
+        // neighbours of a tile's cells then stay in cache while the tile is swept, where an
+        // x-major order cycles through 2 reach + 1 whole x-planes (the cost at 1e6 particles).
+        let (nx, ny) = (axes[0].n, axes[1].n);
+        let mut column_at = Vec::with_capacity(nx * ny);
+        for tx in (0..nx).step_by(TILE) {
+            for ty in (0..ny).step_by(TILE) {
+                for cx in tx..(tx + TILE).min(nx) {
+                    for cy in ty..(ty + TILE).min(ny) {
+                        column_at.push((cx * ny + cy) as u32);
+                    }
+                }
+            }
+        }
+        let mut column_rank = vec![0u32; nx * ny];
+        for (r, &c) in column_at.iter().enumerate() {
+            column_rank[c as usize] = r as u32;
+        }
+        Ok(Self { axes, support, start: Vec::new(), order: Vec::new(), home: Vec::new(), column_rank, column_at })
     }
 
     pub fn support(&self) -> f64 {
@@ -138,7 +163,7 @@ impl CellList {
 
     #[inline]
     fn linear(&self, c: [usize; 3]) -> usize {
-        (c[0] * self.axes[1].n + c[1]) * self.axes[2].n + c[2]
+        self.column_rank[c[0] * self.axes[1].n + c[1]] as usize * self.axes[2].n + c[2]
     }
 
     /// Bin the particles (a stable counting sort, so the order is reproducible).
@@ -148,7 +173,10 @@ impl CellList {
         let [ax, ay, az] = &self.axes;
         let (ny, nz) = (ay.n, az.n);
         self.home.clear();
-        self.home.extend((0..np).map(|i| ((ax.cell_of(x[i]) * ny + ay.cell_of(y[i])) * nz + az.cell_of(z[i])) as u32));
+        let rank = &self.column_rank;
+        self.home.extend(
+            (0..np).map(|i| (rank[ax.cell_of(x[i]) * ny + ay.cell_of(y[i])] as usize * nz + az.cell_of(z[i])) as u32),
+        );
         self.start.clear();
         self.start.resize(nc + 1, 0);
         for &c in &self.home {
@@ -170,7 +198,8 @@ impl CellList {
     pub fn cell_coords(&self, c: usize) -> [usize; 3] {
         let nz = self.axes[2].n;
         let ny = self.axes[1].n;
-        [c / (ny * nz), (c / nz) % ny, c % nz]
+        let col = self.column_at[c / nz] as usize;
+        [col / ny, col % ny, c % nz]
     }
 
     /// Every neighbour cell (with its image transform) to visit from home cell `c`; cells that
