@@ -216,7 +216,7 @@ impl Workspace {
     where
         F: Fn(&Sorted, usize, usize, [f64; 3], f64) -> Option<[f64; N]> + Sync,
     {
-        self.gather_lists::<N, true, _>(p, |s, a, nb| {
+        self.gather_lists::<N, true, true, _>(p, |s, a, nb| {
             let mut sum = [0.0; N];
             let mut count = 0u64;
             for k in 0..nb.b.len() {
@@ -236,13 +236,19 @@ impl Workspace {
     /// within the support of the largest smoothing length, itself excluded; in the fixed visit
     /// order) and hand it to `eval`, which returns the particle's `N` sums and how many of the
     /// listed pairs it counted. `D` asks for the displacements in the list. Returns the sums in
-    /// original order and the total count.
+    /// original order and the total count. With `X` false the particle itself (`b == a` at
+    /// `r2 == 0`) stays in its list, for an `eval` to which it adds nothing and which leaves it
+    /// out of its count (one test less per candidate).
     ///
     /// The list is built branch-free (every candidate is written, the fill advances only for
     /// one inside the support), so the distance test costs no mispredicted branches, and `eval`
     /// runs over a short contiguous list the compiler can vectorise.
     #[inline(always)]
-    fn gather_lists<const N: usize, const D: bool, E>(&mut self, p: &ParticleView, eval: E) -> (Vec<[f64; N]>, u64)
+    fn gather_lists<const N: usize, const D: bool, const X: bool, E>(
+        &mut self,
+        p: &ParticleView,
+        eval: E,
+    ) -> (Vec<[f64; N]>, u64)
     where
         E: Fn(&Sorted, usize, NbList) -> ([f64; N], u64) + Sync,
     {
@@ -318,7 +324,7 @@ impl Workspace {
                     }
                 }
                 for a in s0..s1 {
-                    let n = build_list::<D>(&sorted, a, &visits, support2, &mut lb, &mut lr2, &mut ld);
+                    let n = build_list::<D, X>(&sorted, a, &visits, support2, &mut lb, &mut lr2, &mut ld);
                     let nb = NbList {
                         b: &lb[..n],
                         r2: &lr2[..n],
@@ -342,11 +348,12 @@ impl Workspace {
 }
 
 /// The neighbour list of sorted particle `a` over `visits` into `lb`, `lr2` (and `ld` when `D`):
-/// every candidate image inside `support2` but `a` itself, in visit order. Returns its length.
+/// every candidate image inside `support2` but (when `X`) `a` itself, in visit order. Returns
+/// its length.
 /// The buffers must hold every candidate.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn build_list<const D: bool>(
+fn build_list<const D: bool, const X: bool>(
     s: &Sorted,
     a: usize,
     visits: &[CellVisit],
@@ -390,9 +397,10 @@ fn build_list<const D: bool>(
                     *ld[2].get_unchecked_mut(n) = dz;
                 }
             }
-            // skip the particle itself; its other images (mirror, periodic) are geometric
-            // neighbours like any other. Written first, kept by advancing: no branch.
-            n += ((r2 < support2) & ((b != a) | (r2 != 0.0))) as usize;
+            // skip the particle itself (`X`; else the caller does); its other images (mirror,
+            // periodic) are geometric neighbours like any other. Written first, kept by
+            // advancing: no branch.
+            n += if X { (r2 < support2) & ((b != a) | (r2 != 0.0)) } else { r2 < support2 } as usize;
         }
     }
     n
@@ -407,10 +415,12 @@ struct UniformKernel {
 }
 
 /// Heat received by sorted particle `a` from its listed neighbours, and its conductance, with
-/// one smoothing length: every listed pair is inside the support `2h`. Branch-free (both
+/// one smoothing length: every listed pair is inside the support `2h`. The list may hold the
+/// particle itself (`b == a`, `r2 == 0`): it exchanges nothing and is not counted. Returns the
+/// two sums and the pairs. Branch-free (both
 /// kernel branches computed, one selected) and summed in [`LANES`] lanes so it vectorises.
 #[inline(always)]
-fn uniform_exchange(k: &UniformKernel, k_row: &[f64], s: &Sorted, a: usize, nb: NbList) -> [f64; 2] {
+fn uniform_exchange(k: &UniformKernel, k_row: &[f64], s: &Sorted, a: usize, nb: NbList) -> ([f64; 2], u64) {
     let (va, ta, ca) = (s.v[a], s.t[a], s.c[a]);
     // the list holds sorted positions (cell ranges, so `< np`), and `pair_sums` checked once
     // per pass that every phase indexes `k_row`
@@ -455,7 +465,9 @@ fn uniform_exchange(k: &UniformKernel, k_row: &[f64], s: &Sorted, a: usize, nb: 
         heat[l] += q;
         cond[l] += g;
     }
-    [lane_sum(&heat), lane_sum(&cond)]
+    // the list keeps the particle itself (it adds nothing above); not a pair
+    let itself = nb.b.iter().zip(nb.r2).filter(|(&b, &r2)| b as usize == a && r2 == 0.0).count();
+    ([lane_sum(&heat), lane_sum(&cond)], (nb.b.len() - itself) as u64)
 }
 
 /// Partial sums per particle: pair `k` of a list goes to lane `k % LANES`, and the lanes are
@@ -517,9 +529,9 @@ impl Operator {
             // the unchecked table look-ups in `uniform_exchange` rely on this
             assert!(p.phase.iter().all(|&ph| (ph as usize) < self.n_phase), "particle phase outside the table");
             let (k_pair, n_phase) = (&self.k_pair[..], self.n_phase);
-            ws.gather_lists::<2, false, _>(p, |s, a, nb| {
+            ws.gather_lists::<2, false, false, _>(p, |s, a, nb| {
                 let pa = s.p[a] as usize;
-                (uniform_exchange(&uk, &k_pair[pa * n_phase..(pa + 1) * n_phase], s, a, nb), nb.b.len() as u64)
+                uniform_exchange(&uk, &k_pair[pa * n_phase..(pa + 1) * n_phase], s, a, nb)
             })
         } else {
             ws.gather(p, |s, a, b, _d, r2| {

@@ -38,6 +38,17 @@ struct Axis {
     reach: usize,
     /// `visits[c * (2 reach + 1) + o]`
     visits: Vec<AxisVisit>,
+    /// `runs[c]`: `visits` of home cell `c` as runs of consecutive cells (see [`Axis::runs`]).
+    runs: Vec<Vec<AxisRun>>,
+}
+
+/// Real cells `first..=last` along one axis, seen through one image transform.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct AxisRun {
+    first: usize,
+    last: usize,
+    sign: f64,
+    offset: f64,
 }
 
 impl Axis {
@@ -74,7 +85,24 @@ impl Axis {
                 visits.push(v);
             }
         }
-        Ok(Self { n, size, reach, visits })
+        let mut runs = Vec::with_capacity(n);
+        for c in 0..n {
+            let mut r: Vec<AxisRun> = Vec::new();
+            for v in &visits[c * width..(c + 1) * width] {
+                match r.last_mut() {
+                    Some(l) if l.last + 1 == v.cell && l.sign == v.sign && l.offset == v.offset => l.last = v.cell,
+                    _ => r.push(AxisRun { first: v.cell, last: v.cell, sign: v.sign, offset: v.offset }),
+                }
+            }
+            runs.push(r);
+        }
+        Ok(Self { n, size, reach, visits, runs })
+    }
+
+    /// The visits from home cell `c` with consecutive cells under one transform merged.
+    #[inline]
+    fn runs(&self, c: usize) -> &[AxisRun] {
+        &self.runs[c]
     }
 
     #[inline]
@@ -161,11 +189,6 @@ impl CellList {
         self.axes[0].n * self.axes[1].n * self.axes[2].n
     }
 
-    #[inline]
-    fn linear(&self, c: [usize; 3]) -> usize {
-        self.column_rank[c[0] * self.axes[1].n + c[1]] as usize * self.axes[2].n + c[2]
-    }
-
     /// Bin the particles (a stable counting sort, so the order is reproducible).
     pub fn update(&mut self, x: &[f64], y: &[f64], z: &[f64]) {
         let np = x.len();
@@ -207,16 +230,19 @@ impl CellList {
     pub fn visits(&self, c: usize, out: &mut Vec<CellVisit>) {
         out.clear();
         let cc = self.cell_coords(c);
+        let (ny, nz) = (self.axes[1].n, self.axes[2].n);
         for vx in self.axes[0].visits(cc[0]) {
             for vy in self.axes[1].visits(cc[1]) {
-                for vz in self.axes[2].visits(cc[2]) {
-                    let l = self.linear([vx.cell, vy.cell, vz.cell]);
-                    let (a, b) = (self.start[l], self.start[l + 1]);
+                let column = self.column_rank[vx.cell * ny + vy.cell] as usize * nz;
+                // the z cells of one column are contiguous: a run of them under one transform
+                // is one range (two look-ups, not two per cell)
+                for run in self.axes[2].runs(cc[2]) {
+                    let (a, b) = (self.start[column + run.first], self.start[column + run.last + 1]);
                     if a == b {
                         continue;
                     }
-                    let (sign, offset) = ([vx.sign, vy.sign, vz.sign], [vx.offset, vy.offset, vz.offset]);
-                    // a cell that continues the previous one in memory under the same image
+                    let (sign, offset) = ([vx.sign, vy.sign, run.sign], [vx.offset, vy.offset, run.offset]);
+                    // a range that continues the previous one in memory under the same image
                     // transform extends it: the same particles in the same order, longer runs
                     if let Some(last) = out.last_mut() {
                         if last.range.1 == a && last.sign == sign && last.offset == offset {
