@@ -374,9 +374,13 @@ fn build_list<const D: bool, const X: bool>(
         // no mirror on any axis (the common case): `(x_i + (-1) x_j) - o` is `(x_i - x_j) - o`
         // exactly, without the multiplications
         let periodic = v.sign == [-1.0; 3];
+        // and no shift either (the home image): `(x_i - x_j) - 0` is `x_i - x_j` exactly
+        let home = periodic && v.offset == [0.0; 3];
         for k in 0..bx.len() {
             let b = r0 + k;
-            let (dx, dy, dz) = if periodic {
+            let (dx, dy, dz) = if home {
+                (xi - bx[k], yi - by[k], zi - bz[k])
+            } else if periodic {
                 ((xi - bx[k]) - v.offset[0], (yi - by[k]) - v.offset[1], (zi - bz[k]) - v.offset[2])
             } else {
                 (
@@ -470,6 +474,29 @@ fn uniform_exchange(k: &UniformKernel, k_row: &[f64], s: &Sorted, a: usize, nb: 
     ([lane_sum(&heat), lane_sum(&cond)], (nb.b.len() - itself) as u64)
 }
 
+/// [`uniform_exchange`] compiled for AVX2 (hardware gathers for the neighbour look-ups). The
+/// same operations lane by lane, no fused multiply-adds (Rust never contracts): the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn uniform_exchange_avx2(k: &UniformKernel, k_row: &[f64], s: &Sorted, a: usize, nb: NbList) -> ([f64; 2], u64) {
+    uniform_exchange(k, k_row, s, a, nb)
+}
+
+/// Whether the CPU runs [`uniform_exchange_avx2`] (`ELPMP_PORTABLE=1` says no).
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        static AVX2: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+        *AVX2.get_or_init(|| {
+            std::env::var_os("ELPMP_PORTABLE").is_none()
+                && std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+        })
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
 /// Partial sums per particle: pair `k` of a list goes to lane `k % LANES`, and the lanes are
 /// summed in a fixed tree ([`lane_sum`]), so the order is fixed by the list alone (not by
 /// threads) and the loop vectorises.
@@ -529,9 +556,16 @@ impl Operator {
             // the unchecked table look-ups in `uniform_exchange` rely on this
             assert!(p.phase.iter().all(|&ph| (ph as usize) < self.n_phase), "particle phase outside the table");
             let (k_pair, n_phase) = (&self.k_pair[..], self.n_phase);
+            let avx2 = has_avx2();
             ws.gather_lists::<2, false, false, _>(p, |s, a, nb| {
                 let pa = s.p[a] as usize;
-                uniform_exchange(&uk, &k_pair[pa * n_phase..(pa + 1) * n_phase], s, a, nb)
+                let k_row = &k_pair[pa * n_phase..(pa + 1) * n_phase];
+                #[cfg(target_arch = "x86_64")]
+                if avx2 {
+                    // SAFETY: the CPU has AVX2 and FMA (checked by `has_avx2`)
+                    return unsafe { uniform_exchange_avx2(&uk, k_row, s, a, nb) };
+                }
+                uniform_exchange(&uk, k_row, s, a, nb)
             })
         } else {
             ws.gather(p, |s, a, b, _d, r2| {
