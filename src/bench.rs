@@ -129,7 +129,7 @@ pub fn sweep(out: Option<PathBuf>) -> Result<()> {
             let mut s = schemes::build(scheme, &problem, &params).map_err(|e| anyhow!("{e}"))?;
             s.advance(&flow, dt).map_err(|e| anyhow!("{e}"))?;
             let bytes = resident_bytes().saturating_sub(before) as f64 / samples as f64;
-            let steps = (2_000_000 / samples).clamp(2, 200);
+            let steps = (2_000_000 / samples).clamp(5, 200);
             let (mut pairs, mut cells) = (0u64, 0u64);
             let t0 = Instant::now();
             for _ in 0..steps {

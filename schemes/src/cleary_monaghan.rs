@@ -13,8 +13,23 @@
 //! (see [`crate::neighbours`]), so `Q_ji = -Q_ij` bit for bit: energy is conserved to round-off.
 //!
 //! The gather runs per particle over a fixed neighbour order (cells in a fixed order, particles
-//! stable-sorted by index inside a cell) and each particle's sum is sequential, so results are
-//! bit-identical whatever the number of threads.
+//! stable-sorted by index inside a cell), so results are bit-identical whatever the number of
+//! threads. Per particle it first builds its neighbour list branch-free (every candidate image
+//! written, the fill advanced only for one inside the support), then evaluates the pass over
+//! the list: the generic passes sum sequentially in list order; the diffusion exchange with one
+//! smoothing length ([`Operator::pair_sums`], the hot loop) is branch-free and sums pair `k` into
+//! lane `k % 8`, the lanes added in a fixed tree, so it vectorises and its order is still fixed
+//! by the list alone.
+//!
+//! A *pair interaction* (the `pairs` every pass reports, and what pairs/s counts) is one ordered
+//! visit of particle `i` to an image of particle `j` inside the support, `i` itself excluded:
+//! each unordered pair counts twice, once from each side, as PySPH counts per destination
+//! particle over its neighbours.
+//!
+//! Measured (slab Nx = 120, 14 400 particles, 920 704 pairs per pass, one core of the 2-core
+//! machine, `perf` over 150 ELPMP steps): building the lists takes 53 % of a step (2.1 ns per
+//! candidate, 4.3 candidates per pair), the exchange over them 13.5 % (4.4e8 pairs/s), the visit
+//! lists 8.5 %, the velocity interpolation of the motion 16.5 %.
 //!
 //! On a lattice the operator's second moment `M_i = sum_j V_j (-F_ij) r_ij^2` decides its
 //! consistency: for a smooth field it returns `(M_i / 3)` times the exact Laplacian (the

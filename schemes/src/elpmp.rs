@@ -189,7 +189,7 @@ impl Elpmp {
     pub fn with_options(problem: &Problem, opts: ElpmpOptions) -> Result<Self, SchemeError> {
         let p = seed(problem)?;
         for m in &problem.materials {
-            if !(m.k >= 0.0 && m.rho > 0.0 && m.c > 0.0) || !(m.k.is_finite() && m.rho.is_finite() && m.c.is_finite()) {
+            if !(m.k >= 0.0 && m.rho > 0.0 && m.c > 0.0 && m.k.is_finite() && m.rho.is_finite() && m.c.is_finite()) {
                 return Err(SchemeError::Setup(format!(
                     "material `{}` needs rho > 0, c > 0, k >= 0 (got rho {}, c {}, k {})",
                     m.name, m.rho, m.c, m.k
@@ -235,7 +235,7 @@ impl Elpmp {
         let ones = vec![1.0; self.p.len()];
         let v = view(&self.p, &self.h, &ones);
         let m = self.op.second_moment(&mut self.ws, &v);
-        if let Some(bad) = m.iter().position(|&v| !(v > 0.0)) {
+        if let Some(bad) = m.iter().position(|&v| v.is_nan() || v <= 0.0) {
             return Err(SchemeError::Setup(format!("particle {bad} has no neighbour inside its support")));
         }
         self.cn = m.iter().map(|&v| 3.0 / v).collect();
@@ -308,13 +308,13 @@ impl Elpmp {
             let v = view(&self.p, &self.h, &self.cn);
             let g = Operator::consistency_push(&mut self.ws, &v, &pressure);
             let p = &mut self.p;
-            for i in 0..p.len() {
+            for (i, (gi, res)) in g.iter().zip(self.residual.iter_mut()).enumerate() {
                 let s = gain * self.h[i];
-                p.x[i] = self.mesh.wrap(0, p.x[i] + s * g[i][0]);
-                p.y[i] = self.mesh.wrap(1, p.y[i] + s * g[i][1]);
-                p.z[i] = self.mesh.wrap(2, p.z[i] + s * g[i][2]);
-                for a in 0..3 {
-                    self.residual[i][a] += s * g[i][a] / dt;
+                p.x[i] = self.mesh.wrap(0, p.x[i] + s * gi[0]);
+                p.y[i] = self.mesh.wrap(1, p.y[i] + s * gi[1]);
+                p.z[i] = self.mesh.wrap(2, p.z[i] + s * gi[2]);
+                for (r, ga) in res.iter_mut().zip(gi) {
+                    *r += s * ga / dt;
                 }
             }
         }

@@ -12,6 +12,10 @@
 //! - wall axis: `u < 0` is real cell `-1 - u` mirrored across `x = 0`, `u >= n` is real cell
 //!   `2n - 1 - u` mirrored across `x = L`.
 //!
+//! Memory order: cells are numbered column by column (z fastest, so the cells of an x-y column
+//! are contiguous and a run of them under one image transform is one visit), with the x-y
+//! columns in tiles of 8 x 8, so the neighbours of a tile stay in cache while it is swept.
+//!
 //! The displacement from image `j'` to `i` is written `d = (x_i + s x_j) - o` with `s = -1`,
 //! `o = shift` for a periodic image and `s = +1`, `o = 2 x_wall` for a mirror image. Swapping
 //! `i` and `j` (with the reverse image) negates `d` exactly in floating point, so pair
