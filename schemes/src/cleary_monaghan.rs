@@ -223,19 +223,20 @@ impl Workspace {
 
     /// Run `pair(a, b, d, r2)` for every sorted particle `a` and every image of every particle
     /// `b` (its own images included, itself excluded) within the support of the *largest*
-    /// smoothing length, with `d` the displacement from the image of `b` to `a`; sum the `N`
+    /// smoothing length, with `d` the displacement from the image of `b` to `a` (zero unless `D`);
+    /// sum the `N`
     /// values it returns per particle, in neighbour order. Returns the sums in original order
     /// and the number of pairs the closure reported as inside its own support.
     #[inline(always)]
-    fn gather<const N: usize, F>(&mut self, p: &ParticleView, pair: F) -> (Vec<[f64; N]>, u64)
+    fn gather<const N: usize, const D: bool, F>(&mut self, p: &ParticleView, pair: F) -> (Vec<[f64; N]>, u64)
     where
         F: Fn(&Sorted, usize, usize, [f64; 3], f64) -> Option<[f64; N]> + Sync,
     {
-        self.gather_lists::<N, true, true, _>(p, |s, a, nb| {
+        self.gather_lists::<N, D, true, _>(p, |s, a, nb| {
             let mut sum = [0.0; N];
             let mut count = 0u64;
             for k in 0..nb.b.len() {
-                let d = [nb.d[0][k], nb.d[1][k], nb.d[2][k]];
+                let d = if D { [nb.d[0][k], nb.d[1][k], nb.d[2][k]] } else { [0.0; 3] };
                 if let Some(q) = pair(s, a, nb.b[k] as usize, d, nb.r2[k]) {
                     for (s, q) in sum.iter_mut().zip(q) {
                         *s += q;
@@ -512,6 +513,23 @@ fn has_avx2() -> bool {
     false
 }
 
+/// `sum_k term(b_k, r2_k)` over a list, pair `k` in lane `k % LANES` (see [`LANES`]).
+#[inline(always)]
+fn lanes(nb: NbList, term: impl Fn(u32, f64) -> f64) -> f64 {
+    let mut acc = [0.0; LANES];
+    let mut bs = nb.b.chunks_exact(LANES);
+    let mut rs = nb.r2.chunks_exact(LANES);
+    for (b, r) in (&mut bs).zip(&mut rs) {
+        for l in 0..LANES {
+            acc[l] += term(b[l], r[l]);
+        }
+    }
+    for (l, (&b, &r)) in bs.remainder().iter().zip(rs.remainder()).enumerate() {
+        acc[l] += term(b, r);
+    }
+    lane_sum(&acc)
+}
+
 /// Partial sums per particle: pair `k` of a list goes to lane `k % LANES`, and the lanes are
 /// summed in a fixed tree ([`lane_sum`]), so the order is fixed by the list alone (not by
 /// threads) and the loop vectorises.
@@ -583,7 +601,7 @@ impl Operator {
                 uniform_exchange(&uk, k_row, s, a, nb)
             })
         } else {
-            ws.gather(p, |s, a, b, _d, r2| {
+            ws.gather::<_, false, _>(p, |s, a, b, _d, r2| {
                 let h = pair_h(s.h[a], s.h[b]);
                 if r2 >= 4.0 * h * h {
                     return None;
@@ -597,7 +615,7 @@ impl Operator {
     /// The second moment `M_i = sum_j V_j (-F_ij) r_ij^2` of the kernel at every particle,
     /// with this operator's kernel and close-range treatment (3 for an exact Laplacian).
     pub fn second_moment(&self, ws: &mut Workspace, p: &ParticleView) -> Vec<f64> {
-        ws.gather(p, |s, a, b, _d, r2| {
+        ws.gather::<_, false, _>(p, |s, a, b, _d, r2| {
             let h = pair_h(s.h[a], s.h[b]);
             if r2 >= 4.0 * h * h {
                 return None;
@@ -615,7 +633,24 @@ impl Operator {
     /// `rho_SPH(X_i) / rho` of Eq. (2); consistency asks for 1.
     pub fn volume_sum(ws: &mut Workspace, p: &ParticleView) -> Vec<f64> {
         let k = ThermalKernel::TEXTBOOK;
-        let (phi, _) = ws.gather(p, |s, a, b, _d, r2| {
+        if p.h.first().is_some_and(|&h0| p.h.iter().all(|&h| h == h0)) {
+            // one smoothing length: every listed pair is inside 2h; branch-free, in lanes
+            let h = p.h[0];
+            let (inv_h, norm) = (1.0 / h, 1.0 / (std::f64::consts::PI * h * h * h));
+            let (phi, _) = ws.gather_lists::<1, false, true, _>(p, |s, _a, nb| {
+                let np = s.v.len();
+                let term = |b: u32, r2: f64| {
+                    let q = r2.sqrt() * inv_h;
+                    let (t, u) = ((2.0 - q).max(0.0), 1.0 - q);
+                    let f = if q < 1.0 { 0.25 * t * t * t - u * u * u } else { 0.25 * t * t * t };
+                    assert!((b as usize) < np);
+                    s.v[b as usize] * (norm * f)
+                };
+                ([lanes(nb, term)], 0)
+            });
+            return phi.iter().enumerate().map(|(i, v)| v[0] + p.volume[i] * k.w(0.0, p.h[i])).collect();
+        }
+        let (phi, _) = ws.gather::<_, false, _>(p, |s, a, b, _d, r2| {
             let h = pair_h(s.h[a], s.h[b]);
             if r2 >= 4.0 * h * h {
                 return None;
@@ -632,7 +667,7 @@ impl Operator {
     pub fn consistency_push(ws: &mut Workspace, p: &ParticleView, pressure: &[f64]) -> Vec<[f64; 3]> {
         // the pressure rides in the `t` slot
         let view = ParticleView { t: pressure, ..*p };
-        let (g, _) = ws.gather(&view, |s, a, b, d, r2| {
+        let (g, _) = ws.gather::<3, true, _>(&view, |s, a, b, d, r2| {
             let h = pair_h(s.h[a], s.h[b]);
             if r2 >= 4.0 * h * h {
                 return None;
