@@ -845,6 +845,46 @@ mod tests {
         assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
     }
 
+    /// The exchange compiled for AVX2 returns the bits of the portable one, and both count
+    /// pairs without the particle itself.
+    #[test]
+    fn exchange_builds_agree_bit_for_bit() {
+        let len = [0.3, 0.3, 0.1];
+        let c = Cloud::random(400, len, 9);
+        let s = Sorted { x: &c.x, y: &c.y, z: &c.z, t: &c.t, v: &c.v, h: &c.h, c: &c.c, p: &c.p };
+        let h = 0.03;
+        let uk = UniformKernel {
+            inv_h2: 1.0 / (h * h),
+            cut2: 0.01,
+            eta2: 0.0,
+            coef: 1.1 / (h.powi(5) * std::f64::consts::PI),
+        };
+        let op = op();
+        for a in [0, 17, 399] {
+            // every particle within 2h (no images), the particle itself included
+            let (mut b, mut r2) = (Vec::new(), Vec::new());
+            for j in 0..c.x.len() {
+                let d2 = (c.x[a] - c.x[j]).powi(2) + (c.y[a] - c.y[j]).powi(2) + (c.z[a] - c.z[j]).powi(2);
+                if d2 < 4.0 * h * h {
+                    b.push(j as u32);
+                    r2.push(d2);
+                }
+            }
+            let nb = NbList { b: &b, r2: &r2, d: [&[], &[], &[]] };
+            let row = &op.k_pair[c.p[a] as usize * 2..c.p[a] as usize * 2 + 2];
+            let portable = uniform_exchange(&uk, row, &s, a, nb);
+            assert_eq!(portable.1 as usize, b.len() - 1);
+            assert!(b.len() > 10 && portable.0[0] != 0.0 && portable.0[1] > 0.0);
+            #[cfg(target_arch = "x86_64")]
+            if has_avx2() {
+                // SAFETY: the CPU has AVX2 and FMA
+                let wide = unsafe { uniform_exchange_avx2(&uk, row, &s, a, nb) };
+                assert_eq!(wide.1, portable.1);
+                assert_eq!(wide.0.map(f64::to_bits), portable.0.map(f64::to_bits));
+            }
+        }
+    }
+
     /// The volume sum of a regular lattice is close to 1 with the textbook kernel.
     #[test]
     fn lattice_density() {
