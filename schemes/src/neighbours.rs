@@ -12,6 +12,10 @@
 //! - wall axis: `u < 0` is real cell `-1 - u` mirrored across `x = 0`, `u >= n` is real cell
 //!   `2n - 1 - u` mirrored across `x = L`.
 //!
+//! Memory order: cells are numbered column by column (z fastest, so the cells of an x-y column
+//! are contiguous and a run of them under one image transform is one visit), with the x-y
+//! columns in tiles of 8 x 8, so the neighbours of a tile stay in cache while it is swept.
+//!
 //! The displacement from image `j'` to `i` is written `d = (x_i + s x_j) - o` with `s = -1`,
 //! `o = shift` for a periodic image and `s = +1`, `o = 2 x_wall` for a mirror image. Swapping
 //! `i` and `j` (with the reverse image) negates `d` exactly in floating point, so pair
@@ -38,6 +42,17 @@ struct Axis {
     reach: usize,
     /// `visits[c * (2 reach + 1) + o]`
     visits: Vec<AxisVisit>,
+    /// `runs[c]`: `visits` of home cell `c` as runs of consecutive cells (see [`Axis::runs`]).
+    runs: Vec<Vec<AxisRun>>,
+}
+
+/// Real cells `first..=last` along one axis, seen through one image transform.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct AxisRun {
+    first: usize,
+    last: usize,
+    sign: f64,
+    offset: f64,
 }
 
 impl Axis {
@@ -74,7 +89,24 @@ impl Axis {
                 visits.push(v);
             }
         }
-        Ok(Self { n, size, reach, visits })
+        let mut runs = Vec::with_capacity(n);
+        for c in 0..n {
+            let mut r: Vec<AxisRun> = Vec::new();
+            for v in &visits[c * width..(c + 1) * width] {
+                match r.last_mut() {
+                    Some(l) if l.last + 1 == v.cell && l.sign == v.sign && l.offset == v.offset => l.last = v.cell,
+                    _ => r.push(AxisRun { first: v.cell, last: v.cell, sign: v.sign, offset: v.offset }),
+                }
+            }
+            runs.push(r);
+        }
+        Ok(Self { n, size, reach, visits, runs })
+    }
+
+    /// The visits from home cell `c` with consecutive cells under one transform merged.
+    #[inline]
+    fn runs(&self, c: usize) -> &[AxisRun] {
+        &self.runs[c]
     }
 
     #[inline]
@@ -112,7 +144,13 @@ pub struct CellList {
     /// `order[s]` is the particle at sorted position `s` (stable: by index within a cell).
     pub order: Vec<u32>,
     home: Vec<u32>,
+    /// Rank of x-y column `cx ny + cy` in the tiled column order, and its inverse.
+    column_rank: Vec<u32>,
+    column_at: Vec<u32>,
 }
+
+/// Columns per side of a tile of the column order (see [`CellList::new`]).
+const TILE: usize = 8;
 
 impl CellList {
     /// A cell list for the box `[0, len]` with the given boundaries and support radius [m].
@@ -125,7 +163,26 @@ impl CellList {
             Axis::new(len[1], bc[1], support, 1)?,
             Axis::new(len[2], bc[2], support, 2)?,
         ];
-        Ok(Self { axes, support, start: Vec::new(), order: Vec::new(), home: Vec::new() })
+        // Cells are numbered column by column (z fastest, so a column is contiguous and runs of
+        // cells merge into one visit), and the x-y columns in tiles of TILE x TILE: the
+        // neighbours of a tile's cells then stay in cache while the tile is swept, where an
+        // x-major order cycles through 2 reach + 1 whole x-planes (the cost at 1e6 particles).
+        let (nx, ny) = (axes[0].n, axes[1].n);
+        let mut column_at = Vec::with_capacity(nx * ny);
+        for tx in (0..nx).step_by(TILE) {
+            for ty in (0..ny).step_by(TILE) {
+                for cx in tx..(tx + TILE).min(nx) {
+                    for cy in ty..(ty + TILE).min(ny) {
+                        column_at.push((cx * ny + cy) as u32);
+                    }
+                }
+            }
+        }
+        let mut column_rank = vec![0u32; nx * ny];
+        for (r, &c) in column_at.iter().enumerate() {
+            column_rank[c as usize] = r as u32;
+        }
+        Ok(Self { axes, support, start: Vec::new(), order: Vec::new(), home: Vec::new(), column_rank, column_at })
     }
 
     pub fn support(&self) -> f64 {
@@ -136,11 +193,6 @@ impl CellList {
         self.axes[0].n * self.axes[1].n * self.axes[2].n
     }
 
-    #[inline]
-    fn linear(&self, c: [usize; 3]) -> usize {
-        (c[0] * self.axes[1].n + c[1]) * self.axes[2].n + c[2]
-    }
-
     /// Bin the particles (a stable counting sort, so the order is reproducible).
     pub fn update(&mut self, x: &[f64], y: &[f64], z: &[f64]) {
         let np = x.len();
@@ -148,7 +200,10 @@ impl CellList {
         let [ax, ay, az] = &self.axes;
         let (ny, nz) = (ay.n, az.n);
         self.home.clear();
-        self.home.extend((0..np).map(|i| ((ax.cell_of(x[i]) * ny + ay.cell_of(y[i])) * nz + az.cell_of(z[i])) as u32));
+        let rank = &self.column_rank;
+        self.home.extend(
+            (0..np).map(|i| (rank[ax.cell_of(x[i]) * ny + ay.cell_of(y[i])] as usize * nz + az.cell_of(z[i])) as u32),
+        );
         self.start.clear();
         self.start.resize(nc + 1, 0);
         for &c in &self.home {
@@ -170,26 +225,36 @@ impl CellList {
     pub fn cell_coords(&self, c: usize) -> [usize; 3] {
         let nz = self.axes[2].n;
         let ny = self.axes[1].n;
-        [c / (ny * nz), (c / nz) % ny, c % nz]
+        let col = self.column_at[c / nz] as usize;
+        [col / ny, col % ny, c % nz]
     }
 
-    /// Every neighbour cell (with its image transform) to visit from home cell `c`.
+    /// Every neighbour cell (with its image transform) to visit from home cell `c`; cells that
+    /// follow each other in memory under the same transform are merged into one visit.
     pub fn visits(&self, c: usize, out: &mut Vec<CellVisit>) {
         out.clear();
         let cc = self.cell_coords(c);
+        let (ny, nz) = (self.axes[1].n, self.axes[2].n);
         for vx in self.axes[0].visits(cc[0]) {
             for vy in self.axes[1].visits(cc[1]) {
-                for vz in self.axes[2].visits(cc[2]) {
-                    let l = self.linear([vx.cell, vy.cell, vz.cell]);
-                    let (a, b) = (self.start[l], self.start[l + 1]);
+                let column = self.column_rank[vx.cell * ny + vy.cell] as usize * nz;
+                // the z cells of one column are contiguous: a run of them under one transform
+                // is one range (two look-ups, not two per cell)
+                for run in self.axes[2].runs(cc[2]) {
+                    let (a, b) = (self.start[column + run.first], self.start[column + run.last + 1]);
                     if a == b {
                         continue;
                     }
-                    out.push(CellVisit {
-                        range: (a, b),
-                        sign: [vx.sign, vy.sign, vz.sign],
-                        offset: [vx.offset, vy.offset, vz.offset],
-                    });
+                    let (sign, offset) = ([vx.sign, vy.sign, run.sign], [vx.offset, vy.offset, run.offset]);
+                    // a range that continues the previous one in memory under the same image
+                    // transform extends it: the same particles in the same order, longer runs
+                    if let Some(last) = out.last_mut() {
+                        if last.range.1 == a && last.sign == sign && last.offset == offset {
+                            last.range.1 = b;
+                            continue;
+                        }
+                    }
+                    out.push(CellVisit { range: (a, b), sign, offset });
                 }
             }
         }
