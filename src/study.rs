@@ -408,9 +408,11 @@ pub fn run_group(case: &Case, runs: &[&SchemeRun], n: usize, progress: &Progress
         .map(|run| Runner::new(case, run, &problem, dt, source.initial(), &out_steps))
         .collect::<Result<Vec<_>>>()?;
     let mut flow_rows: Vec<FlowRow> = source.diagnostics().into_iter().collect();
-    // without a terminal the bar is hidden: a line every tenth of the run instead
+    // without a terminal the bar is hidden: a line at the tenths of a long run instead (at
+    // most one per 10 s, so short runs print none)
     let log_every = (!std::io::stderr().is_terminal()).then_some((last / 10).max(1));
     let started = Instant::now();
+    let mut logged = 0.0;
     for step in 1..=last {
         let flow = source.next(step).with_context(|| format!("{file}: {} = {n}", case.kind.resolution_name()))?;
         let done: Vec<Result<()>> = if runners.len() > 1 {
@@ -421,14 +423,16 @@ pub fn run_group(case: &Case, runs: &[&SchemeRun], n: usize, progress: &Progress
         done.into_iter().collect::<Result<()>>()?;
         flow_rows.extend(source.diagnostics());
         progress.inc(runners.len() as u64);
-        if log_every.is_some_and(|k| step % k == 0 || step == last) {
+        let elapsed = started.elapsed().as_secs_f64();
+        if log_every.is_some_and(|k| step % k == 0 || step == last) && elapsed - logged >= 10.0 {
+            logged = elapsed;
             let labels: Vec<&str> = runs.iter().map(|r| r.label.as_str()).collect();
             eprintln!(
                 "{}: {} = {n}: step {step}/{last} (t = {:.4e} s), {:.1} s elapsed",
                 labels.join(", "),
                 case.kind.resolution_name(),
                 step as f64 * dt,
-                started.elapsed().as_secs_f64()
+                elapsed
             );
         }
     }
