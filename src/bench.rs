@@ -1,4 +1,5 @@
-//! `elpmp-bench bench`: wall-clock throughput of whole scheme steps on a case's problem.
+//! `elpmp-bench bench`: wall-clock throughput of whole scheme steps on a case's problem (a
+//! scheme step is one of the study's substeps where the case file asks for them).
 //! (Criterion benches in `benches/` time the same step under a statistics harness.)
 
 use crate::case;
@@ -22,46 +23,67 @@ pub fn run(
     let run = case.select_schemes(Some(std::slice::from_ref(&scheme)))?.remove(0);
     let threads = rayon::current_num_threads();
     let mut csv = String::from(
-        "scheme,resolution,samples,steps,ms_per_step,pairs_per_step,pairs_per_s,pairs_per_s_per_core,ns_per_sample_step,threads\n",
+        "scheme,resolution,samples,substeps,steps,ms_per_step,pairs_per_step,pairs_per_s,pairs_per_s_per_core,\
+         cell_updates_per_s,cell_updates_per_s_per_core,ns_per_sample_step,threads\n",
     );
     println!(
-        "{:<12} {:>6} {:>9} {:>11} {:>13} {:>12} {:>16} {:>16}",
-        "scheme", "N", "samples", "ms/step", "pairs/step", "pairs/s", "pairs/s/core", "ns/sample-step"
+        "{:<12} {:>6} {:>9} {:>4} {:>11} {:>13} {:>12} {:>14} {:>14} {:>16} {:>16}",
+        "scheme",
+        "N",
+        "samples",
+        "sub",
+        "ms/step",
+        "pairs/step",
+        "pairs/s",
+        "pairs/s/core",
+        "cells/s",
+        "cells/s/core",
+        "ns/sample-step"
     );
     for n in resolutions {
         let problem = case.kind.problem(n, case.n_pc)?;
         let dt = case.dt(problem.mesh.dx(0), problem.alpha_max(), case.kind.advective_speed())?;
         let flow = case.kind.flow(&problem.mesh, 0.5 * dt, dt);
         let mut s = schemes::build(&run.scheme, &problem, &run.params).map_err(|e| anyhow!("{e}"))?;
-        s.advance(&flow, dt).map_err(|e| anyhow!("{e}"))?;
+        // the study's step: the case's dt in the scheme's substeps (a step below is one of them)
+        let sub = run.substeps_for(dt, s.stable_dt(&flow));
+        let dt_sub = dt / sub as f64;
+        s.advance(&flow, dt_sub).map_err(|e| anyhow!("{}: {e}", run.label))?;
         let np = s.samples().len();
-        let mut pairs = 0u64;
+        let (mut pairs, mut cells) = (0u64, 0u64);
         let t0 = Instant::now();
         for _ in 0..steps {
-            s.advance(&flow, dt).map_err(|e| anyhow!("{e}"))?;
+            s.advance(&flow, dt_sub).map_err(|e| anyhow!("{}: {e}", run.label))?;
             pairs += s.work().pairs;
+            cells += s.work().cell_updates;
         }
         let wall = t0.elapsed().as_secs_f64();
-        let pps = pairs as f64 / wall;
+        let (pps, cps) = (pairs as f64 / wall, cells as f64 / wall);
         let ns = 1e9 * wall / (np * steps) as f64;
+        let per_core = |v: f64| v / threads as f64;
         println!(
-            "{:<12} {:>6} {:>9} {:>11.3} {:>13} {:>12.4e} {:>16.4e} {:>16.1}",
+            "{:<12} {:>6} {:>9} {:>4} {:>11.3} {:>13} {:>12.4e} {:>14.4e} {:>14.4e} {:>16.4e} {:>16.1}",
             run.label,
             n,
             np,
+            sub,
             1e3 * wall / steps as f64,
             pairs / steps as u64,
             pps,
-            pps / threads as f64,
+            per_core(pps),
+            cps,
+            per_core(cps),
             ns
         );
         csv += &format!(
-            "{},{n},{np},{steps},{:e},{},{:e},{:e},{:e},{threads}\n",
+            "{},{n},{np},{sub},{steps},{:e},{},{:e},{:e},{:e},{:e},{:e},{threads}\n",
             run.label,
             1e3 * wall / steps as f64,
             pairs / steps as u64,
             pps,
-            pps / threads as f64,
+            per_core(pps),
+            cps,
+            per_core(cps),
             ns
         );
     }

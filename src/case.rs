@@ -189,6 +189,16 @@ pub struct SchemeRun {
     pub substeps: Substeps,
 }
 
+impl SchemeRun {
+    /// Scheme steps per case step `dt` [s] for a scheme whose stable limit is `stable` [s].
+    pub fn substeps_for(&self, dt: f64, stable: f64) -> usize {
+        match self.substeps {
+            Substeps::Fixed(k) => k,
+            Substeps::Auto { fraction } => ((dt / (fraction * stable)) * (1.0 - 1e-12)).ceil().max(1.0) as usize,
+        }
+    }
+}
+
 fn scheme_run(label: &str, spec: &SchemeSpec) -> std::result::Result<SchemeRun, String> {
     let mut params = spec.params.clone();
     let substeps = params.remove("substeps");

@@ -2,7 +2,7 @@
 //! norms and snapshots that the convergence, boundedness, conservation and dissipation studies
 //! read. Nothing here knows a scheme's internals: it sees [`Transport`] and [`Samples`] only.
 
-use crate::case::{Case, SchemeRun, Substeps};
+use crate::case::{Case, SchemeRun};
 use crate::cases::{self, FlowRow};
 use crate::metrics::{self, Norms};
 use anyhow::{anyhow, bail, Context, Result};
@@ -203,10 +203,7 @@ impl<'a> Runner<'a> {
         let scheme: Box<dyn Transport> = schemes::build(&run.scheme, problem, &run.params)
             .map_err(|e| anyhow!("{file}: table `schemes.{}`: {e}", run.label))?;
         let stable = scheme.stable_dt(flow0);
-        let substeps = match run.substeps {
-            Substeps::Fixed(k) => k,
-            Substeps::Auto { fraction } => ((dt / (fraction * stable)) * (1.0 - 1e-12)).ceil().max(1.0) as usize,
-        };
+        let substeps = run.substeps_for(dt, stable);
         let dt_sub = dt / substeps as f64;
         if dt_sub > stable {
             bail!(
