@@ -114,21 +114,7 @@ impl Figure for Particles<'_> {
         let (r, c) = grid(self.panels.len());
         let (lo, hi) = self.t_range;
         for (area, o) in main.split_evenly((r, c)).iter().zip(&self.panels) {
-            let mut ch = ChartBuilder::on(area)
-                .caption(format!("t = {:.4} s (step {})", o.time, o.step), (FONT, 22))
-                .margin(12)
-                .x_label_area_size(45)
-                .y_label_area_size(60)
-                .build_cartesian_2d(0.0..self.extent.0, 0.0..self.extent.1)
-                .map_err(err)?;
-            ch.configure_mesh()
-                .disable_mesh()
-                .x_desc("x [m]")
-                .y_desc("y [m]")
-                .label_style((FONT, 16))
-                .axis_desc_style((FONT, 18))
-                .draw()
-                .map_err(err)?;
+            let mut ch = map_panel(area, &format!("t = {:.4} s (step {})", o.time, o.step), self.extent)?;
             let s = &o.snapshot;
             ch.draw_series((0..s.t.len()).filter(|&i| s.z[i] < self.dx).map(|i| {
                 let col = ViridisRGB::get_color_normalized(s.t[i], lo, hi);
@@ -139,6 +125,35 @@ impl Figure for Particles<'_> {
         colour_bar(&bar, lo, hi)?;
         Ok(())
     }
+}
+
+/// An x-y panel of a map over the domain `extent` [m], axes drawn.
+fn map_panel<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    caption: &str,
+    extent: (f64, f64),
+) -> Result<
+    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>,
+>
+where
+    DB::ErrorType: 'static,
+{
+    let mut ch = ChartBuilder::on(area)
+        .caption(caption, (FONT, 22))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..extent.0, 0.0..extent.1)
+        .map_err(err)?;
+    ch.configure_mesh()
+        .disable_mesh()
+        .x_desc("x [m]")
+        .y_desc("y [m]")
+        .label_style((FONT, 16))
+        .axis_desc_style((FONT, 18))
+        .draw()
+        .map_err(err)?;
+    Ok(ch)
 }
 
 /// The vertical T colour bar beside a map.
@@ -193,21 +208,7 @@ impl Figure for Fields<'_> {
         let (main, bar) = root.split_horizontally(self.size().0 - 150);
         let (lo, hi) = self.t_range;
         for (area, (caption, field)) in main.split_evenly(grid(self.panels.len())).iter().zip(&self.panels) {
-            let mut ch = ChartBuilder::on(area)
-                .caption(caption, (FONT, 22))
-                .margin(12)
-                .x_label_area_size(45)
-                .y_label_area_size(60)
-                .build_cartesian_2d(0.0..self.extent.0, 0.0..self.extent.1)
-                .map_err(err)?;
-            ch.configure_mesh()
-                .disable_mesh()
-                .x_desc("x [m]")
-                .y_desc("y [m]")
-                .label_style((FONT, 16))
-                .axis_desc_style((FONT, 18))
-                .draw()
-                .map_err(err)?;
+            let mut ch = map_panel(area, caption, self.extent)?;
             let (nx, ny) = field.dim();
             let (dx, dy) = (self.extent.0 / nx as f64, self.extent.1 / ny as f64);
             ch.draw_series(field.indexed_iter().map(|((i, j), &t)| {
