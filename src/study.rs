@@ -272,7 +272,7 @@ impl<'a> Runner<'a> {
         self.wall_s += start.elapsed().as_secs_f64();
         self.record(step)?;
         let every = self.case.study.consistency_every;
-        if self.out_steps.contains(&step) || (every > 0 && step % every == 0) {
+        if self.out_steps.contains(&step) || (every > 0 && step.is_multiple_of(every)) {
             if let Some(c) = self.scheme.consistency() {
                 self.consistency.push((step, time, c));
             }
@@ -421,7 +421,7 @@ pub fn run_group(case: &Case, runs: &[&SchemeRun], n: usize, progress: &Progress
         flow_rows.extend(source.diagnostics());
         progress.inc(runners.len() as u64);
         let elapsed = started.elapsed().as_secs_f64();
-        if log_every.is_some_and(|k| step % k == 0 || step == last) && elapsed - logged >= 10.0 {
+        if log_every.is_some_and(|k| step.is_multiple_of(k) || step == last) && elapsed - logged >= 10.0 {
             logged = elapsed;
             let labels: Vec<&str> = runs.iter().map(|r| r.label.as_str()).collect();
             eprintln!(

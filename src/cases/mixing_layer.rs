@@ -190,7 +190,7 @@ impl super::CaseKind for MixingLayer {
         if ny < 2 || ((ny as f64 * dx) / (self.aspect * self.lx) - 1.0).abs() > 1e-12 {
             bail!("key `setup.aspect` = {}: needs a whole number of square cells in y at Nx = {n}", self.aspect);
         }
-        if ny % 2 != 0 {
+        if !ny.is_multiple_of(2) {
             bail!("Nx = {n} gives Ny = {ny}: Ny must be even so that the initial interface lies on cell faces");
         }
         let ly = ny as f64 * dx;
