@@ -271,21 +271,25 @@ fn list() -> Result<Outcome> {
     entries.sort();
     for p in entries {
         let stem = p.file_stem().unwrap().to_string_lossy().into_owned();
-        let variants: Vec<String> = std::fs::read_to_string(&p)
-            .ok()
-            .and_then(|t| t.parse::<toml::Table>().ok())
+        let table = std::fs::read_to_string(&p).ok().and_then(|t| t.parse::<toml::Table>().ok());
+        let variants: Vec<String> = table
+            .as_ref()
             .and_then(|t| t.get("variants").and_then(|v| v.as_table()).map(|v| v.keys().cloned().collect()))
             .unwrap_or_default();
-        let specs: Vec<String> = if variants.is_empty() {
-            vec![p.display().to_string()]
-        } else {
-            variants.iter().map(|v| format!("{}:{v}", p.display())).collect()
-        };
-        for (k, spec) in specs.iter().enumerate() {
-            let shown = if variants.is_empty() { stem.clone() } else { format!("{stem}:{}", variants[k]) };
-            match case::load(spec) {
-                Ok(c) => println!("  {shown:<18} {}", c.meta.title),
-                Err(e) => println!("  {shown:<18} (does not load: {e})"),
+        let base_runs = table
+            .as_ref()
+            .and_then(|t| t.get("case").and_then(|c| c.get("base_runs")).and_then(|b| b.as_bool()))
+            .unwrap_or(false);
+        // (shown name, what `case::load` takes)
+        let mut specs: Vec<(String, String)> = Vec::new();
+        if variants.is_empty() || base_runs {
+            specs.push((stem.clone(), p.display().to_string()));
+        }
+        specs.extend(variants.iter().map(|v| (format!("{stem}:{v}"), format!("{}:{v}", p.display()))));
+        for (shown, spec) in specs {
+            match case::load(&spec) {
+                Ok(c) => println!("  {shown:<22} {}", c.meta.title),
+                Err(e) => println!("  {shown:<22} (does not load: {e})"),
             }
         }
     }

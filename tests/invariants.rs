@@ -78,7 +78,16 @@ fn every_case_file_loads() {
     assert!(o.status.success());
     let s = stdout(&o);
     assert!(!s.contains("does not load"), "{s}");
-    for c in ["slab ", "slab-cantera", "gaussian:high", "gaussian:zero", "cellular", "cylinder:air-in-water"] {
+    for c in [
+        "slab ",
+        "slab-cantera",
+        "gaussian:high",
+        "gaussian:zero",
+        "cellular",
+        "cylinder:air-in-water",
+        "mixing_layer ",
+        "mixing_layer:coarse",
+    ] {
         assert!(s.contains(c), "{c} missing from list: {s}");
     }
 }
