@@ -147,6 +147,21 @@ struct Solved {
     last: FlowRow,
 }
 
+/// The diagnostics of `solver` after step `step`: `divergence` after its projections, and the
+/// divergence of `given`, the velocities the schemes get.
+fn row(solver: &Ns2d, step: usize, divergence: f64, given: &Flow, courant: f64) -> FlowRow {
+    FlowRow {
+        step,
+        time: solver.time(),
+        solver_divergence: divergence,
+        flow_divergence: given.max_divergence(),
+        kinetic_energy: solver.kinetic_energy(),
+        momentum_thickness: solver.momentum_thickness(),
+        vorticity_thickness: solver.vorticity_thickness(),
+        courant,
+    }
+}
+
 impl FlowSource for Solved {
     fn initial(&self) -> &Flow {
         &self.start
@@ -165,16 +180,7 @@ impl FlowSource for Solved {
         self.flow.w.fill(0.0);
         self.flow.time = t0 + 0.5 * self.dt;
         std::mem::swap(&mut self.start, &mut self.end);
-        self.last = FlowRow {
-            step,
-            time: stats.time,
-            solver_divergence: stats.max_divergence,
-            flow_divergence: self.flow.max_divergence(),
-            kinetic_energy: stats.kinetic_energy,
-            momentum_thickness: self.solver.momentum_thickness(),
-            vorticity_thickness: self.solver.vorticity_thickness(),
-            courant: stats.courant,
-        };
+        self.last = row(&self.solver, step, stats.max_divergence, &self.flow, stats.courant);
         Ok(&self.flow)
     }
 
@@ -225,16 +231,7 @@ impl super::CaseKind for MixingLayer {
         let mut solver = Ns2d::new(mesh, self.nu)?;
         let div = solver.set_mixing_layer(self.du, self.delta_w, &self.modes)?;
         let start = solver.flow();
-        let last = FlowRow {
-            step: 0,
-            time: 0.0,
-            solver_divergence: div,
-            flow_divergence: start.max_divergence(),
-            kinetic_energy: solver.kinetic_energy(),
-            momentum_thickness: solver.momentum_thickness(),
-            vorticity_thickness: solver.vorticity_thickness(),
-            courant: 0.0,
-        };
+        let last = row(&solver, 0, div, &start, 0.0);
         Ok(Some(Box::new(Solved { solver, dt, end: start.clone(), flow: start.clone(), start, last })))
     }
 

@@ -49,16 +49,7 @@ fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
 
 /// Write `<stem>.png` and `<stem>.svg` into `dir`, atomically.
 fn save(fig: &impl Figure, dir: &Path, stem: &str) -> Result<Vec<PathBuf>> {
-    register_font()?;
-    let png = dir.join(format!("{stem}.png"));
-    let tmp = temp_path(dir, &format!("{stem}.png"));
-    {
-        let root = BitMapBackend::new(&tmp, fig.size()).into_drawing_area();
-        root.fill(&WHITE).map_err(err)?;
-        fig.draw(&root)?;
-        root.present().map_err(err)?;
-    }
-    std::fs::rename(&tmp, &png).map_err(|e| anyhow!("cannot replace {}: {e}", png.display()))?;
+    let mut written = save_png(fig, dir, stem)?;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, fig.size()).into_drawing_area();
@@ -68,7 +59,8 @@ fn save(fig: &impl Figure, dir: &Path, stem: &str) -> Result<Vec<PathBuf>> {
     }
     let svg_path = dir.join(format!("{stem}.svg"));
     write_atomic(&svg_path, svg.as_bytes())?;
-    Ok(vec![png, svg_path])
+    written.push(svg_path);
+    Ok(written)
 }
 
 fn pick<'a>(outputs: &'a [OutputRow], times: &[f64]) -> Vec<&'a OutputRow> {
