@@ -5,6 +5,8 @@
 use crate::case;
 use crate::report::write_atomic;
 use anyhow::{anyhow, Result};
+use schemes::mesh::Flow;
+use schemes::{SchemeError, Transport};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -50,14 +52,8 @@ pub fn run(
         let dt_sub = dt / sub as f64;
         s.advance(&flow, dt_sub).map_err(|e| anyhow!("{}: {e}", run.label))?;
         let np = s.samples().len();
-        let (mut pairs, mut cells) = (0u64, 0u64);
-        let t0 = Instant::now();
-        for _ in 0..steps {
-            s.advance(&flow, dt_sub).map_err(|e| anyhow!("{}: {e}", run.label))?;
-            pairs += s.work().pairs;
-            cells += s.work().cell_updates;
-        }
-        let wall = t0.elapsed().as_secs_f64();
+        let (wall, pairs, cells) =
+            timed(s.as_mut(), &flow, dt_sub, steps).map_err(|e| anyhow!("{}: {e}", run.label))?;
         let (pps, cps) = (pairs as f64 / wall, cells as f64 / wall);
         let ns = 1e9 * wall / (np * steps) as f64;
         let per_core = |v: f64| v / threads as f64;
@@ -94,6 +90,22 @@ pub fn run(
     Ok(())
 }
 
+/// `steps` steps of `dt` [s]: (wall time [s], pairs, cell updates). The loop runs on a worker of
+/// rayon's pool, as the study runs its schemes, so the parallel loops inside each step fork and
+/// join there (and the time includes no hand-over from the calling thread).
+fn timed(s: &mut dyn Transport, flow: &Flow, dt: f64, steps: usize) -> Result<(f64, u64, u64), SchemeError> {
+    rayon::scope(|_| {
+        let (mut pairs, mut cells) = (0u64, 0u64);
+        let t0 = Instant::now();
+        for _ in 0..steps {
+            s.advance(flow, dt)?;
+            pairs += s.work().pairs;
+            cells += s.work().cell_updates;
+        }
+        Ok((t0.elapsed().as_secs_f64(), pairs, cells))
+    })
+}
+
 /// Resident memory of this process [bytes] (Linux `/proc/self/statm`; 0 where unavailable).
 fn resident_bytes() -> usize {
     std::fs::read_to_string("/proc/self/statm")
@@ -117,7 +129,7 @@ pub struct SweepRow {
 /// samples, for ELPMP (fixed c_n, particles at rest: the pair pass and the step around it) and
 /// BQUICK (diffusion at rest).
 pub fn sweep(out: Option<PathBuf>) -> Result<()> {
-    use schemes::mesh::{Boundary, Flow, Mesh};
+    use schemes::mesh::{Boundary, Mesh};
     use schemes::{Material, Param, Params, Problem};
     use std::sync::Arc;
     let air = Material { name: "air".into(), rho: 1.275, k: 0.02587, c: 718.0 };
@@ -152,14 +164,7 @@ pub fn sweep(out: Option<PathBuf>) -> Result<()> {
             s.advance(&flow, dt).map_err(|e| anyhow!("{e}"))?;
             let bytes = resident_bytes().saturating_sub(before) as f64 / samples as f64;
             let steps = (2_000_000 / samples).clamp(5, 200);
-            let (mut pairs, mut cells) = (0u64, 0u64);
-            let t0 = Instant::now();
-            for _ in 0..steps {
-                s.advance(&flow, dt).map_err(|e| anyhow!("{e}"))?;
-                pairs += s.work().pairs;
-                cells += s.work().cell_updates;
-            }
-            let wall = t0.elapsed().as_secs_f64();
+            let (wall, pairs, cells) = timed(s.as_mut(), &flow, dt, steps)?;
             let row = SweepRow {
                 scheme: if scheme == "elpmp" { "elpmp" } else { "bquick" },
                 samples,

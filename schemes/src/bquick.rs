@@ -557,6 +557,37 @@ impl FiniteVolume {
         self.variant
     }
 
+    /// One RK3 step of `dt` [s] (module doc), refused above the stable step.
+    fn step(&mut self, flow: &Flow, dt: f64) -> Result<(), SchemeError> {
+        let mut ua = std::mem::take(&mut self.ua);
+        let r = self.face_velocities(flow, &mut ua);
+        self.ua = ua;
+        r?;
+        let mut scratch = std::mem::take(&mut self.q);
+        let limit = self.limit(&self.ua, &mut scratch);
+        self.q = scratch;
+        let ok = dt >= 0.0 && dt <= limit;
+        if !ok {
+            return Err(SchemeError::Unstable { scheme: self.variant.name().into(), dt, limit });
+        }
+        self.switching = Switching::default();
+        let t0 = std::mem::take(&mut self.t);
+        let mut s1 = std::mem::take(&mut self.s1);
+        let mut s2 = std::mem::take(&mut self.s2);
+        self.stage(&t0, &t0, &mut s1, 0.0, 1.0, dt);
+        self.stage(&t0, &s1, &mut s2, 0.75, 0.25, dt);
+        // the third stage reads t0 and s2 only: s1 takes the result. Its weights must sum to
+        // exactly 1: the rounded 1/3 and 2/3 sum to 1 - 2^-54, which would drain the heat
+        // content by 6e-17 of itself every step.
+        let beta = 2.0 / 3.0;
+        self.stage(&t0, &s2, &mut s1, 1.0 - beta, beta, dt);
+        self.t = s1;
+        self.s1 = t0;
+        self.s2 = s2;
+        self.work = Work { pairs: 0, cell_updates: self.switching.evaluated };
+        Ok(())
+    }
+
     /// What BQUICK's switch did in the last step.
     pub fn switched_last_step(&self) -> Switching {
         self.switching
@@ -928,34 +959,14 @@ impl Transport for FiniteVolume {
         }
     }
 
+    /// Small meshes run serially where they are; a parallel one runs in the pool (see
+    /// [`crate::in_pool`]).
     fn advance(&mut self, flow: &Flow, dt: f64) -> Result<(), SchemeError> {
-        let mut ua = std::mem::take(&mut self.ua);
-        let r = self.face_velocities(flow, &mut ua);
-        self.ua = ua;
-        r?;
-        let mut scratch = std::mem::take(&mut self.q);
-        let limit = self.limit(&self.ua, &mut scratch);
-        self.q = scratch;
-        let ok = dt >= 0.0 && dt <= limit;
-        if !ok {
-            return Err(SchemeError::Unstable { scheme: self.variant.name().into(), dt, limit });
+        if self.parallel {
+            crate::in_pool(|| self.step(flow, dt))
+        } else {
+            self.step(flow, dt)
         }
-        self.switching = Switching::default();
-        let t0 = std::mem::take(&mut self.t);
-        let mut s1 = std::mem::take(&mut self.s1);
-        let mut s2 = std::mem::take(&mut self.s2);
-        self.stage(&t0, &t0, &mut s1, 0.0, 1.0, dt);
-        self.stage(&t0, &s1, &mut s2, 0.75, 0.25, dt);
-        // the third stage reads t0 and s2 only: s1 takes the result. Its weights must sum to
-        // exactly 1: the rounded 1/3 and 2/3 sum to 1 - 2^-54, which would drain the heat
-        // content by 6e-17 of itself every step.
-        let beta = 2.0 / 3.0;
-        self.stage(&t0, &s2, &mut s1, 1.0 - beta, beta, dt);
-        self.t = s1;
-        self.s1 = t0;
-        self.s2 = s2;
-        self.work = Work { pairs: 0, cell_updates: self.switching.evaluated };
-        Ok(())
     }
 
     fn samples(&self) -> Samples<'_> {

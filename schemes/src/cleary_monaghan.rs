@@ -316,6 +316,7 @@ impl Workspace {
                 offset = end;
             }
         }
+        let wide = has_avx512();
         jobs.into_par_iter().for_each(|(c0, c1, offset, oo, on)| {
             let mut visits: Vec<CellVisit> = Vec::with_capacity(125);
             let mut lb: Vec<u32> = Vec::new();
@@ -328,8 +329,9 @@ impl Workspace {
                     continue;
                 }
                 cells.visits(c, &mut visits);
-                // every candidate is written before the test, so room for all of them
-                let cand: usize = visits.iter().map(|v| (v.range.1 - v.range.0) as usize).sum();
+                // every candidate is written before the test (the wide build writes whole
+                // vectors: LANES more), so room for all of them
+                let cand: usize = visits.iter().map(|v| (v.range.1 - v.range.0) as usize).sum::<usize>() + LANES;
                 if lb.len() < cand {
                     lb.resize(cand, 0);
                     lr2.resize(cand, 0.0);
@@ -340,6 +342,15 @@ impl Workspace {
                     }
                 }
                 for a in s0..s1 {
+                    #[cfg(target_arch = "x86_64")]
+                    let n = if wide {
+                        // SAFETY: the CPU has AVX-512 F and VL (checked by `has_avx512`), and the
+                        // buffers hold every candidate plus LANES
+                        unsafe { build_list_avx512::<D, X>(&sorted, a, &visits, support2, &mut lb, &mut lr2, &mut ld) }
+                    } else {
+                        build_list::<D, X>(&sorted, a, &visits, support2, &mut lb, &mut lr2, &mut ld)
+                    };
+                    #[cfg(not(target_arch = "x86_64"))]
                     let n = build_list::<D, X>(&sorted, a, &visits, support2, &mut lb, &mut lr2, &mut ld);
                     let nb = NbList {
                         b: &lb[..n],
@@ -426,6 +437,114 @@ fn build_list<const D: bool, const X: bool>(
     n
 }
 
+/// [`build_list`] eight candidates at a time with AVX-512: the same displacement and distance
+/// arithmetic lane by lane (no fused multiply-adds), the same test, and the kept candidates
+/// compressed to the front in candidate order, so the list is the one [`build_list`] returns
+/// (its values bit for bit). Whole vectors are stored: the buffers must hold every candidate
+/// plus [`LANES`].
+///
+/// # Safety
+/// The CPU must have AVX-512 F and VL.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx512f,avx512vl,popcnt")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn build_list_avx512<const D: bool, const X: bool>(
+    s: &Sorted,
+    a: usize,
+    visits: &[CellVisit],
+    support2: f64,
+    lb: &mut [u32],
+    lr2: &mut [f64],
+    ld: &mut [Vec<f64>; 3],
+) -> usize {
+    use std::arch::x86_64::*;
+    let cand: usize = visits.iter().map(|v| (v.range.1 - v.range.0) as usize).sum::<usize>() + LANES;
+    assert!(lb.len() >= cand && lr2.len() >= cand && (!D || ld.iter().all(|d| d.len() >= cand)));
+    assert!(visits.iter().all(|v| v.range.0 <= v.range.1 && v.range.1 as usize <= s.x.len()));
+    assert!(s.y.len() == s.x.len() && s.z.len() == s.x.len() && a < s.x.len() && s.x.len() < i32::MAX as usize);
+    let (xi, yi, zi) = (_mm512_set1_pd(s.x[a]), _mm512_set1_pd(s.y[a]), _mm512_set1_pd(s.z[a]));
+    let s2 = _mm512_set1_pd(support2);
+    let zero = _mm512_setzero_pd();
+    let me = _mm256_set1_epi32(a as i32);
+    let iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    let (px, py, pz) = (s.x.as_ptr(), s.y.as_ptr(), s.z.as_ptr());
+    let mut n = 0usize;
+    for v in visits {
+        let (r0, r1) = (v.range.0 as usize, v.range.1 as usize);
+        let periodic = v.sign == [-1.0; 3];
+        let home = periodic && v.offset == [0.0; 3];
+        let (ox, oy, oz) = (_mm512_set1_pd(v.offset[0]), _mm512_set1_pd(v.offset[1]), _mm512_set1_pd(v.offset[2]));
+        let (gx, gy, gz) = (_mm512_set1_pd(v.sign[0]), _mm512_set1_pd(v.sign[1]), _mm512_set1_pd(v.sign[2]));
+        let mut k = r0;
+        while k < r1 {
+            let left = r1 - k;
+            let m: __mmask8 = if left >= LANES { 0xff } else { (1u8 << left) - 1 };
+            // SAFETY: the masked lanes are not read; the others are below `r1 <= len`
+            let (bx, by, bz) = unsafe {
+                (
+                    _mm512_maskz_loadu_pd(m, px.add(k)),
+                    _mm512_maskz_loadu_pd(m, py.add(k)),
+                    _mm512_maskz_loadu_pd(m, pz.add(k)),
+                )
+            };
+            let (dx, dy, dz) = if home {
+                (_mm512_sub_pd(xi, bx), _mm512_sub_pd(yi, by), _mm512_sub_pd(zi, bz))
+            } else if periodic {
+                (
+                    _mm512_sub_pd(_mm512_sub_pd(xi, bx), ox),
+                    _mm512_sub_pd(_mm512_sub_pd(yi, by), oy),
+                    _mm512_sub_pd(_mm512_sub_pd(zi, bz), oz),
+                )
+            } else {
+                // image_displacement: (x_i + sign x_j) - offset
+                (
+                    _mm512_sub_pd(_mm512_add_pd(xi, _mm512_mul_pd(gx, bx)), ox),
+                    _mm512_sub_pd(_mm512_add_pd(yi, _mm512_mul_pd(gy, by)), oy),
+                    _mm512_sub_pd(_mm512_add_pd(zi, _mm512_mul_pd(gz, bz)), oz),
+                )
+            };
+            // (dx dx + dy dy) + dz dz, as the scalar expression associates
+            let r2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+            let idx = _mm256_add_epi32(_mm256_set1_epi32(k as i32), iota);
+            // `r2 < support2` is false for NaN: ordered compare
+            let mut keep = _mm512_mask_cmp_pd_mask::<_CMP_LT_OQ>(m, r2, s2);
+            if X {
+                // `(b != a) | (r2 != 0.0)`; `!=` is true for NaN: unordered compare
+                keep &= _mm256_cmpneq_epi32_mask(idx, me) | _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(r2, zero);
+            }
+            // SAFETY: `n` is at most the candidates seen before this vector, and the buffers
+            // hold every candidate plus LANES
+            unsafe {
+                _mm256_storeu_si256(lb.as_mut_ptr().add(n) as *mut __m256i, _mm256_maskz_compress_epi32(keep, idx));
+                _mm512_storeu_pd(lr2.as_mut_ptr().add(n), _mm512_maskz_compress_pd(keep, r2));
+                if D {
+                    _mm512_storeu_pd(ld[0].as_mut_ptr().add(n), _mm512_maskz_compress_pd(keep, dx));
+                    _mm512_storeu_pd(ld[1].as_mut_ptr().add(n), _mm512_maskz_compress_pd(keep, dy));
+                    _mm512_storeu_pd(ld[2].as_mut_ptr().add(n), _mm512_maskz_compress_pd(keep, dz));
+                }
+            }
+            n += keep.count_ones() as usize;
+            k += LANES;
+        }
+    }
+    n
+}
+
+/// Whether the CPU runs [`build_list_avx512`] (`ELPMP_PORTABLE=1` says no).
+fn has_avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        static AVX512: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+        *AVX512.get_or_init(|| {
+            std::env::var_os("ELPMP_PORTABLE").is_none()
+                && std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512vl")
+        })
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
 /// The kernel constants of one smoothing length `h` (see [`Operator::pair_sums`]).
 struct UniformKernel {
     inv_h2: f64,
@@ -495,6 +614,19 @@ fn uniform_exchange(k: &UniformKernel, k_row: &[f64], s: &Sorted, a: usize, nb: 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn uniform_exchange_avx2(k: &UniformKernel, k_row: &[f64], s: &Sorted, a: usize, nb: NbList) -> ([f64; 2], u64) {
+    uniform_exchange(k, k_row, s, a, nb)
+}
+
+/// [`uniform_exchange`] compiled for AVX-512 (eight lanes in one register): the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,avx512f,avx512vl,popcnt")]
+unsafe fn uniform_exchange_avx512(
+    k: &UniformKernel,
+    k_row: &[f64],
+    s: &Sorted,
+    a: usize,
+    nb: NbList,
+) -> ([f64; 2], u64) {
     uniform_exchange(k, k_row, s, a, nb)
 }
 
@@ -589,10 +721,15 @@ impl Operator {
             // the unchecked table look-ups in `uniform_exchange` rely on this
             assert!(p.phase.iter().all(|&ph| (ph as usize) < self.n_phase), "particle phase outside the table");
             let (k_pair, n_phase) = (&self.k_pair[..], self.n_phase);
-            let avx2 = has_avx2();
+            let (avx2, avx512) = (has_avx2(), has_avx512());
             ws.gather_lists::<2, false, false, _>(p, |s, a, nb| {
                 let pa = s.p[a] as usize;
                 let k_row = &k_pair[pa * n_phase..(pa + 1) * n_phase];
+                #[cfg(target_arch = "x86_64")]
+                if avx512 {
+                    // SAFETY: the CPU has AVX-512 F and VL (checked by `has_avx512`)
+                    return unsafe { uniform_exchange_avx512(&uk, k_row, s, a, nb) };
+                }
                 #[cfg(target_arch = "x86_64")]
                 if avx2 {
                     // SAFETY: the CPU has AVX2 and FMA (checked by `has_avx2`)
@@ -845,8 +982,8 @@ mod tests {
         assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
     }
 
-    /// The exchange compiled for AVX2 returns the bits of the portable one, and both count
-    /// pairs without the particle itself.
+    /// The exchange compiled for AVX2 and for AVX-512 returns the bits of the portable one, and
+    /// each counts pairs without the particle itself.
     #[test]
     fn exchange_builds_agree_bit_for_bit() {
         let len = [0.3, 0.3, 0.1];
@@ -882,7 +1019,67 @@ mod tests {
                 assert_eq!(wide.1, portable.1);
                 assert_eq!(wide.0.map(f64::to_bits), portable.0.map(f64::to_bits));
             }
+            #[cfg(target_arch = "x86_64")]
+            if has_avx512() {
+                // SAFETY: the CPU has AVX-512 F and VL
+                let wide = unsafe { uniform_exchange_avx512(&uk, row, &s, a, nb) };
+                assert_eq!(wide.1, portable.1);
+                assert_eq!(wide.0.map(f64::to_bits), portable.0.map(f64::to_bits));
+            }
         }
+    }
+
+    /// The AVX-512 list build returns the portable build's lists, entry for entry and bit for
+    /// bit, through every kind of image (home, periodic shift, wall mirror), with and without
+    /// displacements and the particle itself.
+    #[test]
+    fn list_builds_agree_bit_for_bit() {
+        fn both<const D: bool, const X: bool>(ws: &mut Workspace, c: &Cloud) -> usize {
+            ws.load(&c.view());
+            let s = Sorted { x: &ws.sx, y: &ws.sy, z: &ws.sz, t: &ws.st, v: &ws.sv, h: &ws.sh, c: &ws.sc, p: &ws.sp };
+            let support2 = ws.cells.support().powi(2);
+            let mut visits = Vec::new();
+            let mut compared = 0;
+            for cell in 0..ws.cells.n_cells() {
+                ws.cells.visits(cell, &mut visits);
+                let cand = visits.iter().map(|v| (v.range.1 - v.range.0) as usize).sum::<usize>() + LANES;
+                let mut bufs =
+                    || (vec![0u32; cand], vec![0.0; cand], [vec![0.0; cand], vec![0.0; cand], vec![0.0; cand]]);
+                let (mut lb, mut lr2, mut ld) = bufs();
+                let (mut wb, mut wr2, mut wd) = bufs();
+                for a in ws.cells.start[cell] as usize..ws.cells.start[cell + 1] as usize {
+                    let n = build_list::<D, X>(&s, a, &visits, support2, &mut lb, &mut lr2, &mut ld);
+                    #[cfg(target_arch = "x86_64")]
+                    if has_avx512() {
+                        // SAFETY: the CPU has AVX-512 F and VL; the buffers hold cand + LANES
+                        let w =
+                            unsafe { build_list_avx512::<D, X>(&s, a, &visits, support2, &mut wb, &mut wr2, &mut wd) };
+                        assert_eq!(w, n);
+                        assert_eq!(wb[..n], lb[..n]);
+                        assert!(wr2[..n].iter().zip(&lr2[..n]).all(|(p, q)| p.to_bits() == q.to_bits()));
+                        if D {
+                            for (p, q) in wd.iter().zip(&ld) {
+                                assert!(p[..n].iter().zip(&q[..n]).all(|(p, q)| p.to_bits() == q.to_bits()));
+                            }
+                        }
+                    }
+                    // the particle itself is listed exactly when X is false
+                    assert_eq!(lb[..n].iter().zip(&lr2[..n]).any(|(&b, &r2)| b as usize == a && r2 == 0.0), !X);
+                    compared += n;
+                }
+            }
+            compared
+        }
+        // z thinner than the support: a neighbour through two periodic images
+        let len = [1.0, 0.8, 0.2];
+        let c = Cloud::random(1500, len, 21);
+        let hmax = c.h.iter().cloned().fold(0.0, f64::max);
+        let mut ws = Workspace::new(len, [Boundary::Wall, Boundary::Periodic, Boundary::Periodic], 2.0 * hmax).unwrap();
+        let total = both::<false, false>(&mut ws, &c)
+            + both::<true, true>(&mut ws, &c)
+            + both::<false, true>(&mut ws, &c)
+            + both::<true, false>(&mut ws, &c);
+        assert!(total > 100_000, "{total} entries compared");
     }
 
     /// The volume sum of a regular lattice is close to 1 with the textbook kernel.

@@ -345,20 +345,22 @@ impl Transport for Elpmp {
     }
 
     fn advance(&mut self, flow: &Flow, dt: f64) -> Result<(), SchemeError> {
-        self.move_particles(flow, dt);
-        if !self.conducts {
-            self.work = Work::default();
-            return Ok(());
-        }
-        if self.opts.normalisation == Normalisation::Current {
-            self.renormalise()?;
-        }
-        let v = view(&self.p, &self.h, &self.cn);
-        let (sums, limit) = bounded_pass(&self.op, &mut self.ws, &v, &self.p.heat_capacity, dt, "elpmp")?;
-        self.dt_limit = limit;
-        sums.apply(&mut self.p.t, &self.p.heat_capacity, dt);
-        self.work = Work { pairs: sums.pairs, cell_updates: 0 };
-        Ok(())
+        crate::in_pool(|| {
+            self.move_particles(flow, dt);
+            if !self.conducts {
+                self.work = Work::default();
+                return Ok(());
+            }
+            if self.opts.normalisation == Normalisation::Current {
+                self.renormalise()?;
+            }
+            let v = view(&self.p, &self.h, &self.cn);
+            let (sums, limit) = bounded_pass(&self.op, &mut self.ws, &v, &self.p.heat_capacity, dt, "elpmp")?;
+            self.dt_limit = limit;
+            sums.apply(&mut self.p.t, &self.p.heat_capacity, dt);
+            self.work = Work { pairs: sums.pairs, cell_updates: 0 };
+            Ok(())
+        })
     }
 
     fn samples(&self) -> Samples<'_> {

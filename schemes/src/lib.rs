@@ -297,6 +297,18 @@ pub fn build(name: &str, problem: &Problem, params: &Params) -> Result<Box<dyn T
     }
 }
 
+/// Run `f` on a worker of rayon's current pool (in place when already on one). A step forks
+/// and joins several parallel loops; called from outside the pool, every loop would hand its
+/// work to the pool and park the caller until it ends, waking sleeping workers each time (at
+/// 1e4 cells that costs more than the loop). Inside the pool the loops join without sleeping.
+pub(crate) fn in_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    if rayon::current_thread_index().is_some() {
+        f()
+    } else {
+        rayon::scope(|_| f())
+    }
+}
+
 /// Sum with Neumaier compensation, in index order (reproducible, accurate to ~1 ulp).
 pub fn compensated_sum(values: impl Iterator<Item = f64>) -> f64 {
     let (mut s, mut c) = (0.0f64, 0.0f64);

@@ -236,11 +236,12 @@ impl CellList {
         let cc = self.cell_coords(c);
         let (ny, nz) = (self.axes[1].n, self.axes[2].n);
         for vx in self.axes[0].visits(cc[0]) {
-            for vy in self.axes[1].visits(cc[1]) {
-                let column = self.column_rank[vx.cell * ny + vy.cell] as usize * nz;
-                // the z cells of one column are contiguous: a run of them under one transform
-                // is one range (two look-ups, not two per cell)
-                for run in self.axes[2].runs(cc[2]) {
+            // the z cells of one column are contiguous: a run of them under one transform is
+            // one range (two look-ups, not two per cell); a run of whole columns continues
+            // into the next column of the tile, so the columns of a row go inside the run
+            for run in self.axes[2].runs(cc[2]) {
+                for vy in self.axes[1].visits(cc[1]) {
+                    let column = self.column_rank[vx.cell * ny + vy.cell] as usize * nz;
                     let (a, b) = (self.start[column + run.first], self.start[column + run.last + 1]);
                     if a == b {
                         continue;

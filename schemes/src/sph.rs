@@ -103,19 +103,21 @@ impl Transport for Sph {
     }
 
     fn advance(&mut self, flow: &Flow, dt: f64) -> Result<(), SchemeError> {
-        // u_bar only: the residual velocity stays zero
-        advect_midpoint(&self.mesh, flow, dt, &mut self.p, &mut self.residual, 0.0);
-        if !self.conducts {
-            self.work = Work::default();
-            return Ok(());
-        }
-        self.sum_density();
-        let v = view(&self.p, &self.h, &self.ones);
-        let (sums, limit) = bounded_pass(&self.op, &mut self.ws, &v, &self.p.heat_capacity, dt, "sph")?;
-        self.dt_limit = limit;
-        sums.apply(&mut self.p.t, &self.p.heat_capacity, dt);
-        self.work = Work { pairs: sums.pairs, cell_updates: 0 };
-        Ok(())
+        crate::in_pool(|| {
+            // u_bar only: the residual velocity stays zero
+            advect_midpoint(&self.mesh, flow, dt, &mut self.p, &mut self.residual, 0.0);
+            if !self.conducts {
+                self.work = Work::default();
+                return Ok(());
+            }
+            self.sum_density();
+            let v = view(&self.p, &self.h, &self.ones);
+            let (sums, limit) = bounded_pass(&self.op, &mut self.ws, &v, &self.p.heat_capacity, dt, "sph")?;
+            self.dt_limit = limit;
+            sums.apply(&mut self.p.t, &self.p.heat_capacity, dt);
+            self.work = Work { pairs: sums.pairs, cell_updates: 0 };
+            Ok(())
+        })
     }
 
     fn samples(&self) -> Samples<'_> {
