@@ -319,9 +319,7 @@ impl Workspace {
         let wide = has_avx512();
         jobs.into_par_iter().for_each(|(c0, c1, offset, oo, on)| {
             let mut visits: Vec<CellVisit> = Vec::with_capacity(125);
-            let mut lb: Vec<u32> = Vec::new();
-            let mut lr2: Vec<f64> = Vec::new();
-            let mut ld: [Vec<f64>; 3] = Default::default();
+            let mut lists = Lists::default();
             let mut count = 0u64;
             for c in c0..c1 {
                 let (s0, s1) = (cells.start[c] as usize, cells.start[c + 1] as usize);
@@ -329,37 +327,18 @@ impl Workspace {
                     continue;
                 }
                 cells.visits(c, &mut visits);
-                // every candidate is written before the test (the wide build writes whole
-                // vectors: LANES more), so room for all of them
+                // the cell's particles in blocks, so that a crowded cell's lists stay bounded
                 let cand: usize = visits.iter().map(|v| (v.range.1 - v.range.0) as usize).sum::<usize>() + LANES;
-                if lb.len() < cand {
-                    lb.resize(cand, 0);
-                    lr2.resize(cand, 0.0);
-                    if D {
-                        for d in &mut ld {
-                            d.resize(cand, 0.0);
-                        }
+                let block = (BLOCK_ENTRIES / cand).max(1);
+                for a0 in (s0..s1).step_by(block) {
+                    let a1 = (a0 + block).min(s1);
+                    lists.reserve::<D>(&visits, a1 - a0);
+                    build_block::<D, X>(&sorted, a0, a1, &visits, support2, &mut lists, wide);
+                    for a in a0..a1 {
+                        let (sum, k) = eval(&sorted, a, lists.list::<D>(a - a0));
+                        oo[a - offset] = sum;
+                        count += k;
                     }
-                }
-                for a in s0..s1 {
-                    #[cfg(target_arch = "x86_64")]
-                    let n = if wide {
-                        // SAFETY: the CPU has AVX-512 F and VL (checked by `has_avx512`), and the
-                        // buffers hold every candidate plus LANES
-                        unsafe { build_list_avx512::<D, X>(&sorted, a, &visits, support2, &mut lb, &mut lr2, &mut ld) }
-                    } else {
-                        build_list::<D, X>(&sorted, a, &visits, support2, &mut lb, &mut lr2, &mut ld)
-                    };
-                    #[cfg(not(target_arch = "x86_64"))]
-                    let n = build_list::<D, X>(&sorted, a, &visits, support2, &mut lb, &mut lr2, &mut ld);
-                    let nb = NbList {
-                        b: &lb[..n],
-                        r2: &lr2[..n],
-                        d: if D { [&ld[0][..n], &ld[1][..n], &ld[2][..n]] } else { [&[], &[], &[]] },
-                    };
-                    let (sum, k) = eval(&sorted, a, nb);
-                    oo[a - offset] = sum;
-                    count += k;
                 }
             }
             on[0] = count;
@@ -374,10 +353,81 @@ impl Workspace {
     }
 }
 
+/// Neighbour lists of a block of particles of one cell (particles `a0..a1` in sorted order),
+/// `stride` entries apart: list `m` (particle `a0 + m`) is entries `m stride .. m stride + n[m]`.
+#[derive(Default)]
+struct Lists {
+    b: Vec<u32>,
+    r2: Vec<f64>,
+    d: [Vec<f64>; 3],
+    n: Vec<usize>,
+    stride: usize,
+}
+
+impl Lists {
+    /// Room for `count` lists over `visits` (every candidate, plus [`LANES`] for the whole
+    /// vectors the wide build stores), with displacements when `D`.
+    fn reserve<const D: bool>(&mut self, visits: &[CellVisit], count: usize) {
+        self.stride = visits.iter().map(|v| (v.range.1 - v.range.0) as usize).sum::<usize>() + LANES;
+        let len = self.stride * count;
+        if self.b.len() < len {
+            self.b.resize(len, 0);
+            self.r2.resize(len, 0.0);
+            if D {
+                for d in &mut self.d {
+                    d.resize(len, 0.0);
+                }
+            }
+        }
+        self.n.clear();
+        self.n.resize(count, 0);
+    }
+
+    /// List `m` (displacements only when `D`).
+    fn list<const D: bool>(&self, m: usize) -> NbList<'_> {
+        let r = m * self.stride..m * self.stride + self.n[m];
+        NbList {
+            b: &self.b[r.clone()],
+            r2: &self.r2[r.clone()],
+            d: if D { [&self.d[0][r.clone()], &self.d[1][r.clone()], &self.d[2][r]] } else { [&[], &[], &[]] },
+        }
+    }
+}
+
+/// Build the lists of particles `a0..a1` (one cell's) over `visits` into `out` (reserved for
+/// them): each with [`build_list`], or with [`build_block_avx512`] when `wide` (the same lists).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn build_block<const D: bool, const X: bool>(
+    s: &Sorted,
+    a0: usize,
+    a1: usize,
+    visits: &[CellVisit],
+    support2: f64,
+    out: &mut Lists,
+    wide: bool,
+) {
+    assert!(out.n.len() == a1 - a0 && out.b.len() >= out.stride * (a1 - a0));
+    #[cfg(target_arch = "x86_64")]
+    if wide {
+        // SAFETY: `wide` only where the CPU has AVX-512 F and VL (`has_avx512`); room checked
+        unsafe { build_block_avx512::<D, X>(s, a0, a1, visits, support2, out) };
+        return;
+    }
+    let _ = wide;
+    let w = out.stride;
+    for m in 0..a1 - a0 {
+        let r = m * w..(m + 1) * w;
+        let [dx, dy, dz] = &mut out.d;
+        let d: [&mut [f64]; 3] =
+            if D { [&mut dx[r.clone()], &mut dy[r.clone()], &mut dz[r.clone()]] } else { [&mut [], &mut [], &mut []] };
+        out.n[m] = build_list::<D, X>(s, a0 + m, visits, support2, &mut out.b[r.clone()], &mut out.r2[r], d);
+    }
+}
+
 /// The neighbour list of sorted particle `a` over `visits` into `lb`, `lr2` (and `ld` when `D`):
 /// every candidate image inside `support2` but (when `X`) `a` itself, in visit order. Returns
-/// its length.
-/// The buffers must hold every candidate.
+/// its length. The buffers must hold every candidate.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn build_list<const D: bool, const X: bool>(
@@ -387,12 +437,13 @@ fn build_list<const D: bool, const X: bool>(
     support2: f64,
     lb: &mut [u32],
     lr2: &mut [f64],
-    ld: &mut [Vec<f64>; 3],
+    ld: [&mut [f64]; 3],
 ) -> usize {
     let cand: usize = visits.iter().map(|v| (v.range.1 - v.range.0) as usize).sum();
     assert!(lb.len() >= cand && lr2.len() >= cand && (!D || ld.iter().all(|d| d.len() >= cand)));
     assert!(visits.iter().all(|v| v.range.0 <= v.range.1 && v.range.1 as usize <= s.x.len()));
     assert!(s.y.len() == s.x.len() && s.z.len() == s.x.len() && a < s.x.len());
+    let [ldx, ldy, ldz] = ld;
     let (xi, yi, zi) = (s.x[a], s.y[a], s.z[a]);
     let mut n = 0usize;
     for v in visits {
@@ -423,9 +474,9 @@ fn build_list<const D: bool, const X: bool>(
                 *lb.get_unchecked_mut(n) = b as u32;
                 *lr2.get_unchecked_mut(n) = r2;
                 if D {
-                    *ld[0].get_unchecked_mut(n) = dx;
-                    *ld[1].get_unchecked_mut(n) = dy;
-                    *ld[2].get_unchecked_mut(n) = dz;
+                    *ldx.get_unchecked_mut(n) = dx;
+                    *ldy.get_unchecked_mut(n) = dy;
+                    *ldz.get_unchecked_mut(n) = dz;
                 }
             }
             // skip the particle itself (`X`; else the caller does); its other images (mirror,
@@ -437,38 +488,41 @@ fn build_list<const D: bool, const X: bool>(
     n
 }
 
-/// [`build_list`] eight candidates at a time with AVX-512: the same displacement and distance
-/// arithmetic lane by lane (no fused multiply-adds), the same test, and the kept candidates
-/// compressed to the front in candidate order, so the list is the one [`build_list`] returns
-/// (its values bit for bit). Whole vectors are stored: the buffers must hold every candidate
-/// plus [`LANES`].
+/// The lists of [`build_block`] eight candidates at a time with AVX-512, each vector of
+/// candidates loaded once for all the cell's particles: the same displacement and distance
+/// arithmetic lane by lane as [`build_list`] (no fused multiply-adds), the same test, and the
+/// kept candidates compressed to the front in candidate order, so every list is the one
+/// [`build_list`] returns, bit for bit. Whole vectors are stored (the stride has [`LANES`] to
+/// spare).
 ///
 /// # Safety
 /// The CPU must have AVX-512 F and VL.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,avx512f,avx512vl,popcnt")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn build_list_avx512<const D: bool, const X: bool>(
+unsafe fn build_block_avx512<const D: bool, const X: bool>(
     s: &Sorted,
-    a: usize,
+    a0: usize,
+    a1: usize,
     visits: &[CellVisit],
     support2: f64,
-    lb: &mut [u32],
-    lr2: &mut [f64],
-    ld: &mut [Vec<f64>; 3],
-) -> usize {
+    out: &mut Lists,
+) {
     use std::arch::x86_64::*;
+    let w = out.stride;
     let cand: usize = visits.iter().map(|v| (v.range.1 - v.range.0) as usize).sum::<usize>() + LANES;
-    assert!(lb.len() >= cand && lr2.len() >= cand && (!D || ld.iter().all(|d| d.len() >= cand)));
+    let count = a1 - a0;
+    assert!(w >= cand && out.n.len() == count && out.b.len() >= w * count && out.r2.len() >= w * count);
+    assert!(!D || out.d.iter().all(|d| d.len() >= w * count));
     assert!(visits.iter().all(|v| v.range.0 <= v.range.1 && v.range.1 as usize <= s.x.len()));
-    assert!(s.y.len() == s.x.len() && s.z.len() == s.x.len() && a < s.x.len() && s.x.len() < i32::MAX as usize);
-    let (xi, yi, zi) = (_mm512_set1_pd(s.x[a]), _mm512_set1_pd(s.y[a]), _mm512_set1_pd(s.z[a]));
+    assert!(s.y.len() == s.x.len() && s.z.len() == s.x.len() && a1 <= s.x.len() && s.x.len() < i32::MAX as usize);
     let s2 = _mm512_set1_pd(support2);
     let zero = _mm512_setzero_pd();
-    let me = _mm256_set1_epi32(a as i32);
     let iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     let (px, py, pz) = (s.x.as_ptr(), s.y.as_ptr(), s.z.as_ptr());
-    let mut n = 0usize;
+    let (ob, or2) = (out.b.as_mut_ptr(), out.r2.as_mut_ptr());
+    let [odx, ody, odz] = &mut out.d;
+    let (odx, ody, odz) = (odx.as_mut_ptr(), ody.as_mut_ptr(), odz.as_mut_ptr());
+    let fill = &mut out.n;
     for v in visits {
         let (r0, r1) = (v.range.0 as usize, v.range.1 as usize);
         let periodic = v.sign == [-1.0; 3];
@@ -487,50 +541,56 @@ unsafe fn build_list_avx512<const D: bool, const X: bool>(
                     _mm512_maskz_loadu_pd(m, pz.add(k)),
                 )
             };
-            let (dx, dy, dz) = if home {
-                (_mm512_sub_pd(xi, bx), _mm512_sub_pd(yi, by), _mm512_sub_pd(zi, bz))
-            } else if periodic {
-                (
-                    _mm512_sub_pd(_mm512_sub_pd(xi, bx), ox),
-                    _mm512_sub_pd(_mm512_sub_pd(yi, by), oy),
-                    _mm512_sub_pd(_mm512_sub_pd(zi, bz), oz),
-                )
-            } else {
-                // image_displacement: (x_i + sign x_j) - offset
-                (
-                    _mm512_sub_pd(_mm512_add_pd(xi, _mm512_mul_pd(gx, bx)), ox),
-                    _mm512_sub_pd(_mm512_add_pd(yi, _mm512_mul_pd(gy, by)), oy),
-                    _mm512_sub_pd(_mm512_add_pd(zi, _mm512_mul_pd(gz, bz)), oz),
-                )
-            };
-            // (dx dx + dy dy) + dz dz, as the scalar expression associates
-            let r2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
             let idx = _mm256_add_epi32(_mm256_set1_epi32(k as i32), iota);
-            // `r2 < support2` is false for NaN: ordered compare
-            let mut keep = _mm512_mask_cmp_pd_mask::<_CMP_LT_OQ>(m, r2, s2);
-            if X {
-                // `(b != a) | (r2 != 0.0)`; `!=` is true for NaN: unordered compare
-                keep &= _mm256_cmpneq_epi32_mask(idx, me) | _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(r2, zero);
-            }
-            // SAFETY: `n` is at most the candidates seen before this vector, and the buffers
-            // hold every candidate plus LANES
-            unsafe {
-                _mm256_storeu_si256(lb.as_mut_ptr().add(n) as *mut __m256i, _mm256_maskz_compress_epi32(keep, idx));
-                _mm512_storeu_pd(lr2.as_mut_ptr().add(n), _mm512_maskz_compress_pd(keep, r2));
-                if D {
-                    _mm512_storeu_pd(ld[0].as_mut_ptr().add(n), _mm512_maskz_compress_pd(keep, dx));
-                    _mm512_storeu_pd(ld[1].as_mut_ptr().add(n), _mm512_maskz_compress_pd(keep, dy));
-                    _mm512_storeu_pd(ld[2].as_mut_ptr().add(n), _mm512_maskz_compress_pd(keep, dz));
+            for (slot, n) in fill.iter_mut().enumerate() {
+                let a = a0 + slot;
+                let (xi, yi, zi) = (_mm512_set1_pd(s.x[a]), _mm512_set1_pd(s.y[a]), _mm512_set1_pd(s.z[a]));
+                let (dx, dy, dz) = if home {
+                    (_mm512_sub_pd(xi, bx), _mm512_sub_pd(yi, by), _mm512_sub_pd(zi, bz))
+                } else if periodic {
+                    (
+                        _mm512_sub_pd(_mm512_sub_pd(xi, bx), ox),
+                        _mm512_sub_pd(_mm512_sub_pd(yi, by), oy),
+                        _mm512_sub_pd(_mm512_sub_pd(zi, bz), oz),
+                    )
+                } else {
+                    // image_displacement: (x_i + sign x_j) - offset
+                    (
+                        _mm512_sub_pd(_mm512_add_pd(xi, _mm512_mul_pd(gx, bx)), ox),
+                        _mm512_sub_pd(_mm512_add_pd(yi, _mm512_mul_pd(gy, by)), oy),
+                        _mm512_sub_pd(_mm512_add_pd(zi, _mm512_mul_pd(gz, bz)), oz),
+                    )
+                };
+                // (dx dx + dy dy) + dz dz, as the scalar expression associates
+                let r2 =
+                    _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+                // `r2 < support2` is false for NaN: ordered compare
+                let mut keep = _mm512_mask_cmp_pd_mask::<_CMP_LT_OQ>(m, r2, s2);
+                if X {
+                    // `(b != a) | (r2 != 0.0)`; `!=` is true for NaN: unordered compare
+                    keep &= _mm256_cmpneq_epi32_mask(idx, _mm256_set1_epi32(a as i32))
+                        | _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(r2, zero);
                 }
+                let at = slot * w + *n;
+                // SAFETY: `*n` is at most the candidates seen before this vector, and the
+                // stride holds every candidate plus LANES (asserted above)
+                unsafe {
+                    _mm256_storeu_si256(ob.add(at) as *mut __m256i, _mm256_maskz_compress_epi32(keep, idx));
+                    _mm512_storeu_pd(or2.add(at), _mm512_maskz_compress_pd(keep, r2));
+                    if D {
+                        _mm512_storeu_pd(odx.add(at), _mm512_maskz_compress_pd(keep, dx));
+                        _mm512_storeu_pd(ody.add(at), _mm512_maskz_compress_pd(keep, dy));
+                        _mm512_storeu_pd(odz.add(at), _mm512_maskz_compress_pd(keep, dz));
+                    }
+                }
+                *n += keep.count_ones() as usize;
             }
-            n += keep.count_ones() as usize;
             k += LANES;
         }
     }
-    n
 }
 
-/// Whether the CPU runs [`build_list_avx512`] (`ELPMP_PORTABLE=1` says no).
+/// Whether the CPU runs [`build_block_avx512`] (`ELPMP_PORTABLE=1` says no).
 fn has_avx512() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
@@ -544,6 +604,9 @@ fn has_avx512() -> bool {
     #[cfg(not(target_arch = "x86_64"))]
     false
 }
+
+/// Most list entries one block of a cell's particles holds (see [`Workspace::gather_lists`]).
+const BLOCK_ENTRIES: usize = 1 << 16;
 
 /// The kernel constants of one smoothing length `h` (see [`Operator::pair_sums`]).
 struct UniformKernel {
@@ -1040,32 +1103,31 @@ mod tests {
             let support2 = ws.cells.support().powi(2);
             let mut visits = Vec::new();
             let mut compared = 0;
+            let (mut portable, mut wide) = (Lists::default(), Lists::default());
             for cell in 0..ws.cells.n_cells() {
                 ws.cells.visits(cell, &mut visits);
-                let cand = visits.iter().map(|v| (v.range.1 - v.range.0) as usize).sum::<usize>() + LANES;
-                let mut bufs =
-                    || (vec![0u32; cand], vec![0.0; cand], [vec![0.0; cand], vec![0.0; cand], vec![0.0; cand]]);
-                let (mut lb, mut lr2, mut ld) = bufs();
-                let (mut wb, mut wr2, mut wd) = bufs();
-                for a in ws.cells.start[cell] as usize..ws.cells.start[cell + 1] as usize {
-                    let n = build_list::<D, X>(&s, a, &visits, support2, &mut lb, &mut lr2, &mut ld);
-                    #[cfg(target_arch = "x86_64")]
-                    if has_avx512() {
-                        // SAFETY: the CPU has AVX-512 F and VL; the buffers hold cand + LANES
-                        let w =
-                            unsafe { build_list_avx512::<D, X>(&s, a, &visits, support2, &mut wb, &mut wr2, &mut wd) };
-                        assert_eq!(w, n);
-                        assert_eq!(wb[..n], lb[..n]);
-                        assert!(wr2[..n].iter().zip(&lr2[..n]).all(|(p, q)| p.to_bits() == q.to_bits()));
-                        if D {
-                            for (p, q) in wd.iter().zip(&ld) {
-                                assert!(p[..n].iter().zip(&q[..n]).all(|(p, q)| p.to_bits() == q.to_bits()));
-                            }
-                        }
-                    }
+                let (a0, a1) = (ws.cells.start[cell] as usize, ws.cells.start[cell + 1] as usize);
+                portable.reserve::<D>(&visits, a1 - a0);
+                build_block::<D, X>(&s, a0, a1, &visits, support2, &mut portable, false);
+                for a in a0..a1 {
+                    let l = portable.list::<D>(a - a0);
                     // the particle itself is listed exactly when X is false
-                    assert_eq!(lb[..n].iter().zip(&lr2[..n]).any(|(&b, &r2)| b as usize == a && r2 == 0.0), !X);
-                    compared += n;
+                    assert_eq!(l.b.iter().zip(l.r2).any(|(&b, &r2)| b as usize == a && r2 == 0.0), !X);
+                    compared += l.b.len();
+                }
+                if !has_avx512() {
+                    continue;
+                }
+                wide.reserve::<D>(&visits, a1 - a0);
+                build_block::<D, X>(&s, a0, a1, &visits, support2, &mut wide, true);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                for m in 0..a1 - a0 {
+                    let (p, w) = (portable.list::<D>(m), wide.list::<D>(m));
+                    assert_eq!(p.b, w.b);
+                    assert_eq!(bits(p.r2), bits(w.r2));
+                    for (pd, wd) in p.d.iter().zip(&w.d) {
+                        assert_eq!(bits(pd), bits(wd));
+                    }
                 }
             }
             compared

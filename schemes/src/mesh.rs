@@ -118,9 +118,19 @@ fn stencil(x: f64, dx: f64, n_nodes: usize, offset: f64, periodic: bool) -> (usi
     let w = s - f;
     if periodic {
         let n = n_nodes as i64;
-        let i0 = (f as i64).rem_euclid(n) as usize;
-        let i1 = (f as i64 + 1).rem_euclid(n) as usize;
-        (i0, i1, w)
+        // `rem_euclid` without the division for the points of the box and its neighbours
+        let wrap = |i: i64| -> usize {
+            if (0..n).contains(&i) {
+                i as usize
+            } else if (-n..0).contains(&i) {
+                (i + n) as usize
+            } else if (n..2 * n).contains(&i) {
+                (i - n) as usize
+            } else {
+                i.rem_euclid(n) as usize
+            }
+        };
+        (wrap(f as i64), wrap(f as i64 + 1), w)
     } else if f < 0.0 {
         (0, 0, 0.0)
     } else if f as usize >= n_nodes - 1 {
@@ -203,25 +213,44 @@ impl Flow {
     }
 
     /// Trilinear interpolation of the face velocities at point `p` [m/s].
+    ///
+    /// Each axis has two stencils, on its faces (for the velocity normal to them) and on the
+    /// cell centres (for the other two): six, shared by the three components.
     pub fn velocity_at(&self, p: [f64; 3]) -> [f64; 3] {
         let m = &self.mesh;
+        let mut face = [(0usize, 0usize, 0.0f64); 3];
+        let mut centre = face;
+        for a in 0..3 {
+            let periodic = m.bc[a] == Boundary::Periodic;
+            let dx = m.dx(a);
+            // faces: n + 1 nodes on walls, n distinct nodes when periodic
+            face[a] = stencil(p[a], dx, if periodic { m.n[a] } else { m.n[a] + 1 }, 0.0, periodic);
+            centre[a] = stencil(p[a], dx, m.n[a], 0.5, periodic);
+        }
         let comp = |arr: &Array3<f64>, c: usize| -> f64 {
-            let mut idx = [(0usize, 0usize, 0.0f64); 3];
-            for a in 0..3 {
-                let periodic = m.bc[a] == Boundary::Periodic;
-                let (nodes, offset) = if a == c {
-                    // faces: n + 1 nodes on walls, n distinct nodes when periodic
-                    (if periodic { m.n[a] } else { m.n[a] + 1 }, 0.0)
-                } else {
-                    (m.n[a], 0.5)
-                };
-                idx[a] = stencil(p[a], m.dx(a), nodes, offset, periodic);
-            }
+            let idx: [(usize, usize, f64); 3] = std::array::from_fn(|a| if a == c { face[a] } else { centre[a] });
+            let corners = |(i0, i1, w): (usize, usize, f64)| [(i0, 1.0 - w), (i1, w)];
+            let (cx, cy, cz) = (corners(idx[0]), corners(idx[1]), corners(idx[2]));
             let mut s = 0.0;
-            for (ia, wa) in [(idx[0].0, 1.0 - idx[0].2), (idx[0].1, idx[0].2)] {
-                for (ib, wb) in [(idx[1].0, 1.0 - idx[1].2), (idx[1].1, idx[1].2)] {
-                    for (ic, wc) in [(idx[2].0, 1.0 - idx[2].2), (idx[2].1, idx[2].2)] {
-                        s += wa * wb * wc * arr[[ia, ib, ic]];
+            match arr.as_slice() {
+                Some(flat) => {
+                    let (_, n1, n2) = arr.dim();
+                    for (ia, wa) in cx {
+                        for (ib, wb) in cy {
+                            let row = &flat[(ia * n1 + ib) * n2..][..n2];
+                            for (ic, wc) in cz {
+                                s += wa * wb * wc * row[ic];
+                            }
+                        }
+                    }
+                }
+                None => {
+                    for (ia, wa) in cx {
+                        for (ib, wb) in cy {
+                            for (ic, wc) in cz {
+                                s += wa * wb * wc * arr[[ia, ib, ic]];
+                            }
+                        }
                     }
                 }
             }
