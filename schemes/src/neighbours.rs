@@ -3,10 +3,11 @@
 //! reaches one neighbour through two images, ERRATA 11) and the mirror images across adiabatic
 //! walls (ERRATA 13).
 //!
-//! Particles are binned into search cells of size `>= support / 2`. Around a particle's home
-//! cell the search visits the *unwrapped* cells `c - r ..= c + r` on each axis, with
-//! `r = ceil(support / cell size)`. Each unwrapped cell is a real cell seen through one image
-//! transform, so every image of a particle within the support is visited exactly once:
+//! Particles are binned into search cells of size `>= support` (the fewest cells that keep the
+//! search to the 27 around the home cell). Around a particle's home cell the search visits the
+//! *unwrapped* cells `c - r ..= c + r` on each axis, with `r = ceil(support / cell size)`: 1,
+//! or more on an axis shorter than the support. Each unwrapped cell is a real cell seen through
+//! one image transform, so every image of a particle within the support is visited exactly once:
 //!
 //! - periodic axis: unwrapped cell `u` is real cell `u mod n` shifted by `floor(u / n) L`;
 //! - wall axis: `u < 0` is real cell `-1 - u` mirrored across `x = 0`, `u >= n` is real cell
@@ -57,7 +58,7 @@ struct AxisRun {
 
 impl Axis {
     fn new(len: f64, bc: Boundary, support: f64, axis: usize) -> Result<Self, SchemeError> {
-        let n = ((len / (0.5 * support)).floor() as usize).max(1);
+        let n = ((len / support).floor() as usize).max(1);
         let size = len / n as f64;
         let reach = (support / size).ceil() as usize;
         if bc == Boundary::Wall && reach > n {
