@@ -86,13 +86,13 @@ struct CheckArgs {
 
 #[derive(clap::Args)]
 struct BenchArgs {
-    /// Case to build the particles from [default: slab].
+    /// Case to build the particles from.
     #[arg(default_value = "slab")]
     case: String,
-    /// Resolutions to time, comma-separated [default: 30,60,120].
+    /// Resolutions to time, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "30,60,120")]
     resolutions: Vec<usize>,
-    /// Scheme label or registered name [default: elpmp].
+    /// Scheme label or registered name.
     #[arg(long, default_value = "elpmp")]
     scheme: String,
     /// Timed steps per resolution (after one untimed warm-up step).
