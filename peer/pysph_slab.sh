@@ -40,7 +40,7 @@ printf '%-12s %5s %8s %7s %10s %11s %12s %14s\n' code Nx particles threads ms/st
 for N in ${RES//,/ }; do
     for T in 1 "$CORES"; do
         line=$("$BIN" --threads "$T" bench slab --resolutions "$N" --scheme elpmp --steps "$STEPS" --out "$(mktemp -d)" | awk -v n="$N" '$1 == "elpmp" && $2 == n')
-        read -r _ _ np ms pairs pps _ _ <<<"$line"
+        read -r _ _ np _ ms pairs pps _ <<<"$line"
         printf '%-12s %5s %8s %7s %10.3f %11s %12.4e %14.4e\n' elpmp-bench "$N" "$np" "$T" "$ms" "$pairs" "$pps" "$(awk -v p="$pps" -v t="$T" 'BEGIN { print p / t }')"
         if [ "$T" = 1 ]; then
             j=$(OMP_NUM_THREADS=1 "$PY" peer/pysph_slab.py --nx "$N" --steps "$STEPS")
