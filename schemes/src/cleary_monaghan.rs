@@ -14,12 +14,19 @@
 //!
 //! The gather runs per particle over a fixed neighbour order (cells in a fixed order, particles
 //! stable-sorted by index inside a cell), so results are bit-identical whatever the number of
-//! threads. Per particle it first builds its neighbour list branch-free (every candidate image
-//! written, the fill advanced only for one inside the support), then evaluates the pass over
-//! the list: the generic passes sum sequentially in list order; the diffusion exchange with one
-//! smoothing length ([`Operator::pair_sums`], the hot loop) is branch-free and sums pair `k` into
-//! lane `k % 8`, the lanes added in a fixed tree, so it vectorises and its order is still fixed
-//! by the list alone.
+//! threads. The particles of one search cell first build their neighbour lists together
+//! (every candidate image tested, the ones inside the support kept in candidate order), then
+//! each evaluates the pass over its list: the generic passes sum sequentially in list order;
+//! the diffusion exchange with one smoothing length ([`Operator::pair_sums`], the hot loop) is
+//! branch-free and sums pair `k` into lane `k % 8`, the lanes added in a fixed tree, so it
+//! vectorises and its order is still fixed by the list alone.
+//!
+//! Two builds give the same lists, bit for bit (a test compares them): the portable one
+//! (branch-free: every candidate written, the fill advanced only for one inside the support),
+//! and, where the CPU has AVX-512 (chosen at run time; `ELPMP_PORTABLE=1` forces the portable
+//! one), eight candidates at a time, each vector of candidates loaded once for all the cell's
+//! particles and the kept ones compressed into the list. The exchange is compiled for AVX-512,
+//! AVX2 or neither, from one source.
 //!
 //! A *pair interaction* (the `pairs` every pass reports, and what pairs/s counts) is one ordered
 //! visit of particle `i` to an image of particle `j` inside the support, `i` itself excluded:
@@ -27,9 +34,9 @@
 //! particle over its neighbours.
 //!
 //! Measured (slab Nx = 120, 14 400 particles, 920 704 pairs per pass, one core of the 2-core
-//! machine, `perf` over 150 ELPMP steps): building the lists takes 53 % of a step (2.1 ns per
-//! candidate, 4.3 candidates per pair), the exchange over them 13.5 % (4.4e8 pairs/s), the visit
-//! lists 8.5 %, the velocity interpolation of the motion 16.5 %.
+//! machine, `perf` over ELPMP steps): building the lists takes 39 % of a step (about 7
+//! candidate images per pair, a third of a nanosecond each), the exchange over them 22 %, the
+//! velocity interpolation of the motion 28 %, the visit lists 1 %.
 //!
 //! On a lattice the operator's second moment `M_i = sum_j V_j (-F_ij) r_ij^2` decides its
 //! consistency: for a smooth field it returns `(M_i / 3)` times the exact Laplacian (the
@@ -867,7 +874,55 @@ impl Operator {
     pub fn consistency_push(ws: &mut Workspace, p: &ParticleView, pressure: &[f64]) -> Vec<[f64; 3]> {
         // the pressure rides in the `t` slot
         let view = ParticleView { t: pressure, ..*p };
-        let (g, _) = ws.gather::<3, true, _>(&view, |s, a, b, d, r2| {
+        if p.h.first().is_some_and(|&h0| p.h.iter().all(|&h| h == h0)) {
+            return Self::uniform_push(ws, &view, p.h[0]);
+        }
+        Self::push_any_h(ws, &view)
+    }
+
+    /// [`Self::consistency_push`] with one smoothing length `h`: every listed pair is inside
+    /// `2h`; the gradient branch-free, summed in lanes (the same function as
+    /// [`crate::kernel::m4_grad_over_r_no_pairing`], `-1 / (pi h^5)` times `1/q` for `q < 2/3`,
+    /// `3 - 9q/4` for `q < 1`, `3 (2 - q)^2 / (4q)` beyond, and zero at `r = 0`).
+    fn uniform_push(ws: &mut Workspace, view: &ParticleView, h: f64) -> Vec<[f64; 3]> {
+        let inv_h2 = 1.0 / (h * h);
+        let scale = 1.0 / (std::f64::consts::PI * h.powi(5));
+        let (g, _) = ws.gather_lists::<3, true, true, _>(view, |s, a, nb| {
+            let np = s.v.len();
+            let (pa, ha) = (s.t[a], s.h[a]);
+            let factor = |b: u32, r2: f64| {
+                let b = b as usize;
+                assert!(b < np);
+                let q = (r2 * inv_h2).sqrt();
+                let t = 2.0 - q;
+                let g = if q < 2.0 / 3.0 {
+                    -1.0 / q
+                } else if q < 1.0 {
+                    -3.0 + 2.25 * q
+                } else {
+                    -0.75 * t * t / q
+                };
+                let g = if r2 == 0.0 { 0.0 } else { scale * g };
+                -s.v[b] * (pa + s.t[b]) * g * ha
+            };
+            let mut acc = [[0.0; LANES]; 3];
+            let n = nb.b.len();
+            let (d0, d1, d2) = (&nb.d[0][..n], &nb.d[1][..n], &nb.d[2][..n]);
+            for k in 0..n {
+                let f = factor(nb.b[k], nb.r2[k]);
+                let l = k % LANES;
+                acc[0][l] += f * d0[k];
+                acc[1][l] += f * d1[k];
+                acc[2][l] += f * d2[k];
+            }
+            (acc.map(|c| lane_sum(&c)), 0)
+        });
+        g
+    }
+
+    /// [`Self::consistency_push`] for any smoothing lengths (pair mean `h_ij`), in list order.
+    fn push_any_h(ws: &mut Workspace, view: &ParticleView) -> Vec<[f64; 3]> {
+        let (g, _) = ws.gather::<3, true, _>(view, |s, a, b, d, r2| {
             let h = pair_h(s.h[a], s.h[b]);
             if r2 >= 4.0 * h * h {
                 return None;
@@ -1142,6 +1197,30 @@ mod tests {
             + both::<false, true>(&mut ws, &c)
             + both::<true, false>(&mut ws, &c);
         assert!(total > 100_000, "{total} entries compared");
+    }
+
+    /// The one-smoothing-length push (branch-free, in lanes) is the general one, to round-off,
+    /// on a disordered cloud with walls and periodic images, coincident particles included.
+    #[test]
+    fn uniform_push_is_the_general_push() {
+        let len = [0.4, 0.3, 0.1];
+        let mut c = Cloud::random(1200, len, 17);
+        c.h.iter_mut().for_each(|h| *h = 0.03);
+        // two particles on top of each other: no push between them
+        (c.x[1], c.y[1], c.z[1]) = (c.x[0], c.y[0], c.z[0]);
+        let pressure: Vec<f64> = (0..c.x.len()).map(|i| ((i * 7919) % 101) as f64 / 101.0 - 0.5).collect();
+        let mut ws = Workspace::new(len, [Boundary::Wall, Boundary::Periodic, Boundary::Periodic], 0.06).unwrap();
+        let view = ParticleView { t: &pressure, ..c.view() };
+        let fast = Operator::uniform_push(&mut ws, &view, 0.03);
+        let general = Operator::push_any_h(&mut ws, &view);
+        let scale = general.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(scale > 0.0);
+        for (f, g) in fast.iter().zip(&general) {
+            for k in 0..3 {
+                assert!((f[k] - g[k]).abs() <= 1e-12 * scale, "{f:?} against {g:?}");
+            }
+        }
+        assert!(fast.iter().all(|v| v.iter().all(|x| x.is_finite())));
     }
 
     /// The volume sum of a regular lattice is close to 1 with the textbook kernel.
