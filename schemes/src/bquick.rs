@@ -95,14 +95,21 @@
 //!
 //! # Implementation
 //!
-//! Flat `Vec<f64>` storage in the mesh's cell order (z fastest) and the flow's face order.
-//! Each stage computes every face flux once, then every cell's update from its six faces.
-//! Face fluxes are computed in contiguous runs the compiler vectorises: a whole x-face plane,
-//! the y-faces of a plane whose stencil is interior; short z-lines (fewer than 8 cells, like
-//! the thin periodic direction) are done one face position at a time across all lines of a
-//! plane. Meshes of at least [`PARALLEL_MIN_CELLS`] cells are split into x-planes over rayon's
-//! threads; every output element is written by one task with the same arithmetic and the only
-//! reductions are a maximum and integer counts, so results do not depend on the thread count.
+//! Flat `Vec<f64>` storage in the mesh's cell order (z fastest) and the flow's face order,
+//! except the z-faces of short lines (below). A stage sweeps the x-planes once: per plane, the
+//! fluxes of its high x-face, its y-faces and its z-faces go to plane-sized buffers (its low
+//! x-face is the previous plane's high one), and its cells' update reads them from there while
+//! they are in cache. Every face flux is computed once per stage (the low face of the first
+//! plane of a block twice). Face fluxes are computed in contiguous runs the compiler
+//! vectorises: an x-face plane, the y-faces of a plane whose stencil is interior, and for
+//! short z-lines (fewer than 8 cells, like the thin periodic direction) one face position
+//! across all lines of a plane: their face arrays are kept in that order (face `f` of line
+//! `(i, j)` at `(i (nz + 1) + f) ny + j`) and the plane's `q` and `T` are copied into it.
+//! BQUICK's re-evaluation computes the six face fluxes of each cell it revisits again, with
+//! the same arithmetic (upwind on the switched faces), so no flux array is kept. Meshes of at
+//! least [`PARALLEL_MIN_CELLS`] cells are split into blocks of x-planes over rayon's threads;
+//! every output element is written by one task with the same arithmetic and the only
+//! reductions are a maximum and a logical or, so results do not depend on the thread count.
 //! [`Work::cell_updates`] counts the cell values computed: cells times 3 stages, plus the
 //! cells BQUICK re-evaluates.
 //!
@@ -260,11 +267,16 @@ fn face_run<R: Recon>(
 /// One axis of the mesh, seen as `outer` lines of `n` cells, each cell a run of `inner`
 /// contiguous values: cell `(o, s, r)` is at `(o n + s) inner + r`, face `(o, f, r)` at
 /// `(o (n + 1) + f) inner + r` (the layouts of the mesh and of the flow's face arrays).
+/// A z-axis of short lines (fewer than [`SHORT_LINE`] cells) is `transposed`: seen as `nx`
+/// lines of `nz` runs of `ny` values, the layout of its face arrays here and of the per-plane
+/// copies of the cell values its fluxes are computed from, so that each face position is one
+/// contiguous run across the plane's lines.
 #[derive(Clone, Debug)]
 struct Axis {
     n: usize,
     outer: usize,
     inner: usize,
+    transposed: bool,
     periodic: bool,
     /// False for a periodic axis of one cell (no net flux): skipped.
     active: bool,
@@ -282,9 +294,11 @@ impl Axis {
     fn new(mesh: &Mesh, a: usize) -> Self {
         let [nx, ny, nz] = mesh.n;
         let n = mesh.n[a];
+        let transposed = a == 2 && nz < SHORT_LINE;
         let (outer, inner) = match a {
             0 => (1, ny * nz),
             1 => (nx, nz),
+            _ if transposed => (nx, ny),
             _ => (nx * ny, 1),
         };
         let periodic = mesh.bc[a] == Boundary::Periodic;
@@ -309,51 +323,30 @@ impl Axis {
             })
             .collect();
         let edge = (0..=n).filter(|&f| n < 4 || f < 2 || f > n - 2).collect();
-        Self { n, outer, inner, periodic, active, area: mesh.cell_volume() / mesh.dx(a), dx: mesh.dx(a), stencil, edge }
+        Self {
+            n,
+            outer,
+            inner,
+            transposed,
+            periodic,
+            active,
+            area: mesh.cell_volume() / mesh.dx(a),
+            dx: mesh.dx(a),
+            stencil,
+            edge,
+        }
     }
 
     fn n_faces(&self) -> usize {
         self.outer * (self.n + 1) * self.inner
     }
 
-    /// Face index of face `f` on the line of cell `c`, and the cells on its low and high sides
-    /// (`None` for a face without flux).
-    fn face_of(&self, c: usize, f: usize) -> Option<(usize, usize, usize)> {
-        let line = self.n * self.inner;
-        let (o, rem) = (c / line, c % line);
-        let r = rem % self.inner;
-        let s = self.stencil[f]?;
-        let face = (o * (self.n + 1) + f) * self.inner + r;
-        Some((face, (o * self.n + s[1]) * self.inner + r, (o * self.n + s[2]) * self.inner + r))
-    }
-
-    /// Position along the axis of cell `c`.
-    fn position(&self, c: usize) -> usize {
-        (c % (self.n * self.inner)) / self.inner
-    }
-
-    /// Fluxes of the faces of many lines of `inner = 1` (`q.len() / n` of them), one face
-    /// position at a time across the lines: for short lines, where per-line runs are too short.
-    fn short_lines<R: Recon>(&self, q: &[f64], t: &[f64], ua: &[f64], g: &[f64], out: &mut [f64]) {
-        let n = self.n;
-        let lines = q.len() / n;
-        for (f, st) in self.stencil.iter().enumerate() {
-            match *st {
-                None => {
-                    for l in 0..lines {
-                        out[l * (n + 1) + f] = 0.0;
-                    }
-                }
-                Some([s0, s1, s2, s3]) => {
-                    assert!(s0 < n && s1 < n && s2 < n && s3 < n);
-                    for l in 0..lines {
-                        let (c, fi) = (l * n, l * (n + 1) + f);
-                        let (q, t) = (&q[c..c + n], &t[c..c + n]);
-                        let u = ua[fi];
-                        out[fi] = u * R::face(q[s0], q[s1], q[s2], q[s3], u) - g[fi] * (t[s2] - t[s1]);
-                    }
-                }
-            }
+    /// Mesh index of cell `(o, s, r)`.
+    fn cell(&self, o: usize, s: usize, r: usize) -> usize {
+        if self.transposed {
+            (o * self.inner + r) * self.n + s
+        } else {
+            (o * self.n + s) * self.inner + r
         }
     }
 
@@ -397,16 +390,16 @@ impl Axis {
     }
 }
 
-/// Lines of fewer cells than this are done face by face across lines.
+/// z-lines of fewer cells than this are done face position by face position across the lines
+/// of a plane ([`Axis::transposed`]).
 const SHORT_LINE: usize = 8;
 
-/// Apply `f(index, chunk)` to every `chunk`-sized piece of `out`, in parallel or not.
-fn for_chunks(out: &mut [f64], chunk: usize, parallel: bool, f: impl Fn(usize, &mut [f64]) + Sync + Send) {
-    if parallel {
-        out.par_chunks_mut(chunk).enumerate().for_each(|(i, c)| f(i, c));
-    } else {
-        out.chunks_mut(chunk).enumerate().for_each(|(i, c)| f(i, c));
-    }
+/// The weights of one RK3 stage, `out = alpha t0 + beta (ts + dt L(ts))`.
+#[derive(Clone, Copy, Debug)]
+struct Rk {
+    alpha: f64,
+    beta: f64,
+    dt: f64,
 }
 
 /// The finite-volume scheme in one of its variants.
@@ -434,11 +427,9 @@ pub struct FiniteVolume {
     // per-step buffers
     /// `u A` per face [m^3/s], zero on faces without flux.
     ua: [Vec<f64>; 3],
-    flux: [Vec<f64>; 3],
     q: Vec<f64>,
     s1: Vec<f64>,
     s2: Vec<f64>,
-    flag: Vec<u8>,
     seen: Vec<bool>,
     upwind: [Vec<bool>; 3],
     switched: Vec<(usize, usize)>,
@@ -504,25 +495,19 @@ impl FiniteVolume {
         let g = std::array::from_fn(|a| {
             let ax = &axes[a];
             let mut g = vec![0.0; ax.n_faces()];
-            for c in 0..nc {
-                let s = ax.position(c);
-                if let Some((face, l, r)) = ax.face_of(c, s) {
-                    let (kl, kr) = (kc[l], kc[r]);
-                    let kf = if kl + kr > 0.0 { 2.0 * kl * kr / (kl + kr) } else { 0.0 };
-                    g[face] = kf * ax.area / ax.dx;
-                }
-                if s + 1 == ax.n {
-                    if let Some((face, l, r)) = ax.face_of(c, s + 1) {
-                        let (kl, kr) = (kc[l], kc[r]);
+            for o in 0..ax.outer {
+                for (f, st) in ax.stencil.iter().enumerate() {
+                    let Some(st) = st else { continue };
+                    for r in 0..ax.inner {
+                        let (kl, kr) = (kc[ax.cell(o, st[1], r)], kc[ax.cell(o, st[2], r)]);
                         let kf = if kl + kr > 0.0 { 2.0 * kl * kr / (kl + kr) } else { 0.0 };
-                        g[face] = kf * ax.area / ax.dx;
+                        g[(o * (ax.n + 1) + f) * ax.inner + r] = kf * ax.area / ax.dx;
                     }
                 }
             }
             g
         });
         let ua = std::array::from_fn(|a| vec![0.0; axes[a].n_faces()]);
-        let flux = std::array::from_fn(|a| vec![0.0; axes[a].n_faces()]);
         let upwind = std::array::from_fn(|a| vec![false; axes[a].n_faces()]);
         Ok(Self {
             variant,
@@ -540,11 +525,9 @@ impl FiniteVolume {
             g,
             bounds: (lo - tol, hi + tol),
             ua,
-            flux,
             q: vec![0.0; nc],
             s1: vec![0.0; nc],
             s2: vec![0.0; nc],
-            flag: vec![0; nc],
             seen: vec![false; nc],
             upwind,
             switched: Vec::new(),
@@ -574,13 +557,13 @@ impl FiniteVolume {
         let t0 = std::mem::take(&mut self.t);
         let mut s1 = std::mem::take(&mut self.s1);
         let mut s2 = std::mem::take(&mut self.s2);
-        self.stage(&t0, &t0, &mut s1, 0.0, 1.0, dt);
-        self.stage(&t0, &s1, &mut s2, 0.75, 0.25, dt);
+        self.stage(&t0, &t0, &mut s1, Rk { alpha: 0.0, beta: 1.0, dt });
+        self.stage(&t0, &s1, &mut s2, Rk { alpha: 0.75, beta: 0.25, dt });
         // the third stage reads t0 and s2 only: s1 takes the result. Its weights must sum to
         // exactly 1: the rounded 1/3 and 2/3 sum to 1 - 2^-54, which would drain the heat
         // content by 6e-17 of itself every step.
         let beta = 2.0 / 3.0;
-        self.stage(&t0, &s2, &mut s1, 1.0 - beta, beta, dt);
+        self.stage(&t0, &s2, &mut s1, Rk { alpha: 1.0 - beta, beta, dt });
         self.t = s1;
         self.s1 = t0;
         self.s2 = s2;
@@ -611,7 +594,20 @@ impl FiniteVolume {
             }
             let out = &mut ua[a];
             out.clear();
-            out.extend(vel.iter().map(|v| v * ax.area));
+            if ax.transposed {
+                // face (i, j, f) of the flow to (i, f, j)
+                let (n, w) = (ax.n, ax.inner);
+                out.resize(vel.len(), 0.0);
+                for (src, dst) in vel.chunks_exact(w * (n + 1)).zip(out.chunks_exact_mut(w * (n + 1))) {
+                    for (r, line) in src.chunks_exact(n + 1).enumerate() {
+                        for (f, v) in line.iter().enumerate() {
+                            dst[f * w + r] = v * ax.area;
+                        }
+                    }
+                }
+            } else {
+                out.extend(vel.iter().map(|v| v * ax.area));
+            }
             let (n, w) = (ax.n, ax.inner);
             for o in 0..ax.outer {
                 let line = &mut out[o * (n + 1) * w..(o + 1) * (n + 1) * w];
@@ -651,10 +647,21 @@ impl FiniteVolume {
                     + ((gx0[m] + gx1[m]) + (gy0[m] + gy1[m])) * ic[m];
             }
             let (uzp, gzp) = (&uz[i * fz..][..fz], &gz[i * fz..][..fz]);
-            let rows = r.chunks_exact_mut(nz).zip(ic.chunks_exact(nz));
-            for ((rr, icr), (u, g)) in rows.zip(uzp.chunks_exact(nz + 1).zip(gzp.chunks_exact(nz + 1))) {
+            if self.axes[2].transposed {
                 for k in 0..nz {
-                    rr[k] += out(u[k], u[k + 1]) * inv_v + (g[k] + g[k + 1]) * icr[k];
+                    let (u0, u1) = (&uzp[k * ny..][..ny], &uzp[(k + 1) * ny..][..ny]);
+                    let (g0, g1) = (&gzp[k * ny..][..ny], &gzp[(k + 1) * ny..][..ny]);
+                    for j in 0..ny {
+                        let c = j * nz + k;
+                        r[c] += out(u0[j], u1[j]) * inv_v + (g0[j] + g1[j]) * ic[c];
+                    }
+                }
+            } else {
+                let rows = r.chunks_exact_mut(nz).zip(ic.chunks_exact(nz));
+                for ((rr, icr), (u, g)) in rows.zip(uzp.chunks_exact(nz + 1).zip(gzp.chunks_exact(nz + 1))) {
+                    for k in 0..nz {
+                        rr[k] += out(u[k], u[k + 1]) * inv_v + (g[k] + g[k + 1]) * icr[k];
+                    }
                 }
             }
             // eight running maxima, so the loop vectorises (max is exact in any order)
@@ -680,136 +687,140 @@ impl FiniteVolume {
         }
     }
 
-    /// Face fluxes of every axis for stage values `ts` (with `self.q = rho c ts`).
-    fn fluxes<R: Recon>(&mut self, ts: &[f64]) {
-        let [_, ny, nz] = self.mesh.n;
+    /// Stage values of every cell into `out` from stage values `ts` (with `self.q = rho c ts`),
+    /// every face reconstructed with `R` (see [`Self::planes`]); with `CHECK`, whether any
+    /// lies outside the bounds.
+    fn sweep<R: Recon, const CHECK: bool>(&self, t0: &[f64], ts: &[f64], out: &mut [f64], rk: Rk) -> bool {
+        let [nx, ny, nz] = self.mesh.n;
         let p = ny * nz;
-        let par = self.parallel;
-        let q = &self.q;
-        let [ax, ay, az] = &self.axes;
-        let [fx, fy, fz] = &mut self.flux;
-        if ax.active {
-            let (ua, g) = (&self.ua[0], &self.g[0]);
-            for_chunks(fx, p, par, |f, o| match ax.stencil[f] {
-                None => o.fill(0.0),
-                Some(s) => face_run::<R>(
-                    &q[s[0] * p..],
-                    &q[s[1] * p..],
-                    &q[s[2] * p..],
-                    &q[s[3] * p..],
-                    &ts[s[1] * p..],
-                    &ts[s[2] * p..],
-                    &ua[f * p..],
-                    &g[f * p..],
-                    o,
-                ),
-            });
-        }
-        if ay.active {
-            let (ua, g) = (&self.ua[1], &self.g[1]);
-            let fl = (ny + 1) * nz;
-            for_chunks(fy, fl, par, |i, o| {
-                let (cells, faces) = (i * p..(i + 1) * p, i * fl..(i + 1) * fl);
-                ay.line::<R>(&q[cells.clone()], &ts[cells], &ua[faces.clone()], &g[faces], o);
-            });
-        }
-        if az.active {
-            let (ua, g) = (&self.ua[2], &self.g[2]);
-            let fl = ny * (nz + 1);
-            for_chunks(fz, fl, par, |i, o| {
-                if nz < SHORT_LINE {
-                    let (cells, faces) = (i * p..(i + 1) * p, i * fl..(i + 1) * fl);
-                    az.short_lines::<R>(&q[cells.clone()], &ts[cells], &ua[faces.clone()], &g[faces], o);
-                    return;
-                }
-                for j in 0..ny {
-                    let (c0, f0) = (i * p + j * nz, i * fl + j * (nz + 1));
-                    az.line::<R>(
-                        &q[c0..c0 + nz],
-                        &ts[c0..c0 + nz],
-                        &ua[f0..f0 + nz + 1],
-                        &g[f0..f0 + nz + 1],
-                        &mut o[j * (nz + 1)..(j + 1) * (nz + 1)],
-                    );
-                }
-            });
+        if self.parallel {
+            // a few blocks of planes per thread; each block also computes its low x-face
+            let block = nx.div_ceil(4 * rayon::current_num_threads());
+            out.par_chunks_mut(block * p)
+                .enumerate()
+                .map(|(b, o)| self.planes::<R, CHECK>(b * block, t0, ts, o, rk))
+                .reduce(|| false, |a, b| a | b)
+        } else {
+            self.planes::<R, CHECK>(0, t0, ts, out, rk)
         }
     }
 
-    /// `out = alpha t0 + beta (ts + dt R / (rho c V))` from the current face fluxes; with
-    /// `CHECK`, flags the cells outside the bounds and returns how many.
-    fn update<const CHECK: bool>(
-        &mut self,
+    /// Stage values of the cells of the x-planes from `first` on (as many as `out` holds, from
+    /// `out[0]`): per plane, the fluxes of its high x-face, its y-faces and its z-faces into
+    /// plane-sized buffers, then its cells' update `alpha t0 + beta (ts + dt R / (rho c V))`
+    /// (the low x-face is the previous plane's high one; the first plane computes its own).
+    /// With `CHECK`, returns whether any of them lies outside the bounds.
+    fn planes<R: Recon, const CHECK: bool>(
+        &self,
+        first: usize,
         t0: &[f64],
         ts: &[f64],
         out: &mut [f64],
-        alpha: f64,
-        beta: f64,
-        dt: f64,
-    ) -> u64 {
+        rk: Rk,
+    ) -> bool {
         let [_, ny, nz] = self.mesh.n;
         let p = ny * nz;
-        let (fx, fy, fz) = (&self.flux[0], &self.flux[1], &self.flux[2]);
+        let (fyl, fzl) = ((ny + 1) * nz, ny * (nz + 1));
+        let q = &self.q;
+        let [ax, ay, az] = &self.axes;
         let (lo, hi) = self.bounds;
-        let inv_cap = &self.inv_cap;
-        let z_active = self.axes[2].active;
-        let flag = &mut self.flag;
-        let body = |i: usize, o: &mut [f64], fl: &mut [u8]| -> u64 {
-            let fx0 = &fx[i * p..(i + 1) * p];
-            let fx1 = &fx[(i + 1) * p..(i + 2) * p];
-            let fyp = &fy[i * (ny + 1) * nz..(i + 1) * (ny + 1) * nz];
-            let (fyl, fyr) = (&fyp[..p], &fyp[nz..nz + p]);
-            for m in 0..p {
-                o[m] = (fx0[m] - fx1[m]) + (fyl[m] - fyr[m]);
+        let Rk { alpha, beta, dt } = rk;
+        let x_faces = |f: usize, o: &mut [f64]| match ax.stencil[f] {
+            None => o.fill(0.0),
+            Some(s) => face_run::<R>(
+                &q[s[0] * p..],
+                &q[s[1] * p..],
+                &q[s[2] * p..],
+                &q[s[3] * p..],
+                &ts[s[1] * p..],
+                &ts[s[2] * p..],
+                &self.ua[0][f * p..],
+                &self.g[0][f * p..],
+                o,
+            ),
+        };
+        let (mut fx0, mut fx1) = (vec![0.0; p], vec![0.0; p]);
+        let (mut fy, mut fz) = (vec![0.0; fyl], vec![0.0; fzl]);
+        let mut r = vec![0.0; p];
+        // a plane's q and ts with its z-lines across ([`Axis::transposed`])
+        let (mut qt, mut tt) = if az.transposed { (vec![0.0; p], vec![0.0; p]) } else { (vec![], vec![]) };
+        x_faces(first, &mut fx0);
+        let mut outside = false;
+        for (i, o) in (first..).zip(out.chunks_exact_mut(p)) {
+            x_faces(i + 1, &mut fx1);
+            let cells = i * p..(i + 1) * p;
+            let (qp, tsp) = (&q[cells.clone()], &ts[cells.clone()]);
+            if ay.active {
+                let faces = i * fyl..(i + 1) * fyl;
+                ay.line::<R>(qp, tsp, &self.ua[1][faces.clone()], &self.g[1][faces], &mut fy);
             }
-            if z_active {
-                let fzp = &fz[i * ny * (nz + 1)..(i + 1) * ny * (nz + 1)];
-                for (orow, frow) in o.chunks_exact_mut(nz).zip(fzp.chunks_exact(nz + 1)) {
+            for ((r, (x0, x1)), (yl, yr)) in r.iter_mut().zip(fx0.iter().zip(&fx1)).zip(fy.iter().zip(&fy[nz..])) {
+                *r = (x0 - x1) + (yl - yr);
+            }
+            if az.active {
+                let faces = i * fzl..(i + 1) * fzl;
+                let (ua, g) = (&self.ua[2][faces.clone()], &self.g[2][faces]);
+                if az.transposed {
                     for k in 0..nz {
-                        orow[k] += frow[k] - frow[k + 1];
+                        let (qk, tk) = (&mut qt[k * ny..][..ny], &mut tt[k * ny..][..ny]);
+                        for ((qv, tv), (qrow, trow)) in
+                            qk.iter_mut().zip(tk).zip(qp.chunks_exact(nz).zip(tsp.chunks_exact(nz)))
+                        {
+                            *qv = qrow[k];
+                            *tv = trow[k];
+                        }
+                    }
+                    az.line::<R>(&qt, &tt, ua, g, &mut fz);
+                    for k in 0..nz {
+                        let (f0, f1) = (&fz[k * ny..][..ny], &fz[(k + 1) * ny..][..ny]);
+                        for (rrow, (a, b)) in r.chunks_exact_mut(nz).zip(f0.iter().zip(f1)) {
+                            rrow[k] += a - b;
+                        }
+                    }
+                } else {
+                    for j in 0..ny {
+                        let (c, f) = (j * nz..(j + 1) * nz, j * (nz + 1)..(j + 1) * (nz + 1));
+                        az.line::<R>(&qp[c.clone()], &tsp[c], &ua[f.clone()], &g[f.clone()], &mut fz[f]);
+                    }
+                    for (rrow, frow) in r.chunks_exact_mut(nz).zip(fz.chunks_exact(nz + 1)) {
+                        for k in 0..nz {
+                            rrow[k] += frow[k] - frow[k + 1];
+                        }
                     }
                 }
             }
-            let (t0p, tsp, icp) = (&t0[i * p..(i + 1) * p], &ts[i * p..(i + 1) * p], &inv_cap[i * p..(i + 1) * p]);
-            let mut count = 0u64;
+            let (t0p, icp, o) = (&t0[cells.clone()], &self.inv_cap[cells], &mut o[..p]);
             for m in 0..p {
-                let v = alpha * t0p[m] + beta * (tsp[m] + dt * o[m] * icp[m]);
+                let v = alpha * t0p[m] + beta * (tsp[m] + dt * r[m] * icp[m]);
                 o[m] = v;
                 if CHECK {
-                    let bad = (v < lo) | (v > hi);
-                    fl[m] = bad as u8;
-                    count += bad as u64;
+                    outside |= (v < lo) | (v > hi);
                 }
             }
-            count
-        };
-        if self.parallel {
-            out.par_chunks_mut(p).zip(flag.par_chunks_mut(p)).enumerate().map(|(i, (o, fl))| body(i, o, fl)).sum()
-        } else {
-            out.chunks_mut(p).zip(flag.chunks_mut(p)).enumerate().map(|(i, (o, fl))| body(i, o, fl)).sum()
+            std::mem::swap(&mut fx0, &mut fx1);
         }
+        outside
     }
 
-    /// Switch all faces of `cells` to upwind and recompute the fluxes of the newly switched
-    /// ones from `ts`; the cells beside those faces go to `touched` (each once, marked in
-    /// `self.seen`). Returns (faces newly switched, cells with a newly switched face, cells
-    /// that had none left to switch).
-    fn switch_cells(&mut self, cells: &[usize], ts: &[f64], touched: &mut Vec<usize>) -> (u64, u64, u64) {
+    /// Per axis, for cell `c`: its position along the axis, the first face and the face stride
+    /// of its line, the first cell and the cell stride of its line.
+    fn lines_of(&self, c: usize) -> [(usize, usize, usize, usize, usize); 3] {
         let [_, ny, nz] = self.mesh.n;
         let p = ny * nz;
+        let (i, rem) = (c / p, c % p);
+        let (j, k) = (rem / nz, rem % nz);
+        let (zb, zs) = if self.axes[2].transposed { (i * (nz + 1) * ny + j, ny) } else { ((i * ny + j) * (nz + 1), 1) };
+        [(i, rem, p, rem, p), (j, i * (ny + 1) * nz + k, nz, i * p + k, nz), (k, zb, zs, (i * ny + j) * nz, 1)]
+    }
+
+    /// Switch all faces of `cells` to upwind; the cells beside the newly switched faces go to
+    /// `touched` (each once, marked in `self.seen`). Returns (faces newly switched, cells with
+    /// a newly switched face, cells that had none left to switch).
+    fn switch_cells(&mut self, cells: &[usize], touched: &mut Vec<usize>) -> (u64, u64, u64) {
         let (mut faces, mut switched_cells, mut stuck) = (0u64, 0u64, 0u64);
         for &c in cells {
-            let (i, rem) = (c / p, c % p);
-            let (j, k) = (rem / nz, rem % nz);
-            // per axis: position along it, first face and face stride, first cell and cell
-            // stride of the cell's line
-            let lines = [
-                (i, rem, p, rem, p),
-                (j, i * (ny + 1) * nz + k, nz, i * p + k, nz),
-                (k, (i * ny + j) * (nz + 1), 1, (i * ny + j) * nz, 1),
-            ];
             let mut any = false;
-            for (a, &(s, fb, fs, cb, cs)) in lines.iter().enumerate() {
+            for (a, (s, fb, fs, cb, cs)) in self.lines_of(c).into_iter().enumerate() {
                 let ax = &self.axes[a];
                 if !ax.active {
                     continue;
@@ -824,13 +835,9 @@ impl FiniteVolume {
                         if self.upwind[a][face] {
                             continue;
                         }
-                        let (l, r) = (cb + st[1] * cs, cb + st[2] * cs);
                         self.upwind[a][face] = true;
                         self.switched.push((a, face));
-                        let u = self.ua[a][face];
-                        let qf = if u >= 0.0 { self.q[l] } else { self.q[r] };
-                        self.flux[a][face] = u * qf - self.g[a][face] * (ts[r] - ts[l]);
-                        for x in [l, r] {
+                        for x in [cb + st[1] * cs, cb + st[2] * cs] {
                             if !self.seen[x] {
                                 self.seen[x] = true;
                                 touched.push(x);
@@ -853,53 +860,67 @@ impl FiniteVolume {
         (faces, switched_cells, stuck)
     }
 
-    /// The stage value of cell `c` from the current fluxes: the arithmetic of [`Self::update`],
-    /// operation for operation, so either gives the same bits.
-    fn cell_value(&self, c: usize, t0: &[f64], ts: &[f64], alpha: f64, beta: f64, dt: f64) -> f64 {
-        let [_, ny, nz] = self.mesh.n;
-        let p = ny * nz;
-        let i = c / p;
-        let (fx, fy, fz) = (&self.flux[0], &self.flux[1], &self.flux[2]);
-        let y = c + i * nz;
-        let mut o = (fx[c] - fx[c + p]) + (fy[y] - fy[y + nz]);
+    /// BQUICK's flux through face `f` of axis `a` on the line with first face `fb`, face stride
+    /// `fs`, first cell `cb` and cell stride `cs` (see [`Self::lines_of`]): upwind where
+    /// switched, QUICK elsewhere, with the arithmetic of [`face_run`].
+    #[allow(clippy::too_many_arguments)]
+    fn switched_flux(&self, a: usize, f: usize, fb: usize, fs: usize, cb: usize, cs: usize, ts: &[f64]) -> f64 {
+        let Some(st) = self.axes[a].stencil[f] else { return 0.0 };
+        let face = fb + f * fs;
+        let [c0, c1, c2, c3] = st.map(|s| cb + s * cs);
+        let (q, u) = (&self.q, self.ua[a][face]);
+        let qf = if self.upwind[a][face] {
+            Upwind::face(q[c0], q[c1], q[c2], q[c3], u)
+        } else {
+            Quick::face(q[c0], q[c1], q[c2], q[c3], u)
+        };
+        u * qf - self.g[a][face] * (ts[c2] - ts[c1])
+    }
+
+    /// BQUICK's stage value of cell `c` with the faces switched so far: the arithmetic of
+    /// [`Self::planes`], operation for operation, so either gives the same bits.
+    fn cell_value(&self, c: usize, t0: &[f64], ts: &[f64], rk: Rk) -> f64 {
+        let [x, y, z] = self.lines_of(c);
+        let pair = |a: usize, (s, fb, fs, cb, cs): (usize, usize, usize, usize, usize)| {
+            (self.switched_flux(a, s, fb, fs, cb, cs, ts), self.switched_flux(a, s + 1, fb, fs, cb, cs, ts))
+        };
+        let ((x0, x1), (y0, y1)) = (pair(0, x), pair(1, y));
+        let mut r = (x0 - x1) + (y0 - y1);
         if self.axes[2].active {
-            let z = c + c / nz;
-            o += fz[z] - fz[z + 1];
+            let (z0, z1) = pair(2, z);
+            r += z0 - z1;
         }
-        alpha * t0[c] + beta * (ts[c] + dt * o * self.inv_cap[c])
+        rk.alpha * t0[c] + rk.beta * (ts[c] + rk.dt * r * self.inv_cap[c])
     }
 
     /// One stage: `out = alpha t0 + beta (ts + dt L(ts))`.
-    fn stage(&mut self, t0: &[f64], ts: &[f64], out: &mut [f64], alpha: f64, beta: f64, dt: f64) {
+    fn stage(&mut self, t0: &[f64], ts: &[f64], out: &mut [f64], rk: Rk) {
         {
             let (q, rc) = (&mut self.q, &self.rc);
             for ((q, r), t) in q.iter_mut().zip(rc).zip(ts) {
                 *q = r * t;
             }
         }
-        match self.variant {
-            Variant::Upwind => self.fluxes::<Upwind>(ts),
-            Variant::Quick | Variant::Bquick => self.fluxes::<Quick>(ts),
-            Variant::VanLeer => self.fluxes::<VanLeer>(ts),
-            #[cfg(test)]
-            Variant::Leonard => self.fluxes::<Leonard>(ts),
-        }
         self.switching.passes += 1;
         self.switching.evaluated += out.len() as u64;
-        if self.variant != Variant::Bquick {
-            self.update::<false>(t0, ts, out, alpha, beta, dt);
-            return;
-        }
-        if self.update::<true>(t0, ts, out, alpha, beta, dt) == 0 {
+        let outside = match self.variant {
+            Variant::Upwind => self.sweep::<Upwind, false>(t0, ts, out, rk),
+            Variant::Quick => self.sweep::<Quick, false>(t0, ts, out, rk),
+            Variant::Bquick => self.sweep::<Quick, true>(t0, ts, out, rk),
+            Variant::VanLeer => self.sweep::<VanLeer, false>(t0, ts, out, rk),
+            #[cfg(test)]
+            Variant::Leonard => self.sweep::<Leonard, false>(t0, ts, out, rk),
+        };
+        if !outside {
             return;
         }
         // Only the cells beside a newly switched face change: re-evaluate those.
         let (lo, hi) = self.bounds;
-        let mut cells: Vec<usize> = (0..out.len()).filter(|&c| self.flag[c] != 0).collect();
+        let mut cells: Vec<usize> = (0..out.len()).filter(|&c| out[c] < lo || out[c] > hi).collect();
         let mut touched = Vec::new();
         while !cells.is_empty() {
             touched.clear();
-            let (faces, switched, stuck) = self.switch_cells(&cells, ts, &mut touched);
+            let (faces, switched, stuck) = self.switch_cells(&cells, &mut touched);
             // a stuck cell has all faces upwind: nothing can change it any more
             self.switching.unresolved += stuck;
             if faces == 0 {
@@ -912,7 +933,7 @@ impl FiniteVolume {
             cells.clear();
             for &c in &touched {
                 self.seen[c] = false;
-                let v = self.cell_value(c, t0, ts, alpha, beta, dt);
+                let v = self.cell_value(c, t0, ts, rk);
                 out[c] = v;
                 if v < lo || v > hi {
                     cells.push(c);
