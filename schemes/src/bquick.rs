@@ -110,6 +110,8 @@
 //! least [`PARALLEL_MIN_CELLS`] cells are split into blocks of x-planes over rayon's threads;
 //! every output element is written by one task with the same arithmetic and the only
 //! reductions are a maximum and a logical or, so results do not depend on the thread count.
+//! The conduction part of the stable-step rate `s_c` is fixed and summed once, at
+//! construction; each step adds the advective part of its flow.
 //! [`Work::cell_updates`] counts the cell values computed: cells times 3 stages, plus the
 //! cells BQUICK re-evaluates.
 //!
@@ -422,6 +424,9 @@ pub struct FiniteVolume {
     phase: Vec<u8>,
     /// Face conductance `k_f A / dx` [W/K] per axis, zero on faces without flux.
     g: [Vec<f64>; 3],
+    /// The conduction part of `s_c`, `sum_faces k_f A / (dx (rho c)_c V)` [1/s], of the x- and
+    /// y-faces (in the mesh's cell order) and of the z-faces (in the z-axis's layout).
+    conduction: [Vec<f64>; 2],
     /// `[T_min, T_max]` widened by the round-off allowance [K].
     bounds: (f64, f64),
     // per-step buffers
@@ -490,7 +495,7 @@ impl FiniteVolume {
             }
         }
         let cap: Vec<f64> = rc.iter().map(|r| r * vol).collect();
-        let inv_cap = cap.iter().map(|c| 1.0 / c).collect();
+        let inv_cap: Vec<f64> = cap.iter().map(|c| 1.0 / c).collect();
         let axes = [Axis::new(&mesh, 0), Axis::new(&mesh, 1), Axis::new(&mesh, 2)];
         let g = std::array::from_fn(|a| {
             let ax = &axes[a];
@@ -507,6 +512,29 @@ impl FiniteVolume {
             }
             g
         });
+        // per cell, in its axis's layout: the conductances of its two faces summed
+        let face_sums = |a: usize| -> Vec<f64> {
+            let (ax, g) = (&axes[a], &g[a]);
+            let (n, w) = (ax.n, ax.inner);
+            let mut sum = Vec::with_capacity(nc);
+            for o in 0..ax.outer {
+                let line = &g[o * (n + 1) * w..(o + 1) * (n + 1) * w];
+                sum.extend(line[..n * w].iter().zip(&line[w..]).map(|(g0, g1)| g0 + g1));
+            }
+            sum
+        };
+        let (sx, sy, sz) = (face_sums(0), face_sums(1), face_sums(2));
+        let cxy = (0..nc).map(|c| (sx[c] + sy[c]) * inv_cap[c]).collect();
+        let az = &axes[2];
+        let mut cz = vec![0.0; nc];
+        for o in 0..az.outer {
+            for s in 0..az.n {
+                for r in 0..az.inner {
+                    let c = (o * az.n + s) * az.inner + r;
+                    cz[c] = sz[c] * inv_cap[az.cell(o, s, r)];
+                }
+            }
+        }
         let ua = std::array::from_fn(|a| vec![0.0; axes[a].n_faces()]);
         let upwind = std::array::from_fn(|a| vec![false; axes[a].n_faces()]);
         Ok(Self {
@@ -523,6 +551,7 @@ impl FiniteVolume {
             inv_cap,
             phase,
             g,
+            conduction: [cxy, cz],
             bounds: (lo - tol, hi + tol),
             ua,
             q: vec![0.0; nc],
@@ -546,9 +575,7 @@ impl FiniteVolume {
         let r = self.face_velocities(flow, &mut ua);
         self.ua = ua;
         r?;
-        let mut scratch = std::mem::take(&mut self.q);
-        let limit = self.limit(&self.ua, &mut scratch);
-        self.q = scratch;
+        let limit = self.limit(&self.ua);
         let ok = dt >= 0.0 && dt <= limit;
         if !ok {
             return Err(SchemeError::Unstable { scheme: self.variant.name().into(), dt, limit });
@@ -589,26 +616,30 @@ impl FiniteVolume {
             let ax = &self.axes[a];
             let vel = vel.as_standard_layout();
             let vel = vel.as_slice().expect("standard layout");
-            if let Some(bad) = vel.iter().find(|v| !v.is_finite()) {
-                return Err(SchemeError::Setup(format!("face velocity {bad} on axis {a} is not finite")));
-            }
+            let (n, w) = (ax.n, ax.inner);
             let out = &mut ua[a];
-            out.clear();
+            out.resize(vel.len(), 0.0);
+            let mut finite = true;
             if ax.transposed {
                 // face (i, j, f) of the flow to (i, f, j)
-                let (n, w) = (ax.n, ax.inner);
-                out.resize(vel.len(), 0.0);
                 for (src, dst) in vel.chunks_exact(w * (n + 1)).zip(out.chunks_exact_mut(w * (n + 1))) {
-                    for (r, line) in src.chunks_exact(n + 1).enumerate() {
-                        for (f, v) in line.iter().enumerate() {
-                            dst[f * w + r] = v * ax.area;
+                    for (f, col) in dst.chunks_exact_mut(w).enumerate() {
+                        for (d, line) in col.iter_mut().zip(src.chunks_exact(n + 1)) {
+                            finite &= line[f].is_finite();
+                            *d = line[f] * ax.area;
                         }
                     }
                 }
             } else {
-                out.extend(vel.iter().map(|v| v * ax.area));
+                for (d, v) in out.iter_mut().zip(vel) {
+                    finite &= v.is_finite();
+                    *d = v * ax.area;
+                }
             }
-            let (n, w) = (ax.n, ax.inner);
+            if !finite {
+                let bad = vel.iter().find(|v| !v.is_finite()).expect("a velocity that is not finite");
+                return Err(SchemeError::Setup(format!("face velocity {bad} on axis {a} is not finite")));
+            }
             for o in 0..ax.outer {
                 let line = &mut out[o * (n + 1) * w..(o + 1) * (n + 1) * w];
                 if !ax.active {
@@ -626,41 +657,40 @@ impl FiniteVolume {
     }
 
     /// `1 / max_c s_c` for face velocities `ua` (module doc) [s]. Faces without flux have
-    /// `ua = g = 0` and add nothing. `rate` is scratch of one value per cell.
-    fn limit(&self, ua: &[Vec<f64>; 3], rate: &mut [f64]) -> f64 {
-        let [_, ny, nz] = self.mesh.n;
+    /// `ua = 0` and add nothing; the conduction part of `s_c` is fixed ([`Self::conduction`]).
+    fn limit(&self, ua: &[Vec<f64>; 3]) -> f64 {
+        let [nx, ny, nz] = self.mesh.n;
         let inv_v = 1.0 / self.mesh.cell_volume();
         let (ux, uy, uz) = (&ua[0], &ua[1], &ua[2]);
-        let (gx, gy, gz) = (&self.g[0], &self.g[1], &self.g[2]);
+        let [cxy, cz] = &self.conduction;
         let p = ny * nz;
         let (fy, fz) = ((ny + 1) * nz, ny * (nz + 1));
+        let transposed = self.axes[2].transposed;
         let out = |u0: f64, u1: f64| u1.max(0.0) + (-u0).max(0.0);
-        // s_c of the cells of plane i into r; returns their largest
-        let body = |i: usize, r: &mut [f64]| -> f64 {
-            let (ux0, ux1, gx0, gx1) =
-                (&ux[i * p..][..p], &ux[(i + 1) * p..][..p], &gx[i * p..][..p], &gx[(i + 1) * p..][..p]);
-            let (uy0, uy1, gy0, gy1) =
-                (&uy[i * fy..][..p], &uy[i * fy + nz..][..p], &gy[i * fy..][..p], &gy[i * fy + nz..][..p]);
-            let ic = &self.inv_cap[i * p..][..p];
+        // s_c of the cells of plane i into r (zt: scratch); returns their largest
+        let body = |i: usize, r: &mut [f64], zt: &mut [f64]| -> f64 {
+            let (ux0, ux1) = (&ux[i * p..][..p], &ux[(i + 1) * p..][..p]);
+            let (uy0, uy1, c) = (&uy[i * fy..][..p], &uy[i * fy + nz..][..p], &cxy[i * p..][..p]);
             for m in 0..p {
-                r[m] = (out(ux0[m], ux1[m]) + out(uy0[m], uy1[m])) * inv_v
-                    + ((gx0[m] + gx1[m]) + (gy0[m] + gy1[m])) * ic[m];
+                r[m] = (out(ux0[m], ux1[m]) + out(uy0[m], uy1[m])) * inv_v + c[m];
             }
-            let (uzp, gzp) = (&uz[i * fz..][..fz], &gz[i * fz..][..fz]);
-            if self.axes[2].transposed {
+            let (uzp, c) = (&uz[i * fz..][..fz], &cz[i * p..][..p]);
+            if transposed {
+                // the z part face position by face position across the lines, then added cell by cell
+                let (u0, u1) = (&uzp[..p], &uzp[ny..][..p]);
+                for m in 0..p {
+                    zt[m] = out(u0[m], u1[m]) * inv_v + c[m];
+                }
                 for k in 0..nz {
-                    let (u0, u1) = (&uzp[k * ny..][..ny], &uzp[(k + 1) * ny..][..ny]);
-                    let (g0, g1) = (&gzp[k * ny..][..ny], &gzp[(k + 1) * ny..][..ny]);
-                    for j in 0..ny {
-                        let c = j * nz + k;
-                        r[c] += out(u0[j], u1[j]) * inv_v + (g0[j] + g1[j]) * ic[c];
+                    for (rrow, z) in r.chunks_exact_mut(nz).zip(&zt[k * ny..][..ny]) {
+                        rrow[k] += z;
                     }
                 }
             } else {
-                let rows = r.chunks_exact_mut(nz).zip(ic.chunks_exact(nz));
-                for ((rr, icr), (u, g)) in rows.zip(uzp.chunks_exact(nz + 1).zip(gzp.chunks_exact(nz + 1))) {
+                let rows = r.chunks_exact_mut(nz).zip(c.chunks_exact(nz));
+                for ((rr, cr), u) in rows.zip(uzp.chunks_exact(nz + 1)) {
                     for k in 0..nz {
-                        rr[k] += out(u[k], u[k + 1]) * inv_v + (g[k] + g[k + 1]) * icr[k];
+                        rr[k] += out(u[k], u[k + 1]) * inv_v + cr[k];
                     }
                 }
             }
@@ -675,10 +705,12 @@ impl FiniteVolume {
             }
             acc.iter().fold(tail, |a, &b| a.max(b))
         };
+        let scratch = || (vec![0.0; p], vec![0.0; p]);
         let worst = if self.parallel {
-            rate.par_chunks_mut(p).enumerate().map(|(i, r)| body(i, r)).reduce(|| 0.0, f64::max)
+            (0..nx).into_par_iter().map_init(scratch, |(r, zt), i| body(i, r, zt)).reduce(|| 0.0, f64::max)
         } else {
-            rate.chunks_mut(p).enumerate().map(|(i, r)| body(i, r)).fold(0.0, f64::max)
+            let (mut r, mut zt) = scratch();
+            (0..nx).map(|i| body(i, &mut r, &mut zt)).fold(0.0, f64::max)
         };
         if worst > 0.0 {
             1.0 / worst
@@ -975,7 +1007,7 @@ impl Transport for FiniteVolume {
     fn stable_dt(&self, flow: &Flow) -> f64 {
         let mut ua = std::array::from_fn(|a| vec![0.0; self.axes[a].n_faces()]);
         match self.face_velocities(flow, &mut ua) {
-            Ok(()) => self.limit(&ua, &mut vec![0.0; self.t.len()]),
+            Ok(()) => self.limit(&ua),
             Err(_) => 0.0,
         }
     }
@@ -1409,6 +1441,30 @@ mod tests {
             assert!(s.advance(&flow, 0.5 * lim).is_ok());
             assert!(matches!(s.advance(&other, 0.5 * lim), Err(SchemeError::Setup(_))));
             assert_eq!(s.stable_dt(&other), 0.0);
+        }
+    }
+
+    /// A face velocity that is not finite is refused on every axis, on a wall face too (the
+    /// short z-lines' face layout included): `stable_dt` is 0 and `advance` names it.
+    #[test]
+    fn refuses_non_finite_velocity() {
+        let mesh =
+            Mesh::new([5, 4, 3], [1.0, 0.8, 0.6], [Boundary::Wall, Boundary::Periodic, Boundary::Periodic]).unwrap();
+        let p = problem(mesh, vec![mat(1.0, 1.0, 0.01)], Arc::new(|_| 0), Arc::new(noise), (0.0, 1.0));
+        let base = Flow::from_fn(&p.mesh, 0.0, |_| [0.1, 0.2, 0.3]);
+        for (a, bad, at) in [(0, f64::NAN, [0, 1, 1]), (1, f64::INFINITY, [2, 3, 1]), (2, f64::NEG_INFINITY, [4, 2, 3])]
+        {
+            let mut flow = base.clone();
+            match a {
+                0 => flow.u[at] = bad,
+                1 => flow.v[at] = bad,
+                _ => flow.w[at] = bad,
+            }
+            let mut s = fv(Variant::Bquick, &p);
+            assert_eq!(s.stable_dt(&flow), 0.0);
+            let e = s.advance(&flow, 1e-3).unwrap_err().to_string();
+            assert!(e.contains(&format!("face velocity {bad} on axis {a} is not finite")), "{e}");
+            assert!(s.advance(&base, 1e-3).is_ok());
         }
     }
 
