@@ -373,6 +373,12 @@ impl Axis {
             );
         }
         for &f in &self.edge {
+            if self.periodic && f == n {
+                // face n is face 0 (done first): the same cells, velocity and conductance, so the
+                // same flux
+                out.copy_within(..w, n * w);
+                continue;
+            }
             let o = &mut out[f * w..(f + 1) * w];
             match self.stencil[f] {
                 None => o.fill(0.0),
