@@ -110,7 +110,10 @@
 //! least [`PARALLEL_MIN_CELLS`] cells are split into blocks of x-planes over rayon's threads;
 //! every output element is written by one task with the same arithmetic and the only
 //! reductions are a maximum and a logical or, so results do not depend on the thread count.
-//! The conduction part of the stable-step rate `s_c` is fixed and summed once, at
+//! The sweep is also compiled for AVX2 and for AVX-512, and the widest the CPU has runs
+//! (`ELPMP_PORTABLE=1` keeps the portable build): Rust never fuses a multiply and an add and
+//! each value goes through the same operations in every vector width, so all give the same
+//! bits (a test compares them). The conduction part of the stable-step rate `s_c` is fixed and summed once, at
 //! construction; each step adds the advective part of its flow.
 //! [`Work::cell_updates`] counts the cell values computed: cells times 3 stages, plus the
 //! cells BQUICK re-evaluates.
@@ -354,6 +357,7 @@ impl Axis {
 
     /// Fluxes of the faces of one line block (`q`, `t`: `n inner` cells; the others
     /// `(n + 1) inner` faces).
+    #[inline(always)]
     fn line<R: Recon>(&self, q: &[f64], t: &[f64], ua: &[f64], g: &[f64], out: &mut [f64]) {
         let (n, w) = (self.n, self.inner);
         if n >= 4 {
@@ -410,12 +414,84 @@ struct Rk {
     dt: f64,
 }
 
+/// The vector instructions a stage's sweep is compiled for. Rust never fuses a multiply and
+/// an add, and every value goes through the same operations in the same order in each lane
+/// width, so all give the same bits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Isa {
+    Portable,
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
+}
+
+impl Isa {
+    /// The widest this CPU has (`ELPMP_PORTABLE=1` says portable).
+    fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            static ISA: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
+            *ISA.get_or_init(|| {
+                if std::env::var_os("ELPMP_PORTABLE").is_some() {
+                    Isa::Portable
+                } else if std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("avx512vl")
+                {
+                    Isa::Avx512
+                } else if std::arch::is_x86_feature_detected!("avx2") {
+                    Isa::Avx2
+                } else {
+                    Isa::Portable
+                }
+            })
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        Isa::Portable
+    }
+}
+
+/// [`FiniteVolume::planes`] compiled for AVX2.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn planes_avx2<R: Recon, const CHECK: bool>(
+    fv: &FiniteVolume,
+    first: usize,
+    t0: &[f64],
+    ts: &[f64],
+    out: &mut [f64],
+    rk: Rk,
+) -> bool {
+    fv.planes::<R, CHECK>(first, t0, ts, out, rk)
+}
+
+/// [`FiniteVolume::planes`] compiled for AVX-512.
+///
+/// # Safety
+/// The CPU must have AVX-512 F and VL.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx512f,avx512vl")]
+unsafe fn planes_avx512<R: Recon, const CHECK: bool>(
+    fv: &FiniteVolume,
+    first: usize,
+    t0: &[f64],
+    ts: &[f64],
+    out: &mut [f64],
+    rk: Rk,
+) -> bool {
+    fv.planes::<R, CHECK>(first, t0, ts, out, rk)
+}
+
 /// The finite-volume scheme in one of its variants.
 pub struct FiniteVolume {
     variant: Variant,
     mesh: Mesh,
     axes: [Axis; 3],
     parallel: bool,
+    isa: Isa,
     x: Vec<f64>,
     y: Vec<f64>,
     z: Vec<f64>,
@@ -546,6 +622,7 @@ impl FiniteVolume {
         Ok(Self {
             variant,
             parallel: nc >= PARALLEL_MIN_CELLS,
+            isa: Isa::detect(),
             mesh,
             axes,
             x,
@@ -736,10 +813,30 @@ impl FiniteVolume {
             let block = nx.div_ceil(4 * rayon::current_num_threads());
             out.par_chunks_mut(block * p)
                 .enumerate()
-                .map(|(b, o)| self.planes::<R, CHECK>(b * block, t0, ts, o, rk))
+                .map(|(b, o)| self.planes_on::<R, CHECK>(b * block, t0, ts, o, rk))
                 .reduce(|| false, |a, b| a | b)
         } else {
-            self.planes::<R, CHECK>(0, t0, ts, out, rk)
+            self.planes_on::<R, CHECK>(0, t0, ts, out, rk)
+        }
+    }
+
+    /// [`Self::planes`], compiled for the widest vector instructions the CPU has ([`Isa`]).
+    fn planes_on<R: Recon, const CHECK: bool>(
+        &self,
+        first: usize,
+        t0: &[f64],
+        ts: &[f64],
+        out: &mut [f64],
+        rk: Rk,
+    ) -> bool {
+        match self.isa {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Isa::Avx512` only where the CPU has AVX-512 F and VL ([`Isa::detect`])
+            Isa::Avx512 => unsafe { planes_avx512::<R, CHECK>(self, first, t0, ts, out, rk) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Isa::Avx2` only where the CPU has AVX2 ([`Isa::detect`])
+            Isa::Avx2 => unsafe { planes_avx2::<R, CHECK>(self, first, t0, ts, out, rk) },
+            Isa::Portable => self.planes::<R, CHECK>(first, t0, ts, out, rk),
         }
     }
 
@@ -748,6 +845,7 @@ impl FiniteVolume {
     /// plane-sized buffers, then its cells' update `alpha t0 + beta (ts + dt R / (rho c V))`
     /// (the low x-face is the previous plane's high one; the first plane computes its own).
     /// With `CHECK`, returns whether any of them lies outside the bounds.
+    #[inline(always)]
     fn planes<R: Recon, const CHECK: bool>(
         &self,
         first: usize,
@@ -760,32 +858,18 @@ impl FiniteVolume {
         let p = ny * nz;
         let (fyl, fzl) = ((ny + 1) * nz, ny * (nz + 1));
         let q = &self.q;
-        let [ax, ay, az] = &self.axes;
+        let [_, ay, az] = &self.axes;
         let (lo, hi) = self.bounds;
         let Rk { alpha, beta, dt } = rk;
-        let x_faces = |f: usize, o: &mut [f64]| match ax.stencil[f] {
-            None => o.fill(0.0),
-            Some(s) => face_run::<R>(
-                &q[s[0] * p..],
-                &q[s[1] * p..],
-                &q[s[2] * p..],
-                &q[s[3] * p..],
-                &ts[s[1] * p..],
-                &ts[s[2] * p..],
-                &self.ua[0][f * p..],
-                &self.g[0][f * p..],
-                o,
-            ),
-        };
         let (mut fx0, mut fx1) = (vec![0.0; p], vec![0.0; p]);
         let (mut fy, mut fz) = (vec![0.0; fyl], vec![0.0; fzl]);
         let mut r = vec![0.0; p];
         // a plane's q and ts with its z-lines across ([`Axis::transposed`])
         let (mut qt, mut tt) = if az.transposed { (vec![0.0; p], vec![0.0; p]) } else { (vec![], vec![]) };
-        x_faces(first, &mut fx0);
+        self.x_faces::<R>(first, ts, &mut fx0);
         let mut outside = false;
         for (i, o) in (first..).zip(out.chunks_exact_mut(p)) {
-            x_faces(i + 1, &mut fx1);
+            self.x_faces::<R>(i + 1, ts, &mut fx1);
             let cells = i * p..(i + 1) * p;
             let (qp, tsp) = (&q[cells.clone()], &ts[cells.clone()]);
             if ay.active {
@@ -838,6 +922,27 @@ impl FiniteVolume {
             std::mem::swap(&mut fx0, &mut fx1);
         }
         outside
+    }
+
+    /// Fluxes of x-face plane `f` into `out`.
+    #[inline(always)]
+    fn x_faces<R: Recon>(&self, f: usize, ts: &[f64], out: &mut [f64]) {
+        let p = self.mesh.n[1] * self.mesh.n[2];
+        let q = &self.q;
+        match self.axes[0].stencil[f] {
+            None => out.fill(0.0),
+            Some(s) => face_run::<R>(
+                &q[s[0] * p..],
+                &q[s[1] * p..],
+                &q[s[2] * p..],
+                &q[s[3] * p..],
+                &ts[s[1] * p..],
+                &ts[s[2] * p..],
+                &self.ua[0][f * p..],
+                &self.g[0][f * p..],
+                out,
+            ),
+        }
     }
 
     /// Per axis, for cell `c`: its position along the axis, the first face and the face stride
@@ -1596,6 +1701,75 @@ mod tests {
             assert_eq!(sa, sb);
             if v == Variant::Bquick {
                 assert!(sa.faces > 0, "{sa:?}");
+            }
+        }
+    }
+
+    /// The sweep compiled for each vector width the CPU has gives the portable sweep's bits:
+    /// every variant, short and long z-lines, walls, the parallel path, BQUICK's switching.
+    #[test]
+    fn vector_widths_agree_bit_for_bit() {
+        #[allow(unused_mut)]
+        let mut isas = vec![Isa::Portable];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                isas.push(Isa::Avx2);
+            }
+            if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512vl") {
+                isas.push(Isa::Avx512);
+            }
+        }
+        eprintln!("vector widths compared: {isas:?}");
+        let (p, w) = (Boundary::Periodic, Boundary::Wall);
+        for (cells, bc) in
+            [([13, 10, 3], [p; 3]), ([9, 7, 11], [w, p, w]), ([10, 9, 2], [p, w, p]), ([64, 64, 4], [p; 3])]
+        {
+            let mesh = Mesh::new(cells, [1.0, 0.8, 0.6], bc).unwrap();
+            let vel = |a: usize, s: f64| if bc[a] == w { 0.0 } else { s };
+            let flow = Flow::from_fn(&mesh, 0.0, |x| {
+                [vel(0, (2.0 * PI * x[1]).sin() + 0.3), vel(1, (2.0 * PI * x[0]).sin() - 0.2), vel(2, 0.4)]
+            });
+            let init = |x: [f64; 3]| {
+                if (0.2..0.6).contains(&x[0]) && (0.3..0.5).contains(&x[1]) {
+                    1.0
+                } else {
+                    0.3 * noise(x)
+                }
+            };
+            let p = problem(
+                mesh,
+                vec![mat(1.0, 1.0, 1e-3), mat(2.0, 1.5, 4e-3)],
+                Arc::new(|x| usize::from(x[2] > 0.3)),
+                Arc::new(init),
+                (0.0, 1.0),
+            );
+            for v in ALL {
+                let runs: Vec<_> = isas
+                    .iter()
+                    .map(|&isa| {
+                        let mut s = fv(v, &p);
+                        s.isa = isa;
+                        let dt = s.stable_dt(&flow);
+                        let mut faces = 0;
+                        for _ in 0..8 {
+                            s.advance(&flow, dt).unwrap();
+                            faces += s.switched_last_step().faces;
+                        }
+                        (s.samples().t.to_vec(), faces)
+                    })
+                    .collect();
+                if v == Variant::Bquick {
+                    assert!(runs[0].1 > 0, "{cells:?}: no switching");
+                }
+                for (isa, r) in isas.iter().zip(&runs).skip(1) {
+                    assert!(
+                        r.0.iter().zip(&runs[0].0).all(|(a, b)| a.to_bits() == b.to_bits()),
+                        "{cells:?} {} {isa:?}",
+                        v.name()
+                    );
+                    assert_eq!(r.1, runs[0].1);
+                }
             }
         }
     }
