@@ -96,27 +96,28 @@
 //! # Implementation
 //!
 //! Flat `Vec<f64>` storage in the mesh's cell order (z fastest) and the flow's face order,
-//! except the z-faces of short lines (below). A stage sweeps the x-planes once: per plane, the
-//! fluxes of its high x-face, its y-faces and its z-faces go to plane-sized buffers (its low
-//! x-face is the previous plane's high one), and its cells' update reads them from there while
-//! they are in cache. Every face flux is computed once per stage (the low face of the first
-//! plane of a block twice). Face fluxes are computed in contiguous runs the compiler
-//! vectorises: an x-face plane, the y-faces of a plane whose stencil is interior, and for
-//! short z-lines (fewer than 8 cells, like the thin periodic direction) one face position
-//! across all lines of a plane: their face arrays are kept in that order (face `f` of line
-//! `(i, j)` at `(i (nz + 1) + f) ny + j`) and the plane's `q` and `T` are copied into it.
-//! BQUICK's re-evaluation computes the six face fluxes of each cell it revisits again, with
-//! the same arithmetic (upwind on the switched faces), so no flux array is kept. Meshes of at
-//! least [`PARALLEL_MIN_CELLS`] cells are split into blocks of x-planes over rayon's threads;
-//! every output element is written by one task with the same arithmetic and the only
-//! reductions are a maximum and a logical or, so results do not depend on the thread count.
-//! The sweep is also compiled for AVX2 and for AVX-512, and the widest the CPU has runs
-//! (`ELPMP_PORTABLE=1` keeps the portable build): Rust never fuses a multiply and an add and
-//! each value goes through the same operations in every vector width, so all give the same
-//! bits (a test compares them). The conduction part of the stable-step rate `s_c` is fixed and summed once, at
-//! construction; each step adds the advective part of its flow.
-//! [`Work::cell_updates`] counts the cell values computed: cells times 3 stages, plus the
-//! cells BQUICK re-evaluates.
+//! except the z-faces of short lines (below). A stage sweeps the x-planes once: per plane,
+//! `q = rho c T` of the plane two ahead goes into a ring of the four planes the x-stencils
+//! reach, the fluxes of its high x-face, its y-faces and its z-faces go to plane-sized buffers
+//! (its low x-face is the previous plane's high one), and its cells' update reads them from
+//! there while they are in cache. Every face flux is computed once per stage (the low face of
+//! the first plane of a block twice, and the last face of a periodic line is copied from the
+//! first). Face fluxes are computed in contiguous runs the compiler vectorises: an x-face
+//! plane, the y-faces of a plane whose stencil is interior, and for short z-lines (fewer than
+//! 8 cells, like the thin periodic direction) one face position across all lines of a plane:
+//! their face arrays are kept in that order (face `f` of line `(i, j)` at
+//! `(i (nz + 1) + f) ny + j`) and the plane's `q` and `T` are copied into it. BQUICK's
+//! re-evaluation computes the six face fluxes of each cell it revisits again, with the same
+//! arithmetic (upwind on the switched faces), so no flux array is kept. Meshes of at least
+//! [`PARALLEL_MIN_CELLS`] cells are split into blocks of x-planes over rayon's threads; every
+//! output element is written by one task with the same arithmetic and the only reductions are
+//! a maximum and a logical or, so results do not depend on the thread count. The sweep is also
+//! compiled for AVX2 and for AVX-512, and the widest the CPU has runs (`ELPMP_PORTABLE=1`
+//! keeps the portable build): Rust never fuses a multiply and an add and each value goes
+//! through the same operations in every vector width, so all give the same bits (a test
+//! compares them). The conduction part of the stable-step rate `s_c` is fixed and summed once,
+//! at construction; each step adds the advective part of its flow. [`Work::cell_updates`]
+//! counts the cell values computed: cells times 3 stages, plus the cells BQUICK re-evaluates.
 //!
 //! No parameters: each variant rejects any.
 
@@ -269,6 +270,16 @@ fn face_run<R: Recon>(
     }
 }
 
+/// The cell at position `m` of a line of `n` cells: wrapped on a periodic axis, else clamped
+/// to the line (the mirrored ghost of a wall: -1 is 0, n is n - 1).
+fn resolve(periodic: bool, n: usize, m: i64) -> usize {
+    if periodic {
+        m.rem_euclid(n as i64) as usize
+    } else {
+        m.clamp(0, n as i64 - 1) as usize
+    }
+}
+
 /// One axis of the mesh, seen as `outer` lines of `n` cells, each cell a run of `inner`
 /// contiguous values: cell `(o, s, r)` is at `(o n + s) inner + r`, face `(o, f, r)` at
 /// `(o (n + 1) + f) inner + r` (the layouts of the mesh and of the flow's face arrays).
@@ -308,14 +319,7 @@ impl Axis {
         };
         let periodic = mesh.bc[a] == Boundary::Periodic;
         let active = !(periodic && n == 1);
-        let ni = n as i64;
-        let resolve = |m: i64| -> usize {
-            if periodic {
-                m.rem_euclid(ni) as usize
-            } else {
-                m.clamp(0, ni - 1) as usize // the mirror image of -1 is 0, of n is n - 1
-            }
-        };
+        let resolve = |m: i64| resolve(periodic, n, m);
         let stencil = (0..=n)
             .map(|f| {
                 let wall = !periodic && (f == 0 || f == n);
@@ -340,6 +344,11 @@ impl Axis {
             stencil,
             edge,
         }
+    }
+
+    /// The cell at position `m` of a line, wrapped or mirrored (see [`resolve`]).
+    fn resolve(&self, m: i64) -> usize {
+        resolve(self.periodic, self.n, m)
     }
 
     fn n_faces(&self) -> usize {
@@ -514,7 +523,6 @@ pub struct FiniteVolume {
     // per-step buffers
     /// `u A` per face [m^3/s], zero on faces without flux.
     ua: [Vec<f64>; 3],
-    q: Vec<f64>,
     s1: Vec<f64>,
     s2: Vec<f64>,
     seen: Vec<bool>,
@@ -637,7 +645,6 @@ impl FiniteVolume {
             conduction: [cxy, cz],
             bounds: (lo - tol, hi + tol),
             ua,
-            q: vec![0.0; nc],
             s1: vec![0.0; nc],
             s2: vec![0.0; nc],
             seen: vec![false; nc],
@@ -802,9 +809,8 @@ impl FiniteVolume {
         }
     }
 
-    /// Stage values of every cell into `out` from stage values `ts` (with `self.q = rho c ts`),
-    /// every face reconstructed with `R` (see [`Self::planes`]); with `CHECK`, whether any
-    /// lies outside the bounds.
+    /// Stage values of every cell into `out` from stage values `ts`, every face reconstructed
+    /// with `R` (see [`Self::planes`]); with `CHECK`, whether any lies outside the bounds.
     fn sweep<R: Recon, const CHECK: bool>(&self, t0: &[f64], ts: &[f64], out: &mut [f64], rk: Rk) -> bool {
         let [nx, ny, nz] = self.mesh.n;
         let p = ny * nz;
@@ -841,8 +847,9 @@ impl FiniteVolume {
     }
 
     /// Stage values of the cells of the x-planes from `first` on (as many as `out` holds, from
-    /// `out[0]`): per plane, the fluxes of its high x-face, its y-faces and its z-faces into
-    /// plane-sized buffers, then its cells' update `alpha t0 + beta (ts + dt R / (rho c V))`
+    /// `out[0]`): per plane, `q = rho c ts` of the plane two ahead into a ring of the four
+    /// planes the x-stencils reach, the fluxes of its high x-face, its y-faces and its z-faces
+    /// into plane-sized buffers, then its cells' update `alpha t0 + beta (ts + dt R / (rho c V))`
     /// (the low x-face is the previous plane's high one; the first plane computes its own).
     /// With `CHECK`, returns whether any of them lies outside the bounds.
     #[inline(always)]
@@ -857,8 +864,7 @@ impl FiniteVolume {
         let [_, ny, nz] = self.mesh.n;
         let p = ny * nz;
         let (fyl, fzl) = ((ny + 1) * nz, ny * (nz + 1));
-        let q = &self.q;
-        let [_, ay, az] = &self.axes;
+        let [ax, ay, az] = &self.axes;
         let (lo, hi) = self.bounds;
         let Rk { alpha, beta, dt } = rk;
         let (mut fx0, mut fx1) = (vec![0.0; p], vec![0.0; p]);
@@ -866,12 +872,27 @@ impl FiniteVolume {
         let mut r = vec![0.0; p];
         // a plane's q and ts with its z-lines across ([`Axis::transposed`])
         let (mut qt, mut tt) = if az.transposed { (vec![0.0; p], vec![0.0; p]) } else { (vec![], vec![]) };
-        self.x_faces::<R>(first, ts, &mut fx0);
+        // q of the plane at stencil position m (wrapped or mirrored) in slot m mod 4
+        let mut ring = vec![0.0; 4 * p];
+        let slot = |m: i64| m.rem_euclid(4) as usize * p;
+        let fill = |ring: &mut [f64], m: i64| {
+            let c = ax.resolve(m) * p;
+            for ((q, r), t) in ring[slot(m)..][..p].iter_mut().zip(&self.rc[c..][..p]).zip(&ts[c..][..p]) {
+                *q = r * t;
+            }
+        };
+        let first = first as i64;
+        for m in first - 2..first + 2 {
+            fill(&mut ring, m);
+        }
+        self.x_faces::<R>(first, &ring, ts, &mut fx0);
         let mut outside = false;
         for (i, o) in (first..).zip(out.chunks_exact_mut(p)) {
-            self.x_faces::<R>(i + 1, ts, &mut fx1);
+            fill(&mut ring, i + 2);
+            self.x_faces::<R>(i + 1, &ring, ts, &mut fx1);
+            let (qp, i) = (&ring[slot(i)..][..p], i as usize);
             let cells = i * p..(i + 1) * p;
-            let (qp, tsp) = (&q[cells.clone()], &ts[cells.clone()]);
+            let tsp = &ts[cells.clone()];
             if ay.active {
                 let faces = i * fyl..(i + 1) * fyl;
                 ay.line::<R>(qp, tsp, &self.ua[1][faces.clone()], &self.g[1][faces], &mut fy);
@@ -924,18 +945,20 @@ impl FiniteVolume {
         outside
     }
 
-    /// Fluxes of x-face plane `f` into `out`.
+    /// Fluxes of x-face plane `f` into `out`, with `ring` the `q` planes of [`Self::planes`].
     #[inline(always)]
-    fn x_faces<R: Recon>(&self, f: usize, ts: &[f64], out: &mut [f64]) {
+    fn x_faces<R: Recon>(&self, f: i64, ring: &[f64], ts: &[f64], out: &mut [f64]) {
         let p = self.mesh.n[1] * self.mesh.n[2];
-        let q = &self.q;
+        let q = |m: i64| &ring[m.rem_euclid(4) as usize * p..][..p];
+        let f = f as usize;
         match self.axes[0].stencil[f] {
             None => out.fill(0.0),
+            // the planes of s are those at stencil positions f - 2 ..= f + 1
             Some(s) => face_run::<R>(
-                &q[s[0] * p..],
-                &q[s[1] * p..],
-                &q[s[2] * p..],
-                &q[s[3] * p..],
+                q(f as i64 - 2),
+                q(f as i64 - 1),
+                q(f as i64),
+                q(f as i64 + 1),
                 &ts[s[1] * p..],
                 &ts[s[2] * p..],
                 &self.ua[0][f * p..],
@@ -1011,11 +1034,12 @@ impl FiniteVolume {
         let Some(st) = self.axes[a].stencil[f] else { return 0.0 };
         let face = fb + f * fs;
         let [c0, c1, c2, c3] = st.map(|s| cb + s * cs);
-        let (q, u) = (&self.q, self.ua[a][face]);
+        let q = |c: usize| self.rc[c] * ts[c];
+        let u = self.ua[a][face];
         let qf = if self.upwind[a][face] {
-            Upwind::face(q[c0], q[c1], q[c2], q[c3], u)
+            Upwind::face(q(c0), q(c1), q(c2), q(c3), u)
         } else {
-            Quick::face(q[c0], q[c1], q[c2], q[c3], u)
+            Quick::face(q(c0), q(c1), q(c2), q(c3), u)
         };
         u * qf - self.g[a][face] * (ts[c2] - ts[c1])
     }
@@ -1038,12 +1062,6 @@ impl FiniteVolume {
 
     /// One stage: `out = alpha t0 + beta (ts + dt L(ts))`.
     fn stage(&mut self, t0: &[f64], ts: &[f64], out: &mut [f64], rk: Rk) {
-        {
-            let (q, rc) = (&mut self.q, &self.rc);
-            for ((q, r), t) in q.iter_mut().zip(rc).zip(ts) {
-                *q = r * t;
-            }
-        }
         self.switching.passes += 1;
         self.switching.evaluated += out.len() as u64;
         let outside = match self.variant {
