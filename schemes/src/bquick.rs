@@ -875,20 +875,14 @@ impl FiniteVolume {
         // q of the plane at stencil position m (wrapped or mirrored) in slot m mod 4
         let mut ring = vec![0.0; 4 * p];
         let slot = |m: i64| m.rem_euclid(4) as usize * p;
-        let fill = |ring: &mut [f64], m: i64| {
-            let c = ax.resolve(m) * p;
-            for ((q, r), t) in ring[slot(m)..][..p].iter_mut().zip(&self.rc[c..][..p]).zip(&ts[c..][..p]) {
-                *q = r * t;
-            }
-        };
         let first = first as i64;
         for m in first - 2..first + 2 {
-            fill(&mut ring, m);
+            self.fill_q(&mut ring[slot(m)..][..p], ax.resolve(m), ts);
         }
         self.x_faces::<R>(first, &ring, ts, &mut fx0);
         let mut outside = false;
         for (i, o) in (first..).zip(out.chunks_exact_mut(p)) {
-            fill(&mut ring, i + 2);
+            self.fill_q(&mut ring[slot(i + 2)..][..p], ax.resolve(i + 2), ts);
             self.x_faces::<R>(i + 1, &ring, ts, &mut fx1);
             let (qp, i) = (&ring[slot(i)..][..p], i as usize);
             let cells = i * p..(i + 1) * p;
@@ -943,6 +937,15 @@ impl FiniteVolume {
             std::mem::swap(&mut fx0, &mut fx1);
         }
         outside
+    }
+
+    /// `q = rho c ts` of x-plane `i` into `out`.
+    #[inline(always)]
+    fn fill_q(&self, out: &mut [f64], i: usize, ts: &[f64]) {
+        let c = i * out.len();
+        for ((q, r), t) in out.iter_mut().zip(&self.rc[c..]).zip(&ts[c..]) {
+            *q = r * t;
+        }
     }
 
     /// Fluxes of x-face plane `f` into `out`, with `ring` the `q` planes of [`Self::planes`].
