@@ -436,26 +436,18 @@ enum Isa {
 }
 
 impl Isa {
-    /// The widest this CPU has (`ELPMP_PORTABLE=1` says portable).
+    /// The widest this CPU has ([`crate::cpu`]; `ELPMP_PORTABLE=1` says portable).
     fn detect() -> Self {
+        let cpu = crate::cpu();
         #[cfg(target_arch = "x86_64")]
-        {
-            static ISA: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
-            *ISA.get_or_init(|| {
-                if std::env::var_os("ELPMP_PORTABLE").is_some() {
-                    Isa::Portable
-                } else if std::arch::is_x86_feature_detected!("avx512f")
-                    && std::arch::is_x86_feature_detected!("avx512vl")
-                {
-                    Isa::Avx512
-                } else if std::arch::is_x86_feature_detected!("avx2") {
-                    Isa::Avx2
-                } else {
-                    Isa::Portable
-                }
-            })
+        if cpu.avx512 {
+            return Isa::Avx512;
         }
-        #[cfg(not(target_arch = "x86_64"))]
+        #[cfg(target_arch = "x86_64")]
+        if cpu.avx2 {
+            return Isa::Avx2;
+        }
+        let _ = cpu;
         Isa::Portable
     }
 }

@@ -597,19 +597,9 @@ unsafe fn build_block_avx512<const D: bool, const X: bool>(
     }
 }
 
-/// Whether the CPU runs [`build_block_avx512`] (`ELPMP_PORTABLE=1` says no).
+/// Whether the CPU runs [`build_block_avx512`] and [`uniform_exchange_avx512`].
 fn has_avx512() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        static AVX512: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-        *AVX512.get_or_init(|| {
-            std::env::var_os("ELPMP_PORTABLE").is_none()
-                && std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("avx512vl")
-        })
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    false
+    crate::cpu().avx512
 }
 
 /// Most list entries one block of a cell's particles holds (see [`Workspace::gather_lists`]).
@@ -700,19 +690,9 @@ unsafe fn uniform_exchange_avx512(
     uniform_exchange(k, k_row, s, a, nb)
 }
 
-/// Whether the CPU runs [`uniform_exchange_avx2`] (`ELPMP_PORTABLE=1` says no).
+/// Whether the CPU runs [`uniform_exchange_avx2`].
 fn has_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        static AVX2: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-        *AVX2.get_or_init(|| {
-            std::env::var_os("ELPMP_PORTABLE").is_none()
-                && std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-        })
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    false
+    crate::cpu().avx2
 }
 
 /// `sum_k term(b_k, r2_k)` over a list, pair `k` in lane `k % LANES` (see [`LANES`]).

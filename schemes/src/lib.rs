@@ -297,6 +297,33 @@ pub fn build(name: &str, problem: &Problem, params: &Params) -> Result<Box<dyn T
     }
 }
 
+/// The vector extensions the hot loops may use, detected once: AVX2 with FMA, and AVX-512 F
+/// with VL. `ELPMP_PORTABLE=1` reports neither, so every loop runs its portable build (each
+/// build gives the same bits; the tests compare them).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Cpu {
+    pub avx2: bool,
+    pub avx512: bool,
+}
+
+pub(crate) fn cpu() -> Cpu {
+    #[cfg(target_arch = "x86_64")]
+    {
+        static CPU: std::sync::OnceLock<Cpu> = std::sync::OnceLock::new();
+        *CPU.get_or_init(|| {
+            let on = std::env::var_os("ELPMP_PORTABLE").is_none();
+            Cpu {
+                avx2: on && std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma"),
+                avx512: on
+                    && std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("avx512vl"),
+            }
+        })
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    Cpu { avx2: false, avx512: false }
+}
+
 /// Run `f` on a worker of rayon's current pool (in place when already on one). A step forks
 /// and joins several parallel loops; called from outside the pool, every loop would hand its
 /// work to the pool and park the caller until it ends, waking sleeping workers each time (at
