@@ -292,6 +292,7 @@ struct Axis {
     n: usize,
     outer: usize,
     inner: usize,
+    /// The z-axis of short lines, its faces in the order of the runs across lines (above).
     transposed: bool,
     periodic: bool,
     /// False for a periodic axis of one cell (no net flux): skipped.
@@ -953,19 +954,19 @@ impl FiniteVolume {
     fn x_faces<R: Recon>(&self, f: i64, ring: &[f64], ts: &[f64], out: &mut [f64]) {
         let p = self.mesh.n[1] * self.mesh.n[2];
         let q = |m: i64| &ring[m.rem_euclid(4) as usize * p..][..p];
-        let f = f as usize;
-        match self.axes[0].stencil[f] {
+        let face = f as usize * p;
+        match self.axes[0].stencil[f as usize] {
             None => out.fill(0.0),
             // the planes of s are those at stencil positions f - 2 ..= f + 1
             Some(s) => face_run::<R>(
-                q(f as i64 - 2),
-                q(f as i64 - 1),
-                q(f as i64),
-                q(f as i64 + 1),
+                q(f - 2),
+                q(f - 1),
+                q(f),
+                q(f + 1),
                 &ts[s[1] * p..],
                 &ts[s[2] * p..],
-                &self.ua[0][f * p..],
-                &self.g[0][f * p..],
+                &self.ua[0][face..],
+                &self.g[0][face..],
                 out,
             ),
         }
