@@ -13,9 +13,11 @@
 //! (see [`crate::neighbours`]), so `Q_ji = -Q_ij` bit for bit: energy is conserved to round-off.
 //!
 //! The gather runs per particle over a fixed neighbour order (cells in a fixed order, particles
-//! stable-sorted by index inside a cell), so results are bit-identical whatever the number of
-//! threads. The particles of one search cell first build their neighbour lists together
-//! (every candidate image tested, the ones inside the support kept in candidate order), then
+//! sorted by slab and by index inside a cell), so results are bit-identical whatever the
+//! number of threads. The particles of one slab of a search cell first build their neighbour
+//! lists together over the visits cut to the slab's extent in z
+//! ([`CellList::visits_within`]; every candidate image tested, the ones inside the support
+//! kept in candidate order), then
 //! each evaluates the pass over its list: the generic passes sum sequentially in list order;
 //! the diffusion exchange with one smoothing length ([`Operator::pair_sums`], the hot loop) is
 //! branch-free and sums pair `k` into lane `k % 8`, the lanes added in a fixed tree, so it
@@ -24,7 +26,7 @@
 //! Two builds give the same lists, bit for bit (a test compares them): the portable one
 //! (branch-free: every candidate written, the fill advanced only for one inside the support),
 //! and, where the CPU has AVX-512 (chosen at run time; `ELPMP_PORTABLE=1` forces the portable
-//! one), eight candidates at a time, each vector of candidates loaded once for all the cell's
+//! one), eight candidates at a time, each vector of candidates loaded once for all the slab's
 //! particles and the kept ones compressed into the list. The exchange is compiled for AVX-512,
 //! AVX2 or neither, from one source.
 //!
@@ -329,22 +331,26 @@ impl Workspace {
             let mut lists = Lists::default();
             let mut count = 0u64;
             for c in c0..c1 {
-                let (s0, s1) = (cells.start[c] as usize, cells.start[c + 1] as usize);
-                if s0 == s1 {
-                    continue;
-                }
-                cells.visits(c, &mut visits);
-                // the cell's particles in blocks, so that a crowded cell's lists stay bounded
-                let cand: usize = visits.iter().map(|v| (v.range.1 - v.range.0) as usize).sum::<usize>() + LANES;
-                let block = (BLOCK_ENTRIES / cand).max(1);
-                for a0 in (s0..s1).step_by(block) {
-                    let a1 = (a0 + block).min(s1);
-                    lists.reserve::<D>(&visits, a1 - a0);
-                    build_block::<D, X>(&sorted, a0, a1, &visits, support2, &mut lists, wide);
-                    for a in a0..a1 {
-                        let (sum, k) = eval(&sorted, a, lists.list::<D>(a - a0));
-                        oo[a - offset] = sum;
-                        count += k;
+                // the cell's particles slab by slab, each slab's visits cut to its extent in z
+                for k in 0..cells.slabs() {
+                    let (g0, g1) = cells.slab(c, k);
+                    if g0 == g1 {
+                        continue;
+                    }
+                    let (z_lo, z_hi) = z_extent(&sorted.z[g0..g1]);
+                    cells.visits_within(c, z_lo, z_hi, &mut visits);
+                    // in blocks, so that a crowded cell's lists stay bounded
+                    let cand = candidates(&visits);
+                    let block = (BLOCK_ENTRIES / cand).max(1);
+                    for a0 in (g0..g1).step_by(block) {
+                        let a1 = (a0 + block).min(g1);
+                        lists.reserve::<D>(cand, a1 - a0);
+                        build_block::<D, X>(&sorted, a0, a1, &visits, support2, &mut lists, wide);
+                        for a in a0..a1 {
+                            let (sum, k) = eval(&sorted, a, lists.list::<D>(a - a0));
+                            oo[a - offset] = sum;
+                            count += k;
+                        }
                     }
                 }
             }
@@ -372,10 +378,10 @@ struct Lists {
 }
 
 impl Lists {
-    /// Room for `count` lists over `visits` (every candidate, plus [`LANES`] for the whole
-    /// vectors the wide build stores), with displacements when `D`.
-    fn reserve<const D: bool>(&mut self, visits: &[CellVisit], count: usize) {
-        self.stride = visits.iter().map(|v| (v.range.1 - v.range.0) as usize).sum::<usize>() + LANES;
+    /// Room for `count` lists of `cand` candidates each ([`candidates`]), with displacements
+    /// when `D`.
+    fn reserve<const D: bool>(&mut self, cand: usize, count: usize) {
+        self.stride = cand;
         let len = self.stride * count;
         if self.b.len() < len {
             self.b.resize(len, 0);
@@ -399,6 +405,17 @@ impl Lists {
             d: if D { [&self.d[0][r.clone()], &self.d[1][r.clone()], &self.d[2][r]] } else { [&[], &[], &[]] },
         }
     }
+}
+
+/// The least and largest of `z` (NaN skipped: a NaN has no neighbours, whatever the window).
+fn z_extent(z: &[f64]) -> (f64, f64) {
+    z.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)))
+}
+
+/// The candidates over `visits`, plus [`LANES`] for the whole vectors the wide build stores:
+/// the room one list needs.
+fn candidates(visits: &[CellVisit]) -> usize {
+    visits.iter().map(|v| (v.range.1 - v.range.0) as usize).sum::<usize>() + LANES
 }
 
 /// Build the lists of particles `a0..a1` (one cell's) over `visits` into `out` (reserved for
@@ -496,7 +513,7 @@ fn build_list<const D: bool, const X: bool>(
 }
 
 /// The lists of [`build_block`] eight candidates at a time with AVX-512, each vector of
-/// candidates loaded once for all the cell's particles: the same displacement and distance
+/// candidates loaded once for all the slab's particles: the same displacement and distance
 /// arithmetic lane by lane as [`build_list`] (no fused multiply-adds), the same test, and the
 /// kept candidates compressed to the front in candidate order, so every list is the one
 /// [`build_list`] returns, bit for bit. Whole vectors are stored (the stride has [`LANES`] to
@@ -516,9 +533,8 @@ unsafe fn build_block_avx512<const D: bool, const X: bool>(
 ) {
     use std::arch::x86_64::*;
     let w = out.stride;
-    let cand: usize = visits.iter().map(|v| (v.range.1 - v.range.0) as usize).sum::<usize>() + LANES;
     let count = a1 - a0;
-    assert!(w >= cand && out.n.len() == count && out.b.len() >= w * count && out.r2.len() >= w * count);
+    assert!(w >= candidates(visits) && out.n.len() == count && out.b.len() >= w * count && out.r2.len() >= w * count);
     assert!(!D || out.d.iter().all(|d| d.len() >= w * count));
     assert!(visits.iter().all(|v| v.range.0 <= v.range.1 && v.range.1 as usize <= s.x.len()));
     assert!(s.y.len() == s.x.len() && s.z.len() == s.x.len() && a1 <= s.x.len() && s.x.len() < i32::MAX as usize);
@@ -1142,7 +1158,7 @@ mod tests {
             for cell in 0..ws.cells.n_cells() {
                 ws.cells.visits(cell, &mut visits);
                 let (a0, a1) = (ws.cells.start[cell] as usize, ws.cells.start[cell + 1] as usize);
-                portable.reserve::<D>(&visits, a1 - a0);
+                portable.reserve::<D>(candidates(&visits), a1 - a0);
                 build_block::<D, X>(&s, a0, a1, &visits, support2, &mut portable, false);
                 for a in a0..a1 {
                     let l = portable.list::<D>(a - a0);
@@ -1153,7 +1169,7 @@ mod tests {
                 if !has_avx512() {
                     continue;
                 }
-                wide.reserve::<D>(&visits, a1 - a0);
+                wide.reserve::<D>(candidates(&visits), a1 - a0);
                 build_block::<D, X>(&s, a0, a1, &visits, support2, &mut wide, true);
                 let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 for m in 0..a1 - a0 {
@@ -1177,6 +1193,58 @@ mod tests {
             + both::<false, true>(&mut ws, &c)
             + both::<true, false>(&mut ws, &c);
         assert!(total > 100_000, "{total} entries compared");
+    }
+
+    /// Visits cut to a slab's extent in z give every particle of the slab the list the whole
+    /// cell's visits give, entry for entry and bit for bit, through periodic images on a thin
+    /// axis and mirror images at walls, and test markedly fewer candidates. The same check with
+    /// the window shifted up half a support fails (a real neighbour is cut).
+    #[test]
+    fn windowed_visits_keep_every_neighbour() {
+        fn compare(ws: &mut Workspace, c: &Cloud, raise: f64) -> Result<(usize, usize), String> {
+            ws.load(&c.view());
+            let s = Sorted { x: &ws.sx, y: &ws.sy, z: &ws.sz, t: &ws.st, v: &ws.sv, h: &ws.sh, c: &ws.sc, p: &ws.sp };
+            let support2 = ws.cells.support().powi(2);
+            let (mut all, mut cut) = (Vec::new(), Vec::new());
+            let (mut whole, mut windowed) = (Lists::default(), Lists::default());
+            let (mut n_whole, mut n_cut) = (0, 0);
+            for cell in 0..ws.cells.n_cells() {
+                ws.cells.visits(cell, &mut all);
+                for k in 0..ws.cells.slabs() {
+                    let (g0, g1) = ws.cells.slab(cell, k);
+                    if g0 == g1 {
+                        continue;
+                    }
+                    let (lo, hi) = z_extent(&s.z[g0..g1]);
+                    let shift = raise * ws.cells.support();
+                    ws.cells.visits_within(cell, lo + shift, hi + shift, &mut cut);
+                    whole.reserve::<true>(candidates(&all), g1 - g0);
+                    windowed.reserve::<true>(candidates(&cut), g1 - g0);
+                    build_block::<true, true>(&s, g0, g1, &all, support2, &mut whole, false);
+                    build_block::<true, true>(&s, g0, g1, &cut, support2, &mut windowed, false);
+                    n_whole += (g1 - g0) * (candidates(&all) - LANES);
+                    n_cut += (g1 - g0) * (candidates(&cut) - LANES);
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    for m in 0..g1 - g0 {
+                        let (a, b) = (whole.list::<true>(m), windowed.list::<true>(m));
+                        if a.b != b.b || bits(a.r2) != bits(b.r2) || (0..3).any(|k| bits(a.d[k]) != bits(b.d[k])) {
+                            return Err(format!("particle {} of cell {cell}", g0 + m));
+                        }
+                    }
+                }
+            }
+            Ok((n_whole, n_cut))
+        }
+        let thin = ([1.0, 0.8, 0.2], [Boundary::Wall, Boundary::Periodic, Boundary::Periodic]);
+        let walls = ([0.6, 0.5, 0.5], [Boundary::Wall; 3]);
+        for (len, bc) in [thin, walls] {
+            let c = Cloud::random(1500, len, 33);
+            let hmax = c.h.iter().cloned().fold(0.0, f64::max);
+            let mut ws = Workspace::new(len, bc, 2.0 * hmax).unwrap();
+            let (n_whole, n_cut) = compare(&mut ws, &c, 0.0).unwrap();
+            assert!((n_cut as f64) < 0.9 * n_whole as f64, "{n_cut} of {n_whole} candidates tested");
+            assert!(compare(&mut ws, &c, 0.5).is_err(), "a window shifted up went unnoticed");
+        }
     }
 
     /// The one-smoothing-length push (branch-free, in lanes) is the general one, to round-off,

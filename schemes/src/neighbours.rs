@@ -17,6 +17,11 @@
 //! are contiguous and a run of them under one image transform is one visit), with the x-y
 //! columns in tiles of 8 x 8, so the neighbours of a tile stay in cache while it is swept.
 //!
+//! Each cell is split in z into *slabs* at most half a support thick, the particles of a cell
+//! ordered slab by slab (by index within a slab). The particles of one slab search together
+//! ([`CellList::visits_within`]): of the cells they visit, only the slabs that can hold a
+//! neighbour of one of them, which on a thin periodic axis drops nearly half the candidates.
+//!
 //! The displacement from image `j'` to `i` is written `d = (x_i + s x_j) - o` with `s = -1`,
 //! `o = shift` for a periodic image and `s = +1`, `o = 2 x_wall` for a mirror image. Swapping
 //! `i` and `j` (with the reverse image) negates `d` exactly in floating point, so pair
@@ -110,14 +115,11 @@ impl Axis {
         &self.runs[c]
     }
 
+    /// `floor(x / size)` clamped to the cells (NaN: cell 0). The float-to-integer cast
+    /// truncates and saturates, so it is the floor for `x >= 0` and 0 below, with no call.
     #[inline]
     fn cell_of(&self, x: f64) -> usize {
-        let f = (x / self.size).floor();
-        if f < 0.0 {
-            0
-        } else {
-            (f as usize).min(self.n - 1)
-        }
+        ((x / self.size) as usize).min(self.n - 1)
     }
 
     #[inline]
@@ -142,8 +144,17 @@ pub struct CellList {
     support: f64,
     /// `start[c]..start[c + 1]` are the sorted positions of the particles in search cell `c`.
     pub start: Vec<u32>,
-    /// `order[s]` is the particle at sorted position `s` (stable: by index within a cell).
+    /// `order[s]` is the particle at sorted position `s` (by slab within a cell, by index
+    /// within a slab).
     pub order: Vec<u32>,
+    /// Slabs per cell along z.
+    slabs: usize,
+    /// `slab_start[c slabs + k]..slab_start[c slabs + k + 1]`: slab `k` of cell `c`.
+    slab_start: Vec<u32>,
+    /// Slab bounds along z [m]: slab `b` of a column (`b = cz slabs + k`) holds the particles
+    /// with `z_bounds[b] <= z < z_bounds[b + 1]`; the two ends are the particles' extent where
+    /// it reaches outside `[0, L]` (so every particle lies within its slab's bounds).
+    z_bounds: Vec<f64>,
     home: Vec<u32>,
     /// Rank of x-y column `cx ny + cy` in the tiled column order, and its inverse.
     column_rank: Vec<u32>,
@@ -183,7 +194,21 @@ impl CellList {
         for (r, &c) in column_at.iter().enumerate() {
             column_rank[c as usize] = r as u32;
         }
-        Ok(Self { axes, support, start: Vec::new(), order: Vec::new(), home: Vec::new(), column_rank, column_at })
+        let slabs = ((2.0 * axes[2].size / support).ceil() as usize).max(1);
+        let nb = axes[2].n * slabs;
+        let z_bounds = (0..=nb).map(|b| b as f64 * (len[2] / nb as f64)).collect();
+        Ok(Self {
+            axes,
+            support,
+            start: Vec::new(),
+            order: Vec::new(),
+            slabs,
+            slab_start: Vec::new(),
+            z_bounds,
+            home: Vec::new(),
+            column_rank,
+            column_at,
+        })
     }
 
     pub fn support(&self) -> f64 {
@@ -194,32 +219,62 @@ impl CellList {
         self.axes[0].n * self.axes[1].n * self.axes[2].n
     }
 
-    /// Bin the particles (a stable counting sort, so the order is reproducible).
+    /// Bin the particles into the slabs of the cells (a stable counting sort, so the order is
+    /// reproducible).
     pub fn update(&mut self, x: &[f64], y: &[f64], z: &[f64]) {
         let np = x.len();
         let nc = self.n_cells();
-        let [ax, ay, az] = &self.axes;
-        let (ny, nz) = (ay.n, az.n);
+        let ns = nc * self.slabs;
+        let [ax, ay, _] = &self.axes;
+        let ny = ay.n;
+        // the outer slab bounds reach out to particles outside the box (min/max skip NaN; a
+        // NaN has no neighbours, so its slab does not matter)
+        let nb = self.z_bounds.len() - 1;
+        let len_z = self.axes[2].size * self.axes[2].n as f64;
+        let (lo, hi) = z.iter().fold((0.0f64, len_z), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        (self.z_bounds[0], self.z_bounds[nb]) = (lo, hi);
         self.home.clear();
-        let rank = &self.column_rank;
-        self.home.extend(
-            (0..np).map(|i| (rank[ax.cell_of(x[i]) * ny + ay.cell_of(y[i])] as usize * nz + az.cell_of(z[i])) as u32),
-        );
-        self.start.clear();
-        self.start.resize(nc + 1, 0);
+        let (rank, bounds) = (&self.column_rank, &self.z_bounds);
+        let per = nb as f64 / len_z;
+        self.home.extend((0..np).map(|i| {
+            // the slab of the column from the bounds themselves, so that it holds the particle
+            let mut b = ((z[i] * per) as usize).min(nb - 1);
+            while b > 0 && z[i] < bounds[b] {
+                b -= 1;
+            }
+            while b + 1 < nb && z[i] >= bounds[b + 1] {
+                b += 1;
+            }
+            (rank[ax.cell_of(x[i]) * ny + ay.cell_of(y[i])] as usize * nb + b) as u32
+        }));
+        self.slab_start.clear();
+        self.slab_start.resize(ns + 1, 0);
         for &c in &self.home {
-            self.start[c as usize + 1] += 1;
+            self.slab_start[c as usize + 1] += 1;
         }
-        for c in 0..nc {
-            self.start[c + 1] += self.start[c];
+        for c in 0..ns {
+            self.slab_start[c + 1] += self.slab_start[c];
         }
-        let mut fill = self.start[..nc].to_vec();
+        let mut fill = self.slab_start[..ns].to_vec();
         self.order.clear();
         self.order.resize(np, 0);
         for (i, &c) in self.home.iter().enumerate() {
             self.order[fill[c as usize] as usize] = i as u32;
             fill[c as usize] += 1;
         }
+        self.start.clear();
+        self.start.extend(self.slab_start.iter().step_by(self.slabs));
+    }
+
+    /// Slabs per cell along z.
+    pub fn slabs(&self) -> usize {
+        self.slabs
+    }
+
+    /// Sorted positions of the particles in slab `k` of cell `c`.
+    pub fn slab(&self, c: usize, k: usize) -> (usize, usize) {
+        let f = c * self.slabs + k;
+        (self.slab_start[f] as usize, self.slab_start[f + 1] as usize)
     }
 
     /// The home search cell of sorted position `s`'s cell, as per-axis indices.
@@ -233,17 +288,55 @@ impl CellList {
     /// Every neighbour cell (with its image transform) to visit from home cell `c`; cells that
     /// follow each other in memory under the same transform are merged into one visit.
     pub fn visits(&self, c: usize, out: &mut Vec<CellVisit>) {
+        self.visits_where::<false>(c, 0.0, 0.0, out)
+    }
+
+    /// [`CellList::visits`] for particles of home cell `c` whose z lies in `[z_lo, z_hi]`, with
+    /// only the slabs of each visit that can hold a neighbour of one of them.
+    ///
+    /// Along a visit the image displacement `dz(z_i) = (z_i + s z_j) - o` is monotone in `z_j`
+    /// and non-decreasing in `z_i`. Where `dz(z_lo) >= support` at both bounds of a slab, or
+    /// `dz(z_hi) <= -support` at both, every particle of the slab has `|dz| >= support` from
+    /// every `z_i` in the window, so `r2 >= dz^2 >= support^2` in floating point as well
+    /// (rounding is monotone): the list build would drop it. Such slabs form a head and a tail
+    /// of the visit and are cut off; the lists are the same, with fewer candidates tested.
+    /// A NaN window cuts nothing.
+    pub fn visits_within(&self, c: usize, z_lo: f64, z_hi: f64, out: &mut Vec<CellVisit>) {
+        self.visits_where::<true>(c, z_lo, z_hi, out)
+    }
+
+    #[inline(always)]
+    fn visits_where<const CUT: bool>(&self, c: usize, z_lo: f64, z_hi: f64, out: &mut Vec<CellVisit>) {
         out.clear();
         let cc = self.cell_coords(c);
-        let (ny, nz) = (self.axes[1].n, self.axes[2].n);
-        for vx in self.axes[0].visits(cc[0]) {
-            // the z cells of one column are contiguous: a run of them under one transform is
-            // one range (two look-ups, not two per cell); a run of whole columns continues
-            // into the next column of the tile, so the columns of a row go inside the run
-            for run in self.axes[2].runs(cc[2]) {
+        let ny = self.axes[1].n;
+        let nb = self.z_bounds.len() - 1;
+        let s = self.support;
+        // the z cells of one column are contiguous: a run of them under one transform is one
+        // range (two look-ups, not two per cell); a run of whole columns continues into the
+        // next column of the tile, so the columns of a row go inside the run
+        for run in self.axes[2].runs(cc[2]) {
+            // the run's slabs `b0..b1` of a column, less the head and tail out of reach
+            let (mut b0, mut b1) = (run.first * self.slabs, (run.last + 1) * self.slabs);
+            if CUT {
+                let dz = |z_i: f64, b: usize| image_displacement(z_i, self.z_bounds[b], run.sign, run.offset);
+                let out_of_reach = |b: usize| {
+                    (dz(z_lo, b) >= s && dz(z_lo, b + 1) >= s) || (dz(z_hi, b) <= -s && dz(z_hi, b + 1) <= -s)
+                };
+                while b0 < b1 && out_of_reach(b0) {
+                    b0 += 1;
+                }
+                while b0 < b1 && out_of_reach(b1 - 1) {
+                    b1 -= 1;
+                }
+                if b0 == b1 {
+                    continue;
+                }
+            }
+            for vx in self.axes[0].visits(cc[0]) {
                 for vy in self.axes[1].visits(cc[1]) {
-                    let column = self.column_rank[vx.cell * ny + vy.cell] as usize * nz;
-                    let (a, b) = (self.start[column + run.first], self.start[column + run.last + 1]);
+                    let column = self.column_rank[vx.cell * ny + vy.cell] as usize * nb;
+                    let (a, b) = (self.slab_start[column + b0], self.slab_start[column + b1]);
                     if a == b {
                         continue;
                     }
@@ -328,9 +421,19 @@ mod tests {
         let mut cl = CellList::new(len, bc, support).unwrap();
         cl.update(&x, &y, &z);
         let mut visits = Vec::new();
-        for c in 0..cl.n_cells() {
-            cl.visits(c, &mut visits);
+        // every particle through its whole cell's visits, then through its slab's (the slab's
+        // extent in z from its particles)
+        for (c, windowed) in (0..cl.n_cells()).flat_map(|c| [(c, false), (c, true)]) {
             for s in cl.start[c]..cl.start[c + 1] {
+                if windowed {
+                    let k = (0..cl.slabs()).find(|&k| (cl.slab(c, k).0..cl.slab(c, k).1).contains(&(s as usize)));
+                    let (g0, g1) = cl.slab(c, k.unwrap());
+                    let zs = cl.order[g0..g1].iter().map(|&i| z[i as usize]);
+                    let (lo, hi) = (zs.clone().fold(f64::INFINITY, f64::min), zs.fold(f64::NEG_INFINITY, f64::max));
+                    cl.visits_within(c, lo, hi, &mut visits);
+                } else {
+                    cl.visits(c, &mut visits);
+                }
                 let i = cl.order[s as usize] as usize;
                 let mut got = Vec::new();
                 for v in &visits {
