@@ -35,10 +35,10 @@
 //! each unordered pair counts twice, once from each side, as PySPH counts per destination
 //! particle over its neighbours.
 //!
-//! Measured (slab Nx = 120, 14 400 particles, 920 704 pairs per pass, one core of the 2-core
-//! machine, `perf` over ELPMP steps): building the lists takes 39 % of a step (about 7
-//! candidate images per pair, a third of a nanosecond each), the exchange over them 22 %, the
-//! velocity interpolation of the motion 28 %, the visit lists 1 %.
+//! Measured (slab Nx = 120, 14 400 particles, 911 676 pairs per pass, one core of the 2-core
+//! machine, `perf` over ELPMP steps): building the lists takes 28 % of a step (the slab visits
+//! test 4.7 candidate images per pair on the lattice, 8.5 without the cut), the exchange over
+//! them 24 %, the velocity interpolation of the motion 28 %, the slab visits 3 %.
 //!
 //! On a lattice the operator's second moment `M_i = sum_j V_j (-F_ij) r_ij^2` decides its
 //! consistency: for a smooth field it returns `(M_i / 3)` times the exact Laplacian (the
