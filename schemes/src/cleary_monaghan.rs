@@ -366,8 +366,9 @@ impl Workspace {
     }
 }
 
-/// Neighbour lists of a block of particles of one cell (particles `a0..a1` in sorted order),
-/// `stride` entries apart: list `m` (particle `a0 + m`) is entries `m stride .. m stride + n[m]`.
+/// Neighbour lists of a block of particles of one slab of a cell (particles `a0..a1` in sorted
+/// order), `stride` entries apart: list `m` (particle `a0 + m`) is entries
+/// `m stride .. m stride + n[m]`.
 #[derive(Default)]
 struct Lists {
     b: Vec<u32>,
@@ -418,8 +419,9 @@ fn candidates(visits: &[CellVisit]) -> usize {
     visits.iter().map(|v| (v.range.1 - v.range.0) as usize).sum::<usize>() + LANES
 }
 
-/// Build the lists of particles `a0..a1` (one cell's) over `visits` into `out` (reserved for
-/// them): each with [`build_list`], or with [`build_block_avx512`] when `wide` (the same lists).
+/// Build the lists of particles `a0..a1` (of one slab of a cell) over `visits` into `out`
+/// (reserved for them): each with [`build_list`], or with [`build_block_avx512`] when `wide`
+/// (the same lists).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn build_block<const D: bool, const X: bool>(
@@ -618,7 +620,7 @@ fn has_avx512() -> bool {
     crate::cpu().avx512
 }
 
-/// Most list entries one block of a cell's particles holds (see [`Workspace::gather_lists`]).
+/// Most list entries one block of a slab's particles holds (see [`Workspace::gather_lists`]).
 const BLOCK_ENTRIES: usize = 1 << 16;
 
 /// The kernel constants of one smoothing length `h` (see [`Operator::pair_sums`]).
