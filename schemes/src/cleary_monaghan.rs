@@ -15,9 +15,8 @@
 //! The gather runs per particle over a fixed neighbour order (cells in a fixed order, particles
 //! sorted by slab and by index inside a cell), so results are bit-identical whatever the
 //! number of threads. The particles of one slab of a search cell first build their neighbour
-//! lists together over the visits cut to the slab's extent in z
-//! ([`CellList::visits_within`]; every candidate image tested, the ones inside the support
-//! kept in candidate order), then
+//! lists together over the visits cut to the slab's extent in z ([`CellList::visits_within`];
+//! every candidate image tested, the ones inside the support kept in candidate order), then
 //! each evaluates the pass over its list: the generic passes sum sequentially in list order;
 //! the diffusion exchange with one smoothing length ([`Operator::pair_sums`], the hot loop) is
 //! branch-free and sums pair `k` into lane `k % 8`, the lanes added in a fixed tree, so it
