@@ -16,8 +16,10 @@
 //!   times (`particle_figure_times`, `profile_figure_times`, `field_figure_times`) and, for
 //!   cases with mesh fields, `compare_schemes` drawn side by side at `compare_time`.
 //! - `[schemes.<label>]`: `scheme` (registry name) and that scheme's parameters.
-//! - `[[threshold]]`: `scheme`, `resolution`, `metric`, `max` or `min`, `why`.
+//! - `[[threshold]]`: `scheme`, `resolution` (absent: every resolution), `metric`, `max`
+//!   and/or `min`, `why` ([`crate::check`]).
 
+use crate::check::{Bound, Threshold};
 use crate::cases::{self, CaseKind};
 use anyhow::{anyhow, bail, Context, Result};
 use schemes::{Material, Param, Params};
@@ -123,19 +125,6 @@ pub struct SchemeSpec {
     pub params: BTreeMap<String, toml::Value>,
 }
 
-/// One error-norm threshold of `check`.
-#[derive(Clone, Debug, Deserialize, serde::Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct Threshold {
-    pub scheme: String,
-    pub resolution: usize,
-    pub metric: String,
-    pub max: Option<f64>,
-    pub min: Option<f64>,
-    /// Where the bound comes from (measurement, margin).
-    pub why: String,
-}
-
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct CaseFile<S> {
@@ -231,7 +220,7 @@ pub struct Case {
     pub n_pc: usize,
     pub study: StudySpec,
     pub schemes: Vec<SchemeRun>,
-    pub thresholds: Vec<Threshold>,
+    pub thresholds: Vec<Bound>,
 }
 
 /// Everything the case module's `[setup]` can refer to.
@@ -447,22 +436,8 @@ pub fn parse<S: DeserializeOwned>(path: &Path, text: &str) -> Result<(Parsed<S>,
     if let Some(label) = f.study.compare_schemes.iter().find(|l| !f.schemes.contains_key(*l)) {
         bail!("{file}: key `study.compare_schemes` names `{label}`, which has no `[schemes.{label}]` table");
     }
-    for (i, t) in f.threshold.iter().enumerate() {
-        if t.max.is_none() == t.min.is_none() {
-            bail!("{file}: threshold {} ({} {}): give exactly one of `max` or `min`", i + 1, t.scheme, t.metric);
-        }
-        if !f.schemes.contains_key(&t.scheme) {
-            bail!("{file}: threshold {}: key `scheme` = `{}` is not a `[schemes.*]` label", i + 1, t.scheme);
-        }
-        if !crate::metrics::SUMMARY_METRICS.contains(&t.metric.as_str()) {
-            bail!(
-                "{file}: threshold {}: unknown metric `{}`; known: {}",
-                i + 1,
-                t.metric,
-                crate::metrics::SUMMARY_METRICS.join(", ")
-            );
-        }
-    }
+    let labels: Vec<&str> = f.schemes.keys().map(String::as_str).collect();
+    let thresholds = crate::check::expand(&file, &f.threshold, &labels, &f.study.resolutions)?;
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     Ok((
         Parsed { setup: f.setup, materials },
@@ -474,7 +449,7 @@ pub fn parse<S: DeserializeOwned>(path: &Path, text: &str) -> Result<(Parsed<S>,
             n_pc: f.particles.per_cell,
             study: f.study,
             schemes,
-            thresholds: f.threshold,
+            thresholds,
         },
     ))
 }
@@ -488,7 +463,7 @@ pub struct CaseCommon {
     pub n_pc: usize,
     pub study: StudySpec,
     pub schemes: Vec<SchemeRun>,
-    pub thresholds: Vec<Threshold>,
+    pub thresholds: Vec<Bound>,
 }
 
 impl CaseCommon {

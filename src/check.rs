@@ -1,44 +1,158 @@
-//! `elpmp-bench check`: every threshold of a case against a study's summary. A threshold
-//! whose run is missing from the summary fails; it is never skipped.
+//! `elpmp-bench check`: every threshold of a case against a study's summary.
+//!
+//! A threshold names a scheme (a `[schemes.*]` label), a [`Metric`], a bound (`max`, `min`, or
+//! both for a band) and where the bound comes from (`why`). It holds at one `resolution`, or,
+//! without one, at every resolution of the case's `study.resolutions` (an order: at every one
+//! but the coarsest). A threshold whose value is missing, not measured or not a number fails:
+//! it is never skipped.
 
-use crate::case::{Case, Threshold};
-use anyhow::{anyhow, Context, Result};
+use crate::metrics::Metric;
+use anyhow::{anyhow, bail, Context, Result};
+use serde::Deserialize;
 use std::path::Path;
 
-/// One threshold's verdict.
+/// One `[[threshold]]` of a case file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Threshold {
+    pub scheme: String,
+    /// The resolution it holds at; absent: every resolution the study runs.
+    pub resolution: Option<usize>,
+    pub metric: String,
+    pub max: Option<f64>,
+    pub min: Option<f64>,
+    /// Where the bound comes from (measurement, margin).
+    pub why: String,
+}
+
+/// A threshold at one resolution, as `check` evaluates it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bound {
+    pub scheme: String,
+    pub resolution: usize,
+    pub metric: Metric,
+    pub max: Option<f64>,
+    pub min: Option<f64>,
+    pub why: String,
+}
+
+impl Bound {
+    /// Whether `value` lies within the bound (a missing or non-finite value never does).
+    pub fn holds(&self, value: Option<f64>) -> bool {
+        match value {
+            Some(v) if v.is_finite() => self.max.is_none_or(|m| v <= m) && self.min.is_none_or(|m| v >= m),
+            _ => false,
+        }
+    }
+}
+
+/// Check the thresholds of a case file (`file`, for messages) against its scheme labels and
+/// resolutions, and expand each into its bounds, one per resolution it holds at.
+pub fn expand(file: &str, thresholds: &[Threshold], labels: &[&str], resolutions: &[usize]) -> Result<Vec<Bound>> {
+    let mut sorted = resolutions.to_vec();
+    sorted.sort_unstable();
+    sorted.dedup();
+    let mut bounds = Vec::new();
+    for (i, t) in thresholds.iter().enumerate() {
+        let at = format!("{file}: threshold {} ({} {})", i + 1, t.scheme, t.metric);
+        let metric = Metric::from_name(&t.metric)
+            .ok_or_else(|| anyhow!("{at}: key `metric`: unknown metric `{}`; known: {}", t.metric, Metric::names()))?;
+        if !labels.contains(&t.scheme.as_str()) {
+            bail!("{at}: key `scheme` = `{}` is not a `[schemes.*]` label", t.scheme);
+        }
+        if t.max.is_none() && t.min.is_none() {
+            bail!("{at}: give `max`, `min` or both");
+        }
+        for (key, v) in [("max", t.max), ("min", t.min)] {
+            if v.is_some_and(|v| !v.is_finite()) {
+                bail!("{at}: key `{key}` must be a finite number");
+            }
+        }
+        if let (Some(lo), Some(hi)) = (t.min, t.max) {
+            if lo > hi {
+                bail!("{at}: `min` = {lo} is above `max` = {hi}");
+            }
+        }
+        if t.why.trim().is_empty() {
+            bail!("{at}: key `why` must say where the bound comes from");
+        }
+        let at_resolutions: Vec<usize> = match t.resolution {
+            Some(n) if sorted.contains(&n) => vec![n],
+            Some(n) => bail!(
+                "{at}: key `resolution` = {n} is not one of `study.resolutions` ({sorted:?}): the study would never measure it"
+            ),
+            // an order compares a resolution with the next coarser one
+            None if metric.is_order() => sorted.iter().skip(1).copied().collect(),
+            None => sorted.clone(),
+        };
+        if at_resolutions.is_empty() {
+            bail!("{at}: an order needs at least two resolutions in `study.resolutions`");
+        }
+        if metric.is_order() && at_resolutions.first() == sorted.first() {
+            bail!("{at}: an order is not defined at the coarsest resolution {}", sorted[0]);
+        }
+        bounds.extend(at_resolutions.into_iter().map(|n| Bound {
+            scheme: t.scheme.clone(),
+            resolution: n,
+            metric,
+            max: t.max,
+            min: t.min,
+            why: t.why.clone(),
+        }));
+    }
+    Ok(bounds)
+}
+
+/// One bound's verdict.
 #[derive(Debug)]
 pub struct Verdict {
-    pub threshold: Threshold,
+    pub bound: Bound,
     pub value: Option<f64>,
     pub pass: bool,
 }
 
-/// A metric value of (scheme, resolution), or None when absent or not a number.
-pub type Lookup<'a> = dyn Fn(&str, usize, &str) -> Option<f64> + 'a;
+/// A metric value of (scheme, resolution), or None when absent or not measured.
+pub type Lookup<'a> = dyn Fn(&str, usize, Metric) -> Option<f64> + 'a;
 
-pub fn evaluate(thresholds: &[Threshold], lookup: &Lookup) -> Vec<Verdict> {
-    thresholds
+pub fn evaluate(bounds: &[Bound], lookup: &Lookup) -> Vec<Verdict> {
+    bounds
         .iter()
-        .map(|t| {
-            let value = lookup(&t.scheme, t.resolution, &t.metric).filter(|v| v.is_finite());
-            let pass = match value {
-                None => false,
-                Some(v) => t.max.is_none_or(|m| v <= m) && t.min.is_none_or(|m| v >= m),
-            };
-            Verdict { threshold: t.clone(), value, pass }
+        .map(|b| {
+            let value = lookup(&b.scheme, b.resolution, b.metric);
+            Verdict { bound: b.clone(), value, pass: b.holds(value) }
         })
         .collect()
 }
 
-/// Read the metrics of a `summary.json` written by `study`.
-pub fn read_summary(dir: &Path) -> Result<serde_json::Value> {
+/// Read the `summary.json` that `study` wrote into `dir`, refusing one of another case than
+/// `case` or one made with `--param` overrides.
+pub fn read_summary(dir: &Path, case: &str) -> Result<serde_json::Value> {
     let p = dir.join("summary.json");
     let text =
         std::fs::read_to_string(&p).with_context(|| format!("cannot read {} (run `study` first)", p.display()))?;
-    serde_json::from_str(&text).map_err(|e| anyhow!("{}: {e}", p.display()))
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| anyhow!("{}: {e}", p.display()))?;
+    match v.get("case").and_then(|c| c.as_str()) {
+        Some(c) if c == case => {}
+        Some(c) => bail!("{}: a summary of case `{c}`, not of `{case}`: check `{c}` against it, or point --from at a study of `{case}`", p.display()),
+        None => bail!("{}: key `case` is missing: not a summary written by `study`", p.display()),
+    }
+    match v.get("overrides").and_then(|o| o.as_array()) {
+        Some(o) if o.is_empty() => {}
+        Some(o) => bail!(
+            "{}: the study ran with --param {}: its numbers are not the case file's, and its thresholds do not apply",
+            p.display(),
+            o.iter().filter_map(|x| x.as_str()).collect::<Vec<_>>().join(" ")
+        ),
+        None => bail!("{}: key `overrides` is missing: regenerate it with `study {case}`", p.display()),
+    }
+    if !v.get("summary").is_some_and(|s| s.is_array()) {
+        bail!("{}: key `summary` is missing or not a list", p.display());
+    }
+    Ok(v)
 }
 
-pub fn lookup_json(v: &serde_json::Value, scheme: &str, resolution: usize, metric: &str) -> Option<f64> {
+/// The value of `metric` for (`scheme`, `resolution`) in a summary read by [`read_summary`].
+pub fn lookup_json(v: &serde_json::Value, scheme: &str, resolution: usize, metric: Metric) -> Option<f64> {
     v.get("summary")?
         .as_array()?
         .iter()
@@ -46,33 +160,146 @@ pub fn lookup_json(v: &serde_json::Value, scheme: &str, resolution: usize, metri
             r.get("scheme").and_then(|s| s.as_str()) == Some(scheme)
                 && r.get("resolution").and_then(|n| n.as_u64()) == Some(resolution as u64)
         })?
-        .get(metric)?
+        .get(metric.name())?
         .as_f64()
 }
 
-/// The table `check` prints.
-pub fn table(case: &Case, verdicts: &[Verdict]) -> String {
-    let mut s = format!("check {} ({})\n", case.name, case.path.display());
-    s += &format!("{:<18} {:>6} {:<22} {:>12} {:>14}  {}\n", "scheme", "N", "metric", "value", "bound", "status");
+/// (within bounds, exceeded or missing).
+pub fn counts(verdicts: &[Verdict]) -> (usize, usize) {
+    let failed = verdicts.iter().filter(|v| !v.pass).count();
+    (verdicts.len() - failed, failed)
+}
+
+/// The table `check` prints, with its closing count line.
+pub fn table(title: &str, verdicts: &[Verdict]) -> String {
+    let mut s = format!("check {title}\n");
+    s += &format!("{:<18} {:>6} {:<26} {:>12} {:>26}  {}\n", "scheme", "N", "metric", "value", "bound", "status");
     for v in verdicts {
-        let t = &v.threshold;
-        let bound = match (t.max, t.min) {
-            (Some(m), _) => format!("<= {m:.4e}"),
-            (_, Some(m)) => format!(">= {m:.4e}"),
-            _ => unreachable!("validated when the case was read"),
+        let b = &v.bound;
+        let bound = match (b.min, b.max) {
+            (Some(lo), Some(hi)) => format!("in [{lo:.4e}, {hi:.4e}]"),
+            (None, Some(m)) => format!("<= {m:.4e}"),
+            (Some(m), None) => format!(">= {m:.4e}"),
+            (None, None) => "none".into(),
         };
         let value = v.value.map(|x| format!("{x:.4e}")).unwrap_or_else(|| "missing".into());
         s += &format!(
-            "{:<18} {:>6} {:<22} {:>12} {:>14}  {}\n",
-            t.scheme,
-            t.resolution,
-            t.metric,
+            "{:<18} {:>6} {:<26} {:>12} {:>26}  {}\n",
+            b.scheme,
+            b.resolution,
+            b.metric.name(),
             value,
             bound,
             if v.pass { "ok" } else { "FAIL" }
         );
     }
-    let failed = verdicts.iter().filter(|v| !v.pass).count();
-    s += &format!("thresholds: {} within bounds, {} exceeded or missing\n", verdicts.len() - failed, failed);
+    let (ok, failed) = counts(verdicts);
+    s += &format!("thresholds: {ok} within bounds, {failed} exceeded or missing\n");
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn t(scheme: &str, resolution: Option<usize>, metric: &str, min: Option<f64>, max: Option<f64>) -> Threshold {
+        Threshold { scheme: scheme.into(), resolution, metric: metric.into(), max, min, why: "measured".into() }
+    }
+
+    const LABELS: &[&str] = &["a", "b"];
+
+    #[test]
+    fn a_threshold_without_resolution_holds_at_every_resolution() {
+        let b = expand("f", &[t("a", None, "linf_final_pct", None, Some(1.0))], LABELS, &[60, 30, 120]).unwrap();
+        assert_eq!(b.iter().map(|b| b.resolution).collect::<Vec<_>>(), vec![30, 60, 120]);
+        let o = expand("f", &[t("a", None, "order_linf", Some(1.0), None)], LABELS, &[60, 30, 120]).unwrap();
+        assert_eq!(o.iter().map(|b| b.resolution).collect::<Vec<_>>(), vec![60, 120]);
+        let one = expand("f", &[t("b", Some(60), "l2_final_pct", None, Some(1.0))], LABELS, &[30, 60]).unwrap();
+        assert_eq!(one.len(), 1);
+        assert_eq!((one[0].resolution, one[0].metric, one[0].scheme.as_str()), (60, Metric::L2Final, "b"));
+        assert_eq!(one[0].why, "measured");
+    }
+
+    #[test]
+    fn bad_thresholds_are_refused_naming_the_key() {
+        let err = |th: Threshold, res: &[usize]| expand("case.toml", &[th], LABELS, res).unwrap_err().to_string();
+        assert!(err(t("a", None, "linf", None, Some(1.0)), &[30]).contains("unknown metric `linf`"));
+        assert!(err(t("c", None, "linf_final_pct", None, Some(1.0)), &[30]).contains("key `scheme` = `c`"));
+        assert!(err(t("a", None, "linf_final_pct", None, None), &[30]).contains("give `max`, `min` or both"));
+        assert!(err(t("a", None, "linf_final_pct", None, Some(f64::NAN)), &[30]).contains("key `max`"));
+        assert!(err(t("a", None, "linf_final_pct", Some(f64::INFINITY), None), &[30]).contains("key `min`"));
+        assert!(err(t("a", None, "linf_final_pct", Some(2.0), Some(1.0)), &[30]).contains("above `max`"));
+        assert!(err(t("a", Some(45), "linf_final_pct", None, Some(1.0)), &[30, 60]).contains("`resolution` = 45"));
+        assert!(err(t("a", Some(30), "order_linf", Some(1.0), None), &[30, 60]).contains("coarsest"));
+        assert!(err(t("a", None, "order_linf", Some(1.0), None), &[30]).contains("two resolutions"));
+        let mut no_why = t("a", None, "linf_final_pct", None, Some(1.0));
+        no_why.why = " ".into();
+        assert!(err(no_why, &[30]).contains("key `why`"));
+        assert!(err(t("a", None, "linf", None, Some(1.0)), &[30]).starts_with("case.toml: threshold 1 (a linf)"));
+    }
+
+    #[test]
+    fn a_bound_holds_only_for_a_finite_value_inside_it() {
+        let b = |min, max| Bound { scheme: "a".into(), resolution: 1, metric: Metric::LinfFinal, max, min, why: String::new() };
+        let upper = b(None, Some(1.0));
+        assert!(upper.holds(Some(1.0)) && upper.holds(Some(-5.0)));
+        assert!(!upper.holds(Some(1.0 + 1e-15)));
+        let lower = b(Some(1.0), None);
+        assert!(lower.holds(Some(1.0)) && !lower.holds(Some(1.0 - 1e-15)));
+        let band = b(Some(1.0), Some(2.0));
+        assert!(band.holds(Some(1.5)) && !band.holds(Some(0.5)) && !band.holds(Some(2.5)));
+        for v in [None, Some(f64::NAN), Some(f64::INFINITY), Some(f64::NEG_INFINITY)] {
+            assert!(!upper.holds(v) && !lower.holds(v) && !band.holds(v), "{v:?} must fail");
+        }
+    }
+
+    #[test]
+    fn evaluate_looks_up_each_bound_and_counts() {
+        let bounds = expand(
+            "f",
+            &[t("a", None, "linf_final_pct", None, Some(1.0)), t("b", Some(60), "energy_drift_max", None, Some(1e-12))],
+            LABELS,
+            &[30, 60],
+        )
+        .unwrap();
+        let lookup = |s: &str, n: usize, m: Metric| match (s, n, m) {
+            ("a", 30, Metric::LinfFinal) => Some(0.5),
+            ("a", 60, Metric::LinfFinal) => Some(1.5),
+            ("b", 60, Metric::EnergyDriftMax) => None,
+            _ => Some(0.0),
+        };
+        let v = evaluate(&bounds, &lookup);
+        assert_eq!(v.iter().map(|v| v.pass).collect::<Vec<_>>(), vec![true, false, false]);
+        assert_eq!(v[0].value, Some(0.5));
+        assert_eq!(counts(&v), (1, 2));
+        let text = table("x", &v);
+        assert!(text.contains("missing") && text.contains("FAIL") && text.contains(" ok\n"), "{text}");
+        assert!(text.ends_with("thresholds: 1 within bounds, 2 exceeded or missing\n"), "{text}");
+    }
+
+    fn summary_dir(json: &str) -> tempfile::TempDir {
+        let d = tempfile::tempdir().unwrap();
+        std::fs::write(d.path().join("summary.json"), json).unwrap();
+        d
+    }
+
+    #[test]
+    fn a_summary_of_another_case_or_with_overrides_is_refused() {
+        let ok = r#"{"case": "slab", "overrides": [], "summary": [{"scheme": "a", "resolution": 30, "linf_final_pct": 0.25, "l2_final_pct": null}]}"#;
+        let d = summary_dir(ok);
+        let v = read_summary(d.path(), "slab").unwrap();
+        assert_eq!(lookup_json(&v, "a", 30, Metric::LinfFinal), Some(0.25));
+        assert_eq!(lookup_json(&v, "a", 30, Metric::L2Final), None);
+        assert_eq!(lookup_json(&v, "a", 60, Metric::LinfFinal), None);
+        assert_eq!(lookup_json(&v, "b", 30, Metric::LinfFinal), None);
+        let e = read_summary(d.path(), "gaussian-high").unwrap_err().to_string();
+        assert!(e.contains("case `slab`, not of `gaussian-high`"), "{e}");
+        let d = summary_dir(&ok.replace("[]", r#"["elpmp.c_n=1.0"]"#));
+        let e = read_summary(d.path(), "slab").unwrap_err().to_string();
+        assert!(e.contains("--param elpmp.c_n=1.0"), "{e}");
+        for bad in [r#"{"overrides": [], "summary": []}"#, r#"{"case": "slab", "summary": []}"#, r#"{"case": "slab", "overrides": []}"#] {
+            assert!(read_summary(summary_dir(bad).path(), "slab").is_err(), "{bad}");
+        }
+        assert!(read_summary(summary_dir("{").path(), "slab").unwrap_err().to_string().contains("summary.json"));
+    }
 }

@@ -12,7 +12,8 @@ mod metrics;
 mod report;
 mod study;
 
-use anyhow::{anyhow, Result};
+use anyhow::{anyhow, Context, Result};
+use metrics::Metric;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -72,8 +73,14 @@ struct StudyArgs {
 #[derive(clap::Args)]
 struct CheckArgs {
     /// A case name from studies/ or the path of a case file.
-    case: String,
-    /// Read the study in this folder (its summary.json) instead of running it.
+    #[arg(required_unless_present = "all", conflicts_with = "all")]
+    case: Option<String>,
+    /// Check every case and variant in studies/ that has thresholds, each against its study
+    /// in the `--from` folder (default: reports/<case>), and print the total.
+    #[arg(long)]
+    all: bool,
+    /// Read the study in this folder (its summary.json) instead of running it; with `--all`,
+    /// the folder that holds one study folder per case [default with --all: reports].
     #[arg(long)]
     from: Option<PathBuf>,
     /// Also write the study that `check` runs into this folder.
@@ -122,10 +129,17 @@ fn run_study(a: StudyArgs) -> Result<Outcome> {
     let runs = case.select_schemes(a.schemes.as_deref())?;
     let resolutions = a.resolutions.unwrap_or_else(|| case.study.resolutions.clone());
     let results = study::run_all(&case, &runs, &resolutions)?;
-    let summary = study::summarise(&results, &case.kind.phase_names());
+    let summary = study::summarise(&results, &case.kind.phase_names())?;
     let consistency = if case.study.operator_consistency { Some(consistency::run(&case, &resolutions)?) } else { None };
     let out = a.out.unwrap_or_else(|| PathBuf::from("reports").join(&case.name));
-    let output = report::StudyOutput { case: &case, command: command_line(), runs: results, summary, consistency };
+    let output = report::StudyOutput {
+        case: &case,
+        command: command_line(),
+        overrides: a.params.clone(),
+        runs: results,
+        summary,
+        consistency,
+    };
     let written = report::write_study(&out, &output)?;
     print!("{}", summary_table(&output));
     println!("wrote {} files to {}", written.len(), out.display());
@@ -152,7 +166,13 @@ fn summary_table(s: &report::StudyOutput) -> String {
         "wall [s]"
     );
     for (r, run) in s.summary.iter().zip(&s.runs) {
-        let per = r.linf_phase_final_pct.iter().map(|(_, v)| format!("{v:.3e}")).collect::<Vec<_>>().join("/");
+        let per = r
+            .linf_phase_final_pct
+            .iter()
+            .map(|(_, v)| v.map_or("-".to_string(), |v| format!("{v:.3e}")))
+            .collect::<Vec<_>>()
+            .join("/");
+        let num = |m: Metric| r.get(m).unwrap_or(f64::NAN);
         t += &format!(
             "{:<16} {:>5} {:>10.4e} {:>6} {:>4} {:>6.3} {:>10.4} {:>10.4e} {:>7.3} {:>22} {:>10.2e} {:>10.2e} {:>8.2}\n",
             r.scheme,
@@ -162,11 +182,11 @@ fn summary_table(s: &report::StudyOutput) -> String {
             r.substeps,
             r.courant,
             r.t_final,
-            r.linf_final_pct,
-            r.order_linf,
+            num(Metric::LinfFinal),
+            num(Metric::OrderLinf),
             per,
-            r.energy_drift_max,
-            r.overshoot_max_k,
+            num(Metric::EnergyDriftMax),
+            num(Metric::OvershootMax),
             run.wall_s
         );
     }
@@ -176,7 +196,11 @@ fn summary_table(s: &report::StudyOutput) -> String {
             let last = run.rows.last().expect("a run has rows");
             t += &format!(
                 "  {:<16} N={:<5} variance kept {:.5}   mixed fraction {:.4e}   flow divergence max {:.2e}\n",
-                r.scheme, r.resolution, r.variance_ratio_final, last.mixed_fraction, r.flow_divergence_max
+                r.scheme,
+                r.resolution,
+                r.get(Metric::VarianceRatioFinal).unwrap_or(f64::NAN),
+                last.mixed_fraction,
+                r.get(Metric::FlowDivergenceMax).unwrap_or(f64::NAN)
             );
         }
     }
@@ -185,7 +209,10 @@ fn summary_table(s: &report::StudyOutput) -> String {
         for r in &s.summary {
             t += &format!(
                 "  {:<16} N={:<5} L_inf vs {name} {:.4e} %   |analytic - {name}| {:.3e} %\n",
-                r.scheme, r.resolution, r.linf_second_final_pct, r.reference_diff_final_pct
+                r.scheme,
+                r.resolution,
+                r.get(Metric::LinfSecondFinal).unwrap_or(f64::NAN),
+                r.get(Metric::ReferenceDiffFinal).unwrap_or(f64::NAN)
             );
         }
     }
@@ -210,7 +237,11 @@ fn summary_table(s: &report::StudyOutput) -> String {
 }
 
 fn run_check(a: CheckArgs) -> Result<Outcome> {
-    let mut case = case::load(&a.case)?;
+    if a.all {
+        return check_all(&a);
+    }
+    let spec = a.case.as_deref().expect("clap requires a case without --all");
+    let mut case = case::load(spec)?;
     case.apply_overrides(&a.params)?;
     if case.thresholds.is_empty() {
         return Err(anyhow!("{}: no [[threshold]] entries to check", case.path.display()));
@@ -221,7 +252,7 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
                 "--param and --out change or write a run; --from reads a finished one: use one or the other"
             ));
         }
-        let json = check::read_summary(dir)?;
+        let json = check::read_summary(dir, &case.name)?;
         check::evaluate(&case.thresholds, &|s, n, m| check::lookup_json(&json, s, n, m))
     } else {
         let mut labels: Vec<String> = Vec::new();
@@ -231,12 +262,9 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
                 labels.push(t.scheme.clone());
             }
             // orders need the next coarser resolution of the study too
-            let all = &case.study.resolutions;
             let mut need = vec![t.resolution];
-            if t.metric == "order_linf" {
-                if let Some(c) = all.iter().filter(|&&r| r < t.resolution).max() {
-                    need.push(*c);
-                }
+            if t.metric.is_order() {
+                need.extend(case.study.resolutions.iter().filter(|&&r| r < t.resolution).max());
             }
             for r in need {
                 if !resolutions.contains(&r) {
@@ -247,30 +275,65 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
         resolutions.sort();
         let runs = case.select_schemes(Some(&labels))?;
         let results = study::run_all(&case, &runs, &resolutions)?;
-        let summary = study::summarise(&results, &case.kind.phase_names());
+        let summary = study::summarise(&results, &case.kind.phase_names())?;
         let v = check::evaluate(&case.thresholds, &|s, n, m| {
-            summary.iter().find(|r| r.scheme == s && r.resolution == n).and_then(|r| r.metric(m))
+            summary.iter().find(|r| r.scheme == s && r.resolution == n).and_then(|r| r.get(m))
         });
         if let Some(out) = &a.out {
-            let output =
-                report::StudyOutput { case: &case, command: command_line(), runs: results, summary, consistency: None };
+            let output = report::StudyOutput {
+                case: &case,
+                command: command_line(),
+                overrides: a.params.clone(),
+                runs: results,
+                summary,
+                consistency: None,
+            };
             report::write_study(out, &output)?;
         }
         v
     };
-    print!("{}", check::table(&case, &verdicts));
+    print!("{}", check::table(&format!("{} ({})", case.name, case.path.display()), &verdicts));
     Ok(if verdicts.iter().all(|v| v.pass) { Outcome::Ok } else { Outcome::ThresholdsFailed })
 }
 
-fn list() -> Result<Outcome> {
-    println!("cases in {}:", case::studies_dir().display());
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(case::studies_dir())?
+/// `check --all`: every case with thresholds against its committed (or `--from`) study.
+fn check_all(a: &CheckArgs) -> Result<Outcome> {
+    if !a.params.is_empty() || a.out.is_some() {
+        return Err(anyhow!("--all reads finished studies: --param and --out do not apply"));
+    }
+    let root = a.from.clone().unwrap_or_else(|| PathBuf::from("reports"));
+    let (mut checked, mut failed, mut cases) = (0, 0, 0);
+    for (shown, spec) in case_specs()? {
+        let case = case::load(&spec).with_context(|| format!("case `{shown}`"))?;
+        if case.thresholds.is_empty() {
+            continue;
+        }
+        let dir = root.join(&case.name);
+        let json = check::read_summary(&dir, &case.name)?;
+        let verdicts = check::evaluate(&case.thresholds, &|s, n, m| check::lookup_json(&json, s, n, m));
+        print!("{}", check::table(&format!("{shown} (from {})", dir.display()), &verdicts));
+        let (_, f) = check::counts(&verdicts);
+        checked += verdicts.len();
+        failed += f;
+        cases += 1;
+    }
+    println!("all cases: {checked} thresholds of {cases} cases checked, {failed} exceeded or missing");
+    Ok(if failed == 0 { Outcome::Ok } else { Outcome::ThresholdsFailed })
+}
+
+/// Every case in studies/ as (shown name, what `case::load` takes): a file's variants as
+/// `FILE:VARIANT`, and the file itself where it has no variants or its base runs.
+fn case_specs() -> Result<Vec<(String, String)>> {
+    let dir = case::studies_dir();
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .with_context(|| format!("cannot read {}", dir.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().and_then(|x| x.to_str()) == Some("toml"))
         .collect();
     entries.sort();
+    let mut specs = Vec::new();
     for p in entries {
-        let stem = p.file_stem().unwrap().to_string_lossy().into_owned();
+        let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         let table = std::fs::read_to_string(&p).ok().and_then(|t| t.parse::<toml::Table>().ok());
         let variants: Vec<String> = table
             .as_ref()
@@ -280,17 +343,20 @@ fn list() -> Result<Outcome> {
             .as_ref()
             .and_then(|t| t.get("case").and_then(|c| c.get("base_runs")).and_then(|b| b.as_bool()))
             .unwrap_or(false);
-        // (shown name, what `case::load` takes)
-        let mut specs: Vec<(String, String)> = Vec::new();
         if variants.is_empty() || base_runs {
             specs.push((stem.clone(), p.display().to_string()));
         }
         specs.extend(variants.iter().map(|v| (format!("{stem}:{v}"), format!("{}:{v}", p.display()))));
-        for (shown, spec) in specs {
-            match case::load(&spec) {
-                Ok(c) => println!("  {shown:<22} {}", c.meta.title),
-                Err(e) => println!("  {shown:<22} (does not load: {e})"),
-            }
+    }
+    Ok(specs)
+}
+
+fn list() -> Result<Outcome> {
+    println!("cases in {}:", case::studies_dir().display());
+    for (shown, spec) in case_specs()? {
+        match case::load(&spec) {
+            Ok(c) => println!("  {shown:<22} {}", c.meta.title),
+            Err(e) => println!("  {shown:<22} (does not load: {e})"),
         }
     }
     println!("schemes:");

@@ -9,19 +9,74 @@
 
 use schemes::{compensated_sum, Samples};
 
-/// Metric names a threshold may use (one registry, read by the case-file check and `check`).
-pub const SUMMARY_METRICS: &[&str] = &[
-    "linf_final_pct",
-    "l2_final_pct",
-    "energy_drift_max",
-    "overshoot_max_k",
-    "order_linf",
-    "variance_ratio_final",
-    "consistency_max",
-    "linf_second_final_pct",
-    "linf_interface_final_pct",
-    "flow_divergence_max",
-];
+/// Declares the summary metrics once: the enum, its names (the same in `summary.csv`,
+/// `summary.json` and a case file's `[[threshold]]`), and what each measures.
+macro_rules! summary_metrics {
+    ($($id:ident = $name:literal: $doc:literal,)*) => {
+        /// A metric of a run's summary, by which thresholds are set.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+        pub enum Metric {
+            $(#[doc = $doc] $id,)*
+        }
+        impl Metric {
+            /// Every metric, in the order of the summary's columns.
+            pub const ALL: &'static [Metric] = &[$(Metric::$id,)*];
+            /// Its name in the summary files and the case files.
+            pub fn name(self) -> &'static str {
+                match self { $(Metric::$id => $name,)* }
+            }
+            /// What it measures, with its unit.
+            pub fn doc(self) -> &'static str {
+                match self { $(Metric::$id => $doc,)* }
+            }
+        }
+    };
+}
+
+summary_metrics! {
+    LinfFinal = "linf_final_pct": "L_inf against the reference at the last output [% of delta T]",
+    L2Final = "l2_final_pct": "L_2 against the reference at the last output [% of delta T]",
+    OrderLinf = "order_linf": "observed order of L_inf against the next coarser resolution",
+    OrderL2 = "order_l2": "observed order of L_2 against the next coarser resolution",
+    EnergyDriftMax = "energy_drift_max": "largest |E - E_0| / |E_0| over every step",
+    OvershootMax = "overshoot_max_k": "largest excursion outside the physical bounds over every step [K]",
+    VarianceRatioFinal = "variance_ratio_final": "variance at the last output over the reference's (without a reference: over the initial)",
+    VarianceKeptMax = "variance_kept_max": "largest variance over every step divided by the initial variance",
+    ConsistencyMax = "consistency_max": "largest |rho_SPH / rho_Euler - 1| of the particles over the run",
+    LinfSecondFinal = "linf_second_final_pct": "L_inf against the second reference at the last output [% of delta T]",
+    ReferenceDiffFinal = "reference_diff_final_pct": "max |reference - second reference| at the last output [% of delta T]",
+    LinfInterfaceFinal = "linf_interface_final_pct": "L_inf within two cells of the interface at the last output [% of delta T]",
+    FlowDivergenceMax = "flow_divergence_max": "largest scaled divergence of the face velocities the scheme was given",
+}
+
+impl Metric {
+    /// The metric of that name.
+    pub fn from_name(name: &str) -> Option<Metric> {
+        Metric::ALL.iter().copied().find(|m| m.name() == name)
+    }
+    /// Every name, for error messages.
+    pub fn names() -> String {
+        Metric::ALL.iter().map(|m| m.name()).collect::<Vec<_>>().join(", ")
+    }
+    /// Whether the metric compares two resolutions (not defined at the coarsest).
+    pub fn is_order(self) -> bool {
+        matches!(self, Metric::OrderLinf | Metric::OrderL2)
+    }
+}
+
+/// `max` that keeps a NaN (`f64::max` drops it): a NaN anywhere makes the result NaN.
+pub fn nan_max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
+
+/// The largest of `values`, NaN when one of them is NaN, `None` when there are none.
+pub fn max_of(values: impl IntoIterator<Item = f64>) -> Option<f64> {
+    values.into_iter().fold(None, |m, v| Some(m.map_or(v, |m| nan_max(m, v))))
+}
 
 /// Error norms at one time.
 #[derive(Clone, Debug, Default, serde::Serialize)]
@@ -45,13 +100,20 @@ pub fn energy(s: &Samples) -> f64 {
     compensated_sum(s.w.iter().zip(s.t).map(|(w, t)| w * t))
 }
 
+/// Smallest and largest value (both NaN when one value is NaN).
 pub fn min_max(t: &[f64]) -> (f64, f64) {
-    t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)))
+    t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+        if v.is_nan() || a.is_nan() {
+            (f64::NAN, f64::NAN)
+        } else {
+            (a.min(v), b.max(v))
+        }
+    })
 }
 
 /// Overshoot beyond the bounds [K] (0 inside).
 pub fn overshoot(min: f64, max: f64, bounds: (f64, f64)) -> f64 {
-    (max - bounds.1).max(bounds.0 - min).max(0.0)
+    nan_max(nan_max(max - bounds.1, bounds.0 - min), 0.0)
 }
 
 /// Heat-capacity-weighted variance `sum w (T - mean)^2 / sum w` [K^2].
@@ -96,7 +158,7 @@ pub fn error_pct(s: &Samples, exact: &[f64], delta_t: f64) -> (f64, f64) {
     let mut sq = 0.0;
     for (t, e) in s.t.iter().zip(exact) {
         let d = (t - e).abs();
-        linf = linf.max(d);
+        linf = nan_max(linf, d);
         sq += d * d;
     }
     let l2 = (sq / s.len().max(1) as f64).sqrt();
@@ -106,21 +168,23 @@ pub fn error_pct(s: &Samples, exact: &[f64], delta_t: f64) -> (f64, f64) {
 /// All norms (at output times); `near` marks the samples near an interface, if any.
 pub fn norms(s: &Samples, exact: &[f64], delta_t: f64, n_phase: usize, near: Option<&[bool]>) -> Norms {
     let (linf_pct, l2_pct) = error_pct(s, exact, delta_t);
-    let mut per = vec![f64::NAN; n_phase];
+    let mut per: Vec<Option<f64>> = vec![None; n_phase];
     for i in 0..s.len() {
         let p = s.phase[i] as usize;
         let d = 100.0 * (s.t[i] - exact[i]).abs() / delta_t;
-        per[p] = if per[p].is_nan() { d } else { per[p].max(d) };
+        per[p] = Some(per[p].map_or(d, |m| nan_max(m, d)));
     }
     Norms {
         linf_pct,
         l2_pct,
-        linf_phase_pct: per,
+        linf_phase_pct: per.into_iter().map(|v| v.unwrap_or(f64::NAN)).collect(),
         variance: weighted_variance(s.w, s.t),
         variance_exact: weighted_variance(s.w, exact),
-        linf_interface_pct: near.map_or(f64::NAN, |m| {
-            (0..s.len()).filter(|&i| m[i]).map(|i| 100.0 * (s.t[i] - exact[i]).abs() / delta_t).fold(f64::NAN, f64::max)
-        }),
+        linf_interface_pct: near
+            .and_then(|m| {
+                max_of((0..s.len()).filter(|&i| m[i]).map(|i| 100.0 * (s.t[i] - exact[i]).abs() / delta_t))
+            })
+            .unwrap_or(f64::NAN),
     }
 }
 
@@ -149,7 +213,69 @@ mod tests {
         assert!((n.linf_phase_pct[0] - 25.0).abs() < 1e-12);
         assert!((n.linf_phase_pct[1] - 50.0).abs() < 1e-12);
         assert!((n.variance - 1.25).abs() < 1e-12);
+        // the reference's points: mean 2.375, deviations -1.375, 0.125, 0.625, 0.625
+        assert!((n.variance_exact - 0.671875).abs() < 1e-12);
         assert!((n.linf_interface_pct - 25.0).abs() < 1e-12);
+        // a phase without samples and no interface: not measured
+        let n = norms(&samples(&t, &w, &ph), &e, 2.0, 3, None);
+        assert!(n.linf_phase_pct[2].is_nan() && n.linf_interface_pct.is_nan());
+        let n = norms(&samples(&t, &w, &ph), &e, 2.0, 2, Some(&[false; 4]));
+        assert!(n.linf_interface_pct.is_nan());
+    }
+
+    /// A NaN anywhere in the samples or the reference makes the norm NaN (which ends a study):
+    /// `f64::max` would drop it and report the error of the other points, or 0.
+    #[test]
+    fn a_nan_is_never_folded_away() {
+        let w = [1.0; 3];
+        let ph = [0, 0, 1];
+        let t = [1.0, 2.0, 3.0];
+        for exact in [[f64::NAN; 3], [1.0, f64::NAN, 3.0], [f64::NAN, 2.0, 3.0]] {
+            let s = samples(&t, &w, &ph);
+            let (linf, l2) = error_pct(&s, &exact, 1.0);
+            assert!(linf.is_nan() && l2.is_nan(), "{exact:?}: {linf} {l2}");
+            let n = norms(&s, &exact, 1.0, 2, Some(&[true; 3]));
+            assert!(n.linf_pct.is_nan() && n.linf_interface_pct.is_nan(), "{exact:?}");
+            assert!(n.linf_phase_pct[0].is_nan(), "{exact:?}");
+        }
+        let n = norms(&samples(&t, &w, &ph), &[1.0, 2.0, f64::NAN], 1.0, 2, None);
+        assert!(n.linf_phase_pct[1].is_nan() && n.linf_phase_pct[0] == 0.0);
+        for t in [[f64::NAN, 2.0, 3.0], [1.0, 2.0, f64::NAN]] {
+            let (lo, hi) = min_max(&t);
+            assert!(lo.is_nan() && hi.is_nan(), "{t:?}");
+            assert!(overshoot(lo, hi, (0.0, 10.0)).is_nan());
+        }
+        assert!(overshoot(f64::NAN, 1.0, (0.0, 10.0)).is_nan() && overshoot(1.0, f64::NAN, (0.0, 10.0)).is_nan());
+        assert!(nan_max(f64::NAN, 1.0).is_nan() && nan_max(1.0, f64::NAN).is_nan());
+        assert_eq!(nan_max(1.0, 2.0), 2.0);
+        assert_eq!(nan_max(2.0, -1.0), 2.0);
+        assert_eq!(max_of([]), None);
+        assert_eq!(max_of([-3.0]), Some(-3.0));
+        assert_eq!(max_of([1.0, 4.0, 2.0]), Some(4.0));
+        assert!(max_of([1.0, f64::NAN, 2.0]).unwrap().is_nan());
+        assert!(max_of([f64::NAN, 1.0]).unwrap().is_nan());
+    }
+
+    #[test]
+    fn extremes_energy_variance_and_mixed_fraction() {
+        assert_eq!(min_max(&[3.0, -1.0, 2.0]), (-1.0, 3.0));
+        let t = [300.0, 310.0, 320.0, 330.0];
+        let w = [1.0, 1.0, 2.0, 4.0];
+        let ph = [0; 4];
+        let s = samples(&t, &w, &ph);
+        assert_eq!(energy(&s), 300.0 + 310.0 + 640.0 + 1320.0);
+        // weighted mean 321.25; sum w d^2 = 451.5625 + 126.5625 + 3.125 + 306.25 = 887.5
+        assert!((weighted_variance(&w, &t) - 887.5 / 8.0).abs() < 1e-9);
+        // Z = 0, 1/3, 2/3, 1 on [300, 330]: the middle two are mixed, 3 of 8 of the capacity
+        assert!((mixed_fraction(&s, (300.0, 330.0)) - 3.0 / 8.0).abs() < 1e-15);
+        // Z exactly 0.05 and 0.95 are not mixed
+        let edge = [301.5, 328.5];
+        assert_eq!(mixed_fraction(&samples(&edge, &[1.0, 1.0], &[0, 0]), (300.0, 330.0)), 0.0);
+        assert!(mixed_fraction(&s, (300.0, 300.0)).is_nan());
+        let u = Norms::unreferenced(2.0, 4.0, 3);
+        assert!(u.linf_pct.is_nan() && u.l2_pct.is_nan() && u.linf_interface_pct.is_nan());
+        assert_eq!((u.variance, u.variance_exact, u.linf_phase_pct.len()), (2.0, 4.0, 3));
+        assert!(u.linf_phase_pct.iter().all(|v| v.is_nan()));
     }
 
     #[test]
@@ -157,6 +283,25 @@ mod tests {
         assert_eq!(overshoot(300.0, 301.0, (300.0, 301.0)), 0.0);
         assert!((overshoot(299.5, 301.0, (300.0, 301.0)) - 0.5).abs() < 1e-12);
         assert!((overshoot(300.0, 301.25, (300.0, 301.0)) - 0.25).abs() < 1e-12);
+        assert_eq!(overshoot(299.0, 302.5, (300.0, 301.0)), 1.5);
         assert!((observed_order(4.0, 1.0, 2.0, 1.0) - 2.0).abs() < 1e-12);
+        assert!((observed_order(8.0, 1.0, 4.0, 2.0) - 3.0).abs() < 1e-12);
+        assert!((observed_order(1.0, 2.0, 2.0, 1.0) + 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn every_metric_has_one_name_and_is_found_by_it() {
+        for &m in Metric::ALL {
+            assert_eq!(Metric::from_name(m.name()), Some(m));
+            assert!(!m.doc().is_empty());
+            assert!(Metric::names().contains(m.name()));
+        }
+        let mut names: Vec<&str> = Metric::ALL.iter().map(|m| m.name()).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), Metric::ALL.len());
+        assert_eq!(Metric::from_name("overshoot_max_K"), None);
+        assert_eq!(Metric::ALL.iter().filter(|m| m.is_order()).count(), 2);
+        assert!(Metric::OrderLinf.is_order() && Metric::OrderL2.is_order() && !Metric::LinfFinal.is_order());
     }
 }

@@ -4,7 +4,7 @@
 
 use crate::case::{Case, SchemeRun};
 use crate::cases::{self, FlowRow};
-use crate::metrics::{self, Norms};
+use crate::metrics::{self, Metric, Norms};
 use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use ndarray::Array2;
@@ -107,20 +107,27 @@ impl Run {
     pub fn final_output(&self) -> &OutputRow {
         self.outputs.last().expect("a run has outputs")
     }
-    pub fn energy_drift_max(&self) -> f64 {
-        self.rows.iter().map(|r| r.energy_drift).fold(0.0, f64::max)
+    /// Largest energy drift over every step (NaN if one step's is).
+    pub fn energy_drift_max(&self) -> Option<f64> {
+        metrics::max_of(self.rows.iter().map(|r| r.energy_drift))
     }
-    pub fn overshoot_max(&self) -> f64 {
-        self.rows.iter().map(|r| r.overshoot).fold(0.0, f64::max)
+    /// Largest overshoot over every step [K].
+    pub fn overshoot_max(&self) -> Option<f64> {
+        metrics::max_of(self.rows.iter().map(|r| r.overshoot))
     }
-    /// Largest consistency error over the run (NaN for a scheme without particles).
-    pub fn consistency_max(&self) -> f64 {
-        self.consistency.iter().map(|c| c.2.max).fold(f64::NAN, f64::max)
+    /// Largest variance over every step, over the initial one.
+    pub fn variance_kept_max(&self) -> Option<f64> {
+        let v0 = self.rows.first()?.variance;
+        metrics::max_of(self.rows.iter().map(|r| r.variance / v0))
     }
-    /// Largest scaled divergence of the face velocities the scheme was given (NaN for a
+    /// Largest consistency error over the run (None for a scheme without particles).
+    pub fn consistency_max(&self) -> Option<f64> {
+        metrics::max_of(self.consistency.iter().map(|c| c.2.max))
+    }
+    /// Largest scaled divergence of the face velocities the scheme was given (None for a
     /// closed-form flow).
-    pub fn flow_divergence_max(&self) -> f64 {
-        self.flow_rows.iter().map(|r| r.flow_divergence).fold(f64::NAN, f64::max)
+    pub fn flow_divergence_max(&self) -> Option<f64> {
+        metrics::max_of(self.flow_rows.iter().map(|r| r.flow_divergence))
     }
 }
 
@@ -303,10 +310,29 @@ impl<'a> Runner<'a> {
         } else {
             Vec::new()
         };
+        if let Some(i) = exact.iter().position(|t| !t.is_finite()) {
+            bail!(
+                "{}: the reference of case `{}` is {} at step {step} (t = {time:.6e} s), sample {i} at ({:.4}, {:.4}, {:.4}) m",
+                self.name(),
+                case.name,
+                exact[i],
+                s.x[i],
+                s.y[i],
+                s.z[i]
+            );
+        }
         let (mn, mx) = metrics::min_max(s.t);
         let e = metrics::energy(&s);
         let (linf, l2) = if exact.is_empty() { (f64::NAN, f64::NAN) } else { metrics::error_pct(&s, &exact, delta_t) };
         let variance = metrics::weighted_variance(s.w, s.t);
+        let mixed_fraction = metrics::mixed_fraction(&s, self.bounds);
+        let measured = [("energy", e), ("variance", variance), ("mixed fraction", mixed_fraction)];
+        let errors = [("L_inf", linf), ("L_2", l2)];
+        for (what, v) in measured.iter().chain(if exact.is_empty() { &[][..] } else { &errors[..] }) {
+            if !v.is_finite() {
+                bail!("{}: {what} is {v} at step {step} (t = {time:.6e} s)", self.name());
+            }
+        }
         self.rows.push(StepRow {
             step,
             time,
@@ -318,7 +344,7 @@ impl<'a> Runner<'a> {
             linf_pct: linf,
             l2_pct: l2,
             variance,
-            mixed_fraction: metrics::mixed_fraction(&s, self.bounds),
+            mixed_fraction,
         });
         if !is_output {
             return Ok(());
@@ -329,15 +355,12 @@ impl<'a> Runner<'a> {
             self.out_steps.iter().zip(&case.time.outputs).filter(|(&os, _)| os == step).map(|(_, &t)| t).collect()
         };
         let second = if step == 0 {
-            (f64::NAN, f64::NAN)
+            None
         } else {
-            match case.kind.second_reference(self.n, step, s.x)? {
-                None => (f64::NAN, f64::NAN),
-                Some(r) => (metrics::error_pct(&s, &r, delta_t).0, {
-                    let d = exact.iter().zip(&r).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-                    100.0 * d / delta_t
-                }),
-            }
+            case.kind.second_reference(self.n, step, s.x)?.map(|r| {
+                let d = metrics::max_of(exact.iter().zip(&r).map(|(a, b)| (a - b).abs())).unwrap_or(0.0);
+                (metrics::error_pct(&s, &r, delta_t).0, 100.0 * d / delta_t)
+            })
         };
         let norms = if referenced {
             let near = if step == 0 { None } else { near(case, &s, self.mesh.dx(0)) };
@@ -345,6 +368,24 @@ impl<'a> Runner<'a> {
         } else {
             metrics::Norms::unreferenced(variance, self.variance0, self.n_phase)
         };
+        // NaN stands only for what is not measured (no reference, a phase without samples, no
+        // sample near an interface); every measured value is finite, or the run ends here
+        let mut measured = vec![("the reference's variance", norms.variance_exact)];
+        if let Some((linf2, diff)) = second {
+            measured.push(("L_inf against the second reference", linf2));
+            measured.push(("|reference - second reference|", diff));
+        }
+        if referenced {
+            measured.push(("L_inf", norms.linf_pct));
+            measured.push(("L_2", norms.l2_pct));
+            let mut present = vec![false; self.n_phase];
+            s.phase.iter().for_each(|&p| present[p as usize] = true);
+            measured.extend((0..self.n_phase).filter(|&p| present[p]).map(|p| ("a phase's L_inf", norms.linf_phase_pct[p])));
+        }
+        if let Some((what, v)) = measured.into_iter().find(|(_, v)| !v.is_finite()) {
+            bail!("{}: {what} is {v} at output step {step} (t = {time:.6e} s)", self.name());
+        }
+        let second = second.unwrap_or((f64::NAN, f64::NAN));
         let field = case.kind.mesh_fields().then(|| mesh_field(self.scheme.as_ref(), &self.mesh));
         let snap = snapshot(&s, exact);
         for target in targets {
@@ -482,8 +523,9 @@ pub fn run_all(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Result
     Ok(all)
 }
 
-/// One line of the summary: the final-time norms and whole-run extremes of one run.
-#[derive(Clone, Debug, serde::Serialize)]
+/// One line of the summary: what the run was, and its metrics ([`Metric`]) at the last output
+/// and over the whole run.
+#[derive(Clone, Debug)]
 pub struct SummaryRow {
     pub scheme: String,
     pub resolution: usize,
@@ -498,62 +540,91 @@ pub struct SummaryRow {
     pub courant: f64,
     /// The time reached at the last output, n dt [s].
     pub t_final: f64,
-    pub linf_final_pct: f64,
-    pub l2_final_pct: f64,
-    /// L_inf per phase at the last output [% of delta T], by phase name.
-    pub linf_phase_final_pct: Vec<(String, f64)>,
-    /// Observed order of L_inf against the next coarser resolution (NaN for the coarsest).
-    pub order_linf: f64,
-    pub order_l2: f64,
-    pub energy_drift_max: f64,
-    pub overshoot_max_k: f64,
-    pub variance_ratio_final: f64,
-    /// Largest consistency error of the particles over the run (NaN without particles).
-    pub consistency_max: f64,
-    /// L_inf against the second reference at the last output (NaN without one).
-    pub linf_second_final_pct: f64,
-    /// max |reference - second reference| at the last output [% of delta T].
-    pub reference_diff_final_pct: f64,
-    /// L_inf near the interface at the last output (NaN where not measured).
-    pub linf_interface_final_pct: f64,
-    /// Largest scaled divergence of the solved face velocities over the run (NaN for a
-    /// closed-form flow).
-    pub flow_divergence_max: f64,
+    /// L_inf per phase at the last output [% of delta T], by phase name (None: no sample of
+    /// that phase, or no reference).
+    pub linf_phase_final_pct: Vec<(String, Option<f64>)>,
+    /// Each metric of [`Metric::ALL`], in that order (None: not measured for this run).
+    values: Vec<Option<f64>>,
     /// Cost: wall time of the run and per case step [s, ms] (these vary from run to run).
     pub wall_s: f64,
     pub ms_per_step: f64,
 }
 
 impl SummaryRow {
-    /// A metric by its threshold name ([`crate::metrics::SUMMARY_METRICS`]).
-    pub fn metric(&self, name: &str) -> Option<f64> {
-        Some(match name {
-            "linf_final_pct" => self.linf_final_pct,
-            "l2_final_pct" => self.l2_final_pct,
-            "energy_drift_max" => self.energy_drift_max,
-            "overshoot_max_k" => self.overshoot_max_k,
-            "order_linf" => self.order_linf,
-            "variance_ratio_final" => self.variance_ratio_final,
-            "consistency_max" => self.consistency_max,
-            "linf_second_final_pct" => self.linf_second_final_pct,
-            "linf_interface_final_pct" => self.linf_interface_final_pct,
-            "flow_divergence_max" => self.flow_divergence_max,
-            _ => return None,
-        })
+    /// A metric's value; None where the run does not measure it (an order at the coarsest
+    /// resolution, a consistency without particles, an error without a reference).
+    pub fn get(&self, m: Metric) -> Option<f64> {
+        self.values[m as usize]
+    }
+
+    /// The row as JSON: its description, then every metric by name (null: not measured).
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut o = serde_json::json!({
+            "scheme": self.scheme,
+            "resolution": self.resolution,
+            "formal_order": self.formal_order,
+            "claims_bounded": self.claims_bounded,
+            "dx_m": self.dx,
+            "dt_s": self.dt,
+            "steps": self.steps,
+            "substeps": self.substeps,
+            "courant": self.courant,
+            "t_final_s": self.t_final,
+            "linf_phase_final_pct": self
+                .linf_phase_final_pct
+                .iter()
+                .map(|(name, v)| (name.clone(), serde_json::Value::from(*v)))
+                .collect::<serde_json::Map<_, _>>(),
+        });
+        let map = o.as_object_mut().expect("an object");
+        for &m in Metric::ALL {
+            map.insert(m.name().into(), self.get(m).into());
+        }
+        map.insert("wall_s".into(), self.wall_s.into());
+        map.insert("ms_per_step".into(), self.ms_per_step.into());
+        o
     }
 }
 
-/// The summary of every run, with observed orders between successive resolutions.
-pub fn summarise(runs: &[Run], phase_names: &[String]) -> Vec<SummaryRow> {
+/// The summary of every run, with observed orders between successive resolutions. Every
+/// measured value is finite, or the summary fails naming the run and the metric.
+pub fn summarise(runs: &[Run], phase_names: &[String]) -> Result<Vec<SummaryRow>> {
     let mut rows: Vec<SummaryRow> = Vec::new();
     for r in runs {
         let f = r.final_output();
         let prev =
             runs.iter().filter(|q| q.label == r.label && q.resolution < r.resolution).max_by_key(|q| q.resolution);
+        let known = |v: f64| (!v.is_nan()).then_some(v);
         let order = |get: fn(&Norms) -> f64| {
-            prev.map(|p| metrics::observed_order(get(&p.final_output().norms), get(&f.norms), p.dx, r.dx))
-                .unwrap_or(f64::NAN)
+            let p = prev?;
+            let (coarse, fine) = (known(get(&p.final_output().norms))?, known(get(&f.norms))?);
+            Some(metrics::observed_order(coarse, fine, p.dx, r.dx))
         };
+        let mut values = vec![None; Metric::ALL.len()];
+        let mut set = |m: Metric, v: Option<f64>| values[m as usize] = v;
+        set(Metric::LinfFinal, known(f.norms.linf_pct));
+        set(Metric::L2Final, known(f.norms.l2_pct));
+        set(Metric::OrderLinf, order(|n| n.linf_pct));
+        set(Metric::OrderL2, order(|n| n.l2_pct));
+        set(Metric::EnergyDriftMax, r.energy_drift_max());
+        set(Metric::OvershootMax, r.overshoot_max());
+        set(Metric::VarianceRatioFinal, known(f.norms.variance / f.norms.variance_exact));
+        set(Metric::VarianceKeptMax, r.variance_kept_max());
+        set(Metric::ConsistencyMax, r.consistency_max());
+        set(Metric::LinfSecondFinal, known(f.second.0));
+        set(Metric::ReferenceDiffFinal, known(f.second.1));
+        set(Metric::LinfInterfaceFinal, known(f.norms.linf_interface_pct));
+        set(Metric::FlowDivergenceMax, r.flow_divergence_max());
+        if let Some(m) = Metric::ALL.iter().find(|&&m| values[m as usize].is_some_and(|v| !v.is_finite())) {
+            bail!(
+                "scheme `{}` at resolution {}: metric `{}` is {} ({})",
+                r.label,
+                r.resolution,
+                m.name(),
+                values[*m as usize].unwrap_or(f64::NAN),
+                m.doc()
+            );
+        }
         rows.push(SummaryRow {
             scheme: r.label.clone(),
             resolution: r.resolution,
@@ -565,22 +636,11 @@ pub fn summarise(runs: &[Run], phase_names: &[String]) -> Vec<SummaryRow> {
             substeps: r.substeps,
             courant: r.courant,
             t_final: f.time,
-            linf_final_pct: f.norms.linf_pct,
-            l2_final_pct: f.norms.l2_pct,
-            linf_phase_final_pct: phase_names.iter().cloned().zip(f.norms.linf_phase_pct.iter().cloned()).collect(),
-            order_linf: order(|n| n.linf_pct),
-            order_l2: order(|n| n.l2_pct),
-            energy_drift_max: r.energy_drift_max(),
-            overshoot_max_k: r.overshoot_max(),
-            variance_ratio_final: f.norms.variance / f.norms.variance_exact,
-            consistency_max: r.consistency_max(),
-            linf_second_final_pct: f.second.0,
-            reference_diff_final_pct: f.second.1,
-            linf_interface_final_pct: f.norms.linf_interface_pct,
-            flow_divergence_max: r.flow_divergence_max(),
+            linf_phase_final_pct: phase_names.iter().cloned().zip(f.norms.linf_phase_pct.iter().map(|&v| known(v))).collect(),
+            values,
             wall_s: r.wall_s,
             ms_per_step: 1e3 * r.wall_s / r.steps.max(1) as f64,
         });
     }
-    rows
+    Ok(rows)
 }

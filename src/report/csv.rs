@@ -1,7 +1,9 @@
 //! CSV tables. Units are in the column names; `NaN` marks a value that does not exist
-//! (an order for the coarsest resolution, a phase with no sample).
+//! (an order for the coarsest resolution, a phase with no sample): a measured value that is
+//! not finite ends the study before anything is written.
 
 use crate::consistency::ConsistencyRow;
+use crate::metrics::Metric;
 use crate::study::{Run, SummaryRow};
 use anyhow::Result;
 
@@ -21,6 +23,11 @@ fn h(names: &[&str]) -> Vec<String> {
 /// Full precision, round-trippable.
 fn f(v: f64) -> String {
     format!("{v:e}")
+}
+
+/// A value that may not be measured: `NaN` when it is not.
+fn opt(v: Option<f64>) -> String {
+    f(v.unwrap_or(f64::NAN))
 }
 
 /// Every step of every run: extremes, energy, error.
@@ -229,6 +236,8 @@ pub fn profiles(runs: &[Run]) -> Result<Vec<u8>> {
     )
 }
 
+/// The summary: a run's description, L_inf per phase, then every [`Metric`] under its own name
+/// (the names `check` and the case files use), then the cost.
 pub fn summary(rows: &[SummaryRow], phases: &[String]) -> Result<Vec<u8>> {
     let mut header = h(&[
         "scheme",
@@ -241,24 +250,10 @@ pub fn summary(rows: &[SummaryRow], phases: &[String]) -> Result<Vec<u8>> {
         "substeps",
         "courant",
         "t_final_s",
-        "linf_final_pct",
-        "l2_final_pct",
     ]);
     header.extend(phases.iter().map(|p| format!("linf_{p}_final_pct")));
-    header.extend(h(&[
-        "order_linf",
-        "order_l2",
-        "energy_drift_max",
-        "overshoot_max_K",
-        "variance_ratio_final",
-        "consistency_max",
-        "linf_second_ref_final_pct",
-        "reference_diff_final_pct",
-        "linf_interface_final_pct",
-        "flow_divergence_max",
-        "wall_s",
-        "ms_per_step",
-    ]));
+    header.extend(Metric::ALL.iter().map(|m| m.name().to_string()));
+    header.extend(h(&["wall_s", "ms_per_step"]));
     table(
         &header,
         rows.iter().map(|r| {
@@ -273,27 +268,10 @@ pub fn summary(rows: &[SummaryRow], phases: &[String]) -> Result<Vec<u8>> {
                 r.substeps.to_string(),
                 f(r.courant),
                 f(r.t_final),
-                f(r.linf_final_pct),
-                f(r.l2_final_pct),
             ];
-            v.extend(r.linf_phase_final_pct.iter().map(|(_, x)| f(*x)));
-            v.extend(
-                [
-                    r.order_linf,
-                    r.order_l2,
-                    r.energy_drift_max,
-                    r.overshoot_max_k,
-                    r.variance_ratio_final,
-                    r.consistency_max,
-                    r.linf_second_final_pct,
-                    r.reference_diff_final_pct,
-                    r.linf_interface_final_pct,
-                    r.flow_divergence_max,
-                    r.wall_s,
-                    r.ms_per_step,
-                ]
-                .map(f),
-            );
+            v.extend(r.linf_phase_final_pct.iter().map(|(_, x)| opt(*x)));
+            v.extend(Metric::ALL.iter().map(|&m| opt(r.get(m))));
+            v.extend([f(r.wall_s), f(r.ms_per_step)]);
             v
         }),
     )

@@ -18,6 +18,8 @@ use std::path::{Path, PathBuf};
 pub struct StudyOutput<'a> {
     pub case: &'a Case,
     pub command: String,
+    /// The `--param` overrides the study ran with (a `check --from` refuses a summary with any).
+    pub overrides: Vec<String>,
     pub runs: Vec<Run>,
     pub summary: Vec<SummaryRow>,
     pub consistency: Option<Vec<ConsistencyRow>>,
@@ -82,7 +84,8 @@ pub fn write_study(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         "citation": s.case.meta.citation,
         "case_file": s.case.path.display().to_string(),
         "command": s.command,
-        "summary": s.summary,
+        "overrides": s.overrides,
+        "summary": s.summary.iter().map(SummaryRow::to_json).collect::<Vec<_>>(),
     });
     put("summary.json", serde_json::to_vec_pretty(&json)?)?;
     written.extend(plot::study_figures(out, s)?);

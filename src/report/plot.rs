@@ -12,6 +12,7 @@
 //!   [`field_figures`]).
 
 use super::{temp_path, write_atomic, StudyOutput};
+use crate::metrics::Metric;
 use crate::study::{OutputRow, Run};
 use anyhow::{anyhow, Result};
 use ndarray::Array2;
@@ -560,13 +561,13 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         .iter()
         .map(|label| {
             let rows: Vec<_> = s.summary.iter().filter(|r| &r.scheme == label).collect();
-            let order = rows.last().map(|r| r.order_linf).filter(|o| o.is_finite());
+            let order = rows.last().and_then(|r| r.get(Metric::OrderLinf));
             (
                 match order {
                     Some(o) => format!("{label} (order {o:.2})"),
                     None => label.to_string(),
                 },
-                rows.iter().map(|r| (r.dx, r.linf_final_pct)).collect::<Vec<_>>(),
+                rows.iter().filter_map(|r| Some((r.dx, r.get(Metric::LinfFinal)?))).collect::<Vec<_>>(),
             )
         })
         .collect();
