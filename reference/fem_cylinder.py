@@ -8,9 +8,14 @@ t = 0. The Rust side places the cylinder at the centre (0.6, 0.6) of a 1.2 m x 1
 box; this reference is the isolated cylinder, with r_max far enough that the edge does not
 matter at the tabulated radii (checked against a domain twice as large).
 
-Variants:
+The case is read from ``studies/cylinder.toml`` (``--case`` for another file): radius,
+materials, temperatures and output times, one FEM run per ``[variants.*]`` table, with the
+variant's dotted keys applied as the Rust side applies them. Its variants:
   water-in-air: a warm water column (301 K) in cool air (300 K);
   air-in-water: a warm air column (301 K) in cool water (300 K).
+The header of the data file names, per variant, the case-file parameters that variant's rows
+were computed from: ``# param variant = "<name>"`` and then one
+``# param <dotted.key> = <value>`` line per parameter (``Cylinder.param_lines``).
 
 Discretisation (reasons in reference/README.md):
 - quadratic Lagrange (P2) elements, scikit-fem, with the weight 2 pi r in the mass and the
@@ -25,6 +30,7 @@ Discretisation (reasons in reference/README.md):
 
 Usage:
   python reference/fem_cylinder.py                       # writes reference/data/cylinder_fem.csv
+  python reference/fem_cylinder.py --case F --out G.csv  # another case file
   python reference/fem_cylinder.py --check-convergence   # level 0 against level 1 (h, dt halved)
   python reference/fem_cylinder.py --check-edge          # r_max against 2 r_max
 """
@@ -44,14 +50,13 @@ from skfem.helpers import dot, grad
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
+import case_file  # noqa: E402
 import fem_slab  # noqa: E402
 from fem_slab import Grading, _banded  # noqa: E402
 from slab_case import Material  # noqa: E402
 
 DATA = HERE / "data" / "cylinder_fem.csv"
-
-AIR = Material("air", rho=1.275, k=0.02587, c=718.0)
-WATER = Material("water", rho=1000.0, k=0.598, c=4181.3)
+CASE_FILE = HERE.parent / "studies" / "cylinder.toml"
 
 # mesh grading per material (distance from the interface); water's diffusion length is
 # sqrt(alpha_air/alpha_water) = 14 times shorter, hence its smaller first element
@@ -63,20 +68,33 @@ GRADING = {
 
 @dataclass(frozen=True)
 class Cylinder:
-    """One variant of the case: `inner` for r < R at t_inner, `outer` beyond at t_outer."""
+    """One variant of the case: `inner` for r < R at t_inner, `outer` beyond at t_outer.
+
+    ``load`` fills the case-file values (radius, materials, temperatures, outputs) from
+    studies/cylinder.toml; r_table and r_max are this reference's own choices.
+    """
 
     variant: str
     inner: Material
     outer: Material
-    t_inner: float = 301.0  # K
-    t_outer: float = 300.0  # K
-    radius: float = 0.15  # m
+    t_inner: float  # K
+    t_outer: float  # K
+    radius: float  # m
+    length: float  # m, side of the Rust side's periodic box (the table must reach its corner)
     # m, tabulated radii 0..r_table: the box corner is at 0.6 sqrt(2) = 0.8485 m
     r_table: float = 0.85
     # m, adiabatic edge of the FEM domain; 0.6 m (the box half-width) changes T at r = 0.6 m
     # by 4e-6 K at 180 s (water-in-air), 1.2 m changes nothing measurable (--check-edge)
     r_max: float = 1.2
     outputs: tuple[float, ...] = (20.0, 60.0, 180.0)  # s
+    # (dotted key, value) of the case-file parameters this variant's data depends on
+    params: tuple[tuple[str, object], ...] = ()
+
+    def param_lines(self) -> list[str]:
+        """`# param variant = "<variant>"`, then one `# param` line per case-file parameter."""
+        return [case_file.param_line("variant", self.variant)] + [
+            case_file.param_line(k, v) for k, v in self.params
+        ]
 
     @property
     def contact_temperature(self) -> float:
@@ -93,10 +111,57 @@ class Cylinder:
         )
 
 
-VARIANTS = {
-    "water-in-air": Cylinder("water-in-air", inner=WATER, outer=AIR),
-    "air-in-water": Cylinder("air-in-water", inner=AIR, outer=WATER),
-}
+# the case-file parameters that determine the FEM solution, in the file's order (the materials
+# of setup.inside and setup.outside follow); time.outputs, an array, is the time_s column
+SETUP_KEYS = ("setup.radius", "setup.inside", "setup.outside", "setup.t_inside", "setup.t_outside")
+
+
+def material(doc: dict, name: str) -> Material:
+    m = case_file.get(doc, f"materials.{name}")
+    return Material(name, float(m["rho"]), float(m["k"]), float(m["c"]))
+
+
+def variant_case(doc: dict, variant: str | None) -> Cylinder:
+    """The cylinder as the Rust side resolves `study cylinder:<variant>`."""
+    d = case_file.resolve(doc, variant)
+    s = d["setup"]
+    if not d["time"].get("exact_outputs", False):
+        raise ValueError("time.exact_outputs must be true: the reference is tabulated at the outputs")
+    keys = (*SETUP_KEYS, *case_file.material_keys(d, (s["inside"], s["outside"])))
+    cy = Cylinder(
+        variant=str(s["reference_variant"]),
+        inner=material(d, s["inside"]),
+        outer=material(d, s["outside"]),
+        t_inner=float(s["t_inside"]),
+        t_outer=float(s["t_outside"]),
+        radius=float(s["radius"]),
+        length=float(s["length"]),
+        outputs=tuple(float(t) for t in d["time"]["outputs"]),
+        params=tuple((k, case_file.get(d, k)) for k in keys),
+    )
+    # the table must reach the corners of the Rust side's periodic box
+    corner = 0.5 * cy.length * math.sqrt(2.0)
+    if corner > cy.r_table:
+        raise ValueError(f"setup.length = {cy.length}: the box corner r = {corner:g} m lies"
+                         f" beyond the tabulated r_table = {cy.r_table} m")
+    return cy
+
+
+def load(path: Path | str = CASE_FILE) -> dict[str, Cylinder]:
+    """{variant: Cylinder} for every [variants.*] table of the case file (or the base case
+    alone when it has none), keyed by the variant's setup.reference_variant."""
+    doc = case_file.load(path)
+    names = list(doc.get("variants", {})) or [None]
+    out = {}
+    for v in names:
+        cy = variant_case(doc, v)
+        out[cy.variant] = cy
+    return out
+
+
+VARIANTS = load()
+AIR = material(case_file.load(CASE_FILE), "air")
+WATER = material(case_file.load(CASE_FILE), "water")
 
 
 def case(variant: str, **kw) -> Cylinder:
@@ -272,18 +337,23 @@ def rows(cy: Cylinder, fem: CylinderFEM, sol) -> list[tuple]:
 def write_csv(path: Path, p: Params, results) -> None:
     """results: {variant: (cy, fem, sol)}"""
     cy0 = next(iter(results.values()))[0]
+    L = cy0.length
+    mats = {m.name: m for cy, _, _ in results.values() for m in (cy.inner, cy.outer)}
     lines = [
         "# reference/fem_cylinder.py: axisymmetric finite-element reference of a cylinder of one"
         " phase in the other (curved interface)",
         f"# regenerate: python reference/fem_cylinder.py --level {p.level}"
         " (checks: --check-convergence, --check-edge; see reference/README.md)",
-        f"# case: R = {cy0.radius} m (the Rust box: 1.2 m x 1.2 m periodic, centre (0.6, 0.6));"
-        f" FEM on 0 <= r <= r_max = {cy0.r_max} m, adiabatic at r_max; T = {cy0.t_inner} K"
-        f" inside, {cy0.t_outer} K outside at t = 0",
-        f"#   air rho = {AIR.rho} kg/m^3, k = {AIR.k} W/(m K), c = {AIR.c} J/(kg K);"
-        f" water rho = {WATER.rho}, k = {WATER.k}, c = {WATER.c}",
-        "#   variants: water-in-air = water inside (warm), air outside; air-in-water = air"
-        " inside (warm), water outside",
+        f"# case: R = {cy0.radius} m (the Rust box: {L:g} m x {L:g} m periodic,"
+        f" centre ({L / 2:g}, {L / 2:g})); FEM on 0 <= r <= r_max = {cy0.r_max} m, adiabatic at"
+        f" r_max; T = {cy0.t_inner} K inside, {cy0.t_outer} K outside at t = 0",
+        "#   " + "; ".join(
+            f"{m.name} rho = {m.rho} kg/m^3, k = {m.k} W/(m K), c = {m.c} J/(kg K)" if i == 0
+            else f"{m.name} rho = {m.rho}, k = {m.k}, c = {m.c}"
+            for i, m in enumerate(sorted(mats.values(), key=lambda m: m.name))),
+        "#   variants: " + "; ".join(
+            f"{v} = {cy.inner.name} inside ({'warm' if cy.t_inner > cy.t_outer else 'cool'}),"
+            f" {cy.outer.name} outside" for v, (cy, _, _) in results.items()),
         f"# discretisation: {p.describe()}; BDF2 lands on t = {list(cy0.outputs)} s",
     ]
     for v, (cy, fem, sol) in results.items():
@@ -306,17 +376,19 @@ def write_csv(path: Path, p: Params, results) -> None:
                 f"#   {v} t = {t:g} s: interpolation {ie:.1e} K; T(R) = {ti:.6f} K,"
                 f" T_c = {cy.contact_temperature:.6f} K, T(R) - T_c = {ti - cy.contact_temperature:+.2e} K"
             )
+    for v, (cy, _, _) in results.items():  # the case-file parameters of each variant's rows
+        lines += cy.param_lines()
     lines.append("variant,time_s,r_m,t_K")
     for v, (cy, fem, sol) in results.items():
         for var, t, r, T in rows(cy, fem, sol):
             lines.append(f"{var},{t:g},{float(r)!r},{float(T)!r}")
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text("\n".join(lines) + "\n")
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
 def read_csv(path: Path = DATA) -> list[tuple]:
     out = []
-    with open(path) as f:
+    with open(path, encoding="utf-8") as f:
         for line in f:
             if line.startswith("#") or line.startswith("variant"):
                 continue
@@ -360,7 +432,8 @@ def check_convergence(p: Params, variants=tuple(VARIANTS)) -> float:
 def uniform_error(material: Material, p: Params) -> dict[float, float]:
     """{t: max |T_fem - T_exact|} for one material inside and out (exact_uniform), at 0..0.6 m
     every 5 mm and every 0.5 mm within 2 cm of R."""
-    cy = Cylinder(f"{material.name}-in-{material.name}", inner=material, outer=material)
+    cy = replace(next(iter(VARIANTS.values())), variant=f"{material.name}-in-{material.name}",
+                 inner=material, outer=material, params=())
     fem, _, sol = solve(cy, p)
     r = np.unique(np.concatenate([np.arange(121) / 200.0, (260 + np.arange(81)) / 2000.0]))
     P = fem.probe(r)
@@ -412,6 +485,7 @@ def check_edge(p: Params) -> float:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--case", default=str(CASE_FILE), help="cylinder case file")
     ap.add_argument("--out", default=str(DATA), help="CSV to write")
     ap.add_argument("--level", type=int, default=0, help="halvings of h and dt")
     ap.add_argument("--check-convergence", action="store_true",
@@ -419,9 +493,11 @@ def main(argv=None) -> int:
     ap.add_argument("--check-edge", action="store_true",
                     help="compare r_max with 2 r_max; exit 1 unless the change < 1e-7 K")
     a = ap.parse_args(argv)
+    global VARIANTS
+    VARIANTS = load(a.case)
     p = Params(level=a.level)
     if a.check_convergence:
-        return 0 if check_convergence(p) < 1e-6 else 1
+        return 0 if check_convergence(p, tuple(VARIANTS)) < 1e-6 else 1
     if a.check_edge:
         return 0 if check_edge(p) < 1e-7 else 1
     t0 = _time.perf_counter()

@@ -4,7 +4,10 @@
 Solves rho c dT/dt = d/dx(k dT/dx) on the real finite domain 0 <= x <= L (L = 1.5 m) with
 adiabatic ends, air left of the interface x_i = 0.75 m and water right of it, and writes T at
 the particle positions of every resolution of the Rust study at the times that resolution
-reaches (n dt, ERRATA 1 and 4).
+reaches (n dt, docs/paper-notes.md §1 and §4).
+
+The header of the data file names the case-file parameters it was computed from, one
+``# param <dotted.key> = <value>`` line each (``slab_case.Slab.param_lines``).
 
 Discretisation (reasons in reference/README.md):
 - quadratic Lagrange (P2) elements, scikit-fem; a mesh node exactly on x_i; rho c in the mass
@@ -311,7 +314,7 @@ def write_csv(path: Path, case, p: Params, fem, sol) -> None:
         "# columns: resolution = Nx of the Rust study; step = n; time_s = n dt(Nx) [s];"
         " x_m = particle x = (i + 1/2) dx [m]; t_K = FEM temperature [K]",
         "# max |T_fem - T_exact| over the particles of all resolutions (exact: erf + wall images,"
-        " ERRATA 8):",
+        " docs/paper-notes.md §8):",
     ]
     xs = np.concatenate([case.particle_x(n) for n in case.resolutions])
     P = fem.probe(xs)
@@ -321,17 +324,18 @@ def write_csv(path: Path, case, p: Params, fem, sol) -> None:
         lines.append(
             f"#   t = {t:.6f} s: air {np.max(np.abs(d[air])):.2e} K, water {np.max(np.abs(d[wat])):.2e} K"
         )
+    lines += case.param_lines()  # the case-file parameters this data depends on
     lines.append("resolution,step,time_s,x_m,t_K")
     for nx, n, t, x, T in rows(case, fem, sol, case.resolutions):
         lines.append(f"{nx},{n},{float(t)!r},{float(x)!r},{float(T)!r}")
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text("\n".join(lines) + "\n")
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
 def read_csv(path: Path):
     """Rows of a slab_fem.csv as (resolution, step, time_s, x_m, t_K) tuples."""
     out = []
-    with open(path) as f:
+    with open(path, encoding="utf-8") as f:
         for line in f:
             if line.startswith("#") or line.startswith("resolution"):
                 continue

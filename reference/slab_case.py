@@ -2,19 +2,22 @@
 reference.
 
 Parameters are read from ``studies/slab.toml`` so that the reference follows the case file. The
-analytic reference is the same formula as ``src/cases/slab.rs`` (ERRATA 8): two semi-infinite
-media in contact, plus the images of the adiabatic walls at x = 0 and x = L.
+analytic reference is the same formula as ``src/cases/slab.rs`` (docs/paper-notes.md §8): two
+semi-infinite media in contact, plus the images of the adiabatic walls at x = 0 and x = L.
+``Slab.params`` lists the case-file parameters that determine the FEM data, written into the
+header of ``reference/data/slab_fem.csv`` as ``# param`` lines (see ``case_file.py``).
 """
 
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from scipy.special import erf, erfc
+
+import case_file
 
 REPO = Path(__file__).resolve().parent.parent
 CASE_FILE = REPO / "studies" / "slab.toml"
@@ -49,6 +52,13 @@ class Slab:
     factor: float  # dt = factor dx^2 / alpha_max
     outputs: tuple[float, ...]  # s, nominal output times
     resolutions: tuple[int, ...]  # Nx
+    # (dotted key, value) of every scalar case-file parameter the FEM data depends on; the
+    # arrays time.outputs and study.resolutions are in the data's own columns
+    params: tuple[tuple[str, object], ...] = ()
+
+    def param_lines(self) -> list[str]:
+        """The `# param` header lines of the FEM data file."""
+        return [case_file.param_line(k, v) for k, v in self.params]
 
     @property
     def alpha_max(self) -> float:
@@ -58,7 +68,7 @@ class Slab:
         return self.length / nx
 
     def dt(self, nx: int) -> float:
-        """dt = factor dx^2 / alpha_max (Eq. 12 with ERRATA 1), in the Rust evaluation order."""
+        """dt = factor dx^2 / alpha_max (Eq. 12 with docs/paper-notes.md §1), in the Rust evaluation order."""
         dx = self.dx(nx)
         return self.factor * dx * dx / self.alpha_max
 
@@ -68,7 +78,7 @@ class Slab:
         return [max(1, int(round(t / dt))) for t in self.outputs]
 
     def output_times(self, nx: int) -> list[float]:
-        """The times the run at Nx actually reaches, n dt (ERRATA 4)."""
+        """The times the run at Nx actually reaches, n dt (docs/paper-notes.md §4)."""
         dt = self.dt(nx)
         return [n * dt for n in self.output_steps(nx)]
 
@@ -88,12 +98,12 @@ class Slab:
 
     @property
     def contact_temperature(self) -> float:
-        """T_c = (e_g T_g + e_l T_l)/(e_g + e_l), e = sqrt(k rho c) (ERRATA 7) [K]."""
+        """T_c = (e_g T_g + e_l T_l)/(e_g + e_l), e = sqrt(k rho c) (docs/paper-notes.md §7) [K]."""
         eg, el = self.gas.effusivity, self.liquid.effusivity
         return (eg * self.t_gas + el * self.t_liquid) / (eg + el)
 
     def exact(self, x, t: float) -> np.ndarray:
-        """Analytic reference T(x, t) [K] (ERRATA 8; same formula as src/cases/slab.rs)."""
+        """Analytic reference T(x, t) [K] (docs/paper-notes.md §8; same formula as src/cases/slab.rs)."""
         x = np.asarray(x, dtype=float)
         if t <= 0.0:
             return np.where(x < self.x_i, self.t_gas, self.t_liquid)
@@ -107,11 +117,17 @@ class Slab:
         return np.where(x < self.x_i, gas, liq)
 
 
+# the scalar parameters of studies/slab.toml that determine the FEM solution, in the file's
+# order (the materials of setup.gas and setup.liquid follow the setup keys)
+SETUP_KEYS = ("setup.length_x", "setup.interface_x", "setup.gas", "setup.liquid", "setup.t_gas",
+              "setup.t_liquid")
+TIME_KEYS = ("time.rule", "time.factor")
+
+
 def load(path: Path | str = CASE_FILE) -> Slab:
     """Read the slab case file (studies/slab.toml)."""
     path = Path(path)
-    with path.open("rb") as f:
-        d = tomllib.load(f)
+    d = case_file.load(path)
     s = d["setup"]
     mats = d["materials"]
 
@@ -131,4 +147,8 @@ def load(path: Path | str = CASE_FILE) -> Slab:
         factor=float(d["time"]["factor"]),
         outputs=tuple(float(t) for t in d["time"]["outputs"]),
         resolutions=tuple(int(n) for n in d["study"]["resolutions"]),
+        params=tuple(
+            (k, case_file.get(d, k))
+            for k in (*SETUP_KEYS, *case_file.material_keys(d, (s["gas"], s["liquid"])), *TIME_KEYS)
+        ),
     )

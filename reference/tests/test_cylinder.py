@@ -2,6 +2,7 @@
 int rho c T 2 pi r dr, the adiabatic edge, the interface temperature against the planar contact
 temperature, reproduction of the committed reference/data/cylinder_fem.csv and convergence."""
 
+import tomllib
 from dataclasses import replace
 
 import numpy as np
@@ -26,15 +27,57 @@ def runs():
     return out
 
 
-def test_variants():
+def test_variants_follow_the_case_file():
+    """The variants are those of studies/cylinder.toml, resolved as the Rust side does (the
+    variant's dotted keys over the base tables), read here independently with tomllib."""
+    with fc.CASE_FILE.open("rb") as f:
+        doc = tomllib.load(f)
+    assert list(fc.VARIANTS) == list(doc["variants"])
+    for name, cy in fc.VARIANTS.items():
+        v, s = doc["variants"][name], doc["setup"]
+        inside = v.get("setup.inside", s["inside"])
+        outside = v.get("setup.outside", s["outside"])
+        assert (cy.inner.name, cy.outer.name) == (inside, outside)
+        for m in (cy.inner, cy.outer):
+            assert (m.rho, m.k, m.c) == tuple(doc["materials"][m.name][p] for p in ("rho", "k", "c"))
+        assert (cy.t_inner, cy.t_outer, cy.radius) == (s["t_inside"], s["t_outside"], s["radius"])
+        assert cy.outputs == tuple(doc["time"]["outputs"])
     wia, aiw = fc.VARIANTS["water-in-air"], fc.VARIANTS["air-in-water"]
     assert (wia.inner, wia.outer) == (fc.WATER, fc.AIR)
     assert (aiw.inner, aiw.outer) == (fc.AIR, fc.WATER)
-    for cy in (wia, aiw):
-        assert (cy.t_inner, cy.t_outer, cy.radius, cy.outputs) == (301.0, 300.0, 0.15,
-                                                                   (20.0, 60.0, 180.0))
-    assert (fc.AIR.rho, fc.AIR.k, fc.AIR.c) == (1.275, 0.02587, 718.0)
-    assert (fc.WATER.rho, fc.WATER.k, fc.WATER.c) == (1000.0, 0.598, 4181.3)
+
+
+# The data file names, per variant, the case-file parameters its rows were computed from
+# (`# param` lines, reference/case_file.py); the Rust loader checks them too. A case-file change
+# without a regeneration of reference/data/cylinder_fem.csv fails here, before any FEM run.
+
+
+def expected_header(variants):
+    return [line for cy in variants.values() for line in cy.param_lines()]
+
+
+def test_header_params_match_the_case_file():
+    lines = expected_header(fc.VARIANTS)
+    bad = fc.case_file.header_mismatch(lines, fc.DATA)
+    assert not bad, "regenerate with `python reference/fem_cylinder.py`:\n" + "\n".join(bad)
+    assert lines[0] == '# param variant = "water-in-air"'
+    assert '# param materials.water.rho = 1000.0' in lines
+
+
+@pytest.mark.parametrize("old,new,key", [
+    ("radius = 0.15 ", "radius = 0.16 ", "setup.radius"),
+    ("k = 0.598\n", "k = 0.61\n", "materials.water.k"),
+    ('"setup.outside" = "water"', '"setup.outside" = "air"', "setup.outside"),
+])
+def test_header_check_catches_a_changed_case_file(tmp_path, old, new, key):
+    """A changed parameter in a copy of studies/cylinder.toml (a base key or one variant's)
+    makes the header comparison fail, naming the key."""
+    text = fc.CASE_FILE.read_text(encoding="utf-8")
+    assert text.count(old) == 1, old
+    changed = tmp_path / "cylinder.toml"
+    changed.write_text(text.replace(old, new), encoding="utf-8")
+    bad = fc.case_file.header_mismatch(expected_header(fc.load(changed)), fc.DATA)
+    assert bad and any(key in b for b in bad), bad
 
 
 def test_mesh_and_time_grid(runs):

@@ -4,6 +4,7 @@ contact temperature, and reproduction of the committed reference/data/slab_fem.c
 import numpy as np
 import pytest
 
+import case_file
 import fem_slab
 import slab_case
 
@@ -25,7 +26,7 @@ def run():
 
 
 def test_output_times_are_the_rust_study_times():
-    # ERRATA 1 and 4: dt from air's diffusivity; Nx = 60 reaches 5, 15, 55, 200 steps
+    # docs/paper-notes.md §1 and §4: dt from air's diffusivity; Nx = 60 reaches 5, 15, 55, 200 steps
     assert CASE.output_steps(60) == [5, 15, 55, 200]
     assert CASE.output_steps(120) == [20, 60, 220, 800]
     assert CASE.output_steps(30) == [1, 4, 14, 50]
@@ -73,7 +74,7 @@ def test_fem_matches_analytic(run):
 
 
 def test_contact_temperature():
-    """ERRATA 7: T_c = 300.99693 K; the analytic solution takes it on both sides of x_i."""
+    """docs/paper-notes.md §7: T_c = 300.99693 K; the analytic solution takes it on both sides of x_i."""
     assert abs(CASE.contact_temperature - 300.99693) < 5e-6
     for t in CASE.all_output_times():
         l = CASE.exact(CASE.x_i - 1e-12, t)
@@ -92,7 +93,7 @@ def test_fem_interface_temperature(run):
 
 
 def test_wall_image_size():
-    """ERRATA 8 / src/cases/slab.rs: the wall image is 7.7e-5 K at x = 0, t = 637 s."""
+    """docs/paper-notes.md §8 / src/cases/slab.rs: the wall image is 7.7e-5 K at x = 0, t = 637 s."""
     from scipy.special import erf
     t = 637.0
     tc = CASE.contact_temperature
@@ -120,3 +121,31 @@ def test_committed_csv_is_reproduced(run):
         assert a[2] == b[2] and a[3] == b[3]  # n dt and (i + 1/2) dx: bit for bit
         worst = max(worst, abs(a[4] - b[4]))
     assert worst < REPRO_TOL, worst
+
+
+# The data file names the case-file parameters it was computed from (`# param` lines, see
+# reference/case_file.py); the Rust loader checks them too. A case-file change without a
+# regeneration of reference/data/slab_fem.csv fails here, before any FEM run.
+
+
+def test_header_params_match_the_case_file():
+    lines = CASE.param_lines()
+    bad = case_file.header_mismatch(lines, fem_slab.DATA)
+    assert not bad, "regenerate with `python reference/fem_slab.py`:\n" + "\n".join(bad)
+    assert lines[0] == "# param setup.length_x = 1.5"
+    assert "# param materials.water.rho = 1000.0" in lines
+
+
+@pytest.mark.parametrize("old,new,key", [
+    ("t_liquid = 301.0", "t_liquid = 302.0", "setup.t_liquid"),
+    ("k = 0.598", "k = 0.6", "materials.water.k"),
+    ("factor = 0.144", "factor = 0.12", "time.factor"),
+])
+def test_header_check_catches_a_changed_case_file(tmp_path, old, new, key):
+    """A changed parameter in a copy of studies/slab.toml makes the header comparison fail."""
+    text = slab_case.CASE_FILE.read_text(encoding="utf-8")
+    assert text.count(old) == 1, old
+    changed = tmp_path / "slab.toml"
+    changed.write_text(text.replace(old, new), encoding="utf-8")
+    bad = case_file.header_mismatch(slab_case.load(changed).param_lines(), fem_slab.DATA)
+    assert bad and any(key in b for b in bad), bad
