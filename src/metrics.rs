@@ -169,10 +169,9 @@ pub fn error_pct(s: &Samples, exact: &[f64], delta_t: f64) -> (f64, f64) {
 pub fn norms(s: &Samples, exact: &[f64], delta_t: f64, n_phase: usize, near: Option<&[bool]>) -> Norms {
     let (linf_pct, l2_pct) = error_pct(s, exact, delta_t);
     let mut per: Vec<Option<f64>> = vec![None; n_phase];
-    for i in 0..s.len() {
-        let p = s.phase[i] as usize;
-        let d = 100.0 * (s.t[i] - exact[i]).abs() / delta_t;
-        per[p] = Some(per[p].map_or(d, |m| nan_max(m, d)));
+    for ((&t, &e), &p) in s.t.iter().zip(exact).zip(s.phase) {
+        let d = 100.0 * (t - e).abs() / delta_t;
+        per[p as usize] = Some(per[p as usize].map_or(d, |m| nan_max(m, d)));
     }
     Norms {
         linf_pct,

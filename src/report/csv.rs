@@ -13,7 +13,7 @@ fn table(header: &[String], rows: impl Iterator<Item = Vec<String>>) -> Result<V
     for r in rows {
         w.write_record(&r)?;
     }
-    Ok(w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?)
+    w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 fn h(names: &[&str]) -> Vec<String> {

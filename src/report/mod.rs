@@ -1,8 +1,11 @@
 //! What a study writes: CSV with units in the headers, figures (PNG and SVG), `summary.json`.
 //!
-//! Every result is computed before anything is written, and each file is written to a
-//! temporary file in the same folder and renamed over the old one, so a failed or interrupted
-//! run never leaves a half-written file where a good one was.
+//! Every result is computed before anything is written. A study's files are written into a
+//! staging folder beside the output folder, and only when every file is written does the
+//! staging folder replace the old output folder as a whole (two renames: the old folder is
+//! moved aside, the new one moved in, the old one removed). A failed or interrupted run leaves
+//! the old folder as it was (at worst, after an interruption between the two renames, under
+//! its aside name `.NAME.old-PID`), never new files beside old ones.
 
 pub mod csv;
 pub mod plot;
@@ -43,9 +46,48 @@ pub fn temp_path(dir: &Path, name: &str) -> PathBuf {
     dir.join(format!(".tmp-{}-{}", std::process::id(), name))
 }
 
-/// Write the study's files into `out`; returns the paths written.
+/// Write the study's files into `out`, replacing what was there as a whole; returns the paths
+/// written. Refuses to replace a folder that holds files but no `summary.json` (not a study).
 pub fn write_study(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let name = out.file_name().ok_or_else(|| anyhow::anyhow!("--out {}: not a folder name", out.display()))?;
+    let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(parent).with_context(|| format!("cannot create {}", parent.display()))?;
+    if out.exists() {
+        let is_study = out.join("summary.json").is_file();
+        let empty = std::fs::read_dir(out).with_context(|| format!("cannot read {}", out.display()))?.next().is_none();
+        if !is_study && !empty {
+            anyhow::bail!(
+                "{}: holds files but no summary.json, so it is not a study folder: refusing to replace it (choose another --out)",
+                out.display()
+            );
+        }
+    }
+    let staging = tempfile::Builder::new()
+        .prefix(&format!(".{}.new-", name.to_string_lossy()))
+        .tempdir_in(parent)
+        .with_context(|| format!("cannot create a staging folder in {}", parent.display()))?;
+    let files = write_files(staging.path(), s)?;
+    let staged = staging.keep();
+    let aside = parent.join(format!(".{}.old-{}", name.to_string_lossy(), std::process::id()));
+    let had_old = out.exists();
+    if had_old {
+        std::fs::rename(out, &aside).with_context(|| format!("cannot move {} aside", out.display()))?;
+    }
+    if let Err(e) = std::fs::rename(&staged, out) {
+        if had_old {
+            std::fs::rename(&aside, out).ok();
+        }
+        std::fs::remove_dir_all(&staged).ok();
+        return Err(anyhow::anyhow!("cannot move the new results into {}: {e}", out.display()));
+    }
+    if had_old {
+        std::fs::remove_dir_all(&aside).with_context(|| format!("cannot remove the old results {}", aside.display()))?;
+    }
+    Ok(files.iter().map(|f| out.join(f.file_name().expect("a file"))).collect())
+}
+
+/// Write every file of the study into `out` (an empty folder).
+fn write_files(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
     let mut written = Vec::new();
     let phase_names = s.case.kind.phase_names();
     let mut put = |name: &str, bytes: Vec<u8>| -> Result<()> {

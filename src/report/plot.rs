@@ -217,11 +217,14 @@ impl Figure for Fields<'_> {
 }
 
 /// Linear-axis line panels sharing an x axis, each with its own series and legend.
+/// A named curve: (legend, points).
+type Series = (String, Vec<(f64, f64)>);
+
 struct Panels {
     title: String,
     x_desc: String,
     /// (y label, series)
-    panels: Vec<(String, Vec<(String, Vec<(f64, f64)>)>)>,
+    panels: Vec<(String, Vec<Series>)>,
 }
 
 impl Figure for Panels {
@@ -265,10 +268,13 @@ impl Figure for Panels {
     }
 }
 
+/// (caption, output, reference line).
+type ProfilePanel<'a> = (String, &'a OutputRow, Vec<(f64, f64)>);
+
 struct Profiles<'a> {
     title: String,
     /// (caption, output, reference line)
-    panels: Vec<(String, &'a OutputRow, Vec<(f64, f64)>)>,
+    panels: Vec<ProfilePanel<'a>>,
     x_max: f64,
     t_range: (f64, f64),
     dx: f64,

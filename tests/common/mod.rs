@@ -36,7 +36,7 @@ pub fn studies(name: &str) -> PathBuf {
 pub fn derived_case(dir: &Path, name: &str, edit: impl FnOnce(&mut toml::Table)) -> PathBuf {
     let text = std::fs::read_to_string(studies(name)).expect("case file");
     let mut table: toml::Table = text.parse().expect("case file parses");
-    absolutise(&mut table, &studies(name).parent().unwrap().to_path_buf());
+    absolutise(&mut table, studies(name).parent().unwrap());
     edit(&mut table);
     let p = dir.join(format!("{name}.toml"));
     std::fs::write(&p, toml::to_string(&table).expect("serialises")).expect("write case");
