@@ -199,7 +199,14 @@ pub fn sweep(out: Option<PathBuf>) -> Result<()> {
         );
     }
     write_atomic(&dir.join("scaling.csv"), csv.as_bytes())?;
-    crate::report::plot::scaling_figure(&dir, &rows)?;
+    let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    for r in &rows {
+        match series.iter_mut().find(|s| s.0 == r.scheme) {
+            Some(s) => s.1.push((r.samples as f64, r.ns_per_sample_step)),
+            None => series.push((r.scheme.to_string(), vec![(r.samples as f64, r.ns_per_sample_step)])),
+        }
+    }
+    crate::report::plot::scaling_figure(&dir, series)?;
     println!("threads: {threads}; wrote {} and fig_scaling.png/.svg", dir.join("scaling.csv").display());
     Ok(())
 }

@@ -218,7 +218,7 @@ impl Figure for Fields<'_> {
 
 /// Linear-axis line panels sharing an x axis, each with its own series and legend.
 /// A named curve: (legend, points).
-type Series = (String, Vec<(f64, f64)>);
+pub type Series = (String, Vec<(f64, f64)>);
 
 struct Panels {
     title: String,
@@ -868,15 +868,9 @@ fn field_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Vec<Pat
     Ok(written)
 }
 
-/// Cost per sample-step against the number of samples, log-log (`bench --sweep`).
-pub fn scaling_figure(out: &Path, rows: &[crate::bench::SweepRow]) -> Result<Vec<PathBuf>> {
-    let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
-    for r in rows {
-        match series.iter_mut().find(|s| s.0 == r.scheme) {
-            Some(s) => s.1.push((r.samples as f64, r.ns_per_sample_step)),
-            None => series.push((r.scheme.to_string(), vec![(r.samples as f64, r.ns_per_sample_step)])),
-        }
-    }
+/// Cost per sample-step against the number of samples, log-log (`bench --sweep`): one series
+/// of (samples, ns per sample-step) per scheme.
+pub fn scaling_figure(out: &Path, series: Vec<Series>) -> Result<Vec<PathBuf>> {
     let fig = Lines {
         title: format!("cost per sample-step against size ({} threads)", rayon::current_num_threads()),
         x_desc: "samples (particles or cells)".into(),
