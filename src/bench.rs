@@ -45,7 +45,9 @@ pub fn run(
     for n in resolutions {
         let problem = case.kind.problem(n, case.n_pc)?;
         let dt = case.dt(problem.mesh.dx(0), problem.alpha_max(), case.kind.advective_speed())?;
-        let flow = case.kind.flow(&problem.mesh, 0.5 * dt, dt);
+        // the velocities of the study's first step (for a solved flow: its initial field)
+        let source = crate::cases::flow_source(case.kind.as_ref(), &problem.mesh, dt)?;
+        let flow = source.initial().clone();
         let mut s = schemes::build(&run.scheme, &problem, &run.params).map_err(|e| anyhow!("{e}"))?;
         // the study's step: the case's dt in the scheme's substeps (a step below is one of them)
         let sub = run.substeps_for(dt, s.stable_dt(&flow));
