@@ -79,6 +79,13 @@ struct CheckArgs {
     /// in the `--from` folder (default: reports/<case>), and print the total.
     #[arg(long)]
     all: bool,
+    /// With `--all`: run each case's study (the schemes and resolutions its thresholds name)
+    /// instead of reading a finished one.
+    #[arg(long, requires = "all", conflicts_with = "from")]
+    live: bool,
+    /// With `--all --live`: a case not to run (repeatable); it is still listed as skipped.
+    #[arg(long, requires = "live")]
+    skip: Vec<String>,
     /// Read the study in this folder (its summary.json) instead of running it; with `--all`,
     /// the folder that holds one study folder per case [default with --all: reports].
     #[arg(long)]
@@ -255,69 +262,89 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
         let json = check::read_summary(dir, &case.name)?;
         check::evaluate(&case.thresholds, &|s, n, m| check::lookup_json(&json, s, n, m))
     } else {
-        let mut labels: Vec<String> = Vec::new();
-        let mut resolutions: Vec<usize> = Vec::new();
-        for t in &case.thresholds {
-            if !labels.contains(&t.scheme) {
-                labels.push(t.scheme.clone());
-            }
-            // orders need the next coarser resolution of the study too
-            let mut need = vec![t.resolution];
-            if t.metric.is_order() {
-                need.extend(case.study.resolutions.iter().filter(|&&r| r < t.resolution).max());
-            }
-            for r in need {
-                if !resolutions.contains(&r) {
-                    resolutions.push(r);
-                }
-            }
-        }
-        resolutions.sort();
-        let runs = case.select_schemes(Some(&labels))?;
-        let results = study::run_all(&case, &runs, &resolutions)?;
-        let summary = study::summarise(&results, &case.kind.phase_names())?;
-        let v = check::evaluate(&case.thresholds, &|s, n, m| {
-            summary.iter().find(|r| r.scheme == s && r.resolution == n).and_then(|r| r.get(m))
-        });
+        let (verdicts, study) = check_live(&case)?;
         if let Some(out) = &a.out {
             let output = report::StudyOutput {
                 case: &case,
                 command: command_line(),
                 overrides: a.params.clone(),
-                runs: results,
-                summary,
+                runs: study.0,
+                summary: study.1,
                 consistency: None,
             };
             report::write_study(out, &output)?;
         }
-        v
+        verdicts
     };
     print!("{}", check::table(&format!("{} ({})", case.name, case.path.display()), &verdicts));
     Ok(if verdicts.iter().all(|v| v.pass) { Outcome::Ok } else { Outcome::ThresholdsFailed })
 }
 
-/// `check --all`: every case with thresholds against its committed (or `--from`) study.
+/// Run what a case's thresholds need (their schemes, their resolutions and the next coarser
+/// one of an order) and judge it; returns the verdicts and the runs with their summary.
+fn check_live(case: &case::Case) -> Result<(Vec<check::Verdict>, (Vec<study::Run>, Vec<study::SummaryRow>))> {
+    let mut labels: Vec<String> = Vec::new();
+    let mut resolutions: Vec<usize> = Vec::new();
+    for t in &case.thresholds {
+        if !labels.contains(&t.scheme) {
+            labels.push(t.scheme.clone());
+        }
+        let mut need = vec![t.resolution];
+        if t.metric.is_order() {
+            need.extend(case.study.resolutions.iter().filter(|&&r| r < t.resolution).max());
+        }
+        for r in need {
+            if !resolutions.contains(&r) {
+                resolutions.push(r);
+            }
+        }
+    }
+    resolutions.sort();
+    let runs = case.select_schemes(Some(&labels))?;
+    let results = study::run_all(case, &runs, &resolutions)?;
+    let summary = study::summarise(&results, &case.kind.phase_names())?;
+    let verdicts = check::evaluate(&case.thresholds, &|s, n, m| {
+        summary.iter().find(|r| r.scheme == s && r.resolution == n).and_then(|r| r.get(m))
+    });
+    Ok((verdicts, (results, summary)))
+}
+
+/// `check --all`: every case with thresholds against its committed (or `--from`) study, or
+/// run anew with `--live`.
 fn check_all(a: &CheckArgs) -> Result<Outcome> {
     if !a.params.is_empty() || a.out.is_some() {
         return Err(anyhow!("--all reads finished studies: --param and --out do not apply"));
     }
     let root = a.from.clone().unwrap_or_else(|| PathBuf::from("reports"));
     let (mut checked, mut failed, mut cases) = (0, 0, 0);
-    for (shown, spec) in case_specs()? {
+    let specs = case_specs()?;
+    if let Some(k) = a.skip.iter().find(|k| !specs.iter().any(|(shown, _)| shown == *k)) {
+        return Err(anyhow!("--skip {k}: no such case in {} (see `list`)", case::studies_dir().display()));
+    }
+    for (shown, spec) in specs {
         let case = case::load(&spec).with_context(|| format!("case `{shown}`"))?;
         if case.thresholds.is_empty() {
             continue;
         }
-        let dir = root.join(&case.name);
-        let json = check::read_summary(&dir, &case.name)?;
-        let verdicts = check::evaluate(&case.thresholds, &|s, n, m| check::lookup_json(&json, s, n, m));
-        print!("{}", check::table(&format!("{shown} (from {})", dir.display()), &verdicts));
+        let (verdicts, source) = if a.live {
+            if a.skip.contains(&shown) {
+                println!("check {shown}: skipped (--skip): {} thresholds not run", case.thresholds.len());
+                continue;
+            }
+            (check_live(&case)?.0, "run now".to_string())
+        } else {
+            let dir = root.join(&case.name);
+            let json = check::read_summary(&dir, &case.name)?;
+            (check::evaluate(&case.thresholds, &|s, n, m| check::lookup_json(&json, s, n, m)), format!("from {}", dir.display()))
+        };
+        print!("{}", check::table(&format!("{shown} ({source})"), &verdicts));
         let (_, f) = check::counts(&verdicts);
         checked += verdicts.len();
         failed += f;
         cases += 1;
     }
-    println!("all cases: {checked} thresholds of {cases} cases checked, {failed} exceeded or missing");
+    let how = if a.live { "run now" } else { "from their studies" };
+    println!("all cases ({how}): {checked} thresholds of {cases} cases checked, {failed} exceeded or missing");
     Ok(if failed == 0 { Outcome::Ok } else { Outcome::ThresholdsFailed })
 }
 
