@@ -143,7 +143,7 @@ pub fn read_summary(dir: &Path, case: &str) -> Result<serde_json::Value> {
             p.display(),
             o.iter().filter_map(|x| x.as_str()).collect::<Vec<_>>().join(" ")
         ),
-        None => bail!("{}: key `overrides` is missing: regenerate it with `study {case}`", p.display()),
+        None => bail!("{}: key `overrides` is missing (written by an older `study`): run the study again", p.display()),
     }
     if !v.get("summary").is_some_and(|s| s.is_array()) {
         bail!("{}: key `summary` is missing or not a list", p.display());
