@@ -45,7 +45,7 @@ pub fn run(
     for n in resolutions {
         let problem = case.kind.problem(n, case.n_pc)?;
         let dt = case.dt(problem.mesh.dx(0), problem.alpha_max(), case.kind.advective_speed())?;
-        let flow = case.kind.flow(&problem.mesh, 0.5 * dt, dt);
+        let flow = crate::cases::flow_source(case.kind.as_ref(), &problem.mesh, dt)?.initial().clone();
         let mut s = schemes::build(&run.scheme, &problem, &run.params).map_err(|e| anyhow!("{e}"))?;
         // the study's step: the case's dt in the scheme's substeps (a step below is one of them)
         let sub = run.substeps_for(dt, s.stable_dt(&flow));

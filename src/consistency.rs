@@ -80,13 +80,13 @@ pub fn run(case: &Case, resolutions: &[usize]) -> Result<Vec<ConsistencyRow>> {
             });
             let ratio_cosine = num / den;
             let s = e.samples();
-            let predicted = (0..s.len())
-                .filter_map(|i| {
-                    let p = [s.x[i], s.y[i], s.z[i]];
-                    let a = case.kind.exact_scaled(p, t_final, ratio_quadratic)?;
-                    Some((a - case.kind.exact(p, t_final)).abs())
-                })
-                .fold(f64::NAN, f64::max);
+            let mut predicted = f64::NAN;
+            for (i, r) in (0..s.len()).filter_map(|i| case.kind.reference().map(|r| (i, r))) {
+                let p = [s.x[i], s.y[i], s.z[i]];
+                if let Some(a) = r.scaled(p, t_final, ratio_quadratic) {
+                    predicted = predicted.max((a - r.exact(p, t_final)?).abs());
+                }
+            }
             rows.push(ConsistencyRow {
                 resolution: n,
                 h_factor,

@@ -180,7 +180,7 @@ fn summary_table(s: &report::StudyOutput) -> String {
             );
         }
     }
-    if let Some(name) = s.case.kind.second_reference_name() {
+    if let Some(name) = s.case.kind.second_reference().map(|r| r.name()) {
         t += &format!("against the second reference ({name}) at the last output:\n");
         for r in &s.summary {
             t += &format!(

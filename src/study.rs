@@ -141,8 +141,9 @@ fn snapshot(s: &Samples, exact: Vec<f64>) -> Snapshot {
     }
 }
 
-fn exact_at(case: &Case, s: &Samples, t: f64) -> Vec<f64> {
-    (0..s.len()).map(|i| case.kind.exact([s.x[i], s.y[i], s.z[i]], t)).collect()
+fn exact_at(case: &Case, s: &Samples, t: f64) -> Result<Vec<f64>> {
+    let Some(r) = case.kind.reference() else { return Ok(Vec::new()) };
+    (0..s.len()).map(|i| r.exact([s.x[i], s.y[i], s.z[i]], t)).collect()
 }
 
 /// Samples within two cells of the case's interface (None when the case has none).
@@ -298,8 +299,8 @@ impl<'a> Runner<'a> {
         }
         let is_output = step == 0 || self.out_steps.contains(&step);
         let referenced = case.kind.has_reference();
-        let exact = if referenced && (case.kind.reference_every_step() || is_output) {
-            exact_at(case, &s, time)
+        let exact = if referenced && (case.kind.reference().is_some_and(|r| r.every_step()) || is_output) {
+            exact_at(case, &s, time)?
         } else {
             Vec::new()
         };
@@ -331,7 +332,7 @@ impl<'a> Runner<'a> {
         let second = if step == 0 {
             (f64::NAN, f64::NAN)
         } else {
-            match case.kind.second_reference(self.n, step, s.x)? {
+            match case.kind.second_reference().map(|r| r.values(self.n, step, s.x)).transpose()? {
                 None => (f64::NAN, f64::NAN),
                 Some(r) => (metrics::error_pct(&s, &r, delta_t).0, {
                     let d = exact.iter().zip(&r).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
@@ -396,7 +397,9 @@ pub fn run_group(case: &Case, runs: &[&SchemeRun], n: usize, progress: &Progress
     let mesh = problem.mesh.clone();
     let dt = case.dt(mesh.dx(0), problem.alpha_max(), case.kind.advective_speed())?;
     let out_steps = output_steps(&case.time.outputs, dt);
-    case.kind.check_second_reference(n, &out_steps).with_context(|| format!("{file}: key `time.outputs`"))?;
+    if let Some(r) = case.kind.second_reference() {
+        r.check(n, &out_steps).with_context(|| format!("{file}: key `time.outputs`"))?;
+    }
     let last = *out_steps.iter().max().unwrap();
     let mut source =
         cases::flow_source(case.kind.as_ref(), &mesh, dt).with_context(|| format!("{file}: resolution {n}"))?;

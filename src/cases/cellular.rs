@@ -1,6 +1,6 @@
 //! # Particle consistency in a steady cellular (straining) flow
 //!
-//! Ours; it tests the residual-velocity closure (paper Eq. 4, ERRATA 14). A periodic square
+//! Ours; it tests the residual-velocity closure (paper Eq. 4, docs/paper-notes.md §14). A periodic square
 //! `L x L` (Nz = 3 cells) holds the cellular flow of stream function
 //! `psi = (U L / 2 pi) sin(2 pi x / L) sin(2 pi y / L)`, four counter-rotating cells whose
 //! hyperbolic points stretch the particle arrangement: followed with the interpolated velocity
@@ -18,7 +18,8 @@
 //!   closure;
 //! - energy constant to round-off and no sample outside `[t_low, t_high]` at every step.
 
-use crate::case::{self, Case, Parsed};
+use super::parse::{self, Parsed};
+use super::{FlowKind, GivenFlow, Loaded, Reference};
 use anyhow::{bail, Result};
 use schemes::mesh::{Boundary, Flow, Mesh};
 use schemes::{Material, Problem};
@@ -54,8 +55,8 @@ pub struct Cellular {
     fluid: Material,
 }
 
-pub fn load(path: &Path, text: &str) -> Result<Case> {
-    let (Parsed { setup: s, materials }, common) = case::parse::<Setup>(path, text)?;
+pub fn load(path: &Path, text: &str) -> Result<Loaded> {
+    let (Parsed { setup: s, materials }, common) = parse::parse::<Setup>(path, text)?;
     let file = path.display();
     for (key, v) in [("length", s.length), ("speed", s.speed)] {
         if !(v.is_finite() && v > 0.0) {
@@ -71,18 +72,24 @@ pub fn load(path: &Path, text: &str) -> Result<Case> {
     let fluid = materials.get(&s.fluid).cloned().ok_or_else(|| {
         anyhow::anyhow!("{file}: key `setup.fluid` = `{}` has no `[materials.{}]` table", s.fluid, s.fluid)
     })?;
-    if !(s.blob[2] > 0.0 && s.blob[2] < 0.5 * s.length) {
-        bail!("{file}: key `setup.blob` = {:?}: the radius (third entry) must lie in (0, L/2)", s.blob);
+    if !(s.blob.iter().all(|v| v.is_finite()) && s.blob[2] > 0.0 && s.blob[2] < 0.5 * s.length) {
+        bail!(
+            "{file}: key `setup.blob` = {:?}: entries must be finite and the radius (third entry) lie in (0, L/2)",
+            s.blob
+        );
     }
-    Ok(common.into_case(Box::new(Cellular {
-        l: s.length,
-        nz: s.cells_z,
-        u: s.speed,
-        t_low: s.t_low,
-        t_high: s.t_high,
-        blob: s.blob,
-        fluid,
-    })))
+    Ok((
+        common,
+        Box::new(Cellular {
+            l: s.length,
+            nz: s.cells_z,
+            u: s.speed,
+            t_low: s.t_low,
+            t_high: s.t_high,
+            blob: s.blob,
+            fluid,
+        }),
+    ))
 }
 
 impl Cellular {
@@ -143,7 +150,29 @@ impl super::CaseKind for Cellular {
         })
     }
 
-    fn flow(&self, mesh: &Mesh, t: f64, _dt: f64) -> Flow {
+    fn flow(&self) -> FlowKind<'_> {
+        FlowKind::Given(self)
+    }
+
+    fn reference(&self) -> Option<&dyn Reference> {
+        Some(self)
+    }
+
+    fn advective_speed(&self) -> f64 {
+        self.u
+    }
+
+    fn delta_t(&self) -> f64 {
+        self.t_high - self.t_low
+    }
+
+    fn phase_names(&self) -> Vec<String> {
+        vec![self.fluid.name.clone()]
+    }
+}
+
+impl GivenFlow for Cellular {
+    fn at(&self, mesh: &Mesh, t: f64, _dt: f64) -> Flow {
         let mut f = Flow::at_rest(mesh);
         f.time = t;
         let (dx, dy) = (mesh.dx(0), mesh.dx(1));
@@ -158,29 +187,19 @@ impl super::CaseKind for Cellular {
         f.enforce_periodic_faces();
         f
     }
+}
 
-    fn advective_speed(&self) -> f64 {
-        self.u
-    }
-
-    fn reference_every_step(&self) -> bool {
-        false
-    }
-
-    fn exact(&self, p: [f64; 3], t: f64) -> f64 {
+impl Reference for Cellular {
+    fn exact(&self, p: [f64; 3], t: f64) -> Result<f64> {
         if t == 0.0 {
-            return self.initial(p[0], p[1]);
+            return Ok(self.initial(p[0], p[1]));
         }
         let o = self.origin(p[0], p[1], t);
-        self.initial(o[0], o[1])
+        Ok(self.initial(o[0], o[1]))
     }
 
-    fn delta_t(&self) -> f64 {
-        self.t_high - self.t_low
-    }
-
-    fn phase_names(&self) -> Vec<String> {
-        vec![self.fluid.name.clone()]
+    fn every_step(&self) -> bool {
+        false
     }
 }
 
@@ -207,7 +226,7 @@ mod tests {
     fn flow_is_discretely_divergence_free() {
         let case = c();
         let p = case.problem(32, 1).unwrap();
-        let f = case.flow(&p.mesh, 0.0, 0.01);
+        let f = case.at(&p.mesh, 0.0, 0.01);
         assert!(f.max_divergence() < 1e-13, "{}", f.max_divergence());
         assert!(f.u.index_axis(ndarray::Axis(0), 0) == f.u.index_axis(ndarray::Axis(0), 32));
     }

@@ -13,13 +13,15 @@
 //! - L_inf against the FEM solution at each output, also at the interface (samples within two
 //!   cells of r = R) and per phase.
 
-use crate::case::{self, Case, Parsed};
+use super::parse::{self, Parsed};
+use super::reference_csv::Table;
+use super::{FlowKind, GivenFlow, Loaded, Reference};
 use anyhow::{anyhow, bail, Result};
 use schemes::mesh::{Boundary, Flow, Mesh};
 use schemes::{Material, Problem};
 use serde::Deserialize;
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 #[derive(Debug, Deserialize)]
@@ -50,34 +52,59 @@ pub struct Cylinder {
     outside: Material,
     t_in: f64,
     t_out: f64,
-    /// time [s] -> (r [m], T [K]) sorted by r
+    /// The FEM reference file.
+    fem: PathBuf,
+    /// time [s] -> (r [m], T [K]) sorted by r, r strictly increasing
     table: Vec<(f64, Vec<(f64, f64)>)>,
 }
 
-fn read_table(path: &Path, variant: &str) -> Result<Vec<(f64, Vec<(f64, f64)>)>> {
-    let mut by_time: BTreeMap<u64, Vec<(f64, f64)>> = BTreeMap::new();
-    for (i, row) in super::reference_rows(path, "python reference/fem_cylinder.py")?.iter().enumerate() {
-        if row.first().map(String::as_str) != Some(variant) {
+/// The command that writes the FEM reference.
+const REGENERATE: &str = "python reference/fem_cylinder.py";
+
+/// The rows of `variant` in the FEM reference at `path`, by time; its `# param` lines must
+/// match `case` (the case file's table, read from `case_file`) for the keys that determine them.
+fn read_table(path: &Path, case: &toml::Table, case_file: &Path, s: &Setup) -> Result<Vec<(f64, Vec<(f64, f64)>)>> {
+    let csv = Table::read(path, REGENERATE, &["variant", "time_s", "r_m", "t_K"])?;
+    let variant = s.reference_variant.as_str();
+    let mut required: Vec<String> = ["radius", "length", "inside", "outside", "t_inside", "t_outside"]
+        .iter()
+        .map(|k| format!("setup.{k}"))
+        .collect();
+    for m in [&s.inside, &s.outside] {
+        required.extend(["rho", "k", "c"].iter().map(|k| format!("materials.{m}.{k}")));
+    }
+    csv.check_params(case, case_file, Some(variant), &required)?;
+    let mut by_time: BTreeMap<u64, Vec<(f64, f64, usize)>> = BTreeMap::new();
+    for i in 0..csv.rows.len() {
+        if csv.text(i, 0) != variant {
             continue;
         }
-        let num = |k| super::reference_number(path, i, row, k);
-        by_time.entry(num(1)?.to_bits()).or_default().push((num(2)?, num(3)?));
+        by_time.entry(csv.number(i, 1)?.to_bits()).or_default().push((
+            csv.number(i, 2)?,
+            csv.number(i, 3)?,
+            csv.line(i),
+        ));
     }
     if by_time.is_empty() {
-        bail!("{}: no rows for variant `{variant}`", path.display());
+        bail!("{}: no rows for variant `{variant}` (key `setup.reference_variant`)", path.display());
     }
-    let mut out: Vec<(f64, Vec<(f64, f64)>)> = by_time.into_iter().map(|(t, v)| (f64::from_bits(t), v)).collect();
-    for (_, v) in out.iter_mut() {
-        v.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
+    let mut out = Vec::with_capacity(by_time.len());
+    for (t, mut v) in by_time {
+        let t = f64::from_bits(t);
+        v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some(w) = v.windows(2).find(|w| w[0].0 == w[1].0) {
+            bail!("{}: lines {} and {}: r = {} m is given twice at t = {t} s", path.display(), w[0].2, w[1].2, w[0].0);
+        }
+        out.push((t, v.into_iter().map(|(r, tk, _)| (r, tk)).collect::<Vec<_>>()));
     }
-    out.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
     Ok(out)
 }
 
-pub fn load(path: &Path, text: &str) -> Result<Case> {
-    let (Parsed { setup: s, materials }, common) = case::parse::<Setup>(path, text)?;
+pub fn load(path: &Path, text: &str) -> Result<Loaded> {
+    let (Parsed { setup: s, materials }, common) = parse::parse::<Setup>(path, text)?;
     let file = path.display();
-    if !(s.length > 0.0 && s.radius > 0.0 && 2.0 * s.radius < s.length) {
+    if !(s.length.is_finite() && s.radius > 0.0 && 2.0 * s.radius < s.length) {
         bail!("{file}: keys `setup.length`, `setup.radius`: need 0 < 2 radius < length");
     }
     if s.cells_z == 0 {
@@ -93,7 +120,20 @@ pub fn load(path: &Path, text: &str) -> Result<Case> {
             .ok_or_else(|| anyhow!("{file}: key `setup.{key}` = `{name}` has no `[materials.{name}]` table"))
     };
     let p = path.parent().unwrap_or(Path::new(".")).join(&s.fem_reference);
-    let table = read_table(&p, &s.reference_variant).map_err(|e| anyhow!("{file}: key `setup.fem_reference`: {e}"))?;
+    let case: toml::Table = text.parse().map_err(|e| anyhow!("{file}: {e}"))?;
+    let table = read_table(&p, &case, path, &s).map_err(|e| anyhow!("{file}: key `setup.fem_reference`: {e}"))?;
+    // every sample of the box lies within its half-diagonal of the axis
+    let reach = 0.5 * s.length * std::f64::consts::SQRT_2;
+    for (t, rows) in &table {
+        let (first, last) = (rows[0].0, rows[rows.len() - 1].0);
+        if !(first <= 0.0 && last >= reach) {
+            bail!(
+                "{file}: key `setup.fem_reference`: {} at t = {t} s covers r = {first} to {last} m, the box needs \
+                 0 to {reach} m (key `setup.length`)",
+                p.display()
+            );
+        }
+    }
     for t in &common.time.outputs {
         if !table.iter().any(|(tt, _)| (tt - t).abs() <= 1e-9 * t) {
             bail!(
@@ -107,16 +147,20 @@ pub fn load(path: &Path, text: &str) -> Result<Case> {
     if !common.time.exact_outputs {
         bail!("{file}: key `time.exact_outputs` must be true: the reference is tabulated at the output times");
     }
-    Ok(common.into_case(Box::new(Cylinder {
-        l: s.length,
-        nz: s.cells_z,
-        r0: s.radius,
-        inside: mat("inside", &s.inside)?,
-        outside: mat("outside", &s.outside)?,
-        t_in: s.t_inside,
-        t_out: s.t_outside,
-        table,
-    })))
+    Ok((
+        common,
+        Box::new(Cylinder {
+            l: s.length,
+            nz: s.cells_z,
+            r0: s.radius,
+            inside: mat("inside", &s.inside)?,
+            outside: mat("outside", &s.outside)?,
+            t_in: s.t_inside,
+            t_out: s.t_outside,
+            fem: p,
+            table,
+        }),
+    ))
 }
 
 impl Cylinder {
@@ -155,25 +199,12 @@ impl super::CaseKind for Cylinder {
         })
     }
 
-    fn flow(&self, mesh: &Mesh, t: f64, _dt: f64) -> Flow {
-        let mut f = Flow::at_rest(mesh);
-        f.time = t;
-        f
+    fn flow(&self) -> FlowKind<'_> {
+        FlowKind::Given(self)
     }
 
-    fn reference_every_step(&self) -> bool {
-        false
-    }
-
-    fn exact(&self, p: [f64; 3], t: f64) -> f64 {
-        let r = self.r(p);
-        if t == 0.0 {
-            return if r < self.r0 { self.t_in } else { self.t_out };
-        }
-        match self.table.iter().find(|(tt, _)| (tt - t).abs() <= 1e-9 * t) {
-            Some((_, rows)) => interpolate(rows, r),
-            None => f64::NAN,
-        }
+    fn reference(&self) -> Option<&dyn Reference> {
+        Some(self)
     }
 
     fn interface_distance(&self, p: [f64; 3]) -> Option<f64> {
@@ -186,6 +217,35 @@ impl super::CaseKind for Cylinder {
 
     fn phase_names(&self) -> Vec<String> {
         vec![format!("{}_inside", self.inside.name), format!("{}_outside", self.outside.name)]
+    }
+}
+
+impl GivenFlow for Cylinder {
+    fn at(&self, mesh: &Mesh, t: f64, _dt: f64) -> Flow {
+        let mut f = Flow::at_rest(mesh);
+        f.time = t;
+        f
+    }
+}
+
+impl Reference for Cylinder {
+    fn exact(&self, p: [f64; 3], t: f64) -> Result<f64> {
+        let r = self.r(p);
+        if t == 0.0 {
+            return Ok(if r < self.r0 { self.t_in } else { self.t_out });
+        }
+        match self.table.iter().find(|(tt, _)| (tt - t).abs() <= 1e-9 * t) {
+            Some((_, rows)) => Ok(interpolate(rows, r)),
+            None => bail!(
+                "{}: no FEM solution at t = {t} s (it holds t = {:?} s; key `time.outputs`)",
+                self.fem.display(),
+                self.table.iter().map(|x| x.0).collect::<Vec<_>>()
+            ),
+        }
+    }
+
+    fn every_step(&self) -> bool {
+        false
     }
 }
 

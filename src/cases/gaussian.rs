@@ -3,9 +3,9 @@
 //! Wenzel, Kaddoura & Garrick, Sec. 3.2, Figs. 4–5. A 1 m periodic tube (Ny = Nz = 3 cells),
 //! rho = c = 1, uniform u0 = 1 m/s in x plus the shear v(x) of Eq. (13) with x_m = L/2, and
 //! `T = T0 + A exp(-((x - x0)/(sigma L))^2)`. Two variants: `high` (k = 0.002 W/(m K)) and
-//! `zero` (k = 0, ten flow-through times; ERRATA 3).
+//! `zero` (k = 0, ten flow-through times; docs/paper-notes.md §3).
 //!
-//! ## Reference (ERRATA 5)
+//! ## Reference (docs/paper-notes.md §5)
 //! The 1D heat equation with diffusivity `alpha = k/(rho c)` advected at u0, with every periodic
 //! image summed (the nearest image alone is 0.33 K off at t = 10 s):
 //!
@@ -19,7 +19,8 @@
 //!   after ten flow-through times (the dissipation claim);
 //! - `high`: L_inf <= 0.5 K at t = 0.622 s and its observed order.
 
-use crate::case::{self, Case, Parsed};
+use super::parse::{self, Parsed};
+use super::{FlowKind, GivenFlow, Loaded, Reference};
 use anyhow::{bail, Result};
 use schemes::mesh::{Boundary, Flow, Mesh};
 use schemes::{Material, Problem};
@@ -61,8 +62,8 @@ pub struct Gaussian {
     shear: bool,
 }
 
-pub fn load(path: &Path, text: &str) -> Result<Case> {
-    let (Parsed { setup: s, materials }, common) = case::parse::<Setup>(path, text)?;
+pub fn load(path: &Path, text: &str) -> Result<Loaded> {
+    let (Parsed { setup: s, materials }, common) = parse::parse::<Setup>(path, text)?;
     let file = path.display();
     for (key, v) in [("length", s.length), ("sigma", s.sigma), ("amplitude", s.amplitude)] {
         if !(v.is_finite() && v > 0.0) {
@@ -80,17 +81,20 @@ pub fn load(path: &Path, text: &str) -> Result<Case> {
     let fluid = materials.get(&s.fluid).cloned().ok_or_else(|| {
         anyhow::anyhow!("{file}: key `setup.fluid` = `{}` has no `[materials.{}]` table", s.fluid, s.fluid)
     })?;
-    Ok(common.into_case(Box::new(Gaussian {
-        l: s.length,
-        n_across: s.cells_across,
-        u0: s.u0,
-        t0: s.t0,
-        a: s.amplitude,
-        x0: s.x0,
-        sigma: s.sigma * s.length,
-        fluid,
-        shear: s.shear,
-    })))
+    Ok((
+        common,
+        Box::new(Gaussian {
+            l: s.length,
+            n_across: s.cells_across,
+            u0: s.u0,
+            t0: s.t0,
+            a: s.amplitude,
+            x0: s.x0,
+            sigma: s.sigma * s.length,
+            fluid,
+            shear: s.shear,
+        }),
+    ))
 }
 
 impl Gaussian {
@@ -130,18 +134,16 @@ impl super::CaseKind for Gaussian {
         })
     }
 
-    fn flow(&self, mesh: &Mesh, t: f64, dt: f64) -> Flow {
-        let (u0, l, dx) = (self.u0, self.l, mesh.dx(0));
-        let shear = self.shear;
-        Flow::from_fn(mesh, t, move |p| [u0, if shear { (l - p[0]) / l * dx / dt } else { 0.0 }, 0.0])
+    fn flow(&self) -> FlowKind<'_> {
+        FlowKind::Given(self)
+    }
+
+    fn reference(&self) -> Option<&dyn Reference> {
+        Some(self)
     }
 
     fn advective_speed(&self) -> f64 {
         self.u0.abs()
-    }
-
-    fn exact(&self, p: [f64; 3], t: f64) -> f64 {
-        self.solution(p[0], t)
     }
 
     fn delta_t(&self) -> f64 {
@@ -150,6 +152,20 @@ impl super::CaseKind for Gaussian {
 
     fn phase_names(&self) -> Vec<String> {
         vec![self.fluid.name.clone()]
+    }
+}
+
+impl GivenFlow for Gaussian {
+    fn at(&self, mesh: &Mesh, t: f64, dt: f64) -> Flow {
+        let (u0, l, dx) = (self.u0, self.l, mesh.dx(0));
+        let shear = self.shear;
+        Flow::from_fn(mesh, t, move |p| [u0, if shear { (l - p[0]) / l * dx / dt } else { 0.0 }, 0.0])
+    }
+}
+
+impl Reference for Gaussian {
+    fn exact(&self, p: [f64; 3], t: f64) -> Result<f64> {
+        Ok(self.solution(p[0], t))
     }
 }
 
@@ -179,12 +195,12 @@ mod tests {
         let c = g(0.0);
         let p = c.problem(90, 1).unwrap();
         for x in [0.0, 0.1, 0.125, 0.5, 0.97] {
-            assert!((c.exact([x, 0.0, 0.0], 10.0) - c.exact([x, 0.0, 0.0], 0.0)).abs() < 1e-9);
-            assert!(((p.initial_t)([x, 0.0, 0.0]) - c.exact([x, 0.0, 0.0], 0.0)).abs() < 1e-12);
+            assert!((c.solution(x, 10.0) - c.solution(x, 0.0)).abs() < 1e-9);
+            assert!(((p.initial_t)([x, 0.0, 0.0]) - c.solution(x, 0.0)).abs() < 1e-12);
         }
     }
 
-    /// ERRATA 5: at t = 10 s with k = 0.002 the images matter (the nearest alone is 0.33 K off),
+    /// docs/paper-notes.md §5: at t = 10 s with k = 0.002 the images matter (the nearest alone is 0.33 K off),
     /// and the summed solution conserves the integral of T - T0.
     #[test]
     fn images_matter_and_the_integral_is_kept() {
@@ -193,11 +209,11 @@ mod tests {
         let s = (c.sigma * c.sigma + 4.0 * c.fluid.alpha() * t).sqrt();
         let x = c.x0 + 0.5; // half a period from the centre
         let nearest = c.t0 + c.a * (c.sigma / s) * (-(0.5f64).powi(2) / (s * s)).exp();
-        let d = (c.exact([x, 0.0, 0.0], t) - nearest).abs();
+        let d = (c.solution(x, t) - nearest).abs();
         assert!(d > 0.3 && d < 0.36, "images add {d} K");
         let n = 20_000;
         let integral =
-            |t: f64| (0..n).map(|i| c.exact([(i as f64 + 0.5) / n as f64, 0.0, 0.0], t) - c.t0).sum::<f64>() / n as f64;
+            |t: f64| (0..n).map(|i| c.solution((i as f64 + 0.5) / n as f64, t) - c.t0).sum::<f64>() / n as f64;
         assert!((integral(0.0) - integral(10.0)).abs() < 1e-9 * integral(0.0));
     }
 }

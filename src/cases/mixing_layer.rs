@@ -25,8 +25,8 @@
 //! - every scheme here is conservative: energy constant to round-off;
 //! - scalar variance kept, ELPMP against the finite-volume schemes.
 
-use super::{FlowRow, FlowSource};
-use crate::case::{self, Case, Parsed};
+use super::parse::{self, Parsed};
+use super::{FlowKind, FlowRow, FlowSource, Loaded, Reference, SolvedFlow};
 use anyhow::{anyhow, bail, Result};
 use schemes::flow::Ns2d;
 use schemes::mesh::{Boundary, Flow, Mesh};
@@ -74,8 +74,8 @@ pub struct MixingLayer {
     fluid: Material,
 }
 
-pub fn load(path: &Path, text: &str) -> Result<Case> {
-    let (Parsed { setup: s, materials }, common) = case::parse::<Setup>(path, text)?;
+pub fn load(path: &Path, text: &str) -> Result<Loaded> {
+    let (Parsed { setup: s, materials }, common) = parse::parse::<Setup>(path, text)?;
     let file = path.display();
     for (key, v) in [
         ("delta_w", s.delta_w),
@@ -120,18 +120,21 @@ pub fn load(path: &Path, text: &str) -> Result<Case> {
             alpha * fluid.rho * fluid.c
         );
     }
-    Ok(common.into_case(Box::new(MixingLayer {
-        delta_w: s.delta_w,
-        du: s.delta_u,
-        nu,
-        lx: s.length_x * s.delta_w,
-        aspect: s.aspect,
-        nz: s.cells_z,
-        modes: s.modes,
-        t_top: s.t_top,
-        t_bottom: s.t_bottom,
-        fluid,
-    })))
+    Ok((
+        common,
+        Box::new(MixingLayer {
+            delta_w: s.delta_w,
+            du: s.delta_u,
+            nu,
+            lx: s.length_x * s.delta_w,
+            aspect: s.aspect,
+            nz: s.cells_z,
+            modes: s.modes,
+            t_top: s.t_top,
+            t_bottom: s.t_bottom,
+            fluid,
+        }),
+    ))
 }
 
 /// The solved flow of one resolution.
@@ -216,31 +219,12 @@ impl super::CaseKind for MixingLayer {
         })
     }
 
-    fn flow(&self, mesh: &Mesh, _t: f64, _dt: f64) -> Flow {
-        // only the solved flow drives this case; the closed form is the initial state
-        let mut s = Ns2d::new(mesh, self.nu).expect("mesh built by this case");
-        s.set_mixing_layer(self.du, self.delta_w, &self.modes).expect("checked parameters");
-        s.flow()
+    fn flow(&self) -> FlowKind<'_> {
+        FlowKind::Solved(self)
     }
 
-    fn steady_flow(&self) -> bool {
-        false
-    }
-
-    fn solved_flow(&self, mesh: &Mesh, dt: f64) -> Result<Option<Box<dyn FlowSource>>> {
-        let mut solver = Ns2d::new(mesh, self.nu)?;
-        let div = solver.set_mixing_layer(self.du, self.delta_w, &self.modes)?;
-        let start = solver.flow();
-        let last = row(&solver, 0, div, &start, 0.0);
-        Ok(Some(Box::new(Solved { solver, dt, end: start.clone(), flow: start.clone(), start, last })))
-    }
-
-    fn solves_flow(&self) -> bool {
-        true
-    }
-
-    fn has_reference(&self) -> bool {
-        false
+    fn reference(&self) -> Option<&dyn Reference> {
+        None
     }
 
     fn mesh_fields(&self) -> bool {
@@ -252,19 +236,21 @@ impl super::CaseKind for MixingLayer {
         self.du
     }
 
-    fn reference_every_step(&self) -> bool {
-        false
-    }
-
-    fn exact(&self, _p: [f64; 3], _t: f64) -> f64 {
-        f64::NAN
-    }
-
     fn delta_t(&self) -> f64 {
         (self.t_bottom - self.t_top).abs()
     }
 
     fn phase_names(&self) -> Vec<String> {
         vec![self.fluid.name.clone()]
+    }
+}
+
+impl SolvedFlow for MixingLayer {
+    fn start(&self, mesh: &Mesh, dt: f64) -> Result<Box<dyn FlowSource>> {
+        let mut solver = Ns2d::new(mesh, self.nu)?;
+        let div = solver.set_mixing_layer(self.du, self.delta_w, &self.modes)?;
+        let start = solver.flow();
+        let last = row(&solver, 0, div, &start, 0.0);
+        Ok(Box::new(Solved { solver, dt, end: start.clone(), flow: start.clone(), start, last }))
     }
 }

@@ -7,10 +7,12 @@ pub mod cellular;
 pub mod cylinder;
 pub mod gaussian;
 pub mod mixing_layer;
+pub mod parse;
+pub mod reference_csv;
 pub mod slab;
 
-use crate::case::Case;
 use anyhow::{bail, Result};
+use parse::CaseCommon;
 use schemes::mesh::{Flow, Mesh};
 use schemes::Problem;
 use std::path::Path;
@@ -19,26 +21,14 @@ use std::path::Path;
 pub trait CaseKind: Send + Sync {
     /// The problem at resolution `n` (cells along the case's main axis), `n_pc` particles per cell.
     fn problem(&self, n: usize, n_pc: usize) -> Result<Problem>;
-    /// Face velocities at time `t` [s] for a run with step `dt` [s].
-    fn flow(&self, mesh: &Mesh, t: f64, dt: f64) -> Flow;
-    /// Whether [`CaseKind::flow`] is the same at every time (computed once per run).
-    fn steady_flow(&self) -> bool {
-        true
-    }
-    /// A flow solved step by step (instead of [`CaseKind::flow`]) on `mesh` with step `dt` [s];
-    /// `None` for a case whose flow is given in closed form. Every scheme of a resolution is
-    /// then advanced by the same solved velocities, in lockstep.
-    fn solved_flow(&self, _mesh: &Mesh, _dt: f64) -> Result<Option<Box<dyn FlowSource>>> {
-        Ok(None)
-    }
-    /// Whether the case solves its flow ([`CaseKind::solved_flow`] returns `Some`).
-    fn solves_flow(&self) -> bool {
-        false
-    }
-    /// Whether the case has a reference solution ([`CaseKind::exact`]); without one, error
-    /// norms are not measured and the variance is compared with the initial variance.
-    fn has_reference(&self) -> bool {
-        true
+    /// How the velocities are given.
+    fn flow(&self) -> FlowKind<'_>;
+    /// The reference solution; without one, error norms are not measured and the variance is
+    /// compared with the initial variance.
+    fn reference(&self) -> Option<&dyn Reference>;
+    /// A second, independent reference (e.g. `fem`), if the case has one.
+    fn second_reference(&self) -> Option<&dyn SecondReference> {
+        None
     }
     /// Whether output times record the temperature on the mesh (for field figures).
     fn mesh_fields(&self) -> bool {
@@ -47,29 +37,6 @@ pub trait CaseKind: Send + Sync {
     /// Speed for the advective time-step rule [m/s].
     fn advective_speed(&self) -> f64 {
         0.0
-    }
-    /// Whether the reference is cheap enough to evaluate at every step (else: at outputs only).
-    fn reference_every_step(&self) -> bool {
-        true
-    }
-    /// Reference temperature at `p` and time `t` [K].
-    fn exact(&self, p: [f64; 3], t: f64) -> f64;
-    /// The reference with every diffusivity multiplied by `scale`, where the case has one in
-    /// closed form (used to predict the error of an operator with a wrong diffusivity).
-    fn exact_scaled(&self, _p: [f64; 3], _t: f64, _scale: f64) -> Option<f64> {
-        None
-    }
-    /// Name of the second, independent reference (e.g. `fem`), if the case has one.
-    fn second_reference_name(&self) -> Option<&str> {
-        None
-    }
-    /// Fail early when the second reference lacks resolution `n` at one of `steps`.
-    fn check_second_reference(&self, _n: usize, _steps: &[usize]) -> Result<()> {
-        Ok(())
-    }
-    /// The second reference at the samples `x` of resolution `n` at `step` [K].
-    fn second_reference(&self, _n: usize, _step: usize, _x: &[f64]) -> Result<Option<Vec<f64>>> {
-        Ok(None)
     }
     /// Distance of `p` from the phase interface [m], for cases that report the error there.
     fn interface_distance(&self, _p: [f64; 3]) -> Option<f64> {
@@ -85,36 +52,65 @@ pub trait CaseKind: Send + Sync {
     }
 }
 
-/// The rows of a reference CSV (its leading `#` lines are its provenance); `regenerate` is the
-/// command that writes it, named in the error when the file cannot be read.
-pub fn reference_rows(path: &Path, regenerate: &str) -> Result<Vec<Vec<String>>> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        anyhow::anyhow!(
-            "{}: cannot read the reference ({e}); regenerate it with `{regenerate}` (reference/README.md)",
-            path.display()
-        )
-    })?;
-    let body: String = text.lines().filter(|l| !l.starts_with('#')).map(|l| format!("{l}\n")).collect();
-    let mut r = csv::Reader::from_reader(body.as_bytes());
-    let rows = r
-        .records()
-        .enumerate()
-        .map(|(i, rec)| {
-            rec.map(|rec| rec.iter().map(String::from).collect())
-                .map_err(|e| anyhow::anyhow!("{}: row {}: {e}", path.display(), i + 1))
-        })
-        .collect::<Result<Vec<Vec<String>>>>()?;
-    if rows.is_empty() {
-        bail!("{}: the reference holds no rows", path.display());
+impl dyn CaseKind {
+    /// Whether the case has a reference solution ([`CaseKind::reference`]).
+    pub fn has_reference(&self) -> bool {
+        self.reference().is_some()
     }
-    Ok(rows)
+    /// Whether the case solves its flow step by step ([`FlowKind::Solved`]).
+    pub fn solves_flow(&self) -> bool {
+        matches!(self.flow(), FlowKind::Solved(_))
+    }
 }
 
-/// Column `k` of row `i` of a reference CSV as a number.
-pub fn reference_number(path: &Path, i: usize, row: &[String], k: usize) -> Result<f64> {
-    row.get(k)
-        .and_then(|v| v.parse().ok())
-        .ok_or_else(|| anyhow::anyhow!("{}: row {}: column {} is not a number", path.display(), i + 1, k + 1))
+/// How a case gives its velocities.
+pub enum FlowKind<'a> {
+    /// In closed form.
+    Given(&'a dyn GivenFlow),
+    /// Solved step by step: every scheme of a resolution is then advanced by the same solved
+    /// velocities, in lockstep.
+    Solved(&'a dyn SolvedFlow),
+}
+
+/// A flow in closed form.
+pub trait GivenFlow: Sync {
+    /// Face velocities at time `t` [s] for a run with step `dt` [s].
+    fn at(&self, mesh: &Mesh, t: f64, dt: f64) -> Flow;
+    /// Whether [`GivenFlow::at`] is the same at every time (computed once per run).
+    fn steady(&self) -> bool {
+        true
+    }
+}
+
+/// A flow solved step by step.
+pub trait SolvedFlow: Sync {
+    /// The solver on `mesh` with step `dt` [s], at its initial state.
+    fn start(&self, mesh: &Mesh, dt: f64) -> Result<Box<dyn FlowSource>>;
+}
+
+/// A reference solution.
+pub trait Reference: Sync {
+    /// Temperature at `p` and time `t` [K]; an error where the reference holds no value.
+    fn exact(&self, p: [f64; 3], t: f64) -> Result<f64>;
+    /// The reference with every diffusivity multiplied by `scale`, where the case has one in
+    /// closed form (used to predict the error of an operator with a wrong diffusivity).
+    fn scaled(&self, _p: [f64; 3], _t: f64, _scale: f64) -> Option<f64> {
+        None
+    }
+    /// Whether the reference is cheap enough to evaluate at every step (else: at outputs only).
+    fn every_step(&self) -> bool {
+        true
+    }
+}
+
+/// A second reference, tabulated at the samples of each resolution.
+pub trait SecondReference: Sync {
+    /// Its name in reports (`fem`).
+    fn name(&self) -> &str;
+    /// Fail early when it lacks resolution `n` at one of `steps`.
+    fn check(&self, n: usize, steps: &[usize]) -> Result<()>;
+    /// Its values at the samples `x` of resolution `n` at `step` >= 1 [K].
+    fn values(&self, n: usize, step: usize, x: &[f64]) -> Result<Vec<f64>>;
 }
 
 /// What a solved flow reports after each step.
@@ -149,9 +145,9 @@ pub trait FlowSource: Send {
     }
 }
 
-/// A closed-form flow: [`CaseKind::flow`] at the middle of each step (once if steady).
+/// A closed-form flow: [`GivenFlow::at`] at the middle of each step (once if steady).
 struct ClosedForm<'a> {
-    kind: &'a dyn CaseKind,
+    given: &'a dyn GivenFlow,
     mesh: Mesh,
     dt: f64,
     flow: Flow,
@@ -162,8 +158,8 @@ impl FlowSource for ClosedForm<'_> {
         &self.flow
     }
     fn next(&mut self, step: usize) -> Result<&Flow> {
-        if !self.kind.steady_flow() {
-            self.flow = self.kind.flow(&self.mesh, (step as f64 - 0.5) * self.dt, self.dt);
+        if !self.given.steady() {
+            self.flow = self.given.at(&self.mesh, (step as f64 - 0.5) * self.dt, self.dt);
         }
         Ok(&self.flow)
     }
@@ -171,13 +167,18 @@ impl FlowSource for ClosedForm<'_> {
 
 /// The flow of `kind` on `mesh` for step `dt` [s]: solved, or in closed form.
 pub fn flow_source<'a>(kind: &'a dyn CaseKind, mesh: &Mesh, dt: f64) -> Result<Box<dyn FlowSource + 'a>> {
-    Ok(match kind.solved_flow(mesh, dt)? {
-        Some(s) => s,
-        None => Box::new(ClosedForm { kind, mesh: mesh.clone(), dt, flow: kind.flow(mesh, 0.5 * dt, dt) }),
+    Ok(match kind.flow() {
+        FlowKind::Solved(s) => s.start(mesh, dt)?,
+        FlowKind::Given(given) => {
+            Box::new(ClosedForm { given, mesh: mesh.clone(), dt, flow: given.at(mesh, 0.5 * dt, dt) })
+        }
     })
 }
 
-type Loader = fn(&Path, &str) -> Result<Case>;
+/// What a case module's loader returns: the tables every case shares, and the case kind.
+pub type Loaded = (CaseCommon, Box<dyn CaseKind>);
+
+type Loader = fn(&Path, &str) -> Result<Loaded>;
 
 /// The case kinds: name, description, loader.
 pub const KINDS: &[(&str, &str, Loader)] = &[
@@ -192,7 +193,7 @@ pub const KINDS: &[(&str, &str, Loader)] = &[
     ),
 ];
 
-pub fn load(kind: &str, path: &Path, text: &str) -> Result<Case> {
+pub fn load(kind: &str, path: &Path, text: &str) -> Result<Loaded> {
     match KINDS.iter().find(|(k, _, _)| *k == kind) {
         Some((_, _, l)) => l(path, text),
         None => bail!(

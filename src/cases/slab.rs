@@ -6,7 +6,7 @@
 //! `v(x) = (2 x_m - x) / (2 x_m) dx/dt` in y (Eq. 13, `x_m` the domain centre) keeps the
 //! particles off a steady lattice without changing the solution.
 //!
-//! ## Reference (ERRATA 8: our reading of "the analytical solution provided in [10]")
+//! ## Reference (docs/paper-notes.md §8: our reading of "the analytical solution provided in [10]")
 //! Two semi-infinite media in contact at `x_i = interface_x`; with effusivity
 //! `e = sqrt(k rho c)` the contact temperature is `T_c = (e_g T_g + e_l T_l) / (e_g + e_l)` and
 //!
@@ -22,9 +22,11 @@
 //! - energy `sum M c T` constant to round-off (walls adiabatic, exchanges antisymmetric);
 //! - every particle inside `[T_g, T_l]` (the explicit step is a convex combination);
 //! - L_inf in % of `|T_l - T_g|`, for the whole domain and for each phase apart (water barely
-//!   moves: ERRATA 7).
+//!   moves: docs/paper-notes.md §7).
 
-use crate::case::{self, Case, Parsed};
+use super::parse::{self, Parsed};
+use super::reference_csv::Table;
+use super::{FlowKind, GivenFlow, Loaded, Reference, SecondReference};
 use anyhow::{bail, Result};
 use libm::{erf, erfc};
 use schemes::mesh::{Boundary, Flow, Mesh};
@@ -60,16 +62,40 @@ struct Setup {
 /// FEM temperatures by (Nx, step): particle x [m] and T [K], sorted by x.
 type FemTable = BTreeMap<(usize, usize), Vec<(f64, f64)>>;
 
-fn read_fem(path: &Path) -> Result<FemTable> {
+/// The command that writes the FEM reference.
+const REGENERATE: &str = "python reference/fem_slab.py";
+
+/// The finite-element reference of reference/fem_slab.py, by resolution and step.
+pub struct Fem {
+    path: PathBuf,
+    table: FemTable,
+}
+
+/// Read the FEM reference at `path`; its `# param` lines must match `case` (the case file's
+/// table, read from `case_file`) for the keys that determine it.
+fn read_fem(path: &Path, case: &toml::Table, case_file: &Path, s: &Setup) -> Result<Fem> {
+    let csv = Table::read(path, REGENERATE, &["resolution", "step", "time_s", "x_m", "t_K"])?;
+    let mut required: Vec<String> = ["length_x", "interface_x", "gas", "liquid", "t_gas", "t_liquid"]
+        .iter()
+        .map(|k| format!("setup.{k}"))
+        .collect();
+    for m in [&s.gas, &s.liquid] {
+        required.extend(["rho", "k", "c"].iter().map(|k| format!("materials.{m}.{k}")));
+    }
+    required.extend(["time.rule".to_string(), "time.factor".to_string()]);
+    csv.check_params(case, case_file, None, &required)?;
     let mut t = FemTable::new();
-    for (i, row) in super::reference_rows(path, "python reference/fem_slab.py")?.iter().enumerate() {
-        let num = |k| super::reference_number(path, i, row, k);
-        t.entry((num(0)? as usize, num(1)? as usize)).or_default().push((num(3)?, num(4)?));
+    for i in 0..csv.rows.len() {
+        csv.number(i, 2)?;
+        t.entry((csv.count(i, 0)?, csv.count(i, 1)?)).or_default().push((csv.number(i, 3)?, csv.number(i, 4)?));
     }
-    for v in t.values_mut() {
-        v.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
+    for ((n, step), v) in t.iter_mut() {
+        v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some(w) = v.windows(2).find(|w| w[0].0 == w[1].0) {
+            bail!("{}: Nx = {n}, step {step}: x = {} m is given twice", path.display(), w[0].0);
+        }
     }
-    Ok(t)
+    Ok(Fem { path: path.to_path_buf(), table: t })
 }
 
 /// The slab case, validated.
@@ -83,11 +109,11 @@ pub struct Slab {
     t_g: f64,
     t_l: f64,
     shear: bool,
-    fem: Option<(PathBuf, FemTable)>,
+    fem: Option<Fem>,
 }
 
-pub fn load(path: &Path, text: &str) -> Result<Case> {
-    let (Parsed { setup: s, materials }, common) = case::parse::<Setup>(path, text)?;
+pub fn load(path: &Path, text: &str) -> Result<Loaded> {
+    let (Parsed { setup: s, materials }, common) = parse::parse::<Setup>(path, text)?;
     let file = path.display();
     for (key, v) in [("length_x", s.length_x), ("length_y", s.length_y)] {
         if !(v.is_finite() && v > 0.0) {
@@ -130,8 +156,11 @@ pub fn load(path: &Path, text: &str) -> Result<Case> {
             None => None,
             Some(rel) => {
                 let p = path.parent().unwrap_or(Path::new(".")).join(rel);
-                let table = read_fem(&p).map_err(|e| anyhow::anyhow!("{file}: key `setup.fem_reference`: {e}"))?;
-                Some((p, table))
+                let case: toml::Table = text.parse().map_err(|e| anyhow::anyhow!("{file}: {e}"))?;
+                Some(
+                    read_fem(&p, &case, path, &s)
+                        .map_err(|e| anyhow::anyhow!("{file}: key `setup.fem_reference`: {e}"))?,
+                )
             }
         },
     };
@@ -140,7 +169,7 @@ pub fn load(path: &Path, text: &str) -> Result<Case> {
             bail!("{file}: material `{}` has k = 0: the slab needs both phases to conduct", m.name);
         }
     }
-    Ok(common.into_case(Box::new(slab)))
+    Ok((common, Box::new(slab)))
 }
 
 impl Slab {
@@ -197,68 +226,16 @@ impl super::CaseKind for Slab {
         })
     }
 
-    fn flow(&self, mesh: &Mesh, t: f64, dt: f64) -> Flow {
-        if !self.shear {
-            return Flow::at_rest(mesh);
-        }
-        let x_m = 0.5 * self.lx;
-        let dx = mesh.dx(0);
-        Flow::from_fn(mesh, t, |p| [0.0, (2.0 * x_m - p[0]) / (2.0 * x_m) * dx / dt, 0.0])
+    fn flow(&self) -> FlowKind<'_> {
+        FlowKind::Given(self)
     }
 
-    fn exact(&self, p: [f64; 3], t: f64) -> f64 {
-        self.solution(p[0], t, 1.0)
+    fn reference(&self) -> Option<&dyn Reference> {
+        Some(self)
     }
 
-    fn exact_scaled(&self, p: [f64; 3], t: f64, scale: f64) -> Option<f64> {
-        Some(self.solution(p[0], t, scale))
-    }
-
-    fn second_reference_name(&self) -> Option<&str> {
-        self.fem.as_ref().map(|_| "fem")
-    }
-
-    fn check_second_reference(&self, n: usize, steps: &[usize]) -> Result<()> {
-        if let Some((p, t)) = &self.fem {
-            if let Some(s) = steps.iter().find(|s| !t.contains_key(&(n, **s))) {
-                let have: Vec<usize> =
-                    t.keys().map(|k| k.0).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
-                bail!(
-                    "{} has no Nx = {n} at step {s} (it holds Nx = {have:?}); regenerate it for these resolutions \
-                     with `python reference/fem_slab.py` (reference/README.md) or remove `setup.fem_reference`",
-                    p.display()
-                );
-            }
-        }
-        Ok(())
-    }
-
-    fn second_reference(&self, n: usize, step: usize, x: &[f64]) -> Result<Option<Vec<f64>>> {
-        let Some((p, t)) = &self.fem else {
-            return Ok(None);
-        };
-        if step == 0 {
-            return Ok(None);
-        }
-        let rows =
-            t.get(&(n, step)).ok_or_else(|| anyhow::anyhow!("{} has no Nx = {n} at step {step}", p.display()))?;
-        x.iter()
-            .map(|&xi| {
-                let k = rows.partition_point(|r| r.0 < xi);
-                let best = [k.saturating_sub(1), k.min(rows.len() - 1)]
-                    .into_iter()
-                    .min_by(|&a, &b| (rows[a].0 - xi).abs().partial_cmp(&(rows[b].0 - xi).abs()).unwrap())
-                    .unwrap();
-                if (rows[best].0 - xi).abs() > 1e-9 {
-                    bail!(
-                        "{}: no FEM value at x = {xi} m (Nx = {n}): the reference is at the particles' initial x",
-                        p.display()
-                    );
-                }
-                Ok(rows[best].1)
-            })
-            .collect::<Result<Vec<f64>>>()
-            .map(Some)
+    fn second_reference(&self) -> Option<&dyn SecondReference> {
+        self.fem.as_ref().map(|f| f as &dyn SecondReference)
     }
 
     fn delta_t(&self) -> f64 {
@@ -267,6 +244,71 @@ impl super::CaseKind for Slab {
 
     fn phase_names(&self) -> Vec<String> {
         vec![self.gas.name.clone(), self.liquid.name.clone()]
+    }
+}
+
+impl GivenFlow for Slab {
+    fn at(&self, mesh: &Mesh, t: f64, dt: f64) -> Flow {
+        if !self.shear {
+            return Flow::at_rest(mesh);
+        }
+        let x_m = 0.5 * self.lx;
+        let dx = mesh.dx(0);
+        Flow::from_fn(mesh, t, |p| [0.0, (2.0 * x_m - p[0]) / (2.0 * x_m) * dx / dt, 0.0])
+    }
+}
+
+impl Reference for Slab {
+    fn exact(&self, p: [f64; 3], t: f64) -> Result<f64> {
+        Ok(self.solution(p[0], t, 1.0))
+    }
+
+    fn scaled(&self, p: [f64; 3], t: f64, scale: f64) -> Option<f64> {
+        Some(self.solution(p[0], t, scale))
+    }
+}
+
+impl SecondReference for Fem {
+    fn name(&self) -> &str {
+        "fem"
+    }
+
+    fn check(&self, n: usize, steps: &[usize]) -> Result<()> {
+        if let Some(s) = steps.iter().find(|s| !self.table.contains_key(&(n, **s))) {
+            let have: Vec<usize> =
+                self.table.keys().map(|k| k.0).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
+            bail!(
+                "{} has no Nx = {n} at step {s} (it holds Nx = {have:?}); regenerate it for these resolutions \
+                 with `{REGENERATE}` (reference/README.md) or remove `setup.fem_reference`",
+                self.path.display()
+            );
+        }
+        Ok(())
+    }
+
+    fn values(&self, n: usize, step: usize, x: &[f64]) -> Result<Vec<f64>> {
+        let p = &self.path;
+        let rows = self
+            .table
+            .get(&(n, step))
+            .ok_or_else(|| anyhow::anyhow!("{} has no Nx = {n} at step {step}", p.display()))?;
+        x.iter()
+            .map(|&xi| {
+                let k = rows.partition_point(|r| r.0 < xi);
+                let best = [k.saturating_sub(1), k.min(rows.len() - 1)]
+                    .into_iter()
+                    .min_by(|&a, &b| (rows[a].0 - xi).abs().total_cmp(&(rows[b].0 - xi).abs()))
+                    .unwrap_or(0);
+                if (rows[best].0 - xi).abs() > 1e-9 {
+                    bail!(
+                        "{}: no FEM value at x = {xi} m (Nx = {n}, step {step}): the reference is at the particles' \
+                         initial x",
+                        p.display()
+                    );
+                }
+                Ok(rows[best].1)
+            })
+            .collect()
     }
 }
 
@@ -289,7 +331,7 @@ mod tests {
         }
     }
 
-    /// ERRATA 7: the contact temperature is 300.99693 K.
+    /// docs/paper-notes.md §7: the contact temperature is 300.99693 K.
     #[test]
     fn contact_temperature() {
         assert!((slab().contact_temperature() - 300.99693).abs() < 5e-6);
@@ -312,7 +354,7 @@ mod tests {
         let (fl, fr) = (s.gas.k * gl, s.liquid.k * gr);
         assert!((fl - fr).abs() < 1e-4 * fl.abs(), "flux {fl} vs {fr}");
         // the wall image matters only at late times: (T_g - T_c) erfc(x_i / (2 sqrt(a_g t)))
-        // = 7.7e-5 K at x = 0, t = 637 s (ERRATA 8 quotes 1.5e-4 K, twice this)
+        // = 7.7e-5 K at x = 0, t = 637 s (docs/paper-notes.md §8 quotes 1.5e-4 K, twice this)
         let tc = s.contact_temperature();
         let no_image = tc + (s.t_g - tc) * erf(s.x_i / (2.0 * (s.gas.alpha() * t).sqrt()));
         let d = (s.solution(0.0, t, 1.0) - no_image).abs();

@@ -480,11 +480,11 @@ fn labels_of<'a>(s: &'a StudyOutput) -> Vec<&'a str> {
 /// figure and figures 9–12 ([`field_figures`]) for a case with mesh fields and no reference.
 pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
     let labels = labels_of(s);
-    if !s.case.kind.has_reference() {
+    let Some(reference) = s.case.kind.reference() else {
         let mut written = consistency_figure(out, s, &labels)?;
         written.extend(field_figures(out, s, &labels)?);
         return Ok(written);
-    }
+    };
     let mut written = Vec::new();
     let res_name = s.case.kind.resolution_name();
     let (t_lo, t_hi) = s.runs[0].outputs[0]
@@ -514,12 +514,12 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
                 let line = (0..=n)
                     .map(|k| {
                         let x = extent.0 * k as f64 / n as f64;
-                        (x, s.case.kind.exact([x, 0.5 * extent.1, 0.0], o.time))
+                        Ok((x, reference.exact([x, 0.5 * extent.1, 0.0], o.time)?))
                     })
-                    .collect();
-                (format!("t = {:.4} s", o.time), o, line)
+                    .collect::<Result<_>>()?;
+                Ok((format!("t = {:.4} s", o.time), o, line))
             })
-            .collect();
+            .collect::<Result<_>>()?;
         let fig = Profiles {
             title: format!("{}: {label}, {res_name} = {}", s.case.meta.title, run.resolution),
             panels,
@@ -626,6 +626,8 @@ fn comparison_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Ve
     if runs.is_empty() {
         return Ok(written);
     }
+    let reference =
+        s.case.kind.reference().ok_or_else(|| anyhow!("{}: no reference solution", s.case.path.display()))?;
     let res = runs[0].resolution;
     let problem = s.case.kind.problem(res, s.case.n_pc)?;
     let extent = (problem.mesh.len[0], problem.mesh.len[1]);
@@ -643,16 +645,16 @@ fn comparison_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Ve
             let line = (0..=n)
                 .map(|k| {
                     let x = extent.0 * k as f64 / n as f64;
-                    (x, s.case.kind.exact([x, 0.5 * extent.1, 0.0], o.time))
+                    Ok((x, reference.exact([x, 0.5 * extent.1, 0.0], o.time)?))
                 })
-                .collect();
-            (
+                .collect::<Result<_>>()?;
+            Ok((
                 format!("{} ({} = {}), t = {:.4} s", r.label, s.case.kind.resolution_name(), r.resolution, o.time),
                 o,
                 line,
-            )
+            ))
         })
-        .collect();
+        .collect::<Result<_>>()?;
     let fig = Profiles {
         title: format!("{}: every scheme at the last output", s.case.meta.title),
         panels,
