@@ -265,3 +265,53 @@ impl Case {
         Ok(dt)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::cases::fixture::{committed, Fixture};
+
+    fn refusal(name: &str, variant: Option<&str>, edit: impl Fn(String) -> String) -> String {
+        let fx = Fixture::new(|_, t| t);
+        let text = edit(committed(&format!("studies/{name}")));
+        let r = super::from_text(&fx.case_path(name), &text, variant);
+        format!("{:#}", r.err().expect("refused"))
+    }
+
+    /// `study.schemes = []` is refused at load, naming the key.
+    #[test]
+    fn empty_scheme_list_is_refused() {
+        let e = refusal("gaussian.toml", Some("high"), |t| {
+            let mut table: toml::Table = t.parse().unwrap();
+            table["study"].as_table_mut().unwrap().insert("schemes".into(), toml::Value::Array(vec![]));
+            toml::to_string(&table).unwrap()
+        });
+        assert!(e.contains("gaussian.toml") && e.contains("key `study.schemes` is empty"), "{e}");
+    }
+
+    /// Non-finite numbers are refused with the key named: a material, a factor, an output time
+    /// and a scheme parameter.
+    #[test]
+    fn non_finite_values_are_refused() {
+        for (from, to, key) in [
+            ("k = 0.02587", "k = nan", "materials.air.k"),
+            ("factor = 0.144", "factor = inf", "time.factor"),
+            ("outputs = [15.9, 47.7, 175.0, 637.0]", "outputs = [15.9, 47.7, 175.0, nan]", "time.outputs"),
+            ("length_x = 1.5", "length_x = -inf", "setup.length_x"),
+            ("[schemes.elpmp]\nscheme = \"elpmp\"", "[schemes.elpmp]\nscheme = \"elpmp\"\nc_n = nan", "schemes.elpmp"),
+        ] {
+            let e = refusal("slab.toml", None, |t| {
+                assert!(t.contains(from), "{from}");
+                t.replacen(from, to, 1)
+            });
+            assert!(e.contains("slab.toml") && e.contains(key), "{to}: {e}");
+        }
+    }
+
+    /// A `--param` override with a non-finite number is refused, naming it.
+    #[test]
+    fn non_finite_override_is_refused() {
+        let e = super::parse_override("elpmp.c_n=NaN").err().expect("refused").to_string();
+        assert!(e.contains("elpmp.c_n=NaN") && e.contains("finite"), "{e}");
+        assert!(super::parse_override("elpmp.c_n=1.1").is_ok());
+    }
+}

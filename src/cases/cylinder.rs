@@ -252,6 +252,84 @@ impl Reference for Cylinder {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cases::fixture::Fixture;
+
+    fn edited(edit: impl Fn(String) -> String) -> Fixture {
+        Fixture::new(move |name, t| if name == "cylinder_fem.csv" { edit(t) } else { t })
+    }
+
+    fn refusal(fx: &Fixture, variant: &str) -> String {
+        format!("{:#}", fx.load("cylinder.toml", Some(variant)).err().expect("refused"))
+    }
+
+    /// A time the table does not hold is an error naming the file and the time, not a number.
+    #[test]
+    fn lookup_at_an_untabulated_time_is_an_error() {
+        let fx = Fixture::new(|_, t| t);
+        let case = fx.load("cylinder.toml", Some("water-in-air")).unwrap();
+        let r = case.kind.reference().unwrap();
+        assert!((r.exact([0.6, 0.6, 0.0], 20.0).unwrap() - 301.0).abs() < 1e-3);
+        let e = r.exact([0.6, 0.6, 0.0], 30.0).err().expect("no t = 30 s in the table").to_string();
+        assert!(e.contains("cylinder_fem.csv") && e.contains("t = 30 s"), "{e}");
+    }
+
+    /// An output time the table lacks is refused at load, naming `time.outputs`.
+    #[test]
+    fn output_time_missing_from_the_table_is_refused_at_load() {
+        let fx = Fixture::new(|_, t| t);
+        let text = crate::cases::fixture::committed("studies/cylinder.toml")
+            .replace("outputs = [20.0, 60.0, 180.0]", "outputs = [20.0, 60.0, 120.0]");
+        let e =
+            crate::case::from_text(&fx.case_path("cylinder.toml"), &text, Some("air-in-water")).err().expect("refused");
+        let e = format!("{e:#}");
+        assert!(e.contains("time.outputs") && e.contains("t = 120 s"), "{e}");
+    }
+
+    /// A table made with other parameters is refused, naming the key, for both variants; a
+    /// table that does not record a parameter is refused too.
+    #[test]
+    fn table_made_with_other_parameters_is_refused() {
+        let fx = edited(|t| t.replace("# param materials.water.k = 0.598", "# param materials.water.k = 0.6"));
+        for v in ["water-in-air", "air-in-water"] {
+            let e = refusal(&fx, v);
+            assert!(
+                e.contains("cylinder_fem.csv was made with `materials.water.k` = 0.6") && e.contains("0.598"),
+                "{e}"
+            );
+        }
+        let fx = edited(|t| {
+            t.replace(
+                "# param variants.air-in-water.setup.inside = \"air\"",
+                "# param variants.air-in-water.setup.inside = \"water\"",
+            )
+        });
+        assert!(fx.load("cylinder.toml", Some("water-in-air")).is_ok());
+        let e = refusal(&fx, "air-in-water");
+        assert!(e.contains("`setup.inside` = \"water\""), "{e}");
+        let fx = edited(|t| t.replace("# param setup.radius = 0.15\n", ""));
+        let e = refusal(&fx, "water-in-air");
+        assert!(e.contains("does not record key `setup.radius`"), "{e}");
+    }
+
+    /// NaN, infinite and empty values are errors naming the file, the line and the column.
+    #[test]
+    fn non_finite_or_empty_values_are_refused() {
+        for bad in ["NaN", "inf", ""] {
+            let fx = edited(move |t| {
+                t.replacen("water-in-air,20,0.0005,301.0", &format!("water-in-air,20,0.0005,{bad}"), 1)
+            });
+            let e = refusal(&fx, "water-in-air");
+            let line = crate::cases::fixture::committed("reference/data/cylinder_fem.csv")
+                .lines()
+                .position(|l| l == "water-in-air,20,0.0005,301.0")
+                .unwrap()
+                + 1;
+            assert!(
+                e.contains("cylinder_fem.csv") && e.contains(&format!("line {line}:")) && e.contains("`t_K`"),
+                "{bad}: {e}"
+            );
+        }
+    }
 
     #[test]
     fn interpolation_is_linear_and_clamped() {

@@ -5,6 +5,10 @@
 
 pub mod cellular;
 pub mod cylinder;
+#[cfg(test)]
+pub mod fixture;
+#[cfg(test)]
+mod fuzz;
 pub mod gaussian;
 pub mod mixing_layer;
 pub mod parse;

@@ -175,22 +175,23 @@ impl Table {
             }
             let Some(have) = at else {
                 bail!(
-                    "{file} was made with `{key}` = {value} (line {no}), but {} has no key `{key}`",
+                    "{file} was made with `{key}` = {value} (line {no}), but {} has no key `{key}`: regenerate it \
+                     with `{regenerate}` (reference/README.md)",
                     case_file.display()
                 );
             };
             if !same(have, value) {
                 bail!(
-                    "{file} was made with `{key}` = {value} (line {no}), {} says {have}: regenerate it with \
-                     `{regenerate}` (reference/README.md), or restore `{key}`",
+                    "{file} was made with `{key}` = {value} (line {no}), the case file {} says {have}: \
+                     regenerate it with `{regenerate}` (reference/README.md), or restore `{key}`",
                     case_file.display()
                 );
             }
         }
         if let Some(k) = required.iter().find(|k| !recorded.contains(&k.as_str())) {
             bail!(
-                "{file} does not record the `{k}` it was made with (a `# param {k} = ...` line): regenerate it with \
-                 `{regenerate}` (reference/README.md)"
+                "{file} does not record key `{k}` it was made with (a line `# param {k} = ...`): regenerate it \
+                 with `{regenerate}` (reference/README.md)"
             );
         }
         Ok(())

@@ -84,18 +84,27 @@ fn read_fem(path: &Path, case: &toml::Table, case_file: &Path, s: &Setup) -> Res
     }
     required.extend(["time.rule".to_string(), "time.factor".to_string()]);
     csv.check_params(case, case_file, None, &required)?;
-    let mut t = FemTable::new();
+    let mut by_key: BTreeMap<(usize, usize), Vec<(f64, f64, usize)>> = BTreeMap::new();
     for i in 0..csv.rows.len() {
         csv.number(i, 2)?;
-        t.entry((csv.count(i, 0)?, csv.count(i, 1)?)).or_default().push((csv.number(i, 3)?, csv.number(i, 4)?));
+        let (n, step) = (csv.count(i, 0)?, csv.count(i, 1)?);
+        by_key.entry((n, step)).or_default().push((csv.number(i, 3)?, csv.number(i, 4)?, csv.line(i)));
     }
-    for ((n, step), v) in t.iter_mut() {
+    let mut table = FemTable::new();
+    for ((n, step), mut v) in by_key {
         v.sort_by(|a, b| a.0.total_cmp(&b.0));
         if let Some(w) = v.windows(2).find(|w| w[0].0 == w[1].0) {
-            bail!("{}: Nx = {n}, step {step}: x = {} m is given twice", path.display(), w[0].0);
+            bail!(
+                "{}: lines {} and {}: x = {} m is given twice (Nx = {n}, step {step})",
+                path.display(),
+                w[0].2,
+                w[1].2,
+                w[0].0
+            );
         }
+        table.insert((n, step), v.into_iter().map(|(x, t, _)| (x, t)).collect());
     }
-    Ok(Fem { path: path.to_path_buf(), table: t })
+    Ok(Fem { path: path.to_path_buf(), table })
 }
 
 /// The slab case, validated.
@@ -359,6 +368,75 @@ mod tests {
         let no_image = tc + (s.t_g - tc) * erf(s.x_i / (2.0 * (s.gas.alpha() * t).sqrt()));
         let d = (s.solution(0.0, t, 1.0) - no_image).abs();
         assert!(d > 7.6e-5 && d < 7.8e-5, "image term {d}");
+    }
+
+    /// The closed form and the finite-element reference of reference/fem_slab.py agree within
+    /// 1e-5 K at every row of the committed table (every resolution and step it holds, the
+    /// study's outputs among them); measured max 9.1e-8 K (air, t = 637 s), so the bound has a
+    /// margin of 100. The table's times are the case's n dt.
+    #[test]
+    fn analytic_solution_matches_the_fem_table() {
+        let fx = crate::cases::fixture::Fixture::new(|_, t| t);
+        let case = fx.load("slab.toml", None).unwrap();
+        let fem = case.kind.second_reference().expect("slab.toml names the FEM reference");
+        let reference = case.kind.reference().unwrap();
+        let csv = Table::read(
+            &fx.reference_path("slab_fem.csv"),
+            REGENERATE,
+            &["resolution", "step", "time_s", "x_m", "t_K"],
+        )
+        .unwrap();
+        let mut worst = (0.0f64, 0);
+        let mut resolutions = std::collections::BTreeSet::new();
+        for i in 0..csv.rows.len() {
+            let (n, step, x, t_fem) = (
+                csv.count(i, 0).unwrap(),
+                csv.count(i, 1).unwrap(),
+                csv.number(i, 3).unwrap(),
+                csv.number(i, 4).unwrap(),
+            );
+            let problem = case.kind.problem(n, case.n_pc).unwrap();
+            let dt = case.dt(problem.mesh.dx(0), problem.alpha_max(), 0.0).unwrap();
+            let t = step as f64 * dt;
+            assert!((t - csv.number(i, 2).unwrap()).abs() <= 1e-9 * t, "line {}: t = {t} s", csv.line(i));
+            assert_eq!(fem.values(n, step, &[x]).unwrap(), vec![t_fem]);
+            let d = (reference.exact([x, 0.0, 0.0], t).unwrap() - t_fem).abs();
+            if d > worst.0 {
+                worst = (d, csv.line(i));
+            }
+            resolutions.insert(n);
+        }
+        eprintln!("slab: max |analytic - FEM| = {:.3e} K (line {}), Nx = {resolutions:?}", worst.0, worst.1);
+        assert!(worst.0 < 1e-5, "max |analytic - FEM| = {} K at line {}", worst.0, worst.1);
+        // every output of the case is in the table at every resolution the table holds
+        for &n in &resolutions {
+            let problem = case.kind.problem(n, case.n_pc).unwrap();
+            let dt = case.dt(problem.mesh.dx(0), problem.alpha_max(), 0.0).unwrap();
+            fem.check(n, &crate::study::output_steps(&case.time.outputs, dt)).unwrap();
+        }
+    }
+
+    /// A table made with another parameter is refused, naming the key; so is a NaN.
+    #[test]
+    fn fem_table_made_otherwise_or_holding_nan_is_refused() {
+        let fx = crate::cases::fixture::Fixture::new(|name, t| {
+            if name == "slab_fem.csv" {
+                t.replace("# param materials.air.k = 0.02587", "# param materials.air.k = 0.026")
+            } else {
+                t
+            }
+        });
+        let e = format!("{:#}", fx.load("slab.toml", None).err().expect("refused"));
+        assert!(e.contains("slab_fem.csv") && e.contains("`materials.air.k` = 0.026") && e.contains("0.02587"), "{e}");
+        let fx = crate::cases::fixture::Fixture::new(|name, t| {
+            if name == "slab_fem.csv" {
+                t.replacen("30,1,12.739157325086973,0.025,300.0", "30,1,12.739157325086973,0.025,NaN", 1)
+            } else {
+                t
+            }
+        });
+        let e = format!("{:#}", fx.load("slab.toml", None).err().expect("refused"));
+        assert!(e.contains("slab_fem.csv") && e.contains("line 33:") && e.contains("`t_K`"), "{e}");
     }
 
     #[test]
