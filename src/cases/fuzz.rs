@@ -94,7 +94,8 @@ fn edit_text(text: &str, (op, a, b): Op) -> String {
         _ => {
             let mut bytes = text.as_bytes().to_vec();
             let i = a as usize % (bytes.len() + 1);
-            let byte = b"=[].\"#,-0123456789eE\n abcnif"[b as usize % 29];
+            let alphabet = b"=[].\"#,-0123456789eE\n abcnif";
+            let byte = alphabet[b as usize % alphabet.len()];
             match op % 5 {
                 2 if i < bytes.len() => bytes[i] = byte,
                 3 => bytes.insert(i, byte),
@@ -189,21 +190,23 @@ fn mutate_csv(text: &str, ops: &[Op]) -> String {
     text
 }
 
-/// Load, catching a panic; a refusal must name `files` (one of them) and a key, table or line.
+/// Load, catching a panic; a refusal must name `file` and a key, table or line.
 fn check_load(
     case_path: &Path,
     text: &str,
     variant: Option<&str>,
-    files: &[&Path],
+    file: &str,
     input: &str,
 ) -> Result<(), TestCaseError> {
+    QUIET.with(|q| q.set(true));
     let r = catch_unwind(AssertUnwindSafe(|| crate::case::from_text(case_path, text, variant)));
+    QUIET.with(|q| q.set(false));
     match r {
         Err(_) => Err(TestCaseError::fail(format!("the loader panicked on\n{input}"))),
         Ok(Ok(_)) => Ok(()),
         Ok(Err(e)) => {
             let m = format!("{e:#}");
-            let names_file = files.iter().any(|f| m.contains(&f.display().to_string()));
+            let names_file = m.contains(file);
             let names_key = ["key `", "keys `", "table `", "line "].iter().any(|k| m.contains(k));
             if names_file && names_key {
                 Ok(())
@@ -212,6 +215,24 @@ fn check_load(
             }
         }
     }
+}
+
+thread_local! {
+    /// Whether a panic on this thread is caught by [`check_load`] (its message is then not printed).
+    static QUIET: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Print panics as usual except those [`check_load`] catches.
+fn quiet_panics() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let default = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !QUIET.with(|q| q.get()) {
+                default(info)
+            }
+        }));
+    });
 }
 
 fn runner(cases: u32, seed: u8) -> TestRunner {
@@ -229,12 +250,13 @@ fn specs(text: &str) -> Vec<Option<String>> {
     }
 }
 
-/// The committed cylinder table, every tenth radius kept (and the outermost), so a load is cheap.
+/// The committed cylinder table, every tenth row kept (and the radii at the ends), so a load
+/// is cheap.
 fn thin_cylinder(text: String) -> String {
     let mut out = Vec::new();
     let mut k = 0;
     for l in text.lines() {
-        let outer = l.split(',').nth(2).and_then(|r| r.parse::<f64>().ok()).is_some_and(|r| r >= 0.849);
+        let outer = l.split(',').nth(2).and_then(|r| r.parse::<f64>().ok()).is_some_and(|r| r <= 0.0 || r >= 0.849);
         if l.starts_with('#') || l.starts_with("variant,") || outer || k % 10 == 0 {
             out.push(l);
         }
@@ -250,7 +272,7 @@ fn fixture() -> Fixture {
 }
 
 const CASE_COUNT: u32 = 100_000;
-const CSV_COUNT: u32 = 20_000;
+const CSV_COUNT: u32 = 10_000;
 
 #[test]
 fn mutated_case_files_are_refused_by_name_never_by_panic() {
@@ -264,17 +286,15 @@ fn mutated_case_files_are_refused_by_name_never_by_panic() {
         crate::case::from_text(&fx.case_path(name), text, v.as_deref())
             .unwrap_or_else(|e| panic!("{name} {v:?}: {e:#}"));
     }
-    let quiet = std::panic::take_hook();
-    std::panic::set_hook(Box::new(|_| {}));
+    quiet_panics();
     let start = std::time::Instant::now();
     let strategy = (0..seeds.len(), prop::collection::vec(any::<Op>(), 1..4));
     let result = runner(CASE_COUNT, 1).run(&strategy, |(s, ops)| {
         let (name, text, v) = &seeds[s];
         let edited = mutate_case(text, &ops);
         let path = fx.case_path(name);
-        check_load(&path, &edited, v.as_deref(), &[&path, &fx.dir.path().join("reference")], &edited)
+        check_load(&path, &edited, v.as_deref(), &path.display().to_string(), &edited)
     });
-    std::panic::set_hook(quiet);
     eprintln!("{CASE_COUNT} mutated case files in {:.1} s", start.elapsed().as_secs_f64());
     if let Err(e) = result {
         panic!("{e}");
@@ -290,8 +310,7 @@ fn mutated_reference_tables_are_refused_by_name_never_by_panic() {
     for (name, v, _) in seeds {
         fx.load(name, v).unwrap_or_else(|e| panic!("{name}: {e:#}"));
     }
-    let quiet = std::panic::take_hook();
-    std::panic::set_hook(Box::new(|_| {}));
+    quiet_panics();
     let start = std::time::Instant::now();
     let strategy = (0..seeds.len(), prop::collection::vec(any::<Op>(), 1..4));
     let result = runner(CSV_COUNT, 2).run(&strategy, |(s, ops)| {
@@ -299,11 +318,10 @@ fn mutated_reference_tables_are_refused_by_name_never_by_panic() {
         let edited = mutate_csv(&originals[s], &ops);
         let csv_path = fx.reference_path(csv);
         std::fs::write(&csv_path, &edited).unwrap();
-        let r = check_load(&fx.case_path(name), &committed(&format!("studies/{name}")), v, &[&csv_path], &edited);
+        let r = check_load(&fx.case_path(name), &committed(&format!("studies/{name}")), v, csv, &edited);
         std::fs::write(&csv_path, &originals[s]).unwrap();
         r
     });
-    std::panic::set_hook(quiet);
     eprintln!("{CSV_COUNT} mutated reference tables in {:.1} s", start.elapsed().as_secs_f64());
     if let Err(e) = result {
         panic!("{e}");

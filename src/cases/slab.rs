@@ -372,8 +372,8 @@ mod tests {
 
     /// The closed form and the finite-element reference of reference/fem_slab.py agree within
     /// 1e-5 K at every row of the committed table (every resolution and step it holds, the
-    /// study's outputs among them); measured max 9.1e-8 K (air, t = 637 s), so the bound has a
-    /// margin of 100. The table's times are the case's n dt.
+    /// study's outputs among them); measured max 8.3e-8 K (Nx = 30, in the air), so the
+    /// bound has a margin of 120. The table's times are the case's n dt.
     #[test]
     fn analytic_solution_matches_the_fem_table() {
         let fx = crate::cases::fixture::Fixture::new(|_, t| t);
