@@ -233,13 +233,13 @@ impl Case {
     pub fn dt(&self, dx: f64, alpha_max: f64, u_max: f64) -> Result<f64> {
         let dt = match self.time.rule {
             DtRule::Diffusive => {
-                if !(alpha_max > 0.0) {
+                if alpha_max.is_nan() || alpha_max <= 0.0 {
                     bail!("{}: key `time.rule` = \"diffusive\" but no material conducts heat", self.path.display());
                 }
                 self.time.factor * dx * dx / alpha_max
             }
             DtRule::Advective => {
-                if !(u_max > 0.0) {
+                if u_max.is_nan() || u_max <= 0.0 {
                     bail!("{}: key `time.rule` = \"advective\" but the flow is at rest", self.path.display());
                 }
                 self.time.factor * dx / u_max

@@ -58,12 +58,15 @@ pub struct Cylinder {
     table: Vec<(f64, Vec<(f64, f64)>)>,
 }
 
+/// FEM temperatures by time [s]: (r [m], T [K]) sorted by r.
+type ByTime = Vec<(f64, Vec<(f64, f64)>)>;
+
 /// The command that writes the FEM reference.
 const REGENERATE: &str = "python reference/fem_cylinder.py";
 
 /// The rows of `variant` in the FEM reference at `path`, by time; its `# param` lines must
 /// match `case` (the case file's table, read from `case_file`) for the keys that determine them.
-fn read_table(path: &Path, case: &toml::Table, case_file: &Path, s: &Setup) -> Result<Vec<(f64, Vec<(f64, f64)>)>> {
+fn read_table(path: &Path, case: &toml::Table, case_file: &Path, s: &Setup) -> Result<ByTime> {
     let csv = Table::read(path, REGENERATE, &["variant", "time_s", "r_m", "t_K"])?;
     let variant = s.reference_variant.as_str();
     let mut required: Vec<String> = ["radius", "length", "inside", "outside", "t_inside", "t_outside"]

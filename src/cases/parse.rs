@@ -290,7 +290,7 @@ pub fn parse<S: DeserializeOwned>(path: &Path, text: &str) -> Result<(Parsed<S>,
         bail!("{file}: key `time.outputs` is empty: give at least one output time [s]");
     }
     for w in f.time.outputs.windows(2) {
-        if !(w[1] > w[0]) {
+        if w[0].is_nan() || w[1].is_nan() || w[1] <= w[0] {
             bail!("{file}: key `time.outputs` must increase, got {} then {}", w[0], w[1]);
         }
     }

@@ -84,7 +84,9 @@ fn read_fem(path: &Path, case: &toml::Table, case_file: &Path, s: &Setup) -> Res
     }
     required.extend(["time.rule".to_string(), "time.factor".to_string()]);
     csv.check_params(case, case_file, None, &required)?;
-    let mut by_key: BTreeMap<(usize, usize), Vec<(f64, f64, usize)>> = BTreeMap::new();
+    // (x, T, line) by (Nx, step)
+    type Rows = Vec<(f64, f64, usize)>;
+    let mut by_key: BTreeMap<(usize, usize), Rows> = BTreeMap::new();
     for i in 0..csv.rows.len() {
         csv.number(i, 2)?;
         let (n, step) = (csv.count(i, 0)?, csv.count(i, 1)?);
