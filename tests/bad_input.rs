@@ -32,7 +32,11 @@ fn cases() -> Vec<(&'static str, Bad, Vec<&'static str>, Vec<&'static str>)> {
         ),
         (
             "time step above the stable limit",
-            Bad::Edit(|t| set(t, "time", "factor", Value::Float(0.5))),
+            // without the FEM table, which was made with the committed factor and would be refused first
+            Bad::Edit(|t| {
+                set(t, "time", "factor", Value::Float(0.5));
+                t["setup"].as_table_mut().unwrap().remove("fem_reference");
+            }),
             vec![],
             vec!["slab.toml", "time.factor", "stable limit"],
         ),
@@ -41,6 +45,7 @@ fn cases() -> Vec<(&'static str, Bad, Vec<&'static str>, Vec<&'static str>)> {
             Bad::Edit(|t| {
                 set(t, "setup", "t_gas", Value::Float(-1.7e308));
                 set(t, "setup", "t_liquid", Value::Float(1.7e308));
+                t["setup"].as_table_mut().unwrap().remove("fem_reference");
             }),
             vec![],
             vec!["step 1", "became"],
