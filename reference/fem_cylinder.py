@@ -13,9 +13,9 @@ materials, temperatures and output times, one FEM run per ``[variants.*]`` table
 variant's dotted keys applied as the Rust side applies them. Its variants:
   water-in-air: a warm water column (301 K) in cool air (300 K);
   air-in-water: a warm air column (301 K) in cool water (300 K).
-The header of the data file names, per variant, the case-file parameters that variant's rows
-were computed from: ``# param variant = "<name>"`` and then one
-``# param <dotted.key> = <value>`` line per parameter (``Cylinder.param_lines``).
+The header of the data file names the case-file parameters its rows were computed from, one
+``# param <dotted.key> = <value>`` line each: those every variant shares once, and the keys a
+variant sets as ``variants.<name>.<key>`` (``header_lines``). The Rust loader checks them.
 
 Discretisation (reasons in reference/README.md):
 - quadratic Lagrange (P2) elements, scikit-fem, with the weight 2 pi r in the mass and the
@@ -90,11 +90,6 @@ class Cylinder:
     # (dotted key, value) of the case-file parameters this variant's data depends on
     params: tuple[tuple[str, object], ...] = ()
 
-    def param_lines(self) -> list[str]:
-        """`# param variant = "<variant>"`, then one `# param` line per case-file parameter."""
-        return [case_file.param_line("variant", self.variant)] + [
-            case_file.param_line(k, v) for k, v in self.params
-        ]
 
     @property
     def contact_temperature(self) -> float:
@@ -113,7 +108,31 @@ class Cylinder:
 
 # the case-file parameters that determine the FEM solution, in the file's order (the materials
 # of setup.inside and setup.outside follow); time.outputs, an array, is the time_s column
-SETUP_KEYS = ("setup.radius", "setup.inside", "setup.outside", "setup.t_inside", "setup.t_outside")
+SETUP_KEYS = ("setup.length", "setup.radius", "setup.inside", "setup.outside", "setup.t_inside",
+              "setup.t_outside")
+# the keys a [variants.*] table sets: their lines name the variant (`variants.<name>.<key>`)
+VARIANT_KEYS = ("setup.inside", "setup.outside")
+
+
+def header_lines(variants: dict) -> list[str]:
+    """The `# param` lines of the data file: the parameters every variant shares, once, in the
+    order of SETUP_KEYS and the materials; then each variant's own (VARIANT_KEYS) as
+    `variants.<name>.<key>`, in the order of the variants."""
+    shared: list[tuple[str, object]] = []
+    for cy in variants.values():
+        for k, v in cy.params:
+            if k in VARIANT_KEYS:
+                continue
+            seen = dict(shared)
+            if k in seen and seen[k] != v:
+                raise ValueError(f"key `{k}` differs between variants: list it in VARIANT_KEYS")
+            if k not in seen:
+                shared.append((k, v))
+    lines = [case_file.param_line(k, v) for k, v in shared]
+    for cy in variants.values():
+        own = dict(cy.params)
+        lines += [case_file.param_line(f"variants.{cy.variant}.{k}", own[k]) for k in VARIANT_KEYS]
+    return lines
 
 
 def material(doc: dict, name: str) -> Material:
@@ -376,8 +395,7 @@ def write_csv(path: Path, p: Params, results) -> None:
                 f"#   {v} t = {t:g} s: interpolation {ie:.1e} K; T(R) = {ti:.6f} K,"
                 f" T_c = {cy.contact_temperature:.6f} K, T(R) - T_c = {ti - cy.contact_temperature:+.2e} K"
             )
-    for v, (cy, _, _) in results.items():  # the case-file parameters of each variant's rows
-        lines += cy.param_lines()
+    lines += header_lines({v: cy for v, (cy, _, _) in results.items()})
     lines.append("variant,time_s,r_m,t_K")
     for v, (cy, fem, sol) in results.items():
         for var, t, r, T in rows(cy, fem, sol):

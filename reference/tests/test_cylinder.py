@@ -53,15 +53,16 @@ def test_variants_follow_the_case_file():
 
 
 def expected_header(variants):
-    return [line for cy in variants.values() for line in cy.param_lines()]
+    return fc.header_lines(variants)
 
 
 def test_header_params_match_the_case_file():
     lines = expected_header(fc.VARIANTS)
     bad = fc.case_file.header_mismatch(lines, fc.DATA)
     assert not bad, "regenerate with `python reference/fem_cylinder.py`:\n" + "\n".join(bad)
-    assert lines[0] == '# param variant = "water-in-air"'
+    assert lines[0] == '# param setup.length = 1.2'
     assert '# param materials.water.rho = 1000.0' in lines
+    assert '# param variants.air-in-water.setup.inside = "air"' in lines
 
 
 @pytest.mark.parametrize("old,new,key", [

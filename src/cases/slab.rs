@@ -6,7 +6,7 @@
 //! `v(x) = (2 x_m - x) / (2 x_m) dx/dt` in y (Eq. 13, `x_m` the domain centre) keeps the
 //! particles off a steady lattice without changing the solution.
 //!
-//! ## Reference (ERRATA 8: our reading of "the analytical solution provided in [10]")
+//! ## Reference (docs/paper-notes.md §8: our reading of "the analytical solution provided in [10]")
 //! Two semi-infinite media in contact at `x_i = interface_x`; with effusivity
 //! `e = sqrt(k rho c)` the contact temperature is `T_c = (e_g T_g + e_l T_l) / (e_g + e_l)` and
 //!
@@ -22,9 +22,11 @@
 //! - energy `sum M c T` constant to round-off (walls adiabatic, exchanges antisymmetric);
 //! - every particle inside `[T_g, T_l]` (the explicit step is a convex combination);
 //! - L_inf in % of `|T_l - T_g|`, for the whole domain and for each phase apart (water barely
-//!   moves: ERRATA 7).
+//!   moves: docs/paper-notes.md §7).
 
-use crate::case::{self, Case, Parsed};
+use super::parse::{self, Parsed};
+use super::reference_csv::Table;
+use super::{FlowKind, GivenFlow, Loaded, Reference, SecondReference};
 use anyhow::{bail, Result};
 use libm::{erf, erfc};
 use schemes::mesh::{Boundary, Flow, Mesh};
@@ -60,16 +62,51 @@ struct Setup {
 /// FEM temperatures by (Nx, step): particle x [m] and T [K], sorted by x.
 type FemTable = BTreeMap<(usize, usize), Vec<(f64, f64)>>;
 
-fn read_fem(path: &Path) -> Result<FemTable> {
-    let mut t = FemTable::new();
-    for (i, row) in super::reference_rows(path, "python reference/fem_slab.py")?.iter().enumerate() {
-        let num = |k| super::reference_number(path, i, row, k);
-        t.entry((num(0)? as usize, num(1)? as usize)).or_default().push((num(3)?, num(4)?));
+/// The command that writes the FEM reference.
+const REGENERATE: &str = "python reference/fem_slab.py";
+
+/// The finite-element reference of reference/fem_slab.py, by resolution and step.
+pub struct Fem {
+    path: PathBuf,
+    table: FemTable,
+}
+
+/// Read the FEM reference at `path`; its `# param` lines must match `case` (the case file's
+/// table, read from `case_file`) for the keys that determine it.
+fn read_fem(path: &Path, case: &toml::Table, case_file: &Path, s: &Setup) -> Result<Fem> {
+    let csv = Table::read(path, REGENERATE, &["resolution", "step", "time_s", "x_m", "t_K"])?;
+    let mut required: Vec<String> = ["length_x", "interface_x", "gas", "liquid", "t_gas", "t_liquid"]
+        .iter()
+        .map(|k| format!("setup.{k}"))
+        .collect();
+    for m in [&s.gas, &s.liquid] {
+        required.extend(["rho", "k", "c"].iter().map(|k| format!("materials.{m}.{k}")));
     }
-    for v in t.values_mut() {
-        v.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
+    required.extend(["time.rule".to_string(), "time.factor".to_string()]);
+    csv.check_params(case, case_file, None, &required)?;
+    // (x, T, line) by (Nx, step)
+    type Rows = Vec<(f64, f64, usize)>;
+    let mut by_key: BTreeMap<(usize, usize), Rows> = BTreeMap::new();
+    for i in 0..csv.rows.len() {
+        csv.number(i, 2)?;
+        let (n, step) = (csv.count(i, 0)?, csv.count(i, 1)?);
+        by_key.entry((n, step)).or_default().push((csv.number(i, 3)?, csv.number(i, 4)?, csv.line(i)));
     }
-    Ok(t)
+    let mut table = FemTable::new();
+    for ((n, step), mut v) in by_key {
+        v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some(w) = v.windows(2).find(|w| w[0].0 == w[1].0) {
+            bail!(
+                "{}: lines {} and {}: x = {} m is given twice (Nx = {n}, step {step})",
+                path.display(),
+                w[0].2,
+                w[1].2,
+                w[0].0
+            );
+        }
+        table.insert((n, step), v.into_iter().map(|(x, t, _)| (x, t)).collect());
+    }
+    Ok(Fem { path: path.to_path_buf(), table })
 }
 
 /// The slab case, validated.
@@ -83,11 +120,11 @@ pub struct Slab {
     t_g: f64,
     t_l: f64,
     shear: bool,
-    fem: Option<(PathBuf, FemTable)>,
+    fem: Option<Fem>,
 }
 
-pub fn load(path: &Path, text: &str) -> Result<Case> {
-    let (Parsed { setup: s, materials }, common) = case::parse::<Setup>(path, text)?;
+pub fn load(path: &Path, text: &str) -> Result<Loaded> {
+    let (Parsed { setup: s, materials }, common) = parse::parse::<Setup>(path, text)?;
     let file = path.display();
     for (key, v) in [("length_x", s.length_x), ("length_y", s.length_y)] {
         if !(v.is_finite() && v > 0.0) {
@@ -130,8 +167,11 @@ pub fn load(path: &Path, text: &str) -> Result<Case> {
             None => None,
             Some(rel) => {
                 let p = path.parent().unwrap_or(Path::new(".")).join(rel);
-                let table = read_fem(&p).map_err(|e| anyhow::anyhow!("{file}: key `setup.fem_reference`: {e}"))?;
-                Some((p, table))
+                let case: toml::Table = text.parse().map_err(|e| anyhow::anyhow!("{file}: {e}"))?;
+                Some(
+                    read_fem(&p, &case, path, &s)
+                        .map_err(|e| anyhow::anyhow!("{file}: key `setup.fem_reference`: {e}"))?,
+                )
             }
         },
     };
@@ -140,7 +180,7 @@ pub fn load(path: &Path, text: &str) -> Result<Case> {
             bail!("{file}: material `{}` has k = 0: the slab needs both phases to conduct", m.name);
         }
     }
-    Ok(common.into_case(Box::new(slab)))
+    Ok((common, Box::new(slab)))
 }
 
 impl Slab {
@@ -197,68 +237,16 @@ impl super::CaseKind for Slab {
         })
     }
 
-    fn flow(&self, mesh: &Mesh, t: f64, dt: f64) -> Flow {
-        if !self.shear {
-            return Flow::at_rest(mesh);
-        }
-        let x_m = 0.5 * self.lx;
-        let dx = mesh.dx(0);
-        Flow::from_fn(mesh, t, |p| [0.0, (2.0 * x_m - p[0]) / (2.0 * x_m) * dx / dt, 0.0])
+    fn flow(&self) -> FlowKind<'_> {
+        FlowKind::Given(self)
     }
 
-    fn exact(&self, p: [f64; 3], t: f64) -> f64 {
-        self.solution(p[0], t, 1.0)
+    fn reference(&self) -> Option<&dyn Reference> {
+        Some(self)
     }
 
-    fn exact_scaled(&self, p: [f64; 3], t: f64, scale: f64) -> Option<f64> {
-        Some(self.solution(p[0], t, scale))
-    }
-
-    fn second_reference_name(&self) -> Option<&str> {
-        self.fem.as_ref().map(|_| "fem")
-    }
-
-    fn check_second_reference(&self, n: usize, steps: &[usize]) -> Result<()> {
-        if let Some((p, t)) = &self.fem {
-            if let Some(s) = steps.iter().find(|s| !t.contains_key(&(n, **s))) {
-                let have: Vec<usize> =
-                    t.keys().map(|k| k.0).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
-                bail!(
-                    "{} has no Nx = {n} at step {s} (it holds Nx = {have:?}); regenerate it for these resolutions \
-                     with `python reference/fem_slab.py` (reference/README.md) or remove `setup.fem_reference`",
-                    p.display()
-                );
-            }
-        }
-        Ok(())
-    }
-
-    fn second_reference(&self, n: usize, step: usize, x: &[f64]) -> Result<Option<Vec<f64>>> {
-        let Some((p, t)) = &self.fem else {
-            return Ok(None);
-        };
-        if step == 0 {
-            return Ok(None);
-        }
-        let rows =
-            t.get(&(n, step)).ok_or_else(|| anyhow::anyhow!("{} has no Nx = {n} at step {step}", p.display()))?;
-        x.iter()
-            .map(|&xi| {
-                let k = rows.partition_point(|r| r.0 < xi);
-                let best = [k.saturating_sub(1), k.min(rows.len() - 1)]
-                    .into_iter()
-                    .min_by(|&a, &b| (rows[a].0 - xi).abs().partial_cmp(&(rows[b].0 - xi).abs()).unwrap())
-                    .unwrap();
-                if (rows[best].0 - xi).abs() > 1e-9 {
-                    bail!(
-                        "{}: no FEM value at x = {xi} m (Nx = {n}): the reference is at the particles' initial x",
-                        p.display()
-                    );
-                }
-                Ok(rows[best].1)
-            })
-            .collect::<Result<Vec<f64>>>()
-            .map(Some)
+    fn second_reference(&self) -> Option<&dyn SecondReference> {
+        self.fem.as_ref().map(|f| f as &dyn SecondReference)
     }
 
     fn delta_t(&self) -> f64 {
@@ -267,6 +255,71 @@ impl super::CaseKind for Slab {
 
     fn phase_names(&self) -> Vec<String> {
         vec![self.gas.name.clone(), self.liquid.name.clone()]
+    }
+}
+
+impl GivenFlow for Slab {
+    fn at(&self, mesh: &Mesh, t: f64, dt: f64) -> Flow {
+        if !self.shear {
+            return Flow::at_rest(mesh);
+        }
+        let x_m = 0.5 * self.lx;
+        let dx = mesh.dx(0);
+        Flow::from_fn(mesh, t, |p| [0.0, (2.0 * x_m - p[0]) / (2.0 * x_m) * dx / dt, 0.0])
+    }
+}
+
+impl Reference for Slab {
+    fn exact(&self, p: [f64; 3], t: f64) -> Result<f64> {
+        Ok(self.solution(p[0], t, 1.0))
+    }
+
+    fn scaled(&self, p: [f64; 3], t: f64, scale: f64) -> Option<f64> {
+        Some(self.solution(p[0], t, scale))
+    }
+}
+
+impl SecondReference for Fem {
+    fn name(&self) -> &str {
+        "fem"
+    }
+
+    fn check(&self, n: usize, steps: &[usize]) -> Result<()> {
+        if let Some(s) = steps.iter().find(|s| !self.table.contains_key(&(n, **s))) {
+            let have: Vec<usize> =
+                self.table.keys().map(|k| k.0).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
+            bail!(
+                "{} has no Nx = {n} at step {s} (it holds Nx = {have:?}); regenerate it for these resolutions \
+                 with `{REGENERATE}` (reference/README.md) or remove `setup.fem_reference`",
+                self.path.display()
+            );
+        }
+        Ok(())
+    }
+
+    fn values(&self, n: usize, step: usize, x: &[f64]) -> Result<Vec<f64>> {
+        let p = &self.path;
+        let rows = self
+            .table
+            .get(&(n, step))
+            .ok_or_else(|| anyhow::anyhow!("{} has no Nx = {n} at step {step}", p.display()))?;
+        x.iter()
+            .map(|&xi| {
+                let k = rows.partition_point(|r| r.0 < xi);
+                let best = [k.saturating_sub(1), k.min(rows.len() - 1)]
+                    .into_iter()
+                    .min_by(|&a, &b| (rows[a].0 - xi).abs().total_cmp(&(rows[b].0 - xi).abs()))
+                    .unwrap_or(0);
+                if (rows[best].0 - xi).abs() > 1e-9 {
+                    bail!(
+                        "{}: no FEM value at x = {xi} m (Nx = {n}, step {step}): the reference is at the particles' \
+                         initial x",
+                        p.display()
+                    );
+                }
+                Ok(rows[best].1)
+            })
+            .collect()
     }
 }
 
@@ -289,7 +342,7 @@ mod tests {
         }
     }
 
-    /// ERRATA 7: the contact temperature is 300.99693 K.
+    /// docs/paper-notes.md §7: the contact temperature is 300.99693 K.
     #[test]
     fn contact_temperature() {
         assert!((slab().contact_temperature() - 300.99693).abs() < 5e-6);
@@ -312,11 +365,80 @@ mod tests {
         let (fl, fr) = (s.gas.k * gl, s.liquid.k * gr);
         assert!((fl - fr).abs() < 1e-4 * fl.abs(), "flux {fl} vs {fr}");
         // the wall image matters only at late times: (T_g - T_c) erfc(x_i / (2 sqrt(a_g t)))
-        // = 7.7e-5 K at x = 0, t = 637 s (ERRATA 8 quotes 1.5e-4 K, twice this)
+        // = 7.7e-5 K at x = 0, t = 637 s (docs/paper-notes.md §8 quotes 1.5e-4 K, twice this)
         let tc = s.contact_temperature();
         let no_image = tc + (s.t_g - tc) * erf(s.x_i / (2.0 * (s.gas.alpha() * t).sqrt()));
         let d = (s.solution(0.0, t, 1.0) - no_image).abs();
         assert!(d > 7.6e-5 && d < 7.8e-5, "image term {d}");
+    }
+
+    /// The closed form and the finite-element reference of reference/fem_slab.py agree within
+    /// 1e-5 K at every row of the committed table (every resolution and step it holds, the
+    /// study's outputs among them); measured max 8.3e-8 K (Nx = 30, in the air), so the
+    /// bound has a margin of 120. The table's times are the case's n dt.
+    #[test]
+    fn analytic_solution_matches_the_fem_table() {
+        let fx = crate::cases::fixture::Fixture::new(|_, t| t);
+        let case = fx.load("slab.toml", None).unwrap();
+        let fem = case.kind.second_reference().expect("slab.toml names the FEM reference");
+        let reference = case.kind.reference().unwrap();
+        let csv = Table::read(
+            &fx.reference_path("slab_fem.csv"),
+            REGENERATE,
+            &["resolution", "step", "time_s", "x_m", "t_K"],
+        )
+        .unwrap();
+        let mut worst = (0.0f64, 0);
+        let mut resolutions = std::collections::BTreeSet::new();
+        for i in 0..csv.rows.len() {
+            let (n, step, x, t_fem) = (
+                csv.count(i, 0).unwrap(),
+                csv.count(i, 1).unwrap(),
+                csv.number(i, 3).unwrap(),
+                csv.number(i, 4).unwrap(),
+            );
+            let problem = case.kind.problem(n, case.n_pc).unwrap();
+            let dt = case.dt(problem.mesh.dx(0), problem.alpha_max(), 0.0).unwrap();
+            let t = step as f64 * dt;
+            assert!((t - csv.number(i, 2).unwrap()).abs() <= 1e-9 * t, "line {}: t = {t} s", csv.line(i));
+            assert_eq!(fem.values(n, step, &[x]).unwrap(), vec![t_fem]);
+            let d = (reference.exact([x, 0.0, 0.0], t).unwrap() - t_fem).abs();
+            if d > worst.0 {
+                worst = (d, csv.line(i));
+            }
+            resolutions.insert(n);
+        }
+        eprintln!("slab: max |analytic - FEM| = {:.3e} K (line {}), Nx = {resolutions:?}", worst.0, worst.1);
+        assert!(worst.0 < 1e-5, "max |analytic - FEM| = {} K at line {}", worst.0, worst.1);
+        // every output of the case is in the table at every resolution the table holds
+        for &n in &resolutions {
+            let problem = case.kind.problem(n, case.n_pc).unwrap();
+            let dt = case.dt(problem.mesh.dx(0), problem.alpha_max(), 0.0).unwrap();
+            fem.check(n, &crate::study::output_steps(&case.time.outputs, dt)).unwrap();
+        }
+    }
+
+    /// A table made with another parameter is refused, naming the key; so is a NaN.
+    #[test]
+    fn fem_table_made_otherwise_or_holding_nan_is_refused() {
+        let fx = crate::cases::fixture::Fixture::new(|name, t| {
+            if name == "slab_fem.csv" {
+                t.replace("# param materials.air.k = 0.02587", "# param materials.air.k = 0.026")
+            } else {
+                t
+            }
+        });
+        let e = format!("{:#}", fx.load("slab.toml", None).err().expect("refused"));
+        assert!(e.contains("slab_fem.csv") && e.contains("`materials.air.k` = 0.026") && e.contains("0.02587"), "{e}");
+        let fx = crate::cases::fixture::Fixture::new(|name, t| {
+            if name == "slab_fem.csv" {
+                t.replacen("30,1,12.739157325086973,0.025,300.0", "30,1,12.739157325086973,0.025,NaN", 1)
+            } else {
+                t
+            }
+        });
+        let e = format!("{:#}", fx.load("slab.toml", None).err().expect("refused"));
+        assert!(e.contains("slab_fem.csv") && e.contains("line 33:") && e.contains("`t_K`"), "{e}");
     }
 
     #[test]
