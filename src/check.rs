@@ -61,7 +61,7 @@ pub fn expand(file: &str, thresholds: &[Threshold], labels: &[&str], resolutions
             bail!("{at}: key `scheme` = `{}` is not a `[schemes.*]` label", t.scheme);
         }
         if t.max.is_none() && t.min.is_none() {
-            bail!("{at}: give `max`, `min` or both");
+            bail!("{at}: give key `max`, key `min` or both");
         }
         for (key, v) in [("max", t.max), ("min", t.min)] {
             if v.is_some_and(|v| !v.is_finite()) {
@@ -70,7 +70,7 @@ pub fn expand(file: &str, thresholds: &[Threshold], labels: &[&str], resolutions
         }
         if let (Some(lo), Some(hi)) = (t.min, t.max) {
             if lo > hi {
-                bail!("{at}: `min` = {lo} is above `max` = {hi}");
+                bail!("{at}: key `min` = {lo} is above key `max` = {hi}");
             }
         }
         if t.why.trim().is_empty() {
@@ -86,10 +86,10 @@ pub fn expand(file: &str, thresholds: &[Threshold], labels: &[&str], resolutions
             None => sorted.clone(),
         };
         if at_resolutions.is_empty() {
-            bail!("{at}: an order needs at least two resolutions in `study.resolutions`");
+            bail!("{at}: key `metric` = `{}`: an order needs at least two resolutions in key `study.resolutions`", t.metric);
         }
         if metric.is_order() && at_resolutions.first() == sorted.first() {
-            bail!("{at}: an order is not defined at the coarsest resolution {}", sorted[0]);
+            bail!("{at}: key `resolution`: an order is not defined at the coarsest resolution {}", sorted[0]);
         }
         bounds.extend(at_resolutions.into_iter().map(|n| Bound {
             scheme: t.scheme.clone(),
@@ -225,10 +225,10 @@ mod tests {
         let err = |th: Threshold, res: &[usize]| expand("case.toml", &[th], LABELS, res).unwrap_err().to_string();
         assert!(err(t("a", None, "linf", None, Some(1.0)), &[30]).contains("unknown metric `linf`"));
         assert!(err(t("c", None, "linf_final_pct", None, Some(1.0)), &[30]).contains("key `scheme` = `c`"));
-        assert!(err(t("a", None, "linf_final_pct", None, None), &[30]).contains("give `max`, `min` or both"));
+        assert!(err(t("a", None, "linf_final_pct", None, None), &[30]).contains("give key `max`, key `min` or both"));
         assert!(err(t("a", None, "linf_final_pct", None, Some(f64::NAN)), &[30]).contains("key `max`"));
         assert!(err(t("a", None, "linf_final_pct", Some(f64::INFINITY), None), &[30]).contains("key `min`"));
-        assert!(err(t("a", None, "linf_final_pct", Some(2.0), Some(1.0)), &[30]).contains("above `max`"));
+        assert!(err(t("a", None, "linf_final_pct", Some(2.0), Some(1.0)), &[30]).contains("above key `max`"));
         assert!(err(t("a", Some(45), "linf_final_pct", None, Some(1.0)), &[30, 60]).contains("`resolution` = 45"));
         assert!(err(t("a", Some(30), "order_linf", Some(1.0), None), &[30, 60]).contains("coarsest"));
         assert!(err(t("a", None, "order_linf", Some(1.0), None), &[30]).contains("two resolutions"));
