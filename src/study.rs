@@ -647,3 +647,76 @@ pub fn summarise(runs: &[Run], phase_names: &[String]) -> Result<Vec<SummaryRow>
     }
     Ok(rows)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cases::{CaseKind, FlowKind, Reference, SecondReference};
+
+    /// The slab, with its reference replaced by one that is NaN where `x < nan_below` [m] from
+    /// time `from_time` [s] on, and no second reference.
+    struct BrokenReference {
+        slab: Box<dyn CaseKind>,
+        nan_below: f64,
+        from_time: f64,
+    }
+
+    impl Reference for BrokenReference {
+        fn exact(&self, p: [f64; 3], t: f64) -> Result<f64> {
+            let good = self.slab.reference().expect("the slab has a reference").exact(p, t)?;
+            Ok(if p[0] < self.nan_below && t >= self.from_time { f64::NAN } else { good })
+        }
+    }
+
+    impl CaseKind for BrokenReference {
+        fn problem(&self, n: usize, n_pc: usize) -> Result<Problem> {
+            self.slab.problem(n, n_pc)
+        }
+        fn flow(&self) -> FlowKind<'_> {
+            self.slab.flow()
+        }
+        fn reference(&self) -> Option<&dyn Reference> {
+            Some(self)
+        }
+        fn second_reference(&self) -> Option<&dyn SecondReference> {
+            None
+        }
+        fn delta_t(&self) -> f64 {
+            self.slab.delta_t()
+        }
+        fn phase_names(&self) -> Vec<String> {
+            self.slab.phase_names()
+        }
+    }
+
+    fn broken_slab(nan_below: f64, from_time: f64) -> Case {
+        let mut case = crate::case::load("slab").expect("the committed slab case loads");
+        case.kind = Box::new(BrokenReference { slab: crate::case::load("slab").unwrap().kind, nan_below, from_time });
+        case
+    }
+
+    /// A reference that is NaN at one sample or at every sample ends the run naming the
+    /// scheme, the resolution and the step: it never turns into an error of 0 % (`f64::max`
+    /// drops a NaN), which would pass every `max` threshold.
+    #[test]
+    fn a_nan_reference_ends_the_run_naming_scheme_resolution_and_step() {
+        for (nan_below, from_time, step) in [(10.0, 0.0, "step 0"), (0.03, 40.0, "step 4 ")] {
+            let case = broken_slab(nan_below, from_time);
+            let runs = case.select_schemes(Some(&["bquick".to_string()])).unwrap();
+            let e = run_all(&case, &runs, &[30]).map(|_| ()).unwrap_err().to_string();
+            assert!(e.contains("scheme `bquick` at Nx = 30") && e.contains(step) && e.contains("NaN"), "{e}");
+        }
+    }
+
+    /// The summary refuses a non-finite measured metric, naming run and metric.
+    #[test]
+    fn a_non_finite_metric_ends_the_summary() {
+        let case = crate::case::load("slab").unwrap();
+        let runs = case.select_schemes(Some(&["bquick".to_string()])).unwrap();
+        let mut r = run_all(&case, &runs, &[30]).unwrap();
+        assert!(summarise(&r, &case.kind.phase_names()).is_ok());
+        r[0].rows[3].energy_drift = f64::NAN;
+        let e = summarise(&r, &case.kind.phase_names()).map(|_| ()).unwrap_err().to_string();
+        assert!(e.contains("`bquick` at resolution 30") && e.contains("energy_drift_max") && e.contains("NaN"), "{e}");
+    }
+}
