@@ -6,9 +6,9 @@
 //! Units throughout: SI. Lengths m, time s, temperature K, density kg/m^3, specific heat
 //! J/(kg K), conductivity W/(m K), heat capacity J/K, velocity m/s.
 
-pub mod bquick;
 pub mod cleary_monaghan;
 pub mod elpmp;
+pub mod finite_volume;
 pub mod flow;
 pub mod kernel;
 pub mod mesh;
@@ -273,16 +273,16 @@ pub const REGISTRY: &[(&str, &str, Builder)] = &[
         |p, q| Ok(Box::new(sph::Sph::new(p, q)?)),
     ),
     ("upwind", "finite volume, first-order upwind faces, SSP-RK3", |p, q| {
-        Ok(Box::new(bquick::FiniteVolume::new(bquick::Variant::Upwind, p, q)?))
+        Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Upwind, p, q)?))
     }),
     ("quick", "finite volume, QUICK faces (cell-average form, 3rd order, unbounded), SSP-RK3", |p, q| {
-        Ok(Box::new(bquick::FiniteVolume::new(bquick::Variant::Quick, p, q)?))
+        Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Quick, p, q)?))
     }),
     ("bquick", "finite volume, QUICK with out-of-bounds cells switched to upwind (Herrmann et al. 2006)", |p, q| {
-        Ok(Box::new(bquick::FiniteVolume::new(bquick::Variant::Bquick, p, q)?))
+        Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Bquick, p, q)?))
     }),
     ("vanleer", "finite volume, MUSCL faces with van Leer's limiter (TVD baseline), SSP-RK3", |p, q| {
-        Ok(Box::new(bquick::FiniteVolume::new(bquick::Variant::VanLeer, p, q)?))
+        Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::VanLeer, p, q)?))
     }),
 ];
 
