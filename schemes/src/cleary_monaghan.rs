@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! dT_i/dt = 1/(rho_i c_i) sum_j (M_j/rho_j) 4 k_i k_j/(k_i + k_j) (T_i - T_j) F_ij,
-//! F_ij    = (x_ij . grad_i W_ij) / |x_ij|^2 = (1/r) dW/dr   (negative; ERRATA 9)
+//! F_ij    = (x_ij . grad_i W_ij) / |x_ij|^2 = (1/r) dW/dr   (negative; docs/paper-notes.md §9)
 //! ```
 //!
 //! Multiplying by `M_i c_i` gives the heat received by `i` from `j`,
@@ -34,15 +34,13 @@
 //! each unordered pair counts twice, once from each side, as PySPH counts per destination
 //! particle over its neighbours.
 //!
-//! Measured (slab Nx = 120, 14 400 particles, 911 676 pairs per pass, one core of the 2-core
-//! machine, `perf` over ELPMP steps): building the lists takes 28 % of a step (the slab visits
-//! test 4.7 candidate images per pair on the lattice, 8.5 without the cut), the exchange over
-//! them 24 %, the velocity interpolation of the motion 28 %, the slab visits 3 %.
+//! On the slab's lattice the slab visits test 4.7 candidate images per pair kept (8.5 without
+//! the cut to the slab's extent in z).
 //!
 //! On a lattice the operator's second moment `M_i = sum_j V_j (-F_ij) r_ij^2` decides its
 //! consistency: for a smooth field it returns `(M_i / 3)` times the exact Laplacian (the
 //! continuous kernel has `M = 3`). The textbook M4 kernel at `h = 1.2 dx` on a cubic lattice has
-//! `M / 3 = 0.973` (ERRATA 17), a dx-independent deficit that sets an error floor.
+//! `M / 3 = 0.973` (docs/paper-notes.md §17), a dx-independent deficit that sets an error floor.
 
 use crate::kernel::{m4_grad_over_r_no_pairing, pair_h, ThermalKernel};
 use crate::mesh::Boundary;

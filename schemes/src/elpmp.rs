@@ -58,12 +58,15 @@
 //! - `conductivity_mean` = `"harmonic"` (default) or `"arithmetic"` (wrong; for tests);
 //! - `motion` = `"closure"` (default: `u_bar + u'`) or `"interpolated"` (`u_bar` only);
 //! - `closure_gain` kappa (default 1.0), `closure_memory` beta (default 0.5),
-//!   `closure_iterations` (at most, default 8) and `closure_tolerance` (default 0.03).
+//!   `closure_iterations` (at most, default 8) and `closure_tolerance` (default 0.03);
+//! - `jitter` (default 0, in `[0, 0.5)`): seeded jitter of the initial positions, a fraction
+//!   of the particle spacing (the cell size for one particle per cell) along each axis,
+//!   dimensionless; `seed` (default 1, a whole number) keys it ([`crate::particles`]).
 
 use crate::cleary_monaghan::{bounded_pass, CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
 use crate::kernel::ThermalKernel;
 use crate::mesh::{Flow, Mesh};
-use crate::particles::{advect_midpoint, seed, Particles};
+use crate::particles::{advect_midpoint, seed_jittered, Jitter, Particles};
 use crate::{Consistency, ParamReader, Params, Problem, Samples, SchemeError, Transport, Work};
 
 /// How particles move.
@@ -95,6 +98,8 @@ pub struct ElpmpOptions {
     pub q_cut: f64,
     pub mean: ConductivityMean,
     pub motion: Motion,
+    /// Jitter of the seeded positions.
+    pub jitter: Jitter,
 }
 
 impl Default for ElpmpOptions {
@@ -105,6 +110,7 @@ impl Default for ElpmpOptions {
             q_cut: 0.1,
             mean: ConductivityMean::Harmonic,
             motion: Motion::Closure { gain: 1.0, memory: 0.5, iterations: 8, tolerance: 0.03 },
+            jitter: Jitter::NONE,
         }
     }
 }
@@ -143,6 +149,7 @@ impl ElpmpOptions {
                 msg: format!("{} need motion = \"closure\"", closure_keys.join(", ")),
             });
         }
+        let jitter = Jitter::from_params(&mut r)?;
         r.finish()?;
         Ok(Self {
             normalisation: match norm {
@@ -158,6 +165,7 @@ impl ElpmpOptions {
             } else {
                 Motion::Interpolated
             },
+            jitter,
         })
     }
 }
@@ -187,7 +195,7 @@ impl Elpmp {
     }
 
     pub fn with_options(problem: &Problem, opts: ElpmpOptions) -> Result<Self, SchemeError> {
-        let p = seed(problem)?;
+        let p = seed_jittered(problem, opts.jitter)?;
         for m in &problem.materials {
             if !(m.k >= 0.0 && m.rho > 0.0 && m.c > 0.0 && m.k.is_finite() && m.rho.is_finite() && m.c.is_finite()) {
                 return Err(SchemeError::Setup(format!(
@@ -246,15 +254,6 @@ impl Elpmp {
         &self.p
     }
 
-    pub fn options(&self) -> ElpmpOptions {
-        self.opts
-    }
-
-    /// Per-particle normalisation in use (1.0 with a fixed `c_n`).
-    pub fn normalisation_factors(&self) -> &[f64] {
-        &self.cn
-    }
-
     /// Second moment `M_i` of the operator's kernel (including any normalisation) at every
     /// particle; 3 is exact.
     pub fn second_moment(&mut self) -> Vec<f64> {
@@ -266,11 +265,6 @@ impl Elpmp {
     pub fn volume_sum(&mut self) -> Vec<f64> {
         let v = view(&self.p, &self.h, &self.cn);
         Operator::volume_sum(&mut self.ws, &v)
-    }
-
-    /// Mean volume sum of the initial arrangement.
-    pub fn initial_volume_sum(&self) -> f64 {
-        self.phi0
     }
 
     /// `dT_i/dt` [K/s] of the diffusion operator applied to the field `t` on the current
@@ -411,8 +405,8 @@ mod tests {
     }
 
     /// On a cubic lattice at h = 1.2 dx the cut kernel with c_n = 1 returns M/3 = 0.9817 of the
-    /// Laplacian; the eta^2 = 0.01 h^2 regularised textbook form returns 0.9734 (ERRATA 17);
-    /// the computed normalisation makes it exact.
+    /// Laplacian; the eta^2 = 0.01 h^2 regularised textbook form returns 0.9734
+    /// (docs/paper-notes.md §17); the computed normalisation makes it exact.
     #[test]
     fn lattice_second_moment() {
         let prob = lattice_problem(12);
@@ -448,6 +442,29 @@ mod tests {
         let mut params = Params::new();
         params.insert("c_n".into(), Param::Num(-1.0));
         assert!(Elpmp::new(&prob, &params).err().unwrap().to_string().contains("c_n"));
+    }
+
+    /// `jitter` and `seed` reach the seeding: the particles move off the lattice and the
+    /// scheme still runs; a jitter outside `[0, 0.5)` is a bad parameter.
+    #[test]
+    fn jitter_moves_the_seeded_particles() {
+        let prob = lattice_problem(6);
+        let lattice = Elpmp::new(&prob, &Params::new()).unwrap();
+        let mut params = Params::new();
+        params.insert("jitter".into(), Param::Num(0.2));
+        params.insert("seed".into(), Param::Num(4.0));
+        let mut e = Elpmp::new(&prob, &params).unwrap();
+        let moved = e.p.x.iter().zip(&lattice.p.x).filter(|(a, b)| a != b).count();
+        assert_eq!(moved, e.p.len());
+        let flow = Flow::at_rest(&prob.mesh);
+        let dt = e.stable_dt(&flow);
+        assert!(dt.is_finite() && dt > 0.0);
+        e.advance(&flow, dt).unwrap();
+        params.insert("jitter".into(), Param::Num(0.5));
+        match Elpmp::new(&prob, &params) {
+            Err(SchemeError::BadParam { key, .. }) => assert_eq!(key, "jitter"),
+            other => panic!("jitter 0.5: {:?}", other.err()),
+        }
     }
 
     /// A step above the bounded limit is refused.

@@ -13,7 +13,7 @@
 //! particles that have come too close.
 //!
 //! The Cleary–Monaghan operator needs `(x_ij . grad_i W_ij) / |x_ij|^2 = (1/r) dW/dr`
-//! (ERRATA 9), a scalar that is negative inside the support:
+//! (docs/paper-notes.md §9), a scalar that is negative inside the support:
 //!
 //! ```text
 //! (1/r) dW/dr = c_n / (pi h^5) * g(q),   g(q) = -3 + 9/4 q           0 <= q < 1
@@ -101,8 +101,8 @@ pub fn m4_grad_over_r_no_pairing(r2: f64, h: f64) -> f64 {
     }
 }
 
-/// The pair-symmetric smoothing length `h_ij = (h_i + h_j) / 2` (ERRATA 10): the same value
-/// whichever particle computes it, so pair exchanges stay exactly antisymmetric.
+/// The pair-symmetric smoothing length `h_ij = (h_i + h_j) / 2` (docs/paper-notes.md §10): the
+/// same value whichever particle computes it, so pair exchanges stay exactly antisymmetric.
 #[inline(always)]
 pub fn pair_h(hi: f64, hj: f64) -> f64 {
     0.5 * (hi + hj)

@@ -1,7 +1,7 @@
 //! Cell-linked-list neighbour search that visits **every image** of every particle inside the
 //! kernel support: all periodic images (a thin periodic axis of 3 cells with support 2.4 dx
-//! reaches one neighbour through two images, ERRATA 11) and the mirror images across adiabatic
-//! walls (ERRATA 13).
+//! reaches one neighbour through two images, docs/paper-notes.md §11) and the mirror images
+//! across adiabatic walls (docs/paper-notes.md §13).
 //!
 //! Particles are binned into search cells of size `>= support` (the fewest cells that keep the
 //! search to the 27 around the home cell). Around a particle's home cell the search visits the

@@ -1,23 +1,36 @@
 //! Point-mass particles stored as a struct of arrays, and their seeding on the mesh.
 //!
-//! Seeding (ERRATA 12): `N_pc = 1` puts one particle at each cell centre; `N_pc = 2` puts two on
-//! a body-centred sub-lattice (at 1/4 and 3/4 of the cell along every axis); `N_pc = m^3` puts an
-//! `m x m x m` sub-lattice. Each particle carries the mass `M_i = rho_phase V_cell / N_pc` [kg],
-//! the phase of the point where it is seeded and the initial temperature there [K].
+//! Seeding (docs/paper-notes.md §12): `N_pc = 1` puts one particle at each cell centre;
+//! `N_pc = 2` puts two on a body-centred sub-lattice (at 1/4 and 3/4 of the cell along every
+//! axis); `N_pc = m^3` puts an `m x m x m` sub-lattice. Each particle carries the mass
+//! `M_i = rho_phase V_cell / N_pc` [kg] (as its volume `V_i = V_cell / N_pc` and heat capacity
+//! `M_i c_i`), the phase of the point where it is seeded and the initial temperature there [K].
+//!
+//! # Jitter
+//!
+//! The particle schemes accept a seeded jitter of the seeded positions ([`Jitter`], parameters
+//! `jitter` and `seed`): along each axis `a` a particle moves by `jitter s_a u`, with `s_a` the
+//! particle spacing along the axis (`dx_a` for `N_pc = 1`, `dx_a / 2` for `N_pc = 2`,
+//! `dx_a / m` for `N_pc = m^3`) and `u` uniform in `[-1, 1)`. With `jitter < 1/2` each particle
+//! stays strictly inside its own sub-lattice cell, so inside its cell and the box; masses,
+//! volumes and heat capacities stay those of the lattice, and the phase and initial
+//! temperature are taken where the particle ends up. `u` is a SplitMix64 hash (Steele, Lea &
+//! Flood 2014) of `seed`, the particle's index in seeding order and the axis, so the positions
+//! are the same bits whatever the thread count. `jitter = 0` (the default) leaves the lattice
+//! exactly as it is.
 
 use crate::mesh::{Flow, Mesh};
-use crate::{Problem, Samples, SchemeError};
+use crate::{ParamReader, Problem, Samples, SchemeError};
 use rayon::prelude::*;
 
-/// Particles as a struct of arrays. Positions [m], temperature [K], mass [kg], volume
-/// `V_i = M_i / rho_i` [m^3], smoothing length [m], phase index into `Problem::materials`.
+/// Particles as a struct of arrays. Positions [m], temperature [K], volume `V_i = M_i / rho_i`
+/// [m^3], heat capacity [J/K], phase index into `Problem::materials`.
 #[derive(Clone, Debug, Default)]
 pub struct Particles {
     pub x: Vec<f64>,
     pub y: Vec<f64>,
     pub z: Vec<f64>,
     pub t: Vec<f64>,
-    pub mass: Vec<f64>,
     pub volume: Vec<f64>,
     /// Heat capacity `M_i c_i` [J/K], the weight of every energy metric.
     pub heat_capacity: Vec<f64>,
@@ -31,10 +44,6 @@ impl Particles {
 
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
-    }
-
-    pub fn position(&self, i: usize) -> [f64; 3] {
-        [self.x[i], self.y[i], self.z[i]]
     }
 
     /// The particles as a scheme's sample points (weight: heat capacity `M c`).
@@ -89,22 +98,83 @@ pub fn sub_lattice(n_pc: usize) -> Result<Vec<[f64; 3]>, SchemeError> {
     }
 }
 
+/// Seeded jitter of the initial positions (module doc): `fraction` of the particle spacing
+/// along each axis, in `[0, 1/2)`; `seed` keys the hash.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Jitter {
+    pub fraction: f64,
+    pub seed: u64,
+}
+
+impl Jitter {
+    /// No jitter: the lattice as it is.
+    pub const NONE: Jitter = Jitter { fraction: 0.0, seed: 1 };
+
+    /// The parameters `jitter` (fraction of the particle spacing, in `[0, 0.5)`, default 0)
+    /// and `seed` (a whole number in `[0, 2^53]`, default 1).
+    pub fn from_params(r: &mut ParamReader) -> Result<Self, SchemeError> {
+        let fraction = r.num("jitter", 0.0, |v| (0.0..0.5).contains(&v), "in [0, 0.5) (of the particle spacing)")?;
+        let seed = r.num(
+            "seed",
+            1.0,
+            |v| (0.0..=9_007_199_254_740_992.0).contains(&v) && v.fract() == 0.0,
+            "a whole number in [0, 2^53]",
+        )? as u64;
+        Ok(Self { fraction, seed })
+    }
+
+    /// The offset of particle `index` along `axis`, as a fraction of the spacing: `fraction u`
+    /// with `u` in `[-1, 1)`.
+    fn offset(&self, index: usize, axis: usize) -> f64 {
+        let key =
+            self.seed ^ (index as u64).wrapping_mul(3).wrapping_add(axis as u64).wrapping_mul(0xD1B5_4A32_D192_ED03);
+        let u = (splitmix64(key) >> 11) as f64 / (1u64 << 53) as f64;
+        self.fraction * (2.0 * u - 1.0)
+    }
+}
+
+/// The SplitMix64 finaliser of `x` (Steele, Lea & Flood 2014): a well-mixed 64-bit hash.
+fn splitmix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
 /// Seed `problem.n_pc` particles per cell of `problem.mesh`, cell by cell in mesh order.
 pub fn seed(problem: &Problem) -> Result<Particles, SchemeError> {
+    seed_jittered(problem, Jitter::NONE)
+}
+
+/// [`seed`], each position then moved by `jitter` (module doc).
+pub fn seed_jittered(problem: &Problem, jitter: Jitter) -> Result<Particles, SchemeError> {
     let mesh: &Mesh = &problem.mesh;
     let offsets = sub_lattice(problem.n_pc)?;
     let d = [mesh.dx(0), mesh.dx(1), mesh.dx(2)];
+    // the particle spacing along each axis, in cells
+    let spacing = match problem.n_pc {
+        1 => 1.0,
+        2 => 0.5,
+        _ => 1.0 / (problem.n_pc as f64).cbrt().round(),
+    };
     let v_p = mesh.cell_volume() / problem.n_pc as f64;
     let np = mesh.n_cells() * offsets.len();
     let mut p = Particles::default();
-    for v in [&mut p.x, &mut p.y, &mut p.z, &mut p.t, &mut p.mass, &mut p.volume, &mut p.heat_capacity] {
+    for v in [&mut p.x, &mut p.y, &mut p.z, &mut p.t, &mut p.volume, &mut p.heat_capacity] {
         v.reserve(np);
     }
     for i in 0..mesh.n[0] {
         for j in 0..mesh.n[1] {
             for k in 0..mesh.n[2] {
                 for o in &offsets {
-                    let pos = [(i as f64 + o[0]) * d[0], (j as f64 + o[1]) * d[1], (k as f64 + o[2]) * d[2]];
+                    let mut pos = [(i as f64 + o[0]) * d[0], (j as f64 + o[1]) * d[1], (k as f64 + o[2]) * d[2]];
+                    if jitter.fraction > 0.0 {
+                        let n = p.x.len();
+                        for (a, x) in pos.iter_mut().enumerate() {
+                            // inside the sub-lattice cell; `wrap` only guards the last ulp at the box
+                            *x = mesh.wrap(a, *x + jitter.offset(n, a) * spacing * d[a]);
+                        }
+                    }
                     let ph = problem.phase_at(pos)?;
                     let mat = &problem.materials[ph];
                     let t = (problem.initial_t)(pos);
@@ -112,7 +182,6 @@ pub fn seed(problem: &Problem) -> Result<Particles, SchemeError> {
                     p.y.push(pos[1]);
                     p.z.push(pos[2]);
                     p.t.push(t);
-                    p.mass.push(mat.rho * v_p);
                     p.volume.push(v_p);
                     p.heat_capacity.push(mat.rho * v_p * mat.c);
                     p.phase.push(ph as u8);
@@ -126,6 +195,117 @@ pub fn seed(problem: &Problem) -> Result<Particles, SchemeError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mesh::Boundary;
+    use crate::Material;
+    use std::sync::Arc;
+
+    fn problem(n_pc: usize) -> Problem {
+        let mesh =
+            Mesh::new([6, 5, 3], [1.2, 0.5, 0.3], [Boundary::Wall, Boundary::Periodic, Boundary::Periodic]).unwrap();
+        Problem {
+            mesh,
+            materials: vec![
+                Material { name: "a".into(), rho: 1.0, k: 1.0, c: 2.0 },
+                Material { name: "b".into(), rho: 3.0, k: 1.0, c: 5.0 },
+            ],
+            phase: Arc::new(|p| usize::from(p[0] > 0.6)),
+            initial_t: Arc::new(|p| 300.0 + p[0]),
+            n_pc,
+            bounds: (300.0, 301.2),
+        }
+    }
+
+    fn bits(v: &[f64]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// Jitter 0 (whatever the seed) seeds the lattice: the cell centres for one particle per
+    /// cell, bit for bit, and the same particles as [`seed`] for a sub-lattice.
+    #[test]
+    fn no_jitter_is_the_lattice() {
+        let prob = problem(1);
+        let p = seed_jittered(&prob, Jitter { fraction: 0.0, seed: 99 }).unwrap();
+        let mut c = 0;
+        for i in 0..6 {
+            for j in 0..5 {
+                for k in 0..3 {
+                    let centre = prob.mesh.cell_centre(i, j, k);
+                    assert_eq!([p.x[c], p.y[c], p.z[c]].map(f64::to_bits), centre.map(f64::to_bits));
+                    c += 1;
+                }
+            }
+        }
+        let (a, b) =
+            (seed(&problem(8)).unwrap(), seed_jittered(&problem(8), Jitter { fraction: 0.0, seed: 5 }).unwrap());
+        for (u, v) in [(&a.x, &b.x), (&a.y, &b.y), (&a.z, &b.z), (&a.t, &b.t), (&a.volume, &b.volume)] {
+            assert_eq!(bits(u), bits(v));
+        }
+    }
+
+    /// Jitter moves every particle, by at most `jitter` of the particle spacing (so of the
+    /// cell size) per axis; particles stay in their cell and keep the lattice's volume and,
+    /// with their phase, its mass; the same seed gives the same bits, another seed other ones.
+    #[test]
+    fn jitter_is_bounded_and_reproducible() {
+        for n_pc in [1, 2, 8] {
+            let prob = problem(n_pc);
+            let lattice = seed(&prob).unwrap();
+            let jitter = Jitter { fraction: 0.4, seed: 7 };
+            let p = seed_jittered(&prob, jitter).unwrap();
+            let spacing = match n_pc {
+                1 => 1.0,
+                2 => 0.5,
+                _ => 0.5,
+            };
+            let d = [prob.mesh.dx(0), prob.mesh.dx(1), prob.mesh.dx(2)];
+            let (mut largest, mut moved) = (0.0f64, 0);
+            for i in 0..p.len() {
+                let (q, l) = ([p.x[i], p.y[i], p.z[i]], [lattice.x[i], lattice.y[i], lattice.z[i]]);
+                assert_eq!(prob.mesh.cell_of(q), prob.mesh.cell_of(l), "n_pc {n_pc}: particle {i} left its cell");
+                for a in 0..3 {
+                    let shift = (q[a] - l[a]).abs() / (spacing * d[a]);
+                    assert!(
+                        shift <= jitter.fraction * (1.0 + 1e-12),
+                        "n_pc {n_pc}: particle {i} axis {a} moved {shift}"
+                    );
+                    largest = largest.max(shift);
+                }
+                moved += usize::from(q != l);
+                assert_eq!(p.volume[i], lattice.volume[i]);
+                let mat = &prob.materials[p.phase[i] as usize];
+                assert_eq!(p.heat_capacity[i], mat.rho * p.volume[i] * mat.c);
+                assert_eq!(p.t[i], 300.0 + p.x[i]);
+            }
+            assert_eq!(moved, p.len(), "n_pc {n_pc}: some particles did not move");
+            // the offsets fill the allowed range: uniform in [-0.4, 0.4) over 90+ values
+            assert!(largest > 0.9 * jitter.fraction, "n_pc {n_pc}: largest shift {largest}");
+            let again = seed_jittered(&prob, jitter).unwrap();
+            assert_eq!(bits(&again.x), bits(&p.x));
+            assert_eq!(bits(&again.z), bits(&p.z));
+            let other = seed_jittered(&prob, Jitter { seed: 8, ..jitter }).unwrap();
+            assert!(other.x.iter().zip(&p.x).all(|(a, b)| a != b), "n_pc {n_pc}: seed 8 repeats seed 7");
+        }
+    }
+
+    /// The parameters: defaults, and values outside their range refused as bad parameters.
+    #[test]
+    fn jitter_params() {
+        use crate::{Param, Params};
+        let read = |pairs: &[(&str, f64)]| {
+            let params: Params = pairs.iter().map(|(k, v)| (k.to_string(), Param::Num(*v))).collect();
+            let mut r = ParamReader::new("elpmp", &params);
+            let j = Jitter::from_params(&mut r);
+            j.and_then(|j| r.finish().map(|_| j))
+        };
+        assert_eq!(read(&[]).unwrap(), Jitter::NONE);
+        assert_eq!(read(&[("jitter", 0.25), ("seed", 3.0)]).unwrap(), Jitter { fraction: 0.25, seed: 3 });
+        for (k, v) in [("jitter", 0.5), ("jitter", -0.1), ("seed", 1.5), ("seed", -1.0)] {
+            match read(&[(k, v)]) {
+                Err(SchemeError::BadParam { key, .. }) => assert_eq!(key, k),
+                other => panic!("{k} = {v}: {other:?}"),
+            }
+        }
+    }
 
     #[test]
     fn sub_lattices() {

@@ -16,15 +16,18 @@
 //! ELPMP, so energy is conserved to round-off; the step is bounded while
 //! `dt <= M_i c_i / sum_j V_i V_j K_ij |F_ij|` ([`Transport::stable_dt`]).
 //!
-//! On a cubic lattice at `h = 1.2 dx` this operator returns 0.9734 of the Laplacian (ERRATA 17):
-//! inconsistent at fixed `h / dx`, so its formal order is 0.
+//! On a cubic lattice at `h = 1.2 dx` this operator returns 0.9734 of the Laplacian
+//! (docs/paper-notes.md §17): inconsistent at fixed `h / dx`, so its formal order is 0.
 //!
-//! Parameters: `h_factor` (default 1.2), `eta2` (default 0.01, in units of `h^2`).
+//! Parameters: `h_factor` (default 1.2), `eta2` (default 0.01, in units of `h^2`), `jitter`
+//! (default 0, in `[0, 0.5)`: seeded jitter of the initial positions, a fraction of the
+//! particle spacing along each axis, dimensionless) and `seed` (default 1, a whole number; see
+//! [`crate::particles`]).
 
 use crate::cleary_monaghan::{bounded_pass, CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
 use crate::kernel::ThermalKernel;
 use crate::mesh::{Flow, Mesh};
-use crate::particles::{advect_midpoint, seed, Particles};
+use crate::particles::{advect_midpoint, seed_jittered, Jitter, Particles};
 use crate::{Consistency, ParamReader, Params, Problem, Samples, SchemeError, Transport, Work};
 
 pub struct Sph {
@@ -48,8 +51,9 @@ impl Sph {
         let mut r = ParamReader::new("sph", params);
         let h_factor = r.num("h_factor", 1.2, |v| v > 0.0 && v <= 4.0, "in (0, 4]")?;
         let eta2 = r.num("eta2", 0.01, |v| v > 0.0 && v < 1.0, "in (0, 1)")?;
+        let jitter = Jitter::from_params(&mut r)?;
         r.finish()?;
-        let p = seed(problem)?;
+        let p = seed_jittered(problem, jitter)?;
         let h: Vec<f64> = p.volume.iter().map(|v| h_factor * v.cbrt()).collect();
         let hmax = h.iter().cloned().fold(0.0, f64::max);
         let ws = Workspace::new(problem.mesh.len, problem.mesh.bc, ThermalKernel::support(hmax))?;

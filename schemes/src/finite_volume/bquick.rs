@@ -112,7 +112,6 @@ impl FiniteVolume {
         rk.alpha * t0[c] + rk.beta * (ts[c] + rk.dt * r * self.inv_cap[c])
     }
 
-
     /// BQUICK's switch after a stage swept with QUICK faces that left cells outside the
     /// bounds (module doc): switch the faces of the flagged cells to upwind and re-evaluate the
     /// cells beside them, until none is flagged or none can change; every face is QUICK again

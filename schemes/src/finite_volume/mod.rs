@@ -117,7 +117,6 @@ pub(crate) trait Recon: Send + Sync {
     fn face(a: f64, b: f64, c: f64, d: f64, u: f64) -> f64;
 }
 
-
 /// The weights of one RK3 stage, `out = alpha t0 + beta (ts + dt L(ts))`.
 #[derive(Clone, Copy, Debug)]
 struct Rk {
@@ -125,7 +124,6 @@ struct Rk {
     beta: f64,
     dt: f64,
 }
-
 
 /// The finite-volume scheme in one of its variants.
 pub struct FiniteVolume {
@@ -288,7 +286,6 @@ impl FiniteVolume {
         })
     }
 
-
     /// One RK3 step of `dt` [s] with the variant's reconstruction (module doc).
     fn step(&mut self, flow: &Flow, dt: f64) -> Result<(), SchemeError> {
         match self.variant {
@@ -386,7 +383,6 @@ impl FiniteVolume {
         }
         Ok(())
     }
-
 
     /// One stage: `out = alpha t0 + beta (ts + dt L(ts))`, then BQUICK's switch where `CHECK`
     /// finds cells outside the bounds.

@@ -119,5 +119,4 @@ impl FiniteVolume {
             f64::INFINITY
         }
     }
-
 }

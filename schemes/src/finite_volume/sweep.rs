@@ -28,7 +28,6 @@ use super::{FiniteVolume, Recon, Rk};
 use crate::mesh::{Boundary, Mesh};
 use rayon::prelude::*;
 
-
 /// Fluxes of a contiguous run of faces: `out = ua q_f - g (T_R - T_L)` [W], with `ua = u A`
 /// [m^3/s] and `g = k_f A / dx` [W/K]. All slices are cut to the length of `out`.
 #[allow(clippy::too_many_arguments)]
@@ -423,5 +422,4 @@ impl FiniteVolume {
             ),
         }
     }
-
 }

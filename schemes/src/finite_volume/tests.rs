@@ -171,11 +171,8 @@ fn sine_error(v: Stepper, n: usize, courant: f64) -> f64 {
 
 fn orders(v: Stepper, ns: &[usize], courant: f64) -> (Vec<f64>, Vec<f64>) {
     let e: Vec<f64> = ns.iter().map(|&n| sine_error(v, n, courant)).collect();
-    let o = e
-        .windows(2)
-        .zip(ns.windows(2))
-        .map(|(e, n)| (e[0] / e[1]).ln() / (n[1] as f64 / n[0] as f64).ln())
-        .collect();
+    let o =
+        e.windows(2).zip(ns.windows(2)).map(|(e, n)| (e[0] / e[1]).ln() / (n[1] as f64 / n[0] as f64).ln()).collect();
     (e, o)
 }
 
@@ -368,8 +365,8 @@ fn closed_box_with_walls() {
 fn bquick_with_loose_bounds_is_quick() {
     let n = 32;
     let dx = 1.0 / n as f64;
-    let mesh = Mesh::new([n, 4, 1], [1.0, 4.0 * dx, dx], [Boundary::Periodic, Boundary::Wall, Boundary::Periodic])
-        .unwrap();
+    let mesh =
+        Mesh::new([n, 4, 1], [1.0, 4.0 * dx, dx], [Boundary::Periodic, Boundary::Wall, Boundary::Periodic]).unwrap();
     let flow = Flow::from_fn(&mesh, 0.0, |_| [1.0, 0.0, 0.0]);
     let p = problem(
         mesh,
@@ -413,8 +410,7 @@ fn erf(x: f64) -> f64 {
 fn two_materials_flux_is_continuous() {
     let n = 200;
     let dx = 1.0 / n as f64;
-    let mesh =
-        Mesh::new([n, 1, 1], [1.0, dx, dx], [Boundary::Wall, Boundary::Periodic, Boundary::Periodic]).unwrap();
+    let mesh = Mesh::new([n, 1, 1], [1.0, dx, dx], [Boundary::Wall, Boundary::Periodic, Boundary::Periodic]).unwrap();
     let (ma, mb) = (mat(1.0, 1000.0, 1.0), mat(1.0, 1.0, 0.01));
     let (ta, tb) = (1.0, 0.0);
     let p = problem(
@@ -508,12 +504,10 @@ fn refuses_unstable_step() {
 /// short z-lines' face layout included): `stable_dt` is 0 and `advance` names it.
 #[test]
 fn refuses_non_finite_velocity() {
-    let mesh =
-        Mesh::new([5, 4, 3], [1.0, 0.8, 0.6], [Boundary::Wall, Boundary::Periodic, Boundary::Periodic]).unwrap();
+    let mesh = Mesh::new([5, 4, 3], [1.0, 0.8, 0.6], [Boundary::Wall, Boundary::Periodic, Boundary::Periodic]).unwrap();
     let p = problem(mesh, vec![mat(1.0, 1.0, 0.01)], Arc::new(|_| 0), Arc::new(noise), (0.0, 1.0));
     let base = Flow::from_fn(&p.mesh, 0.0, |_| [0.1, 0.2, 0.3]);
-    for (a, bad, at) in [(0, f64::NAN, [0, 1, 1]), (1, f64::INFINITY, [2, 3, 1]), (2, f64::NEG_INFINITY, [4, 2, 3])]
-    {
+    for (a, bad, at) in [(0, f64::NAN, [0, 1, 1]), (1, f64::INFINITY, [2, 3, 1]), (2, f64::NEG_INFINITY, [4, 2, 3])] {
         let mut flow = base.clone();
         match a {
             0 => flow.u[at] = bad,
@@ -671,8 +665,7 @@ fn vector_widths_agree_bit_for_bit() {
     }
     eprintln!("vector widths compared: {isas:?}");
     let (p, w) = (Boundary::Periodic, Boundary::Wall);
-    for (cells, bc) in
-        [([13, 10, 3], [p; 3]), ([9, 7, 11], [w, p, w]), ([10, 9, 2], [p, w, p]), ([64, 64, 4], [p; 3])]
+    for (cells, bc) in [([13, 10, 3], [p; 3]), ([9, 7, 11], [w, p, w]), ([10, 9, 2], [p, w, p]), ([64, 64, 4], [p; 3])]
     {
         let mesh = Mesh::new(cells, [1.0, 0.8, 0.6], bc).unwrap();
         let vel = |a: usize, s: f64| if bc[a] == w { 0.0 } else { s };
@@ -725,8 +718,7 @@ fn vector_widths_agree_bit_for_bit() {
 
 #[test]
 fn registry_samples_and_params() {
-    let mesh =
-        Mesh::new([4, 3, 2], [2.0, 1.5, 1.0], [Boundary::Wall, Boundary::Periodic, Boundary::Periodic]).unwrap();
+    let mesh = Mesh::new([4, 3, 2], [2.0, 1.5, 1.0], [Boundary::Wall, Boundary::Periodic, Boundary::Periodic]).unwrap();
     let p = problem(
         mesh,
         vec![mat(1.0, 2.0, 0.1), mat(3.0, 5.0, 0.2)],
