@@ -22,12 +22,8 @@
 //! branch-free and sums pair `k` into lane `k % 8`, the lanes added in a fixed tree, so it
 //! vectorises and its order is still fixed by the list alone.
 //!
-//! Two builds give the same lists, bit for bit (a test compares them): the portable one
-//! (branch-free: every candidate written, the fill advanced only for one inside the support),
-//! and, where the CPU has AVX-512 (chosen at run time; `ELPMP_PORTABLE=1` forces the portable
-//! one), eight candidates at a time, each vector of candidates loaded once for all the slab's
-//! particles and the kept ones compressed into the list. The exchange is compiled for AVX-512,
-//! AVX2 or neither, from one source.
+//! The lists come from [`crate::neighbours::lists`] (a portable and an AVX-512 build, the same
+//! lists bit for bit). The exchange is compiled for AVX-512, AVX2 or neither, from one source.
 //!
 //! A *pair interaction* (the `pairs` every pass reports, and what pairs/s counts) is one ordered
 //! visit of particle `i` to an image of particle `j` inside the support, `i` itself excluded:
@@ -44,7 +40,9 @@
 
 use crate::kernel::{m4_grad_over_r_no_pairing, pair_h, ThermalKernel};
 use crate::mesh::Boundary;
-use crate::neighbours::{image_displacement, CellList, CellVisit};
+use crate::neighbours::lists::{build_block, candidates, Lists, NbList};
+use crate::neighbours::{CellList, CellVisit};
+pub use crate::particles::ParticleView;
 use rayon::prelude::*;
 
 /// How the pair conductivity is formed from the two particles' conductivities.
@@ -73,6 +71,9 @@ pub struct Operator {
     pub close: CloseRange,
     n_phase: usize,
     k_pair: Vec<f64>,
+    /// `k_pair` as one row per phase, each padded to every `u8` phase (NaN beyond `n_phase`),
+    /// so a look-up by a particle's phase needs no bounds check and cannot leave the row.
+    k_rows: Vec<[f64; 256]>,
 }
 
 impl Operator {
@@ -98,7 +99,14 @@ impl Operator {
                 k_pair[b * n + a] = k;
             }
         }
-        Self { kernel, close, n_phase: n, k_pair }
+        let k_rows = (0..n)
+            .map(|a| {
+                let mut row = [f64::NAN; 256];
+                row[..n].copy_from_slice(&k_pair[a * n..(a + 1) * n]);
+                row
+            })
+            .collect();
+        Self { kernel, close, n_phase: n, k_pair, k_rows }
     }
 
     /// `F_ij = (1/r) dW/dr` with this operator's close-range treatment [1/m^5].
@@ -114,19 +122,6 @@ impl Operator {
     fn pair_conductivity(&self, a: u8, b: u8) -> f64 {
         self.k_pair[a as usize * self.n_phase + b as usize]
     }
-}
-
-/// The particle state the operator reads (original order). `cn` is an extra per-particle
-/// normalisation (pair value: the mean of the two), 1.0 when the kernel's `c_n` is used alone.
-pub struct ParticleView<'a> {
-    pub x: &'a [f64],
-    pub y: &'a [f64],
-    pub z: &'a [f64],
-    pub t: &'a [f64],
-    pub volume: &'a [f64],
-    pub h: &'a [f64],
-    pub cn: &'a [f64],
-    pub phase: &'a [u8],
 }
 
 /// What one pass over the pairs returns per particle (original order).
@@ -209,6 +204,20 @@ impl Workspace {
         })
     }
 
+    /// The particles of the last [`Self::load`], in cell order.
+    fn sorted(&self) -> ParticleView<'_> {
+        ParticleView {
+            x: &self.sx,
+            y: &self.sy,
+            z: &self.sz,
+            t: &self.st,
+            volume: &self.sv,
+            h: &self.sh,
+            cn: &self.sc,
+            phase: &self.sp,
+        }
+    }
+
     fn load(&mut self, p: &ParticleView) {
         self.cells.update(p.x, p.y, p.z);
         let ord = &self.cells.order;
@@ -236,7 +245,7 @@ impl Workspace {
     #[inline(always)]
     fn gather<const N: usize, const D: bool, F>(&mut self, p: &ParticleView, pair: F) -> (Vec<[f64; N]>, u64)
     where
-        F: Fn(&Sorted, usize, usize, [f64; 3], f64) -> Option<[f64; N]> + Sync,
+        F: Fn(&ParticleView, usize, usize, [f64; 3], f64) -> Option<[f64; N]> + Sync,
     {
         self.gather_lists::<N, D, true, _>(p, |s, a, nb| {
             let mut sum = [0.0; N];
@@ -272,7 +281,7 @@ impl Workspace {
         eval: E,
     ) -> (Vec<[f64; N]>, u64)
     where
-        E: Fn(&Sorted, usize, NbList) -> ([f64; N], u64) + Sync,
+        E: Fn(&ParticleView, usize, NbList) -> ([f64; N], u64) + Sync,
     {
         self.load(p);
         let np = p.x.len();
@@ -293,24 +302,17 @@ impl Workspace {
         if *bounds.last().unwrap() != nc {
             bounds.push(nc);
         }
-        self.out_n.clear();
-        self.out_n.resize(bounds.len() - 1, 0);
-        let sorted = Sorted {
-            x: &self.sx,
-            y: &self.sy,
-            z: &self.sz,
-            t: &self.st,
-            v: &self.sv,
-            h: &self.sh,
-            c: &self.sc,
-            p: &self.sp,
-        };
+        // the per-group pair counts, taken out while the sorted view borrows the rest
+        let mut out_n = std::mem::take(&mut self.out_n);
+        out_n.clear();
+        out_n.resize(bounds.len() - 1, 0);
+        let sorted = self.sorted();
         let cells = &self.cells;
         // split the outputs at group boundaries
         let mut jobs = Vec::with_capacity(bounds.len() - 1);
         {
             let mut ro: &mut [[f64; N]] = &mut out;
-            let mut rn: &mut [u64] = &mut self.out_n;
+            let mut rn: &mut [u64] = &mut out_n;
             let mut offset = 0usize;
             for g in 0..bounds.len() - 1 {
                 let end = cells.start[bounds[g + 1]] as usize;
@@ -353,7 +355,8 @@ impl Workspace {
             }
             on[0] = count;
         });
-        let pairs = self.out_n.iter().sum();
+        let pairs = out_n.iter().sum();
+        self.out_n = out_n;
         // back to original order
         let mut orig = vec![[0.0; N]; np];
         for (s, &i) in self.cells.order.iter().enumerate() {
@@ -363,256 +366,12 @@ impl Workspace {
     }
 }
 
-/// Neighbour lists of a block of particles of one slab of a cell (particles `a0..a1` in sorted
-/// order), `stride` entries apart: list `m` (particle `a0 + m`) is entries
-/// `m stride .. m stride + n[m]`.
-#[derive(Default)]
-struct Lists {
-    b: Vec<u32>,
-    r2: Vec<f64>,
-    d: [Vec<f64>; 3],
-    n: Vec<usize>,
-    stride: usize,
-}
-
-impl Lists {
-    /// Room for `count` lists of `cand` candidates each ([`candidates`]), with displacements
-    /// when `D`.
-    fn reserve<const D: bool>(&mut self, cand: usize, count: usize) {
-        self.stride = cand;
-        let len = self.stride * count;
-        if self.b.len() < len {
-            self.b.resize(len, 0);
-            self.r2.resize(len, 0.0);
-            if D {
-                for d in &mut self.d {
-                    d.resize(len, 0.0);
-                }
-            }
-        }
-        self.n.clear();
-        self.n.resize(count, 0);
-    }
-
-    /// List `m` (displacements only when `D`).
-    fn list<const D: bool>(&self, m: usize) -> NbList<'_> {
-        let r = m * self.stride..m * self.stride + self.n[m];
-        NbList {
-            b: &self.b[r.clone()],
-            r2: &self.r2[r.clone()],
-            d: if D { [&self.d[0][r.clone()], &self.d[1][r.clone()], &self.d[2][r]] } else { [&[], &[], &[]] },
-        }
-    }
-}
-
 /// The least and largest of `z` (NaN skipped: a NaN has no neighbours, whatever the window).
 fn z_extent(z: &[f64]) -> (f64, f64) {
     z.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)))
 }
 
-/// The candidates over `visits`, plus [`LANES`] for the whole vectors the wide build stores:
-/// the room one list needs.
-fn candidates(visits: &[CellVisit]) -> usize {
-    visits.iter().map(|v| (v.range.1 - v.range.0) as usize).sum::<usize>() + LANES
-}
-
-/// Build the lists of particles `a0..a1` (of one slab of a cell) over `visits` into `out`
-/// (reserved for them): each with [`build_list`], or with [`build_block_avx512`] when `wide`
-/// (the same lists).
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn build_block<const D: bool, const X: bool>(
-    s: &Sorted,
-    a0: usize,
-    a1: usize,
-    visits: &[CellVisit],
-    support2: f64,
-    out: &mut Lists,
-    wide: bool,
-) {
-    assert!(out.n.len() == a1 - a0 && out.b.len() >= out.stride * (a1 - a0));
-    #[cfg(target_arch = "x86_64")]
-    if wide {
-        // SAFETY: `wide` only where the CPU has AVX-512 F and VL (`has_avx512`); room checked
-        unsafe { build_block_avx512::<D, X>(s, a0, a1, visits, support2, out) };
-        return;
-    }
-    let _ = wide;
-    let w = out.stride;
-    for m in 0..a1 - a0 {
-        let r = m * w..(m + 1) * w;
-        let [dx, dy, dz] = &mut out.d;
-        let d: [&mut [f64]; 3] =
-            if D { [&mut dx[r.clone()], &mut dy[r.clone()], &mut dz[r.clone()]] } else { [&mut [], &mut [], &mut []] };
-        out.n[m] = build_list::<D, X>(s, a0 + m, visits, support2, &mut out.b[r.clone()], &mut out.r2[r], d);
-    }
-}
-
-/// The neighbour list of sorted particle `a` over `visits` into `lb`, `lr2` (and `ld` when `D`):
-/// every candidate image inside `support2` but (when `X`) `a` itself, in visit order. Returns
-/// its length. The buffers must hold every candidate.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn build_list<const D: bool, const X: bool>(
-    s: &Sorted,
-    a: usize,
-    visits: &[CellVisit],
-    support2: f64,
-    lb: &mut [u32],
-    lr2: &mut [f64],
-    ld: [&mut [f64]; 3],
-) -> usize {
-    let cand: usize = visits.iter().map(|v| (v.range.1 - v.range.0) as usize).sum();
-    assert!(lb.len() >= cand && lr2.len() >= cand && (!D || ld.iter().all(|d| d.len() >= cand)));
-    assert!(visits.iter().all(|v| v.range.0 <= v.range.1 && v.range.1 as usize <= s.x.len()));
-    assert!(s.y.len() == s.x.len() && s.z.len() == s.x.len() && a < s.x.len());
-    let [ldx, ldy, ldz] = ld;
-    let (xi, yi, zi) = (s.x[a], s.y[a], s.z[a]);
-    let mut n = 0usize;
-    for v in visits {
-        let (r0, r1) = (v.range.0 as usize, v.range.1 as usize);
-        let (bx, by, bz) = (&s.x[r0..r1], &s.y[r0..r1], &s.z[r0..r1]);
-        // no mirror on any axis (the common case): `(x_i + (-1) x_j) - o` is `(x_i - x_j) - o`
-        // exactly, without the multiplications
-        let periodic = v.sign == [-1.0; 3];
-        // and no shift either (the home image): `(x_i - x_j) - 0` is `x_i - x_j` exactly
-        let home = periodic && v.offset == [0.0; 3];
-        for k in 0..bx.len() {
-            let b = r0 + k;
-            let (dx, dy, dz) = if home {
-                (xi - bx[k], yi - by[k], zi - bz[k])
-            } else if periodic {
-                ((xi - bx[k]) - v.offset[0], (yi - by[k]) - v.offset[1], (zi - bz[k]) - v.offset[2])
-            } else {
-                (
-                    image_displacement(xi, bx[k], v.sign[0], v.offset[0]),
-                    image_displacement(yi, by[k], v.sign[1], v.offset[1]),
-                    image_displacement(zi, bz[k], v.sign[2], v.offset[2]),
-                )
-            };
-            let r2 = dx * dx + dy * dy + dz * dz;
-            // SAFETY: `n` is at most the number of candidates seen before this one, and the
-            // buffers hold all of them (asserted above)
-            unsafe {
-                *lb.get_unchecked_mut(n) = b as u32;
-                *lr2.get_unchecked_mut(n) = r2;
-                if D {
-                    *ldx.get_unchecked_mut(n) = dx;
-                    *ldy.get_unchecked_mut(n) = dy;
-                    *ldz.get_unchecked_mut(n) = dz;
-                }
-            }
-            // skip the particle itself (`X`; else the caller does); its other images (mirror,
-            // periodic) are geometric neighbours like any other. Written first, kept by
-            // advancing: no branch.
-            n += if X { (r2 < support2) & ((b != a) | (r2 != 0.0)) } else { r2 < support2 } as usize;
-        }
-    }
-    n
-}
-
-/// The lists of [`build_block`] eight candidates at a time with AVX-512, each vector of
-/// candidates loaded once for all the slab's particles: the same displacement and distance
-/// arithmetic lane by lane as [`build_list`] (no fused multiply-adds), the same test, and the
-/// kept candidates compressed to the front in candidate order, so every list is the one
-/// [`build_list`] returns, bit for bit. Whole vectors are stored (the stride has [`LANES`] to
-/// spare).
-///
-/// # Safety
-/// The CPU must have AVX-512 F and VL.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx512f,avx512vl,popcnt")]
-unsafe fn build_block_avx512<const D: bool, const X: bool>(
-    s: &Sorted,
-    a0: usize,
-    a1: usize,
-    visits: &[CellVisit],
-    support2: f64,
-    out: &mut Lists,
-) {
-    use std::arch::x86_64::*;
-    let w = out.stride;
-    let count = a1 - a0;
-    assert!(w >= candidates(visits) && out.n.len() == count && out.b.len() >= w * count && out.r2.len() >= w * count);
-    assert!(!D || out.d.iter().all(|d| d.len() >= w * count));
-    assert!(visits.iter().all(|v| v.range.0 <= v.range.1 && v.range.1 as usize <= s.x.len()));
-    assert!(s.y.len() == s.x.len() && s.z.len() == s.x.len() && a1 <= s.x.len() && s.x.len() < i32::MAX as usize);
-    let s2 = _mm512_set1_pd(support2);
-    let zero = _mm512_setzero_pd();
-    let iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-    let (px, py, pz) = (s.x.as_ptr(), s.y.as_ptr(), s.z.as_ptr());
-    let (ob, or2) = (out.b.as_mut_ptr(), out.r2.as_mut_ptr());
-    let [odx, ody, odz] = &mut out.d;
-    let (odx, ody, odz) = (odx.as_mut_ptr(), ody.as_mut_ptr(), odz.as_mut_ptr());
-    let fill = &mut out.n;
-    for v in visits {
-        let (r0, r1) = (v.range.0 as usize, v.range.1 as usize);
-        let periodic = v.sign == [-1.0; 3];
-        let home = periodic && v.offset == [0.0; 3];
-        let (ox, oy, oz) = (_mm512_set1_pd(v.offset[0]), _mm512_set1_pd(v.offset[1]), _mm512_set1_pd(v.offset[2]));
-        let (gx, gy, gz) = (_mm512_set1_pd(v.sign[0]), _mm512_set1_pd(v.sign[1]), _mm512_set1_pd(v.sign[2]));
-        let mut k = r0;
-        while k < r1 {
-            let left = r1 - k;
-            let m: __mmask8 = if left >= LANES { 0xff } else { (1u8 << left) - 1 };
-            // SAFETY: the masked lanes are not read; the others are below `r1 <= len`
-            let (bx, by, bz) = unsafe {
-                (
-                    _mm512_maskz_loadu_pd(m, px.add(k)),
-                    _mm512_maskz_loadu_pd(m, py.add(k)),
-                    _mm512_maskz_loadu_pd(m, pz.add(k)),
-                )
-            };
-            let idx = _mm256_add_epi32(_mm256_set1_epi32(k as i32), iota);
-            for (slot, n) in fill.iter_mut().enumerate() {
-                let a = a0 + slot;
-                let (xi, yi, zi) = (_mm512_set1_pd(s.x[a]), _mm512_set1_pd(s.y[a]), _mm512_set1_pd(s.z[a]));
-                let (dx, dy, dz) = if home {
-                    (_mm512_sub_pd(xi, bx), _mm512_sub_pd(yi, by), _mm512_sub_pd(zi, bz))
-                } else if periodic {
-                    (
-                        _mm512_sub_pd(_mm512_sub_pd(xi, bx), ox),
-                        _mm512_sub_pd(_mm512_sub_pd(yi, by), oy),
-                        _mm512_sub_pd(_mm512_sub_pd(zi, bz), oz),
-                    )
-                } else {
-                    // image_displacement: (x_i + sign x_j) - offset
-                    (
-                        _mm512_sub_pd(_mm512_add_pd(xi, _mm512_mul_pd(gx, bx)), ox),
-                        _mm512_sub_pd(_mm512_add_pd(yi, _mm512_mul_pd(gy, by)), oy),
-                        _mm512_sub_pd(_mm512_add_pd(zi, _mm512_mul_pd(gz, bz)), oz),
-                    )
-                };
-                // (dx dx + dy dy) + dz dz, as the scalar expression associates
-                let r2 =
-                    _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
-                // `r2 < support2` is false for NaN: ordered compare
-                let mut keep = _mm512_mask_cmp_pd_mask::<_CMP_LT_OQ>(m, r2, s2);
-                if X {
-                    // `(b != a) | (r2 != 0.0)`; `!=` is true for NaN: unordered compare
-                    keep &= _mm256_cmpneq_epi32_mask(idx, _mm256_set1_epi32(a as i32))
-                        | _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(r2, zero);
-                }
-                let at = slot * w + *n;
-                // SAFETY: `*n` is at most the candidates seen before this vector, and the
-                // stride holds every candidate plus LANES (asserted above)
-                unsafe {
-                    _mm256_storeu_si256(ob.add(at) as *mut __m256i, _mm256_maskz_compress_epi32(keep, idx));
-                    _mm512_storeu_pd(or2.add(at), _mm512_maskz_compress_pd(keep, r2));
-                    if D {
-                        _mm512_storeu_pd(odx.add(at), _mm512_maskz_compress_pd(keep, dx));
-                        _mm512_storeu_pd(ody.add(at), _mm512_maskz_compress_pd(keep, dy));
-                        _mm512_storeu_pd(odz.add(at), _mm512_maskz_compress_pd(keep, dz));
-                    }
-                }
-                *n += keep.count_ones() as usize;
-            }
-            k += LANES;
-        }
-    }
-}
-
-/// Whether the CPU runs [`build_block_avx512`] and [`uniform_exchange_avx512`].
+/// Whether the CPU runs the AVX-512 list build and [`uniform_exchange_avx512`].
 fn has_avx512() -> bool {
     crate::cpu().avx512
 }
@@ -634,13 +393,14 @@ struct UniformKernel {
 /// two sums and the pairs. Branch-free (both
 /// kernel branches computed, one selected) and summed in [`LANES`] lanes so it vectorises.
 #[inline(always)]
-fn uniform_exchange(k: &UniformKernel, k_row: &[f64], s: &Sorted, a: usize, nb: NbList) -> ([f64; 2], u64) {
-    let (va, ta, ca) = (s.v[a], s.t[a], s.c[a]);
-    // the list holds sorted positions (cell ranges, so `< np`), and `pair_sums` checked once
-    // per pass that every phase indexes `k_row`
-    let np = s.v.len();
-    assert!(s.t.len() == np && s.c.len() == np && s.p.len() == np);
-    debug_assert!(nb.b.iter().all(|&b| (b as usize) < np) && s.p.iter().all(|&p| (p as usize) < k_row.len()));
+fn uniform_exchange(k: &UniformKernel, k_row: &[f64; 256], s: &ParticleView, a: usize, nb: NbList) -> ([f64; 2], u64) {
+    let (va, ta, ca) = (s.volume[a], s.t[a], s.cn[a]);
+    // the unchecked look-ups below read the listed positions `b`: all inside the view (checked
+    // here, once per list, before the loop; `k_row` is indexed by a `u8` phase and holds 256)
+    let np = s.volume.len();
+    assert!(s.t.len() == np && s.cn.len() == np && s.phase.len() == np);
+    let top = nb.b.iter().fold(0u32, |m, &b| m.max(b));
+    assert!(nb.b.is_empty() || (top as usize) < np, "neighbour {top} outside the {np} particles");
     let term = |b: u32, r2: f64| {
         let b = b as usize;
         let q2 = r2 * k.inv_h2;
@@ -651,15 +411,11 @@ fn uniform_exchange(k: &UniformKernel, k_row: &[f64], s: &Sorted, a: usize, nb: 
         if k.eta2 > 0.0 {
             f = f * r2 / (r2 + k.eta2);
         }
-        // SAFETY: `b < np` (a sorted position) and every phase indexes `k_row` (see above)
-        let (vb, tb, cb, kb) = unsafe {
-            (
-                *s.v.get_unchecked(b),
-                *s.t.get_unchecked(b),
-                *s.c.get_unchecked(b),
-                *k_row.get_unchecked(*s.p.get_unchecked(b) as usize),
-            )
+        // SAFETY: `b <= top < np`, the length of every slice read (asserted above)
+        let (vb, tb, cb, pb) = unsafe {
+            (*s.volume.get_unchecked(b), *s.t.get_unchecked(b), *s.cn.get_unchecked(b), *s.phase.get_unchecked(b))
         };
+        let kb = k_row[usize::from(pb)];
         let w = (va * vb) * kb * (0.5 * (ca + cb)) * f;
         // an image of the particle itself exchanges nothing and adds no conductance
         (w * (ta - tb), if b == a { 0.0 } else { -w })
@@ -688,7 +444,7 @@ fn uniform_exchange(k: &UniformKernel, k_row: &[f64], s: &Sorted, a: usize, nb: 
 /// same operations lane by lane, no fused multiply-adds (Rust never contracts): the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn uniform_exchange_avx2(k: &UniformKernel, k_row: &[f64], s: &Sorted, a: usize, nb: NbList) -> ([f64; 2], u64) {
+unsafe fn uniform_exchange_avx2(k: &UniformKernel, k_row: &[f64; 256], s: &ParticleView, a: usize, nb: NbList) -> ([f64; 2], u64) {
     uniform_exchange(k, k_row, s, a, nb)
 }
 
@@ -697,8 +453,8 @@ unsafe fn uniform_exchange_avx2(k: &UniformKernel, k_row: &[f64], s: &Sorted, a:
 #[target_feature(enable = "avx2,fma,avx512f,avx512vl,popcnt")]
 unsafe fn uniform_exchange_avx512(
     k: &UniformKernel,
-    k_row: &[f64],
-    s: &Sorted,
+    k_row: &[f64; 256],
+    s: &ParticleView,
     a: usize,
     nb: NbList,
 ) -> ([f64; 2], u64) {
@@ -737,34 +493,13 @@ fn lane_sum(s: &[f64; LANES]) -> f64 {
     ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]))
 }
 
-/// One particle's neighbour list in visit order: sorted index `b`, squared distance and (when
-/// asked for) the displacement from the image of `b` to the particle.
-#[derive(Clone, Copy)]
-pub struct NbList<'a> {
-    pub b: &'a [u32],
-    pub r2: &'a [f64],
-    pub d: [&'a [f64]; 3],
-}
-
-/// Particles in cell order (see [`Workspace`]).
-pub struct Sorted<'a> {
-    pub x: &'a [f64],
-    pub y: &'a [f64],
-    pub z: &'a [f64],
-    pub t: &'a [f64],
-    pub v: &'a [f64],
-    pub h: &'a [f64],
-    pub c: &'a [f64],
-    pub p: &'a [u8],
-}
-
 impl Operator {
     /// Heat received by every particle and its total conductance (see [`PairSums`]).
     pub fn pair_sums(&self, ws: &mut Workspace, p: &ParticleView) -> PairSums {
         let close = self.close;
         let kernel = self.kernel;
-        let exchange = |s: &Sorted, a: usize, b: usize, f: f64| {
-            let w = (s.v[a] * s.v[b]) * self.pair_conductivity(s.p[a], s.p[b]) * (0.5 * (s.c[a] + s.c[b])) * f;
+        let exchange = |s: &ParticleView, a: usize, b: usize, f: f64| {
+            let w = (s.volume[a] * s.volume[b]) * self.pair_conductivity(s.phase[a], s.phase[b]) * (0.5 * (s.cn[a] + s.cn[b])) * f;
             // an image of the particle itself exchanges nothing and adds no conductance
             Some([w * (s.t[a] - s.t[b]), if a == b { 0.0 } else { -w }])
         };
@@ -783,13 +518,12 @@ impl Operator {
             };
             let coef = kernel.c_n * inv_h2 * inv_h2 / (h * std::f64::consts::PI);
             let uk = UniformKernel { inv_h2, cut2, eta2, coef };
-            // the unchecked table look-ups in `uniform_exchange` rely on this
+            // beyond `n_phase` the padded rows hold NaN: refuse such a phase outright
             assert!(p.phase.iter().all(|&ph| (ph as usize) < self.n_phase), "particle phase outside the table");
-            let (k_pair, n_phase) = (&self.k_pair[..], self.n_phase);
+            let k_rows = &self.k_rows[..];
             let (avx2, avx512) = (has_avx2(), has_avx512());
             ws.gather_lists::<2, false, false, _>(p, |s, a, nb| {
-                let pa = s.p[a] as usize;
-                let k_row = &k_pair[pa * n_phase..(pa + 1) * n_phase];
+                let k_row = &k_rows[s.phase[a] as usize];
                 #[cfg(target_arch = "x86_64")]
                 if avx512 {
                     // SAFETY: the CPU has AVX-512 F and VL (checked by `has_avx512`)
@@ -822,7 +556,7 @@ impl Operator {
             if r2 >= 4.0 * h * h {
                 return None;
             }
-            Some([-s.v[b] * self.grad_over_r(r2, h) * r2 * (0.5 * (s.c[a] + s.c[b]))])
+            Some([-s.volume[b] * self.grad_over_r(r2, h) * r2 * (0.5 * (s.cn[a] + s.cn[b]))])
         })
         .0
         .iter()
@@ -840,13 +574,13 @@ impl Operator {
             let h = p.h[0];
             let (inv_h, norm) = (1.0 / h, 1.0 / (std::f64::consts::PI * h * h * h));
             let (phi, _) = ws.gather_lists::<1, false, true, _>(p, |s, _a, nb| {
-                let np = s.v.len();
+                let np = s.volume.len();
                 let term = |b: u32, r2: f64| {
                     let q = r2.sqrt() * inv_h;
                     let (t, u) = ((2.0 - q).max(0.0), 1.0 - q);
                     let f = if q < 1.0 { 0.25 * t * t * t - u * u * u } else { 0.25 * t * t * t };
                     assert!((b as usize) < np);
-                    s.v[b as usize] * (norm * f)
+                    s.volume[b as usize] * (norm * f)
                 };
                 ([lanes(nb, term)], 0)
             });
@@ -857,7 +591,7 @@ impl Operator {
             if r2 >= 4.0 * h * h {
                 return None;
             }
-            Some([s.v[b] * k.w(r2.sqrt(), h)])
+            Some([s.volume[b] * k.w(r2.sqrt(), h)])
         });
         phi.iter().enumerate().map(|(i, v)| v[0] + p.volume[i] * k.w(0.0, p.h[i])).collect()
     }
@@ -883,7 +617,7 @@ impl Operator {
         let inv_h2 = 1.0 / (h * h);
         let scale = 1.0 / (std::f64::consts::PI * h.powi(5));
         let (g, _) = ws.gather_lists::<3, true, true, _>(view, |s, a, nb| {
-            let np = s.v.len();
+            let np = s.volume.len();
             let (pa, ha) = (s.t[a], s.h[a]);
             let factor = |b: u32, r2: f64| {
                 let b = b as usize;
@@ -898,7 +632,7 @@ impl Operator {
                     -0.75 * t * t / q
                 };
                 let g = if r2 == 0.0 { 0.0 } else { scale * g };
-                -s.v[b] * (pa + s.t[b]) * g * ha
+                -s.volume[b] * (pa + s.t[b]) * g * ha
             };
             let mut acc = [[0.0; LANES]; 3];
             let n = nb.b.len();
@@ -923,23 +657,18 @@ impl Operator {
                 return None;
             }
             // grad_i W_ij = d (1/r) dW/dr
-            let f = -s.v[b] * (s.t[a] + s.t[b]) * m4_grad_over_r_no_pairing(r2, h) * s.h[a];
+            let f = -s.volume[b] * (s.t[a] + s.t[b]) * m4_grad_over_r_no_pairing(r2, h) * s.h[a];
             Some([f * d[0], f * d[1], f * d[2]])
         });
         g
     }
 }
 
-impl<'a> Clone for ParticleView<'a> {
-    fn clone(&self) -> Self {
-        *self
-    }
-}
-impl<'a> Copy for ParticleView<'a> {}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::neighbours::image_displacement;
+    use crate::neighbours::lists::SPARE;
 
     fn lcg(seed: &mut u64) -> f64 {
         *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
@@ -1096,12 +825,15 @@ mod tests {
     }
 
     /// The exchange compiled for AVX2 and for AVX-512 returns the bits of the portable one, and
-    /// each counts pairs without the particle itself.
+    /// each counts pairs without the particle itself. A build this CPU lacks fails the test
+    /// unless explicitly skipped ([`crate::wide_builds_to_compare`]).
     #[test]
     fn exchange_builds_agree_bit_for_bit() {
+        let wide = crate::wide_builds_to_compare("exchange_builds_agree_bit_for_bit");
+        let mut compared = 0;
         let len = [0.3, 0.3, 0.1];
         let c = Cloud::random(400, len, 9);
-        let s = Sorted { x: &c.x, y: &c.y, z: &c.z, t: &c.t, v: &c.v, h: &c.h, c: &c.c, p: &c.p };
+        let s = c.view();
         let h = 0.03;
         let uk = UniformKernel {
             inv_h2: 1.0 / (h * h),
@@ -1121,38 +853,46 @@ mod tests {
                 }
             }
             let nb = NbList { b: &b, r2: &r2, d: [&[], &[], &[]] };
-            let row = &op.k_pair[c.p[a] as usize * 2..c.p[a] as usize * 2 + 2];
+            let row = &op.k_rows[c.p[a] as usize];
             let portable = uniform_exchange(&uk, row, &s, a, nb);
             assert_eq!(portable.1 as usize, b.len() - 1);
             assert!(b.len() > 10 && portable.0[0] != 0.0 && portable.0[1] > 0.0);
             #[cfg(target_arch = "x86_64")]
-            if has_avx2() {
+            if wide.avx2 {
+                compared += 1;
                 // SAFETY: the CPU has AVX2 and FMA
                 let wide = unsafe { uniform_exchange_avx2(&uk, row, &s, a, nb) };
                 assert_eq!(wide.1, portable.1);
                 assert_eq!(wide.0.map(f64::to_bits), portable.0.map(f64::to_bits));
             }
             #[cfg(target_arch = "x86_64")]
-            if has_avx512() {
+            if wide.avx512 {
+                compared += 1;
                 // SAFETY: the CPU has AVX-512 F and VL
                 let wide = unsafe { uniform_exchange_avx512(&uk, row, &s, a, nb) };
                 assert_eq!(wide.1, portable.1);
                 assert_eq!(wide.0.map(f64::to_bits), portable.0.map(f64::to_bits));
             }
         }
+        // three particles, each against every wide build the CPU has
+        assert_eq!(compared, 3 * (usize::from(wide.avx2) + usize::from(wide.avx512)));
+        let _ = wide;
     }
 
     /// The AVX-512 list build returns the portable build's lists, entry for entry and bit for
     /// bit, through every kind of image (home, periodic shift, wall mirror), with and without
-    /// displacements and the particle itself.
+    /// displacements and the particle itself. Without AVX-512 the test fails unless explicitly
+    /// skipped ([`crate::wide_builds_to_compare`]).
     #[test]
     fn list_builds_agree_bit_for_bit() {
-        fn both<const D: bool, const X: bool>(ws: &mut Workspace, c: &Cloud) -> usize {
+        let wide_build = crate::wide_builds_to_compare("list_builds_agree_bit_for_bit").avx512;
+        /// Entries listed by the portable build, and entries compared with the wide one.
+        fn both<const D: bool, const X: bool>(ws: &mut Workspace, c: &Cloud, wide_build: bool) -> (usize, usize) {
             ws.load(&c.view());
-            let s = Sorted { x: &ws.sx, y: &ws.sy, z: &ws.sz, t: &ws.st, v: &ws.sv, h: &ws.sh, c: &ws.sc, p: &ws.sp };
+            let s = ws.sorted();
             let support2 = ws.cells.support().powi(2);
             let mut visits = Vec::new();
-            let mut compared = 0;
+            let (mut listed, mut compared) = (0, 0);
             let (mut portable, mut wide) = (Lists::default(), Lists::default());
             for cell in 0..ws.cells.n_cells() {
                 ws.cells.visits(cell, &mut visits);
@@ -1163,9 +903,9 @@ mod tests {
                     let l = portable.list::<D>(a - a0);
                     // the particle itself is listed exactly when X is false
                     assert_eq!(l.b.iter().zip(l.r2).any(|(&b, &r2)| b as usize == a && r2 == 0.0), !X);
-                    compared += l.b.len();
+                    listed += l.b.len();
                 }
-                if !has_avx512() {
+                if !wide_build {
                     continue;
                 }
                 wide.reserve::<D>(candidates(&visits), a1 - a0);
@@ -1178,20 +918,27 @@ mod tests {
                     for (pd, wd) in p.d.iter().zip(&w.d) {
                         assert_eq!(bits(pd), bits(wd));
                     }
+                    compared += w.b.len();
                 }
             }
-            compared
+            (listed, compared)
         }
         // z thinner than the support: a neighbour through two periodic images
         let len = [1.0, 0.8, 0.2];
         let c = Cloud::random(1500, len, 21);
         let hmax = c.h.iter().cloned().fold(0.0, f64::max);
         let mut ws = Workspace::new(len, [Boundary::Wall, Boundary::Periodic, Boundary::Periodic], 2.0 * hmax).unwrap();
-        let total = both::<false, false>(&mut ws, &c)
-            + both::<true, true>(&mut ws, &c)
-            + both::<false, true>(&mut ws, &c)
-            + both::<true, false>(&mut ws, &c);
-        assert!(total > 100_000, "{total} entries compared");
+        let runs = [
+            both::<false, false>(&mut ws, &c, wide_build),
+            both::<true, true>(&mut ws, &c, wide_build),
+            both::<false, true>(&mut ws, &c, wide_build),
+            both::<true, false>(&mut ws, &c, wide_build),
+        ];
+        let (listed, compared) = runs.iter().fold((0, 0), |(l, c), r| (l + r.0, c + r.1));
+        eprintln!("{listed} entries listed, {compared} compared with the AVX-512 build");
+        assert!(listed > 100_000, "{listed} entries listed");
+        // every list compared, entry for entry, where the build exists
+        assert_eq!(compared, if wide_build { listed } else { 0 });
     }
 
     /// Visits cut to a slab's extent in z give every particle of the slab the list the whole
@@ -1202,7 +949,7 @@ mod tests {
     fn windowed_visits_keep_every_neighbour() {
         fn compare(ws: &mut Workspace, c: &Cloud, raise: f64) -> Result<(usize, usize), String> {
             ws.load(&c.view());
-            let s = Sorted { x: &ws.sx, y: &ws.sy, z: &ws.sz, t: &ws.st, v: &ws.sv, h: &ws.sh, c: &ws.sc, p: &ws.sp };
+            let s = ws.sorted();
             let support2 = ws.cells.support().powi(2);
             let (mut all, mut cut) = (Vec::new(), Vec::new());
             let (mut whole, mut windowed) = (Lists::default(), Lists::default());
@@ -1221,8 +968,8 @@ mod tests {
                     windowed.reserve::<true>(candidates(&cut), g1 - g0);
                     build_block::<true, true>(&s, g0, g1, &all, support2, &mut whole, false);
                     build_block::<true, true>(&s, g0, g1, &cut, support2, &mut windowed, false);
-                    n_whole += (g1 - g0) * (candidates(&all) - LANES);
-                    n_cut += (g1 - g0) * (candidates(&cut) - LANES);
+                    n_whole += (g1 - g0) * (candidates(&all) - SPARE);
+                    n_cut += (g1 - g0) * (candidates(&cut) - SPARE);
                     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                     for m in 0..g1 - g0 {
                         let (a, b) = (whole.list::<true>(m), windowed.list::<true>(m));

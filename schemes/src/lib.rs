@@ -324,6 +324,42 @@ pub(crate) fn cpu() -> Cpu {
     Cpu { avx2: false, avx512: false }
 }
 
+/// The wide builds a bit-identity test compares with the portable one, read from the CPU's
+/// own feature flags (not [`cpu`], so `ELPMP_PORTABLE=1` cannot hide them): on x86_64 AVX2
+/// with FMA and AVX-512 F with VL, elsewhere none (none is compiled there). A wide build the
+/// CPU cannot run fails the asking test, unless `ELPMP_TEST_SKIP_WIDE` names it (`avx2`,
+/// `avx512`, comma-separated), and then the skip is printed: a comparison is never skipped in
+/// silence.
+#[cfg(test)]
+pub(crate) fn wide_builds_to_compare(test: &str) -> Cpu {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::is_x86_feature_detected as has;
+        let found = Cpu {
+            avx2: has!("avx2") && has!("fma"),
+            avx512: has!("avx512f") && has!("avx512vl"),
+        };
+        let skip = std::env::var("ELPMP_TEST_SKIP_WIDE").unwrap_or_default();
+        for (name, present) in [("avx2", found.avx2), ("avx512", found.avx512)] {
+            if !present {
+                assert!(
+                    skip.split(',').any(|s| s.trim() == name),
+                    "{test}: this CPU has no {name}, so the {name} build cannot be compared with the portable \
+                     one; set ELPMP_TEST_SKIP_WIDE={name} to run the test without that comparison"
+                );
+                eprintln!("{test}: the {name} build is NOT compared (no {name} here; ELPMP_TEST_SKIP_WIDE)");
+            }
+        }
+        eprintln!("{test}: comparing the portable build with {found:?}");
+        found
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        eprintln!("{test}: no wide build is compiled for this architecture");
+        Cpu { avx2: false, avx512: false }
+    }
+}
+
 /// Run `f` on a worker of rayon's current pool (in place when already on one). A step forks
 /// and joins several parallel loops; called from outside the pool, every loop would hand its
 /// work to the pool and park the caller until it ends, waking sleeping workers each time (at

@@ -52,6 +52,22 @@ impl Particles {
     }
 }
 
+/// The particle state a pair pass reads, in the particles' order or in the cell order of a
+/// neighbour search: positions [m], temperature [K] (or another field a pass carries in its
+/// place), volume [m^3], smoothing length [m], `cn` an extra per-particle normalisation (pair
+/// value: the mean of the two; 1.0 when the kernel's `c_n` is used alone) and phase.
+#[derive(Clone, Copy, Debug)]
+pub struct ParticleView<'a> {
+    pub x: &'a [f64],
+    pub y: &'a [f64],
+    pub z: &'a [f64],
+    pub t: &'a [f64],
+    pub volume: &'a [f64],
+    pub h: &'a [f64],
+    pub cn: &'a [f64],
+    pub phase: &'a [u8],
+}
+
 /// `X += dt (u_bar(X_mid) + memory u')` with `X_mid = X + dt/2 u_bar(X)` (the explicit
 /// midpoint rule on the interpolated face velocities), wrapped or reflected into the mesh;
 /// `residual` (u' [m/s]) is scaled by `memory` in place. Each particle on its own: parallel,

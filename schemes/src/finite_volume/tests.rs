@@ -648,22 +648,25 @@ fn bit_identical_across_thread_counts() {
     }
 }
 
-/// The sweep compiled for each vector width the CPU has gives the portable sweep's bits:
-/// every variant, short and long z-lines, walls, the parallel path, BQUICK's switching.
+/// The sweep compiled for each vector width gives the portable sweep's bits: every variant,
+/// short and long z-lines, walls, the parallel path, BQUICK's switching. A width this CPU
+/// lacks fails the test unless explicitly skipped ([`crate::wide_builds_to_compare`]).
 #[test]
 fn vector_widths_agree_bit_for_bit() {
+    let wide = crate::wide_builds_to_compare("vector_widths_agree_bit_for_bit");
     #[allow(unused_mut)]
     let mut isas = vec![Isa::Portable];
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if wide.avx2 {
             isas.push(Isa::Avx2);
         }
-        if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512vl") {
+        if wide.avx512 {
             isas.push(Isa::Avx512);
         }
     }
-    eprintln!("vector widths compared: {isas:?}");
+    let _ = wide;
+    let mut compared = vec![0usize; isas.len()];
     let (p, w) = (Boundary::Periodic, Boundary::Wall);
     for (cells, bc) in [([13, 10, 3], [p; 3]), ([9, 7, 11], [w, p, w]), ([10, 9, 2], [p, w, p]), ([64, 64, 4], [p; 3])]
     {
@@ -704,7 +707,8 @@ fn vector_widths_agree_bit_for_bit() {
             if v == Variant::Bquick {
                 assert!(runs[0].1 > 0, "{cells:?}: no switching");
             }
-            for (isa, r) in isas.iter().zip(&runs).skip(1) {
+            for ((isa, r), n) in isas.iter().zip(&runs).zip(&mut compared).skip(1) {
+                *n += 1;
                 assert!(
                     r.0.iter().zip(&runs[0].0).all(|(a, b)| a.to_bits() == b.to_bits()),
                     "{cells:?} {} {isa:?}",
@@ -714,6 +718,9 @@ fn vector_widths_agree_bit_for_bit() {
             }
         }
     }
+    eprintln!("runs compared with the portable build: {:?}", isas.iter().zip(&compared).skip(1).collect::<Vec<_>>());
+    // every wide build the CPU has, on all 4 meshes for all 4 variants
+    assert!(compared.iter().skip(1).all(|&n| n == 16), "{compared:?}");
 }
 
 #[test]

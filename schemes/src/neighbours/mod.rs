@@ -27,6 +27,8 @@
 //! `i` and `j` (with the reverse image) negates `d` exactly in floating point, so pair
 //! exchanges computed from both sides are exact negatives and energy is conserved to round-off.
 
+pub(crate) mod lists;
+
 use crate::mesh::Boundary;
 use crate::SchemeError;
 
