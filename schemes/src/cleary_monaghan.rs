@@ -879,6 +879,18 @@ mod tests {
         let _ = wide;
     }
 
+    /// A list naming a particle past the view is refused before any unchecked look-up, in a
+    /// release build too.
+    #[test]
+    #[should_panic(expected = "neighbour 20 outside the 20 particles")]
+    fn exchange_refuses_a_list_past_the_particles() {
+        let c = Cloud::random(20, [0.1; 3], 4);
+        let uk = UniformKernel { inv_h2: 1e4, cut2: 0.01, eta2: 0.0, coef: 1.0 };
+        let (b, r2) = ([3u32, 20], [1e-5, 1e-5]);
+        let nb = NbList { b: &b, r2: &r2, d: [&[], &[], &[]] };
+        uniform_exchange(&uk, &op().k_rows[0], &c.view(), 0, nb);
+    }
+
     /// The AVX-512 list build returns the portable build's lists, entry for entry and bit for
     /// bit, through every kind of image (home, periodic shift, wall mirror), with and without
     /// displacements and the particle itself. Without AVX-512 the test fails unless explicitly

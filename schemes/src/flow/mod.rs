@@ -94,6 +94,17 @@
 //!   Richardson estimate 0.1897, Michalke's (1964, J. Fluid Mech. 19, 543) 0.1897. At
 //!   `Re = dU delta_w / nu = 1e4` the same run gives 0.1826: the mean profile thickens by
 //!   diffusion during the fit window.
+//!
+//! # Layout, and room for a two-phase solver
+//!
+//! One idea a file: this file is the single-phase solver (advection, viscosity, the RK3 step,
+//! the mixing-layer diagnostics), [`pressure`] the projection's Poisson solvers, `tests.rs`
+//! the verification above. A two-phase solver belongs beside them, each part in its own file:
+//! the interface representation and its transport (`interface.rs`), curvature from it
+//! (`curvature.rs`), the surface-tension force on the faces (`surface_tension.rs`), and a
+//! variable-coefficient multigrid Poisson solver for the density jump (`multigrid.rs`, a
+//! [`PressureSolver`] like the FFT one); the two-phase step itself in its own file, reusing
+//! this file's advection and viscous operators.
 
 pub mod pressure;
 
