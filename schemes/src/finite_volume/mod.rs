@@ -25,9 +25,9 @@
 //! # Face reconstructions
 //!
 //! Face `f` lies between cells `i-1` and `i`; each reconstruction gives `q_f` from
-//! `q_{i-2} .. q_{i+1}` and the sign of `u_f`, one file each: [`upwind`] (order 1), [`quick`]
-//! (order 3), [`van_leer`] (order 2, TVD); `bquick` is QUICK with faces switched to upwind
-//! ([`bquick`]).
+//! `q_{i-2} .. q_{i+1}` and the sign of `u_f`, one file each, with its equations and
+//! citation: `upwind.rs` (order 1), `quick.rs` (order 3), `van_leer.rs` (order 2, TVD);
+//! `bquick` is QUICK with faces switched to upwind (`bquick.rs`).
 //!
 //! # Time integration
 //!
@@ -36,8 +36,16 @@
 //! Each stage is a convex combination of `T0` and a forward-Euler step, so any bound that the
 //! Euler step keeps is kept by the step.
 //!
-//! The stage sweep over the mesh, shared by every reconstruction, is in [`sweep`]; the step
-//! each variant is bounded under, in [`stable_step`].
+//! The stage sweep over the mesh, shared by every reconstruction, is in `sweep.rs`.
+//!
+//! # Stable step
+//!
+//! [`Transport::stable_dt`] returns `1 / max_c s_c`, the step under which the forward-Euler
+//! step, and so every stage, is a convex combination: `s_c` sums the outflow rates
+//! `|u_f| A / V` and the conduction rates `k_f A / (dx (rho c)_c V)` of cell `c`, with the
+//! outflow part doubled for van Leer, whose limited faces can weigh the cell behind by twice
+//! the upwind weight (Courant 1/2; `stable_step.rs` gives the analysis). `advance` refuses a
+//! larger step. Upwind, BQUICK and van Leer are bounded under it; QUICK makes no claim.
 //!
 //! # Boundaries
 //!
@@ -404,7 +412,7 @@ impl Transport for FiniteVolume {
     /// so 3 in smooth regions whose stage values stay inside the bounds; where a smooth extremum
     /// touches a bound the switch clips it and the order there drops.
     /// Plain QUICK makes no boundedness claim; the others are bounded under their
-    /// [`Transport::stable_dt`] ([`stable_step`]).
+    /// [`Transport::stable_dt`] (module doc).
     fn claims_bounded(&self) -> bool {
         self.variant != Variant::Quick
     }
@@ -417,7 +425,7 @@ impl Transport for FiniteVolume {
         }
     }
 
-    /// The convex-combination limit `1 / max_c s_c` of the variant ([`stable_step`]: the
+    /// The convex-combination limit `1 / max_c s_c` of the variant (module doc: the
     /// upwind one, with the advective part doubled for van Leer); 0 for a flow on another mesh
     /// or with a non-finite face velocity.
     fn stable_dt(&self, flow: &Flow) -> f64 {
