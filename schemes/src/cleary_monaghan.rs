@@ -444,7 +444,13 @@ fn uniform_exchange(k: &UniformKernel, k_row: &[f64; 256], s: &ParticleView, a: 
 /// same operations lane by lane, no fused multiply-adds (Rust never contracts): the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn uniform_exchange_avx2(k: &UniformKernel, k_row: &[f64; 256], s: &ParticleView, a: usize, nb: NbList) -> ([f64; 2], u64) {
+unsafe fn uniform_exchange_avx2(
+    k: &UniformKernel,
+    k_row: &[f64; 256],
+    s: &ParticleView,
+    a: usize,
+    nb: NbList,
+) -> ([f64; 2], u64) {
     uniform_exchange(k, k_row, s, a, nb)
 }
 
@@ -499,7 +505,10 @@ impl Operator {
         let close = self.close;
         let kernel = self.kernel;
         let exchange = |s: &ParticleView, a: usize, b: usize, f: f64| {
-            let w = (s.volume[a] * s.volume[b]) * self.pair_conductivity(s.phase[a], s.phase[b]) * (0.5 * (s.cn[a] + s.cn[b])) * f;
+            let w = (s.volume[a] * s.volume[b])
+                * self.pair_conductivity(s.phase[a], s.phase[b])
+                * (0.5 * (s.cn[a] + s.cn[b]))
+                * f;
             // an image of the particle itself exchanges nothing and adds no conductance
             Some([w * (s.t[a] - s.t[b]), if a == b { 0.0 } else { -w }])
         };

@@ -335,10 +335,7 @@ pub(crate) fn wide_builds_to_compare(test: &str) -> Cpu {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::is_x86_feature_detected as has;
-        let found = Cpu {
-            avx2: has!("avx2") && has!("fma"),
-            avx512: has!("avx512f") && has!("avx512vl"),
-        };
+        let found = Cpu { avx2: has!("avx2") && has!("fma"), avx512: has!("avx512f") && has!("avx512vl") };
         let skip = std::env::var("ELPMP_TEST_SKIP_WIDE").unwrap_or_default();
         for (name, present) in [("avx2", found.avx2), ("avx512", found.avx512)] {
             if !present {

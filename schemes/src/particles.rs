@@ -277,6 +277,8 @@ mod tests {
             let (mut largest, mut moved) = (0.0f64, 0);
             for i in 0..p.len() {
                 let (q, l) = ([p.x[i], p.y[i], p.z[i]], [lattice.x[i], lattice.y[i], lattice.z[i]]);
+                // `cell_of` clamps into the mesh, so the box is checked on its own
+                assert!((0..3).all(|a| q[a] >= 0.0 && q[a] < prob.mesh.len[a]), "n_pc {n_pc}: particle {i} at {q:?}");
                 assert_eq!(prob.mesh.cell_of(q), prob.mesh.cell_of(l), "n_pc {n_pc}: particle {i} left its cell");
                 for a in 0..3 {
                     let shift = (q[a] - l[a]).abs() / (spacing * d[a]);

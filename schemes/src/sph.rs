@@ -138,3 +138,41 @@ impl Transport for Sph {
         Some(Consistency::of(&Operator::volume_sum(&mut self.ws, &v)))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Boundary;
+    use crate::{Material, Param};
+    use std::sync::Arc;
+
+    /// `jitter` and `seed` are read (the particles leave the lattice), a jitter outside
+    /// `[0, 0.5)` is a bad parameter, and an unknown parameter is still refused.
+    #[test]
+    fn jitter_and_unknown_params() {
+        let mesh = Mesh::new([6, 6, 3], [1.0, 1.0, 0.5], [Boundary::Periodic; 3]).unwrap();
+        let prob = Problem {
+            mesh,
+            materials: vec![Material { name: "m".into(), rho: 1.0, k: 1.0, c: 1.0 }],
+            phase: Arc::new(|_| 0),
+            initial_t: Arc::new(|p| p[0]),
+            n_pc: 1,
+            bounds: (0.0, 1.0),
+        };
+        let lattice = Sph::new(&prob, &Params::new()).unwrap();
+        let mut params = Params::new();
+        params.insert("jitter".into(), Param::Num(0.3));
+        params.insert("seed".into(), Param::Num(2.0));
+        let s = Sph::new(&prob, &params).unwrap();
+        assert!(s.p.x.iter().zip(&lattice.p.x).all(|(a, b)| a != b));
+        params.insert("jitter".into(), Param::Num(0.7));
+        match Sph::new(&prob, &params) {
+            Err(SchemeError::BadParam { key, .. }) => assert_eq!(key, "jitter"),
+            other => panic!("jitter 0.7: {:?}", other.err()),
+        }
+        let mut params = Params::new();
+        params.insert("jiter".into(), Param::Num(0.1));
+        let e = Sph::new(&prob, &params).err().unwrap().to_string();
+        assert!(e.contains("unknown parameter `jiter`") && e.contains("jitter, seed"), "{e}");
+    }
+}

@@ -24,7 +24,6 @@ pub struct NbList<'a> {
     pub d: [&'a [f64]; 3],
 }
 
-
 /// Neighbour lists of a block of particles of one slab of a cell (particles `a0..a1` in sorted
 /// order), `stride` entries apart: list `m` (particle `a0 + m`) is entries
 /// `m stride .. m stride + n[m]`.
@@ -66,8 +65,6 @@ impl Lists {
         }
     }
 }
-
-
 
 /// The candidates over `visits`, plus [`SPARE`] for the whole vectors the wide build stores:
 /// the room one list needs.
