@@ -6,9 +6,9 @@
 //! Units throughout: SI. Lengths m, time s, temperature K, density kg/m^3, specific heat
 //! J/(kg K), conductivity W/(m K), heat capacity J/K, velocity m/s.
 
-pub mod bquick;
 pub mod cleary_monaghan;
 pub mod elpmp;
+pub mod finite_volume;
 pub mod flow;
 pub mod kernel;
 pub mod mesh;
@@ -273,16 +273,16 @@ pub const REGISTRY: &[(&str, &str, Builder)] = &[
         |p, q| Ok(Box::new(sph::Sph::new(p, q)?)),
     ),
     ("upwind", "finite volume, first-order upwind faces, SSP-RK3", |p, q| {
-        Ok(Box::new(bquick::FiniteVolume::new(bquick::Variant::Upwind, p, q)?))
+        Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Upwind, p, q)?))
     }),
     ("quick", "finite volume, QUICK faces (cell-average form, 3rd order, unbounded), SSP-RK3", |p, q| {
-        Ok(Box::new(bquick::FiniteVolume::new(bquick::Variant::Quick, p, q)?))
+        Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Quick, p, q)?))
     }),
     ("bquick", "finite volume, QUICK with out-of-bounds cells switched to upwind (Herrmann et al. 2006)", |p, q| {
-        Ok(Box::new(bquick::FiniteVolume::new(bquick::Variant::Bquick, p, q)?))
+        Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Bquick, p, q)?))
     }),
     ("vanleer", "finite volume, MUSCL faces with van Leer's limiter (TVD baseline), SSP-RK3", |p, q| {
-        Ok(Box::new(bquick::FiniteVolume::new(bquick::Variant::VanLeer, p, q)?))
+        Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::VanLeer, p, q)?))
     }),
 ];
 
@@ -322,6 +322,39 @@ pub(crate) fn cpu() -> Cpu {
     }
     #[cfg(not(target_arch = "x86_64"))]
     Cpu { avx2: false, avx512: false }
+}
+
+/// The wide builds a bit-identity test compares with the portable one, read from the CPU's
+/// own feature flags (not [`cpu`], so `ELPMP_PORTABLE=1` cannot hide them): on x86_64 AVX2
+/// with FMA and AVX-512 F with VL, elsewhere none (none is compiled there). A wide build the
+/// CPU cannot run fails the asking test, unless `ELPMP_TEST_SKIP_WIDE` names it (`avx2`,
+/// `avx512`, comma-separated), and then the skip is printed: a comparison is never skipped in
+/// silence.
+#[cfg(test)]
+pub(crate) fn wide_builds_to_compare(test: &str) -> Cpu {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::is_x86_feature_detected as has;
+        let found = Cpu { avx2: has!("avx2") && has!("fma"), avx512: has!("avx512f") && has!("avx512vl") };
+        let skip = std::env::var("ELPMP_TEST_SKIP_WIDE").unwrap_or_default();
+        for (name, present) in [("avx2", found.avx2), ("avx512", found.avx512)] {
+            if !present {
+                assert!(
+                    skip.split(',').any(|s| s.trim() == name),
+                    "{test}: this CPU has no {name}, so the {name} build cannot be compared with the portable \
+                     one; set ELPMP_TEST_SKIP_WIDE={name} to run the test without that comparison"
+                );
+                eprintln!("{test}: the {name} build is NOT compared (no {name} here; ELPMP_TEST_SKIP_WIDE)");
+            }
+        }
+        eprintln!("{test}: comparing the portable build with {found:?}");
+        found
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        eprintln!("{test}: no wide build is compiled for this architecture");
+        Cpu { avx2: false, avx512: false }
+    }
 }
 
 /// Run `f` on a worker of rayon's current pool (in place when already on one). A step forks

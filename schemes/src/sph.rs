@@ -16,15 +16,18 @@
 //! ELPMP, so energy is conserved to round-off; the step is bounded while
 //! `dt <= M_i c_i / sum_j V_i V_j K_ij |F_ij|` ([`Transport::stable_dt`]).
 //!
-//! On a cubic lattice at `h = 1.2 dx` this operator returns 0.9734 of the Laplacian (ERRATA 17):
-//! inconsistent at fixed `h / dx`, so its formal order is 0.
+//! On a cubic lattice at `h = 1.2 dx` this operator returns 0.9734 of the Laplacian
+//! (docs/paper-notes.md §17): inconsistent at fixed `h / dx`, so its formal order is 0.
 //!
-//! Parameters: `h_factor` (default 1.2), `eta2` (default 0.01, in units of `h^2`).
+//! Parameters: `h_factor` (default 1.2), `eta2` (default 0.01, in units of `h^2`), `jitter`
+//! (default 0, in `[0, 0.5)`: seeded jitter of the initial positions, a fraction of the
+//! particle spacing along each axis, dimensionless) and `seed` (default 1, a whole number; see
+//! [`crate::particles`]).
 
 use crate::cleary_monaghan::{bounded_pass, CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
 use crate::kernel::ThermalKernel;
 use crate::mesh::{Flow, Mesh};
-use crate::particles::{advect_midpoint, seed, Particles};
+use crate::particles::{advect_midpoint, seed_jittered, Jitter, Particles};
 use crate::{Consistency, ParamReader, Params, Problem, Samples, SchemeError, Transport, Work};
 
 pub struct Sph {
@@ -48,8 +51,9 @@ impl Sph {
         let mut r = ParamReader::new("sph", params);
         let h_factor = r.num("h_factor", 1.2, |v| v > 0.0 && v <= 4.0, "in (0, 4]")?;
         let eta2 = r.num("eta2", 0.01, |v| v > 0.0 && v < 1.0, "in (0, 1)")?;
+        let jitter = Jitter::from_params(&mut r)?;
         r.finish()?;
-        let p = seed(problem)?;
+        let p = seed_jittered(problem, jitter)?;
         let h: Vec<f64> = p.volume.iter().map(|v| h_factor * v.cbrt()).collect();
         let hmax = h.iter().cloned().fold(0.0, f64::max);
         let ws = Workspace::new(problem.mesh.len, problem.mesh.bc, ThermalKernel::support(hmax))?;
@@ -132,5 +136,43 @@ impl Transport for Sph {
     fn consistency(&mut self) -> Option<Consistency> {
         let v = ParticleView { volume: &self.seeded_volume, ..view(&self.p, &self.h, &self.ones) };
         Some(Consistency::of(&Operator::volume_sum(&mut self.ws, &v)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Boundary;
+    use crate::{Material, Param};
+    use std::sync::Arc;
+
+    /// `jitter` and `seed` are read (the particles leave the lattice), a jitter outside
+    /// `[0, 0.5)` is a bad parameter, and an unknown parameter is still refused.
+    #[test]
+    fn jitter_and_unknown_params() {
+        let mesh = Mesh::new([6, 6, 3], [1.0, 1.0, 0.5], [Boundary::Periodic; 3]).unwrap();
+        let prob = Problem {
+            mesh,
+            materials: vec![Material { name: "m".into(), rho: 1.0, k: 1.0, c: 1.0 }],
+            phase: Arc::new(|_| 0),
+            initial_t: Arc::new(|p| p[0]),
+            n_pc: 1,
+            bounds: (0.0, 1.0),
+        };
+        let lattice = Sph::new(&prob, &Params::new()).unwrap();
+        let mut params = Params::new();
+        params.insert("jitter".into(), Param::Num(0.3));
+        params.insert("seed".into(), Param::Num(2.0));
+        let s = Sph::new(&prob, &params).unwrap();
+        assert!(s.p.x.iter().zip(&lattice.p.x).all(|(a, b)| a != b));
+        params.insert("jitter".into(), Param::Num(0.7));
+        match Sph::new(&prob, &params) {
+            Err(SchemeError::BadParam { key, .. }) => assert_eq!(key, "jitter"),
+            other => panic!("jitter 0.7: {:?}", other.err()),
+        }
+        let mut params = Params::new();
+        params.insert("jiter".into(), Param::Num(0.1));
+        let e = Sph::new(&prob, &params).err().unwrap().to_string();
+        assert!(e.contains("unknown parameter `jiter`") && e.contains("jitter, seed"), "{e}");
     }
 }
