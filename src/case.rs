@@ -211,7 +211,7 @@ impl Case {
                 if let Some(s) = self.schemes.iter().find(|s| &s.label == w) {
                     return Ok(s.clone());
                 }
-                if schemes::REGISTRY.iter().any(|(n, _, _)| n == w) {
+                if schemes::REGISTRY.iter().any(|e| e.name == w) {
                     return Ok(SchemeRun {
                         label: w.clone(),
                         scheme: w.clone(),
@@ -223,7 +223,7 @@ impl Case {
                     "unknown scheme `{w}`: not a label in {} ({}) nor a registered scheme ({})",
                     self.path.display(),
                     self.schemes.iter().map(|s| s.label.as_str()).collect::<Vec<_>>().join(", "),
-                    schemes::REGISTRY.iter().map(|(n, _, _)| *n).collect::<Vec<_>>().join(", ")
+                    schemes::REGISTRY.iter().map(|e| e.name).collect::<Vec<_>>().join(", ")
                 )
             })
             .collect()

@@ -68,6 +68,10 @@ struct StudyArgs {
     /// Override a scheme parameter, LABEL.KEY=VALUE (repeatable), e.g. `elpmp.c_n=1.0`.
     #[arg(long = "param")]
     params: Vec<String>,
+    /// Refuse a study estimated to take longer than this on the threads given [hours]
+    /// (the estimate is printed in the refusal; memory that cannot fit is always refused).
+    #[arg(long, default_value_t = 24.0)]
+    max_hours: f64,
 }
 
 #[derive(clap::Args)]
@@ -96,6 +100,9 @@ struct CheckArgs {
     /// Override a scheme parameter, LABEL.KEY=VALUE (repeatable).
     #[arg(long = "param")]
     params: Vec<String>,
+    /// Refuse a run estimated to take longer than this [hours] (see `study --help`).
+    #[arg(long, default_value_t = 24.0)]
+    max_hours: f64,
 }
 
 #[derive(clap::Args)]
@@ -135,7 +142,7 @@ fn run_study(a: StudyArgs) -> Result<Outcome> {
     case.apply_overrides(&a.params)?;
     let runs = case.select_schemes(a.schemes.as_deref())?;
     let resolutions = a.resolutions.unwrap_or_else(|| case.study.resolutions.clone());
-    let results = study::run_all(&case, &runs, &resolutions)?;
+    let results = study::run_all(&case, &runs, &resolutions, a.max_hours)?;
     let summary = study::summarise(&results, &case.kind.phase_names())?;
     let consistency = if case.study.operator_consistency { Some(consistency::run(&case, &resolutions)?) } else { None };
     let out = a.out.unwrap_or_else(|| PathBuf::from("reports").join(&case.name));
@@ -262,7 +269,7 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
         let json = check::read_summary(dir, &case.name)?;
         check::evaluate(&case.thresholds, &|s, n, m| check::lookup_json(&json, s, n, m))
     } else {
-        let (verdicts, study) = check_live(&case)?;
+        let (verdicts, study) = check_live(&case, a.max_hours)?;
         if let Some(out) = &a.out {
             let output = report::StudyOutput {
                 case: &case,
@@ -280,9 +287,12 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
     Ok(if verdicts.iter().all(|v| v.pass) { Outcome::Ok } else { Outcome::ThresholdsFailed })
 }
 
+/// A finished study: its runs and their summary.
+type Finished = (Vec<study::Run>, Vec<study::SummaryRow>);
+
 /// Run what a case's thresholds need (their schemes, their resolutions and the next coarser
 /// one of an order) and judge it; returns the verdicts and the runs with their summary.
-fn check_live(case: &case::Case) -> Result<(Vec<check::Verdict>, (Vec<study::Run>, Vec<study::SummaryRow>))> {
+fn check_live(case: &case::Case, max_hours: f64) -> Result<(Vec<check::Verdict>, Finished)> {
     let mut labels: Vec<String> = Vec::new();
     let mut resolutions: Vec<usize> = Vec::new();
     for t in &case.thresholds {
@@ -301,7 +311,7 @@ fn check_live(case: &case::Case) -> Result<(Vec<check::Verdict>, (Vec<study::Run
     }
     resolutions.sort();
     let runs = case.select_schemes(Some(&labels))?;
-    let results = study::run_all(case, &runs, &resolutions)?;
+    let results = study::run_all(case, &runs, &resolutions, max_hours)?;
     let summary = study::summarise(&results, &case.kind.phase_names())?;
     let verdicts = check::evaluate(&case.thresholds, &|s, n, m| {
         summary.iter().find(|r| r.scheme == s && r.resolution == n).and_then(|r| r.get(m))
@@ -331,7 +341,7 @@ fn check_all(a: &CheckArgs) -> Result<Outcome> {
                 println!("check {shown}: skipped (--skip): {} thresholds not run", case.thresholds.len());
                 continue;
             }
-            (check_live(&case)?.0, "run now".to_string())
+            (check_live(&case, a.max_hours)?.0, "run now".to_string())
         } else {
             let dir = root.join(&case.name);
             let json = check::read_summary(&dir, &case.name)?;
@@ -387,8 +397,8 @@ fn list() -> Result<Outcome> {
         }
     }
     println!("schemes:");
-    for (n, d, _) in schemes::REGISTRY {
-        println!("  {n:<16} {d}");
+    for e in schemes::REGISTRY {
+        println!("  {:<16} {}", e.name, e.description);
     }
     Ok(Outcome::Ok)
 }

@@ -487,11 +487,84 @@ fn planned_steps(case: &Case, n: usize) -> Result<u64> {
     Ok(*output_steps(&case.time.outputs, dt).iter().max().unwrap() as u64)
 }
 
+/// Memory a study will hold at its peak [bytes], estimated before anything is allocated: every
+/// run's scheme (the registry's bytes per sample), its snapshots at the outputs (x, y, z, T,
+/// heat capacity, reference: six numbers and a phase byte per sample, at step 0 and each
+/// output) and its per-step rows (about 500 bytes a step with the CSV text they become). All
+/// runs are counted at once: the study keeps every run until it writes.
+/// Also the study's core-seconds from the registry's typical cost per sample-step.
+pub fn estimate(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Result<(u64, f64)> {
+    const SNAPSHOT_BYTES: u64 = 6 * 8 + 1;
+    const ROW_BYTES: u64 = 500;
+    let mut total: u64 = 0;
+    let mut core_s = 0.0;
+    for &n in resolutions {
+        let problem = case.kind.problem(n, case.n_pc)?;
+        let cells = problem.mesh.n.iter().map(|&c| c as u64).product::<u64>();
+        let steps = planned_steps(case, n)?;
+        let snapshots = case.time.outputs.len() as u64 + 1;
+        for run in runs {
+            let entry = schemes::entry(&run.scheme)?;
+            let samples = entry.sample_count(cells, case.n_pc as u64);
+            let bytes = samples
+                .saturating_mul(entry.bytes_per_sample + snapshots * SNAPSHOT_BYTES)
+                .saturating_add(steps.saturating_mul(ROW_BYTES));
+            total = total.saturating_add(bytes);
+            core_s += samples as f64 * steps as f64 * entry.ns_per_sample_step as f64 * 1e-9;
+        }
+    }
+    Ok((total, core_s))
+}
+
+/// Memory this machine has available now [bytes] (`MemAvailable` of `/proc/meminfo`; None where
+/// it cannot be read).
+pub fn memory_available() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// Refuse a study whose estimated memory ([`estimate`]) exceeds what is available, or whose
+/// estimated time on this machine's threads exceeds `max_hours`.
+fn refuse_what_cannot_fit(case: &Case, runs: &[SchemeRun], resolutions: &[usize], max_hours: f64) -> Result<()> {
+    if max_hours.is_nan() || max_hours <= 0.0 {
+        bail!("--max-hours must be a positive number of hours, got {max_hours}");
+    }
+    let (need, core_s) = estimate(case, runs, resolutions)?;
+    if let Some(have) = memory_available() {
+        if need > have {
+            let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
+            bail!(
+                "{}: --resolutions {}: the study would need about {:.1} GiB ({} runs), and this machine has {:.1} GiB available: \
+                 choose smaller resolutions or fewer schemes",
+                case.path.display(),
+                resolutions.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(","),
+                gib(need),
+                runs.len() * resolutions.len(),
+                gib(have)
+            );
+        }
+    }
+    let hours = core_s / rayon::current_num_threads() as f64 / 3600.0;
+    if hours > max_hours {
+        bail!(
+            "{}: --resolutions {}: the study would take about {hours:.1} h on {} threads (from the schemes' typical cost \
+             per sample-step), more than --max-hours {max_hours}: raise --max-hours to run it anyway",
+            case.path.display(),
+            resolutions.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(","),
+            rayon::current_num_threads()
+        );
+    }
+    Ok(())
+}
+
 /// Every scheme at every resolution, in a fixed order (scheme-major, coarse to fine). The runs
 /// go in parallel; their results do not depend on it (each run's wall time does). For a case
 /// that solves its flow, the schemes of a resolution run in lockstep on one solved flow.
-pub fn run_all(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Result<Vec<Run>> {
+pub fn run_all(case: &Case, runs: &[SchemeRun], resolutions: &[usize], max_hours: f64) -> Result<Vec<Run>> {
     crate::case::validate_resolutions(resolutions).map_err(|e| anyhow!("--resolutions: {e}"))?;
+    refuse_what_cannot_fit(case, runs, resolutions, max_hours)?;
     let mut total = 0;
     for &n in resolutions {
         total += planned_steps(case, n).with_context(|| format!("{}: resolution {n}", case.path.display()))?
@@ -703,7 +776,7 @@ mod tests {
         for (nan_below, from_time, step) in [(10.0, 0.0, "step 0"), (0.03, 40.0, "step 4 ")] {
             let case = broken_slab(nan_below, from_time);
             let runs = case.select_schemes(Some(&["bquick".to_string()])).unwrap();
-            let e = run_all(&case, &runs, &[30]).map(|_| ()).unwrap_err().to_string();
+            let e = run_all(&case, &runs, &[30], 24.0).map(|_| ()).unwrap_err().to_string();
             assert!(e.contains("scheme `bquick` at Nx = 30") && e.contains(step) && e.contains("NaN"), "{e}");
         }
     }
@@ -713,7 +786,7 @@ mod tests {
     fn a_non_finite_metric_ends_the_summary() {
         let case = crate::case::load("slab").unwrap();
         let runs = case.select_schemes(Some(&["bquick".to_string()])).unwrap();
-        let mut r = run_all(&case, &runs, &[30]).unwrap();
+        let mut r = run_all(&case, &runs, &[30], 24.0).unwrap();
         assert!(summarise(&r, &case.kind.phase_names()).is_ok());
         r[0].rows[3].energy_drift = f64::NAN;
         let e = summarise(&r, &case.kind.phase_names()).map(|_| ()).unwrap_err().to_string();

@@ -72,6 +72,19 @@ fn cases() -> Vec<(&'static str, Bad, Vec<&'static str>, Vec<&'static str>)> {
         ("resolution of zero", Bad::Edit(|_| {}), vec!["--resolutions", "0"], vec!["--resolutions", "positive"]),
         ("resolution not a number", Bad::Edit(|_| {}), vec!["--resolutions", "sixty"], vec!["sixty"]),
         (
+            "a study that cannot fit in memory",
+            Bad::Edit(|_| {}),
+            vec!["--resolutions", "30000"],
+            vec!["--resolutions 30000", "GiB", "available"],
+        ),
+        (
+            "a study that would run for days",
+            Bad::Edit(|_| {}),
+            vec!["--resolutions", "1500"],
+            vec!["--resolutions 1500", "--max-hours 24"],
+        ),
+        ("a time limit that is not positive", Bad::Edit(|_| {}), vec!["--max-hours", "0"], vec!["--max-hours"]),
+        (
             "resolution without whole Ny",
             Bad::Edit(|_| {}),
             vec!["--resolutions", "31"],

@@ -139,7 +139,9 @@ impl Consistency {
     pub fn of(phi: &[f64]) -> Self {
         let n = phi.len().max(1) as f64;
         let e = phi.iter().map(|v| (v - 1.0).abs());
-        Self { mean: compensated_sum(e.clone()) / n, max: e.fold(0.0, f64::max) }
+        // a NaN volume sum makes `max` NaN (`f64::max` would drop it)
+        let max = e.clone().fold(0.0, |m: f64, v| if m.is_nan() || v.is_nan() { f64::NAN } else { m.max(v) });
+        Self { mean: compensated_sum(e) / n, max }
     }
 }
 
@@ -262,39 +264,112 @@ impl<'a> ParamReader<'a> {
 
 type Builder = fn(&Problem, &Params) -> Result<Box<dyn Transport>, SchemeError>;
 
-/// The one registry: name, one-line description, constructor.
-pub const REGISTRY: &[(&str, &str, Builder)] = &[
-    ("elpmp", "Eulerian mesh + Lagrangian point-mass particles, Cleary-Monaghan diffusion (paper Sec. 2)", |p, q| {
-        Ok(Box::new(elpmp::Elpmp::new(p, q)?))
-    }),
-    (
-        "sph",
-        "plain SPH: the same particles and operator in textbook form, no correction (Cleary & Monaghan 1999)",
-        |p, q| Ok(Box::new(sph::Sph::new(p, q)?)),
-    ),
-    ("upwind", "finite volume, first-order upwind faces, SSP-RK3", |p, q| {
-        Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Upwind, p, q)?))
-    }),
-    ("quick", "finite volume, QUICK faces (cell-average form, 3rd order, unbounded), SSP-RK3", |p, q| {
-        Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Quick, p, q)?))
-    }),
-    ("bquick", "finite volume, QUICK with out-of-bounds cells switched to upwind (Herrmann et al. 2006)", |p, q| {
-        Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Bquick, p, q)?))
-    }),
-    ("vanleer", "finite volume, MUSCL faces with van Leer's limiter (TVD baseline), SSP-RK3", |p, q| {
-        Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::VanLeer, p, q)?))
-    }),
+/// Where a scheme keeps its temperature.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SampleKind {
+    /// `N_pc` particles per mesh cell.
+    Particles,
+    /// One value per mesh cell.
+    Cells,
+}
+
+/// A registered scheme.
+pub struct Entry {
+    pub name: &'static str,
+    /// One line for `list`.
+    pub description: &'static str,
+    pub samples: SampleKind,
+    /// Resident memory per sample of a scheme and the face velocities it reads [bytes], an
+    /// upper estimate from the resident-set growth of `bench slab` between Nx = 120 and 360
+    /// (14 400 and 129 600 samples): 274 bytes per particle (`elpmp` and `sph` alike) and 206
+    /// per cell (`bquick`), with 10 % on top. A study refuses what cannot fit before it starts.
+    pub bytes_per_sample: u64,
+    /// Cost of one case step per sample on one core [ns], a typical value measured with
+    /// `bench --sweep` (ELPMP 261-313 ns per particle-step on 2 threads; BQUICK 12-25 ns per
+    /// cell and RK3 step on 2 threads, up to three substeps a case step), for the study's time
+    /// estimate; plain SPH runs two pair passes.
+    pub ns_per_sample_step: u64,
+    pub build: Builder,
+}
+
+impl Entry {
+    /// The samples of this scheme on `cells` mesh cells with `n_pc` particles per cell.
+    pub fn sample_count(&self, cells: u64, n_pc: u64) -> u64 {
+        match self.samples {
+            SampleKind::Particles => cells * n_pc,
+            SampleKind::Cells => cells,
+        }
+    }
+}
+
+const PARTICLE_BYTES: u64 = 300;
+const CELL_BYTES: u64 = 230;
+const PARTICLE_NS: u64 = 600;
+const CELL_NS: u64 = 150;
+
+/// The one registry of schemes.
+pub const REGISTRY: &[Entry] = &[
+    Entry {
+        name: "elpmp",
+        description: "Eulerian mesh + Lagrangian point-mass particles, Cleary-Monaghan diffusion (paper Sec. 2)",
+        samples: SampleKind::Particles,
+        bytes_per_sample: PARTICLE_BYTES,
+        ns_per_sample_step: PARTICLE_NS,
+        build: |p, q| Ok(Box::new(elpmp::Elpmp::new(p, q)?)),
+    },
+    Entry {
+        name: "sph",
+        description: "plain SPH: the same particles and operator in textbook form, no correction (Cleary & Monaghan 1999)",
+        samples: SampleKind::Particles,
+        bytes_per_sample: PARTICLE_BYTES,
+        ns_per_sample_step: 2 * PARTICLE_NS,
+        build: |p, q| Ok(Box::new(sph::Sph::new(p, q)?)),
+    },
+    Entry {
+        name: "upwind",
+        description: "finite volume, first-order upwind faces, SSP-RK3",
+        samples: SampleKind::Cells,
+        bytes_per_sample: CELL_BYTES,
+        ns_per_sample_step: CELL_NS,
+        build: |p, q| Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Upwind, p, q)?)),
+    },
+    Entry {
+        name: "quick",
+        description: "finite volume, QUICK faces (cell-average form, 3rd order, unbounded), SSP-RK3",
+        samples: SampleKind::Cells,
+        bytes_per_sample: CELL_BYTES,
+        ns_per_sample_step: CELL_NS,
+        build: |p, q| Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Quick, p, q)?)),
+    },
+    Entry {
+        name: "bquick",
+        description: "finite volume, QUICK with out-of-bounds cells switched to upwind (Herrmann et al. 2006)",
+        samples: SampleKind::Cells,
+        bytes_per_sample: CELL_BYTES,
+        ns_per_sample_step: CELL_NS,
+        build: |p, q| Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Bquick, p, q)?)),
+    },
+    Entry {
+        name: "vanleer",
+        description: "finite volume, MUSCL faces with van Leer's limiter (TVD baseline), SSP-RK3",
+        samples: SampleKind::Cells,
+        bytes_per_sample: CELL_BYTES,
+        ns_per_sample_step: CELL_NS,
+        build: |p, q| Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::VanLeer, p, q)?)),
+    },
 ];
+
+/// The registered scheme `name`.
+pub fn entry(name: &str) -> Result<&'static Entry, SchemeError> {
+    REGISTRY.iter().find(|e| e.name == name).ok_or_else(|| SchemeError::UnknownScheme {
+        name: name.into(),
+        known: REGISTRY.iter().map(|e| e.name).collect::<Vec<_>>().join(", "),
+    })
+}
 
 /// Build scheme `name` for `problem` with `params`.
 pub fn build(name: &str, problem: &Problem, params: &Params) -> Result<Box<dyn Transport>, SchemeError> {
-    match REGISTRY.iter().find(|(n, _, _)| *n == name) {
-        Some((_, _, b)) => b(problem, params),
-        None => Err(SchemeError::UnknownScheme {
-            name: name.into(),
-            known: REGISTRY.iter().map(|(n, _, _)| *n).collect::<Vec<_>>().join(", "),
-        }),
-    }
+    (entry(name)?.build)(problem, params)
 }
 
 /// The vector extensions the hot loops may use, detected once: AVX2 with FMA, and AVX-512 F
