@@ -218,6 +218,9 @@ mod tests {
         assert_eq!(one.len(), 1);
         assert_eq!((one[0].resolution, one[0].metric, one[0].scheme.as_str()), (60, Metric::L2Final, "b"));
         assert_eq!(one[0].why, "measured");
+        // a band may be a single value
+        let exact = expand("f", &[t("a", Some(30), "order_linf", Some(2.0), Some(2.0))], LABELS, &[15, 30]).unwrap();
+        assert_eq!((exact[0].min, exact[0].max), (Some(2.0), Some(2.0)));
     }
 
     #[test]
@@ -275,6 +278,8 @@ mod tests {
         let text = table("x", &v);
         assert!(text.contains("missing") && text.contains("FAIL") && text.contains(" ok\n"), "{text}");
         assert!(text.ends_with("thresholds: 1 within bounds, 2 exceeded or missing\n"), "{text}");
+        let all_but_one = evaluate(&[bounds[0].clone(), bounds[0].clone(), bounds[0].clone(), bounds[1].clone()], &lookup);
+        assert_eq!(counts(&all_but_one), (3, 1));
     }
 
     fn summary_dir(json: &str) -> tempfile::TempDir {

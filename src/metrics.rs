@@ -271,6 +271,10 @@ mod tests {
         let edge = [301.5, 328.5];
         assert_eq!(mixed_fraction(&samples(&edge, &[1.0, 1.0], &[0, 0]), (300.0, 330.0)), 0.0);
         assert!(mixed_fraction(&s, (300.0, 300.0)).is_nan());
+        // squares of the deviations from the mean: no cancellation when the mean dwarfs the
+        // spread (sum (T + mean)(T - mean), equal in exact arithmetic, returns -0.77 here)
+        let far = [1e8, 1e8 + 1.0, 1e8 + 1.0];
+        assert!((weighted_variance(&[1.0; 3], &far) - 2.0 / 9.0).abs() < 1e-9);
         let u = Norms::unreferenced(2.0, 4.0, 3);
         assert!(u.linf_pct.is_nan() && u.l2_pct.is_nan() && u.linf_interface_pct.is_nan());
         assert_eq!((u.variance, u.variance_exact, u.linf_phase_pct.len()), (2.0, 4.0, 3));
