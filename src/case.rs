@@ -310,7 +310,7 @@ mod tests {
     /// A `--param` override with a non-finite number is refused, naming it.
     #[test]
     fn non_finite_override_is_refused() {
-        let e = super::parse_override("elpmp.c_n=NaN").err().expect("refused").to_string();
+        let e = super::parse_override("elpmp.c_n=NaN").expect_err("refused").to_string();
         assert!(e.contains("elpmp.c_n=NaN") && e.contains("finite"), "{e}");
         assert!(super::parse_override("elpmp.c_n=1.1").is_ok());
     }

@@ -272,7 +272,7 @@ mod tests {
         let case = fx.load("cylinder.toml", Some("water-in-air")).unwrap();
         let r = case.kind.reference().unwrap();
         assert!((r.exact([0.6, 0.6, 0.0], 20.0).unwrap() - 301.0).abs() < 1e-3);
-        let e = r.exact([0.6, 0.6, 0.0], 30.0).err().expect("no t = 30 s in the table").to_string();
+        let e = r.exact([0.6, 0.6, 0.0], 30.0).expect_err("no t = 30 s in the table").to_string();
         assert!(e.contains("cylinder_fem.csv") && e.contains("t = 30 s"), "{e}");
     }
 
