@@ -41,14 +41,14 @@ fn cases() -> Vec<(&'static str, Bad, Vec<&'static str>, Vec<&'static str>)> {
             vec!["slab.toml", "time.factor", "stable limit"],
         ),
         (
-            "temperature that overflows during the run",
+            "temperatures whose heat content overflows",
             Bad::Edit(|t| {
                 set(t, "setup", "t_gas", Value::Float(-1.7e308));
                 set(t, "setup", "t_liquid", Value::Float(1.7e308));
                 t["setup"].as_table_mut().unwrap().remove("fem_reference");
             }),
             vec![],
-            vec!["step 1", "became"],
+            vec!["scheme `elpmp` at Nx = 30", "energy is", "step 0"],
         ),
         (
             "unknown case kind",
