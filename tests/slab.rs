@@ -94,8 +94,10 @@ fn results_do_not_depend_on_the_thread_count() {
 #[test]
 fn check_passes_and_catches_a_wrong_operator() {
     let d = tmp();
-    // thresholds up to Nx = 60 keep the test short; the full set runs in `check slab` below
+    // the study at Nx = 30 and 60 with the thresholds there keeps the test short; the full set
+    // runs in CI (`check --all --live`)
     let case = derived_case(d.path(), "slab", |t| {
+        t["study"].as_table_mut().unwrap().insert("resolutions".into(), toml::Value::Array(vec![30.into(), 60.into()]));
         filter_thresholds(t, |th| th.get("resolution").and_then(|r| r.as_integer()).unwrap_or(0) <= 60)
     });
     let case = case.to_str().unwrap();
@@ -107,7 +109,7 @@ fn check_passes_and_catches_a_wrong_operator() {
     let o = run(&["check", case, "--param", "elpmp.c_n=1.0"]);
     assert_eq!(o.status.code(), Some(1), "{}{}", stdout(&o), stderr(&o));
     assert!(
-        stdout(&o).lines().any(|l| l.contains("elpmp ") && l.contains(">=") && l.ends_with("FAIL")),
+        stdout(&o).lines().any(|l| l.contains("elpmp ") && l.contains("in [") && l.ends_with("FAIL")),
         "{}",
         stdout(&o)
     );
