@@ -1,6 +1,6 @@
 //! Each particle scheme declares its formal order; the observed order on a smooth single-phase
 //! problem must match it. (The finite-volume orders are checked on smooth periodic advection
-//! in `schemes/src/bquick.rs`.)
+//! in `schemes/src/finite_volume/tests.rs`.)
 //!
 //! The problem: the slab with air on both sides (a diffusing step, smooth at t = 637 s), no
 //! shear. With the computed normalisation the operator is exact for quadratics on the lattice

@@ -365,7 +365,8 @@ mod tests {
         let (fl, fr) = (s.gas.k * gl, s.liquid.k * gr);
         assert!((fl - fr).abs() < 1e-4 * fl.abs(), "flux {fl} vs {fr}");
         // the wall image matters only at late times: (T_g - T_c) erfc(x_i / (2 sqrt(a_g t)))
-        // = 7.7e-5 K at x = 0, t = 637 s (docs/paper-notes.md §8 quotes 1.5e-4 K, twice this)
+        // = 7.7e-5 K at x = 0, t = 637 s; the wall itself rises twice that, 1.5e-4 K above T_g
+        // (docs/paper-notes.md §8)
         let tc = s.contact_temperature();
         let no_image = tc + (s.t_g - tc) * erf(s.x_i / (2.0 * (s.gas.alpha() * t).sqrt()));
         let d = (s.solution(0.0, t, 1.0) - no_image).abs();
