@@ -115,9 +115,13 @@ impl Run {
     pub fn overshoot_max(&self) -> Option<f64> {
         metrics::max_of(self.rows.iter().map(|r| r.overshoot))
     }
-    /// Largest variance over every step, over the initial one.
+    /// Largest variance over every step, over the initial one (None for a uniform initial
+    /// field, whose variance is 0).
     pub fn variance_kept_max(&self) -> Option<f64> {
         let v0 = self.rows.first()?.variance;
+        if v0 == 0.0 {
+            return None;
+        }
         metrics::max_of(self.rows.iter().map(|r| r.variance / v0))
     }
     /// Largest consistency error over the run (None for a scheme without particles).
@@ -684,7 +688,9 @@ pub fn summarise(runs: &[Run], phase_names: &[String]) -> Result<Vec<SummaryRow>
         set(Metric::OrderL2, order(|n| n.l2_pct));
         set(Metric::EnergyDriftMax, r.energy_drift_max());
         set(Metric::OvershootMax, r.overshoot_max());
-        set(Metric::VarianceRatioFinal, known(f.norms.variance / f.norms.variance_exact));
+        // a uniform reference has no variance to compare with
+        let ratio = (f.norms.variance_exact != 0.0).then(|| f.norms.variance / f.norms.variance_exact);
+        set(Metric::VarianceRatioFinal, ratio.and_then(known));
         set(Metric::VarianceKeptMax, r.variance_kept_max());
         set(Metric::ConsistencyMax, r.consistency_max());
         set(Metric::LinfSecondFinal, known(f.second.0));
