@@ -198,6 +198,53 @@ pub fn table(title: &str, verdicts: &[Verdict]) -> String {
     s
 }
 
+/// `s` with the five XML special characters escaped.
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;").replace('\'', "&apos;")
+}
+
+/// The verdicts as JUnit XML, for CI dashboards: one `testsuite` per case, one `testcase` per
+/// bound (`scheme N=resolution metric`), a `failure` with the measured value, the bound and
+/// where the bound comes from for each that does not hold.
+pub fn junit(suites: &[(String, &[Verdict])]) -> String {
+    let total: usize = suites.iter().map(|(_, v)| v.len()).sum();
+    let failed: usize = suites.iter().map(|(_, v)| counts(v).1).sum();
+    let mut x = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    x += &format!("<testsuites name=\"elpmp-bench check\" tests=\"{total}\" failures=\"{failed}\">\n");
+    for (case, verdicts) in suites {
+        x += &format!(
+            "  <testsuite name=\"{}\" tests=\"{}\" failures=\"{}\">\n",
+            xml_escape(case),
+            verdicts.len(),
+            counts(verdicts).1
+        );
+        for v in verdicts.iter() {
+            let b = &v.bound;
+            let name = xml_escape(&format!("{} N={} {}", b.scheme, b.resolution, b.metric.name()));
+            let class = xml_escape(&format!("{case}.{}", b.scheme));
+            if v.pass {
+                x += &format!("    <testcase classname=\"{class}\" name=\"{name}\"/>\n");
+                continue;
+            }
+            let bound = match (b.min, b.max) {
+                (Some(lo), Some(hi)) => format!("in [{lo:e}, {hi:e}]"),
+                (None, Some(m)) => format!("<= {m:e}"),
+                (Some(m), None) => format!(">= {m:e}"),
+                (None, None) => "none".into(),
+            };
+            let value = v.value.map_or("missing".to_string(), |x| format!("{x:e}"));
+            let message = xml_escape(&format!("measured {value}, bound {bound}"));
+            x += &format!(
+                "    <testcase classname=\"{class}\" name=\"{name}\">\n      <failure type=\"threshold\" message=\"{message}\">{}</failure>\n    </testcase>\n",
+                xml_escape(&format!("{}: {}", b.metric.doc(), b.why))
+            );
+        }
+        x += "  </testsuite>\n";
+    }
+    x += "</testsuites>\n";
+    x
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -254,6 +301,27 @@ mod tests {
         for v in [None, Some(f64::NAN), Some(f64::INFINITY), Some(f64::NEG_INFINITY)] {
             assert!(!upper.holds(v) && !lower.holds(v) && !band.holds(v), "{v:?} must fail");
         }
+    }
+
+    #[test]
+    fn junit_names_every_bound_and_each_failure() {
+        let bounds = expand(
+            "f",
+            &[t("a", None, "linf_final_pct", None, Some(1.0)), t("b", Some(60), "energy_drift_max", Some(0.0), Some(1e-12))],
+            LABELS,
+            &[30, 60],
+        )
+        .unwrap();
+        let lookup = |s: &str, n: usize, _: Metric| if s == "a" && n == 60 { Some(1.5) } else if s == "b" { None } else { Some(0.5) };
+        let v = evaluate(&bounds, &lookup);
+        let x = junit(&[("slab<&>".to_string(), &v[..])]);
+        assert!(x.contains(r#"<testsuites name="elpmp-bench check" tests="3" failures="2">"#), "{x}");
+        assert!(x.contains(r#"<testsuite name="slab&lt;&amp;&gt;" tests="3" failures="2">"#), "{x}");
+        assert!(x.contains(r#"<testcase classname="slab&lt;&amp;&gt;.a" name="a N=30 linf_final_pct"/>"#), "{x}");
+        assert!(x.contains(r#"message="measured 1.5e0, bound &lt;= 1e0""#), "{x}");
+        assert!(x.contains(r#"message="measured missing, bound in [0e0, 1e-12]""#), "{x}");
+        assert_eq!(x.matches("<testcase ").count(), 3);
+        assert_eq!(x.matches("<failure ").count(), 2);
     }
 
     #[test]

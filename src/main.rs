@@ -90,6 +90,10 @@ struct CheckArgs {
     /// With `--all --live`: a case not to run (repeatable); it is still listed as skipped.
     #[arg(long, requires = "live")]
     skip: Vec<String>,
+    /// Also write the verdicts as JUnit XML to this file (one test case per threshold and
+    /// resolution; a failure names the measured value, the bound and where it comes from).
+    #[arg(long)]
+    junit: Option<PathBuf>,
     /// Read the study in this folder (its summary.json) instead of running it; with `--all`,
     /// the folder that holds one study folder per case [default with --all: reports].
     #[arg(long)]
@@ -284,6 +288,9 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
         verdicts
     };
     print!("{}", check::table(&format!("{} ({})", case.name, case.path.display()), &verdicts));
+    if let Some(f) = &a.junit {
+        report::write_atomic(f, check::junit(&[(spec.to_string(), &verdicts[..])]).as_bytes())?;
+    }
     Ok(if verdicts.iter().all(|v| v.pass) { Outcome::Ok } else { Outcome::ThresholdsFailed })
 }
 
@@ -327,6 +334,7 @@ fn check_all(a: &CheckArgs) -> Result<Outcome> {
     }
     let root = a.from.clone().unwrap_or_else(|| PathBuf::from("reports"));
     let (mut checked, mut failed, mut cases) = (0, 0, 0);
+    let mut suites: Vec<(String, Vec<check::Verdict>)> = Vec::new();
     let specs = case_specs()?;
     if let Some(k) = a.skip.iter().find(|k| !specs.iter().any(|(shown, _)| shown == *k)) {
         return Err(anyhow!("--skip {k}: no such case in {} (see `list`)", case::studies_dir().display()));
@@ -352,6 +360,11 @@ fn check_all(a: &CheckArgs) -> Result<Outcome> {
         checked += verdicts.len();
         failed += f;
         cases += 1;
+        suites.push((shown, verdicts));
+    }
+    if let Some(f) = &a.junit {
+        let views: Vec<(String, &[check::Verdict])> = suites.iter().map(|(n, v)| (n.clone(), &v[..])).collect();
+        report::write_atomic(f, check::junit(&views).as_bytes())?;
     }
     let how = if a.live { "run now" } else { "from their studies" };
     println!("all cases ({how}): {checked} thresholds of {cases} cases checked, {failed} exceeded or missing");

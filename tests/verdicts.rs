@@ -121,3 +121,30 @@ fn a_study_replaces_its_folder_as_a_whole() {
     assert!(stderr(&o).contains("not a study folder"), "{}", stderr(&o));
     assert_eq!(std::fs::read_to_string(mine.join("todo.txt")).unwrap(), "mine");
 }
+
+/// `check --junit` writes JUnit XML a parser reads: one test case per bound, and the failing
+/// bound of a tampered summary as a failure with the measured value and its bound.
+#[test]
+fn check_writes_junit_a_parser_reads() {
+    let d = tmp();
+    copy_summary(d.path(), "slab", |v| row(v, "bquick", 120)["linf_final_pct"] = 1.0.into());
+    let xml = d.path().join("check.xml");
+    let from = d.path().join("slab");
+    let o = run(&["check", "slab", "--from", from.to_str().unwrap(), "--junit", xml.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}{}", stdout(&o), stderr(&o));
+    let text = std::fs::read_to_string(&xml).unwrap();
+    let doc = roxmltree::Document::parse(&text).expect("well-formed XML");
+    let root = doc.root_element();
+    assert_eq!(root.tag_name().name(), "testsuites");
+    let cases: Vec<_> = doc.descendants().filter(|n| n.has_tag_name("testcase")).collect();
+    let bounds = stdout(&o).lines().filter(|l| l.ends_with(" ok") || l.ends_with(" FAIL")).count();
+    assert_eq!(cases.len(), bounds);
+    assert_eq!(root.attribute("tests"), Some(bounds.to_string().as_str()));
+    assert_eq!(root.attribute("failures"), Some("1"));
+    let failed: Vec<_> = cases.iter().filter(|c| c.children().any(|n| n.has_tag_name("failure"))).collect();
+    assert_eq!(failed.len(), 1);
+    assert_eq!(failed[0].attribute("name"), Some("bquick N=120 linf_final_pct"));
+    let f = failed[0].children().find(|n| n.has_tag_name("failure")).unwrap();
+    assert_eq!(f.attribute("message"), Some("measured 1e0, bound <= 4.794e-2"));
+    assert!(f.text().unwrap_or_default().contains("+5 %"), "{:?}", f.text());
+}
