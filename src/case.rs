@@ -8,9 +8,7 @@ use schemes::{Param, Params};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
-pub use crate::cases::parse::{
-    validate_resolutions, CaseMeta, DtRule, SchemeRun, StudySpec, Substeps, TimeSpec,
-};
+pub use crate::cases::parse::{validate_resolutions, CaseMeta, DtRule, SchemeRun, StudySpec, Substeps, TimeSpec};
 
 #[derive(Deserialize)]
 struct KindOnly {

@@ -86,7 +86,10 @@ pub fn expand(file: &str, thresholds: &[Threshold], labels: &[&str], resolutions
             None => sorted.clone(),
         };
         if at_resolutions.is_empty() {
-            bail!("{at}: key `metric` = `{}`: an order needs at least two resolutions in key `study.resolutions`", t.metric);
+            bail!(
+                "{at}: key `metric` = `{}`: an order needs at least two resolutions in key `study.resolutions`",
+                t.metric
+            );
         }
         if metric.is_order() && at_resolutions.first() == sorted.first() {
             bail!("{at}: key `resolution`: an order is not defined at the coarsest resolution {}", sorted[0]);
@@ -290,7 +293,14 @@ mod tests {
 
     #[test]
     fn a_bound_holds_only_for_a_finite_value_inside_it() {
-        let b = |min, max| Bound { scheme: "a".into(), resolution: 1, metric: Metric::LinfFinal, max, min, why: String::new() };
+        let b = |min, max| Bound {
+            scheme: "a".into(),
+            resolution: 1,
+            metric: Metric::LinfFinal,
+            max,
+            min,
+            why: String::new(),
+        };
         let upper = b(None, Some(1.0));
         assert!(upper.holds(Some(1.0)) && upper.holds(Some(-5.0)));
         assert!(!upper.holds(Some(1.0 + 1e-15)));
@@ -307,12 +317,23 @@ mod tests {
     fn junit_names_every_bound_and_each_failure() {
         let bounds = expand(
             "f",
-            &[t("a", None, "linf_final_pct", None, Some(1.0)), t("b", Some(60), "energy_drift_max", Some(0.0), Some(1e-12))],
+            &[
+                t("a", None, "linf_final_pct", None, Some(1.0)),
+                t("b", Some(60), "energy_drift_max", Some(0.0), Some(1e-12)),
+            ],
             LABELS,
             &[30, 60],
         )
         .unwrap();
-        let lookup = |s: &str, n: usize, _: Metric| if s == "a" && n == 60 { Some(1.5) } else if s == "b" { None } else { Some(0.5) };
+        let lookup = |s: &str, n: usize, _: Metric| {
+            if s == "a" && n == 60 {
+                Some(1.5)
+            } else if s == "b" {
+                None
+            } else {
+                Some(0.5)
+            }
+        };
         let v = evaluate(&bounds, &lookup);
         let x = junit(&[("slab<&>".to_string(), &v[..])]);
         assert!(x.contains(r#"<testsuites name="elpmp-bench check" tests="3" failures="2">"#), "{x}");
@@ -346,7 +367,8 @@ mod tests {
         let text = table("x", &v);
         assert!(text.contains("missing") && text.contains("FAIL") && text.contains(" ok\n"), "{text}");
         assert!(text.ends_with("thresholds: 1 within bounds, 2 exceeded or missing\n"), "{text}");
-        let all_but_one = evaluate(&[bounds[0].clone(), bounds[0].clone(), bounds[0].clone(), bounds[1].clone()], &lookup);
+        let all_but_one =
+            evaluate(&[bounds[0].clone(), bounds[0].clone(), bounds[0].clone(), bounds[1].clone()], &lookup);
         assert_eq!(counts(&all_but_one), (3, 1));
     }
 
@@ -370,7 +392,11 @@ mod tests {
         let d = summary_dir(&ok.replace("[]", r#"["elpmp.c_n=1.0"]"#));
         let e = read_summary(d.path(), "slab").unwrap_err().to_string();
         assert!(e.contains("--param elpmp.c_n=1.0"), "{e}");
-        for bad in [r#"{"overrides": [], "summary": []}"#, r#"{"case": "slab", "summary": []}"#, r#"{"case": "slab", "overrides": []}"#] {
+        for bad in [
+            r#"{"overrides": [], "summary": []}"#,
+            r#"{"case": "slab", "summary": []}"#,
+            r#"{"case": "slab", "overrides": []}"#,
+        ] {
             assert!(read_summary(summary_dir(bad).path(), "slab").is_err(), "{bad}");
         }
         assert!(read_summary(summary_dir("{").path(), "slab").unwrap_err().to_string().contains("summary.json"));

@@ -13,8 +13,8 @@ mod report;
 mod study;
 
 use anyhow::{anyhow, Context, Result};
-use metrics::Metric;
 use clap::{Parser, Subcommand};
+use metrics::Metric;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -353,7 +353,10 @@ fn check_all(a: &CheckArgs) -> Result<Outcome> {
         } else {
             let dir = root.join(&case.name);
             let json = check::read_summary(&dir, &case.name)?;
-            (check::evaluate(&case.thresholds, &|s, n, m| check::lookup_json(&json, s, n, m)), format!("from {}", dir.display()))
+            (
+                check::evaluate(&case.thresholds, &|s, n, m| check::lookup_json(&json, s, n, m)),
+                format!("from {}", dir.display()),
+            )
         };
         print!("{}", check::table(&format!("{shown} ({source})"), &verdicts));
         let (_, f) = check::counts(&verdicts);

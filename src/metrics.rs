@@ -180,9 +180,7 @@ pub fn norms(s: &Samples, exact: &[f64], delta_t: f64, n_phase: usize, near: Opt
         variance: weighted_variance(s.w, s.t),
         variance_exact: weighted_variance(s.w, exact),
         linf_interface_pct: near
-            .and_then(|m| {
-                max_of((0..s.len()).filter(|&i| m[i]).map(|i| 100.0 * (s.t[i] - exact[i]).abs() / delta_t))
-            })
+            .and_then(|m| max_of((0..s.len()).filter(|&i| m[i]).map(|i| 100.0 * (s.t[i] - exact[i]).abs() / delta_t)))
             .unwrap_or(f64::NAN),
     }
 }

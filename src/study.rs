@@ -331,12 +331,12 @@ impl<'a> Runner<'a> {
         let (linf, l2) = if exact.is_empty() { (f64::NAN, f64::NAN) } else { metrics::error_pct(&s, &exact, delta_t) };
         let variance = metrics::weighted_variance(s.w, s.t);
         let mixed_fraction = metrics::mixed_fraction(&s, self.bounds);
-        let measured = [("energy", e), ("variance", variance), ("mixed fraction", mixed_fraction)];
-        let errors = [("L_inf", linf), ("L_2", l2)];
-        for (what, v) in measured.iter().chain(if exact.is_empty() { &[][..] } else { &errors[..] }) {
-            if !v.is_finite() {
-                bail!("{}: {what} is {v} at step {step} (t = {time:.6e} s)", self.name());
-            }
+        // the errors are measured only where the reference was evaluated
+        let measured =
+            [("energy", e), ("variance", variance), ("mixed fraction", mixed_fraction), ("L_inf", linf), ("L_2", l2)];
+        let n = if exact.is_empty() { 3 } else { 5 };
+        if let Some((what, v)) = measured.into_iter().take(n).find(|(_, v)| !v.is_finite()) {
+            bail!("{}: {what} is {v} at step {step} (t = {time:.6e} s)", self.name());
         }
         self.rows.push(StepRow {
             step,
@@ -385,7 +385,9 @@ impl<'a> Runner<'a> {
             measured.push(("L_2", norms.l2_pct));
             let mut present = vec![false; self.n_phase];
             s.phase.iter().for_each(|&p| present[p as usize] = true);
-            measured.extend((0..self.n_phase).filter(|&p| present[p]).map(|p| ("a phase's L_inf", norms.linf_phase_pct[p])));
+            measured.extend(
+                (0..self.n_phase).filter(|&p| present[p]).map(|p| ("a phase's L_inf", norms.linf_phase_pct[p])),
+            );
         }
         if let Some((what, v)) = measured.into_iter().find(|(_, v)| !v.is_finite()) {
             bail!("{}: {what} is {v} at output step {step} (t = {time:.6e} s)", self.name());
@@ -718,7 +720,11 @@ pub fn summarise(runs: &[Run], phase_names: &[String]) -> Result<Vec<SummaryRow>
             substeps: r.substeps,
             courant: r.courant,
             t_final: f.time,
-            linf_phase_final_pct: phase_names.iter().cloned().zip(f.norms.linf_phase_pct.iter().map(|&v| known(v))).collect(),
+            linf_phase_final_pct: phase_names
+                .iter()
+                .cloned()
+                .zip(f.norms.linf_phase_pct.iter().map(|&v| known(v)))
+                .collect(),
             values,
             wall_s: r.wall_s,
             ms_per_step: 1e3 * r.wall_s / r.steps.max(1) as f64,

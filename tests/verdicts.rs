@@ -17,12 +17,7 @@ fn copy_summary(root: &Path, case: &str, edit: impl FnOnce(&mut serde_json::Valu
 
 /// The row of (scheme, resolution) in a summary.
 fn row<'a>(v: &'a mut serde_json::Value, scheme: &str, n: u64) -> &'a mut serde_json::Value {
-    v["summary"]
-        .as_array_mut()
-        .unwrap()
-        .iter_mut()
-        .find(|r| r["scheme"] == scheme && r["resolution"] == n)
-        .unwrap()
+    v["summary"].as_array_mut().unwrap().iter_mut().find(|r| r["scheme"] == scheme && r["resolution"] == n).unwrap()
 }
 
 /// The committed slab summary passes its thresholds; the same with one value beyond its bound,
@@ -61,7 +56,10 @@ fn check_all_counts_and_fails_with_one_case() {
     let o = run(&["check", "--all"]);
     assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
     let last = stdout(&o).lines().last().unwrap_or_default().to_string();
-    assert!(last.starts_with("all cases (from their studies): ") && last.ends_with(", 0 exceeded or missing"), "{last}");
+    assert!(
+        last.starts_with("all cases (from their studies): ") && last.ends_with(", 0 exceeded or missing"),
+        "{last}"
+    );
 
     let d = tmp();
     let root = d.path().join("reports");
@@ -109,7 +107,10 @@ fn a_study_replaces_its_folder_as_a_whole() {
     let o = run(&["study", "slab", "--resolutions", "30", "--schemes", "elpmp", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(out.join("fig3_linf_time_elpmp.png").is_file());
-    assert!(!out.join("fig3_linf_time_bquick.png").exists(), "a figure of the earlier study was left beside the new one");
+    assert!(
+        !out.join("fig3_linf_time_bquick.png").exists(),
+        "a figure of the earlier study was left beside the new one"
+    );
     let left: Vec<_> = std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(left, vec![std::ffi::OsString::from("slab")], "staging or old folders left behind: {left:?}");
 

@@ -319,7 +319,8 @@ pub const REGISTRY: &[Entry] = &[
     },
     Entry {
         name: "sph",
-        description: "plain SPH: the same particles and operator in textbook form, no correction (Cleary & Monaghan 1999)",
+        description:
+            "plain SPH: the same particles and operator in textbook form, no correction (Cleary & Monaghan 1999)",
         samples: SampleKind::Particles,
         bytes_per_sample: PARTICLE_BYTES,
         ns_per_sample_step: 2 * PARTICLE_NS,

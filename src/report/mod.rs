@@ -81,7 +81,8 @@ pub fn write_study(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         return Err(anyhow::anyhow!("cannot move the new results into {}: {e}", out.display()));
     }
     if had_old {
-        std::fs::remove_dir_all(&aside).with_context(|| format!("cannot remove the old results {}", aside.display()))?;
+        std::fs::remove_dir_all(&aside)
+            .with_context(|| format!("cannot remove the old results {}", aside.display()))?;
     }
     Ok(files.iter().map(|f| out.join(f.file_name().expect("a file"))).collect())
 }
