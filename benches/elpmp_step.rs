@@ -48,6 +48,7 @@ fn neighbours_and_pairs(c: &mut Criterion) {
             h: &h,
             cn: &ones,
             phase: &parts.phase,
+            depth: &[],
         };
         let mut ws = Workspace::new(p.mesh.len, p.mesh.bc, 2.0 * h[0]).unwrap();
         let op = Operator::new(ThermalKernel::PAPER, CloseRange::Cut, &[0.02587, 0.598], ConductivityMean::Harmonic);

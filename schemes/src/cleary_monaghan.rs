@@ -74,6 +74,11 @@ pub struct Operator {
     /// `k_pair` as one row per phase, each padded to every `u8` phase (NaN beyond `n_phase`),
     /// so a look-up by a particle's phase needs no bounds check and cannot leave the row.
     k_rows: Vec<[f64; 256]>,
+    /// Each phase's own conductivity `k` [W/(m K)], padded like `k_rows`.
+    k_phase: [f64; 256],
+    /// Whether pairs across an interface take the series conductivity of their depths
+    /// ([`crate::interface`]) instead of the table's harmonic value.
+    series: bool,
 }
 
 impl Operator {
@@ -106,7 +111,22 @@ impl Operator {
                 row
             })
             .collect();
-        Self { kernel, close, n_phase: n, k_pair, k_rows }
+        let mut k_phase = [f64::NAN; 256];
+        k_phase[..n].copy_from_slice(conductivity);
+        Self { kernel, close, n_phase: n, k_pair, k_rows, k_phase, series: false }
+    }
+
+    /// The same operator, with pairs across an interface given the series conductivity of the
+    /// particles' depths ([`crate::interface::series_conductivity`]); a pass then reads
+    /// [`ParticleView::depth`].
+    pub fn with_series_interface(mut self) -> Self {
+        self.series = true;
+        self
+    }
+
+    /// Whether pairs across an interface take the series conductivity.
+    pub fn series_interface(&self) -> bool {
+        self.series
     }
 
     /// `F_ij = (1/r) dW/dr` with this operator's close-range treatment [1/m^5].
@@ -121,6 +141,23 @@ impl Operator {
     #[inline(always)]
     fn pair_conductivity(&self, a: u8, b: u8) -> f64 {
         self.k_pair[a as usize * self.n_phase + b as usize]
+    }
+
+    /// The pair conductivity of sorted particles `a` and `b` of view `s`: the table's, or for
+    /// a pair across an interface with [`Self::with_series_interface`] the series value.
+    #[inline(always)]
+    fn pair_conductivity_of(&self, s: &ParticleView, a: usize, b: usize) -> f64 {
+        let (pa, pb) = (s.phase[a], s.phase[b]);
+        if self.series && pa != pb {
+            crate::interface::series_conductivity(
+                self.k_phase[pa as usize],
+                self.k_phase[pb as usize],
+                s.depth[a],
+                s.depth[b],
+            )
+        } else {
+            self.pair_conductivity(pa, pb)
+        }
     }
 }
 
@@ -185,6 +222,7 @@ pub struct Workspace {
     sh: Vec<f64>,
     sc: Vec<f64>,
     sp: Vec<u8>,
+    sd: Vec<f64>,
     out_n: Vec<u64>,
 }
 
@@ -200,6 +238,7 @@ impl Workspace {
             sh: Vec::new(),
             sc: Vec::new(),
             sp: Vec::new(),
+            sd: Vec::new(),
             out_n: Vec::new(),
         })
     }
@@ -215,6 +254,7 @@ impl Workspace {
             h: &self.sh,
             cn: &self.sc,
             phase: &self.sp,
+            depth: &self.sd,
         }
     }
 
@@ -234,6 +274,11 @@ impl Workspace {
         gather(&mut self.sc, p.cn);
         self.sp.clear();
         self.sp.extend(ord.iter().map(|&i| p.phase[i as usize]));
+        if p.depth.is_empty() {
+            self.sd.clear();
+        } else {
+            gather(&mut self.sd, p.depth);
+        }
     }
 
     /// Run `pair(a, b, d, r2)` for every sorted particle `a` and every image of every particle
@@ -243,7 +288,7 @@ impl Workspace {
     /// values it returns per particle, in neighbour order. Returns the sums in original order
     /// and the number of pairs the closure reported as inside its own support.
     #[inline(always)]
-    fn gather<const N: usize, const D: bool, F>(&mut self, p: &ParticleView, pair: F) -> (Vec<[f64; N]>, u64)
+    pub(crate) fn gather<const N: usize, const D: bool, F>(&mut self, p: &ParticleView, pair: F) -> (Vec<[f64; N]>, u64)
     where
         F: Fn(&ParticleView, usize, usize, [f64; 3], f64) -> Option<[f64; N]> + Sync,
     {
@@ -392,13 +437,25 @@ struct UniformKernel {
 /// particle itself (`b == a`, `r2 == 0`): it exchanges nothing and is not counted. Returns the
 /// two sums and the pairs. Branch-free (both
 /// kernel branches computed, one selected) and summed in [`LANES`] lanes so it vectorises.
+///
+/// With `S` (the series interface conductance) a pair of two phases takes
+/// [`crate::interface::series_conductivity`] of the two depths, from `k_phase`.
 #[inline(always)]
-fn uniform_exchange(k: &UniformKernel, k_row: &[f64; 256], s: &ParticleView, a: usize, nb: NbList) -> ([f64; 2], u64) {
+fn uniform_exchange<const S: bool>(
+    k: &UniformKernel,
+    k_row: &[f64; 256],
+    k_phase: &[f64; 256],
+    s: &ParticleView,
+    a: usize,
+    nb: NbList,
+) -> ([f64; 2], u64) {
     let (va, ta, ca) = (s.volume[a], s.t[a], s.cn[a]);
+    let (pa, da) = (s.phase[a], if S { s.depth[a] } else { 0.0 });
     // the unchecked look-ups below read the listed positions `b`: all inside the view (checked
     // here, once per list, before the loop; `k_row` is indexed by a `u8` phase and holds 256)
     let np = s.volume.len();
     assert!(s.t.len() == np && s.cn.len() == np && s.phase.len() == np);
+    assert!(!S || s.depth.len() == np, "the series interface conductance needs every particle's depth");
     let top = nb.b.iter().fold(0u32, |m, &b| m.max(b));
     assert!(nb.b.is_empty() || (top as usize) < np, "neighbour {top} outside the {np} particles");
     let term = |b: u32, r2: f64| {
@@ -415,7 +472,13 @@ fn uniform_exchange(k: &UniformKernel, k_row: &[f64; 256], s: &ParticleView, a: 
         let (vb, tb, cb, pb) = unsafe {
             (*s.volume.get_unchecked(b), *s.t.get_unchecked(b), *s.cn.get_unchecked(b), *s.phase.get_unchecked(b))
         };
-        let kb = k_row[usize::from(pb)];
+        let kb = if S && pb != pa {
+            // SAFETY: as above (`depth` has the view's length when S, asserted)
+            let db = unsafe { *s.depth.get_unchecked(b) };
+            crate::interface::series_conductivity(k_phase[usize::from(pa)], k_phase[usize::from(pb)], da, db)
+        } else {
+            k_row[usize::from(pb)]
+        };
         let w = (va * vb) * kb * (0.5 * (ca + cb)) * f;
         // an image of the particle itself exchanges nothing and adds no conductance
         (w * (ta - tb), if b == a { 0.0 } else { -w })
@@ -444,27 +507,29 @@ fn uniform_exchange(k: &UniformKernel, k_row: &[f64; 256], s: &ParticleView, a: 
 /// same operations lane by lane, no fused multiply-adds (Rust never contracts): the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn uniform_exchange_avx2(
+unsafe fn uniform_exchange_avx2<const S: bool>(
     k: &UniformKernel,
     k_row: &[f64; 256],
+    k_phase: &[f64; 256],
     s: &ParticleView,
     a: usize,
     nb: NbList,
 ) -> ([f64; 2], u64) {
-    uniform_exchange(k, k_row, s, a, nb)
+    uniform_exchange::<S>(k, k_row, k_phase, s, a, nb)
 }
 
 /// [`uniform_exchange`] compiled for AVX-512 (eight lanes in one register): the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma,avx512f,avx512vl,popcnt")]
-unsafe fn uniform_exchange_avx512(
+unsafe fn uniform_exchange_avx512<const S: bool>(
     k: &UniformKernel,
     k_row: &[f64; 256],
+    k_phase: &[f64; 256],
     s: &ParticleView,
     a: usize,
     nb: NbList,
 ) -> ([f64; 2], u64) {
-    uniform_exchange(k, k_row, s, a, nb)
+    uniform_exchange::<S>(k, k_row, k_phase, s, a, nb)
 }
 
 /// Whether the CPU runs [`uniform_exchange_avx2`].
@@ -499,6 +564,33 @@ fn lane_sum(s: &[f64; LANES]) -> f64 {
     ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]))
 }
 
+/// The one-smoothing-length exchange over every list, in the widest build the CPU runs
+/// (`wide`: AVX2, AVX-512); `S` as in [`uniform_exchange`].
+fn uniform_pass<const S: bool>(
+    ws: &mut Workspace,
+    p: &ParticleView,
+    uk: &UniformKernel,
+    k_rows: &[[f64; 256]],
+    k_phase: &[f64; 256],
+    wide: (bool, bool),
+) -> (Vec<[f64; 2]>, u64) {
+    let (avx2, avx512) = wide;
+    ws.gather_lists::<2, false, false, _>(p, |s, a, nb| {
+        let k_row = &k_rows[s.phase[a] as usize];
+        #[cfg(target_arch = "x86_64")]
+        if avx512 {
+            // SAFETY: the CPU has AVX-512 F and VL (checked by `has_avx512`)
+            return unsafe { uniform_exchange_avx512::<S>(uk, k_row, k_phase, s, a, nb) };
+        }
+        #[cfg(target_arch = "x86_64")]
+        if avx2 {
+            // SAFETY: the CPU has AVX2 and FMA (checked by `has_avx2`)
+            return unsafe { uniform_exchange_avx2::<S>(uk, k_row, k_phase, s, a, nb) };
+        }
+        uniform_exchange::<S>(uk, k_row, k_phase, s, a, nb)
+    })
+}
+
 impl Operator {
     /// Heat received by every particle and its total conductance (see [`PairSums`]).
     pub fn pair_sums(&self, ws: &mut Workspace, p: &ParticleView) -> PairSums {
@@ -506,7 +598,7 @@ impl Operator {
         let kernel = self.kernel;
         let exchange = |s: &ParticleView, a: usize, b: usize, f: f64| {
             let w = (s.volume[a] * s.volume[b])
-                * self.pair_conductivity(s.phase[a], s.phase[b])
+                * self.pair_conductivity_of(s, a, b)
                 * (0.5 * (s.cn[a] + s.cn[b]))
                 * f;
             // an image of the particle itself exchanges nothing and adds no conductance
@@ -530,21 +622,14 @@ impl Operator {
             // beyond `n_phase` the padded rows hold NaN: refuse such a phase outright
             assert!(p.phase.iter().all(|&ph| (ph as usize) < self.n_phase), "particle phase outside the table");
             let k_rows = &self.k_rows[..];
+            let k_phase = &self.k_phase;
+            assert!(!self.series || p.depth.len() == p.x.len(), "the series interface conductance needs every depth");
             let (avx2, avx512) = (has_avx2(), has_avx512());
-            ws.gather_lists::<2, false, false, _>(p, |s, a, nb| {
-                let k_row = &k_rows[s.phase[a] as usize];
-                #[cfg(target_arch = "x86_64")]
-                if avx512 {
-                    // SAFETY: the CPU has AVX-512 F and VL (checked by `has_avx512`)
-                    return unsafe { uniform_exchange_avx512(&uk, k_row, s, a, nb) };
-                }
-                #[cfg(target_arch = "x86_64")]
-                if avx2 {
-                    // SAFETY: the CPU has AVX2 and FMA (checked by `has_avx2`)
-                    return unsafe { uniform_exchange_avx2(&uk, k_row, s, a, nb) };
-                }
-                uniform_exchange(&uk, k_row, s, a, nb)
-            })
+            if self.series {
+                uniform_pass::<true>(ws, p, &uk, k_rows, k_phase, (avx2, avx512))
+            } else {
+                uniform_pass::<false>(ws, p, &uk, k_rows, k_phase, (avx2, avx512))
+            }
         } else {
             ws.gather::<_, false, _>(p, |s, a, b, _d, r2| {
                 let h = pair_h(s.h[a], s.h[b]);
@@ -724,6 +809,7 @@ mod tests {
                 h: &self.h,
                 cn: &self.c,
                 phase: &self.p,
+                depth: &[],
             }
         }
     }
@@ -863,14 +949,14 @@ mod tests {
             }
             let nb = NbList { b: &b, r2: &r2, d: [&[], &[], &[]] };
             let row = &op.k_rows[c.p[a] as usize];
-            let portable = uniform_exchange(&uk, row, &s, a, nb);
+            let portable = uniform_exchange::<false>(&uk, row, &op.k_phase, &s, a, nb);
             assert_eq!(portable.1 as usize, b.len() - 1);
             assert!(b.len() > 10 && portable.0[0] != 0.0 && portable.0[1] > 0.0);
             #[cfg(target_arch = "x86_64")]
             if wide.avx2 {
                 compared += 1;
                 // SAFETY: the CPU has AVX2 and FMA
-                let wide = unsafe { uniform_exchange_avx2(&uk, row, &s, a, nb) };
+                let wide = unsafe { uniform_exchange_avx2::<false>(&uk, row, &op.k_phase, &s, a, nb) };
                 assert_eq!(wide.1, portable.1);
                 assert_eq!(wide.0.map(f64::to_bits), portable.0.map(f64::to_bits));
             }
@@ -878,7 +964,7 @@ mod tests {
             if wide.avx512 {
                 compared += 1;
                 // SAFETY: the CPU has AVX-512 F and VL
-                let wide = unsafe { uniform_exchange_avx512(&uk, row, &s, a, nb) };
+                let wide = unsafe { uniform_exchange_avx512::<false>(&uk, row, &op.k_phase, &s, a, nb) };
                 assert_eq!(wide.1, portable.1);
                 assert_eq!(wide.0.map(f64::to_bits), portable.0.map(f64::to_bits));
             }
@@ -897,7 +983,7 @@ mod tests {
         let uk = UniformKernel { inv_h2: 1e4, cut2: 0.01, eta2: 0.0, coef: 1.0 };
         let (b, r2) = ([3u32, 20], [1e-5, 1e-5]);
         let nb = NbList { b: &b, r2: &r2, d: [&[], &[], &[]] };
-        uniform_exchange(&uk, &op().k_rows[0], &c.view(), 0, nb);
+        uniform_exchange::<false>(&uk, &op().k_rows[0], &op().k_phase, &c.view(), 0, nb);
     }
 
     /// The AVX-512 list build returns the portable build's lists, entry for entry and bit for

@@ -56,6 +56,11 @@
 //! - `h_factor` (default 1.2): `h_i = h_factor V_i^(1/3)`;
 //! - `q_cut` (default 0.1);
 //! - `conductivity_mean` = `"harmonic"` (default) or `"arithmetic"` (wrong; for tests);
+//! - `interface` = `"harmonic"` (default: the paper's pair conductivity across an interface,
+//!   `4 k_i k_j / (k_i + k_j)` wherever the interface cuts the pair) or `"series"` (ours: the
+//!   series conductivity of the two particles' depths in their phases, located from the
+//!   particles' own phases before every diffusion step, [`crate::interface`]; one more pair
+//!   pass);
 //! - `motion` = `"closure"` (default: `u_bar + u'`) or `"interpolated"` (`u_bar` only);
 //! - `closure_gain` kappa (default 1.0), `closure_memory` beta (default 0.5),
 //!   `closure_iterations` (at most, default 8) and `closure_tolerance` (default 0.03);
@@ -64,6 +69,7 @@
 //!   dimensionless; `seed` (default 1, a whole number) keys it ([`crate::particles`]).
 
 use crate::cleary_monaghan::{bounded_pass, CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
+use crate::interface::PlaneFraction;
 use crate::kernel::ThermalKernel;
 use crate::mesh::{Flow, Mesh};
 use crate::particles::{advect_midpoint, seed_jittered, Jitter, Particles};
@@ -97,6 +103,8 @@ pub struct ElpmpOptions {
     pub h_factor: f64,
     pub q_cut: f64,
     pub mean: ConductivityMean,
+    /// Pairs across an interface take the series conductivity of their depths.
+    pub series_interface: bool,
     pub motion: Motion,
     /// Jitter of the seeded positions.
     pub jitter: Jitter,
@@ -109,6 +117,7 @@ impl Default for ElpmpOptions {
             h_factor: 1.2,
             q_cut: 0.1,
             mean: ConductivityMean::Harmonic,
+            series_interface: false,
             motion: Motion::Closure { gain: 1.0, memory: 0.5, iterations: 8, tolerance: 0.03 },
             jitter: Jitter::NONE,
         }
@@ -131,6 +140,14 @@ impl ElpmpOptions {
         let h_factor = r.num("h_factor", 1.2, |v| v > 0.0 && v <= 4.0, "in (0, 4]")?;
         let q_cut = r.num("q_cut", 0.1, |v| (0.0..1.0).contains(&v), "in [0, 1)")?;
         let mean = r.choice("conductivity_mean", &["harmonic", "arithmetic"], 0)?;
+        let series_interface = r.choice("interface", &["harmonic", "series"], 0)? == 1;
+        if series_interface && mean == 1 {
+            return Err(SchemeError::BadParam {
+                scheme: "elpmp".into(),
+                key: "interface".into(),
+                msg: "\"series\" sets the pair conductivity across an interface; it cannot go with conductivity_mean = \"arithmetic\"".into(),
+            });
+        }
         let motion = r.choice("motion", &["closure", "interpolated"], 0)?;
         let gain = r.num("closure_gain", 1.0, |v| (0.0..=1.5).contains(&v), "in [0, 1.5]")?;
         let memory = r.num("closure_memory", 0.5, |v| (0.0..1.0).contains(&v), "in [0, 1)")?;
@@ -160,6 +177,7 @@ impl ElpmpOptions {
             h_factor,
             q_cut,
             mean: if mean == 0 { ConductivityMean::Harmonic } else { ConductivityMean::Arithmetic },
+            series_interface,
             motion: if motion == 0 {
                 Motion::Closure { gain, memory, iterations, tolerance }
             } else {
@@ -177,6 +195,9 @@ pub struct Elpmp {
     p: Particles,
     h: Vec<f64>,
     cn: Vec<f64>,
+    /// Each particle's depth inside its phase [m] (series interface only; else empty).
+    depth: Vec<f64>,
+    plane: PlaneFraction,
     op: Operator,
     ws: Workspace,
     dt_limit: f64,
@@ -214,10 +235,13 @@ impl Elpmp {
         };
         let kernel = ThermalKernel { c_n: kernel_cn, q_cut: opts.q_cut };
         let op = Operator::new(kernel, CloseRange::Cut, &conductivity, opts.mean);
+        let op = if opts.series_interface { op.with_series_interface() } else { op };
         let mut s = Self {
             opts,
             mesh: problem.mesh.clone(),
             cn: vec![1.0; p.len()],
+            depth: Vec::new(),
+            plane: PlaneFraction::new(),
             p,
             h,
             op,
@@ -234,6 +258,7 @@ impl Elpmp {
         if opts.normalisation != Normalisation::Fixed(kernel_cn) {
             s.renormalise()?;
         }
+        s.locate_interface();
         s.dt_limit = s.current_dt_limit();
         Ok(s)
     }
@@ -241,13 +266,22 @@ impl Elpmp {
     /// `c_i = 3 / M_i` from the kernel's second moment on the current arrangement.
     fn renormalise(&mut self) -> Result<(), SchemeError> {
         let ones = vec![1.0; self.p.len()];
-        let v = view(&self.p, &self.h, &ones);
+        let v = view(&self.p, &self.h, &ones, &[]);
         let m = self.op.second_moment(&mut self.ws, &v);
         if let Some(bad) = m.iter().position(|&v| v.is_nan() || v <= 0.0) {
             return Err(SchemeError::Setup(format!("particle {bad} has no neighbour inside its support")));
         }
         self.cn = m.iter().map(|&v| 3.0 / v).collect();
         Ok(())
+    }
+
+    /// The particles' depths in their phases on the current arrangement (series interface).
+    fn locate_interface(&mut self) {
+        if !self.op.series_interface() {
+            return;
+        }
+        let v = view(&self.p, &self.h, &self.cn, &[]);
+        self.depth = crate::interface::depths(&mut self.ws, &v, &self.plane);
     }
 
     pub fn particles(&self) -> &Particles {
@@ -257,13 +291,13 @@ impl Elpmp {
     /// Second moment `M_i` of the operator's kernel (including any normalisation) at every
     /// particle; 3 is exact.
     pub fn second_moment(&mut self) -> Vec<f64> {
-        let view = view(&self.p, &self.h, &self.cn);
+        let view = view(&self.p, &self.h, &self.cn, &self.depth);
         self.op.second_moment(&mut self.ws, &view)
     }
 
     /// `phi_i = sum_j V_j W_ij` at the current positions (1 when consistent with Eq. 2).
     pub fn volume_sum(&mut self) -> Vec<f64> {
-        let v = view(&self.p, &self.h, &self.cn);
+        let v = view(&self.p, &self.h, &self.cn, &self.depth);
         Operator::volume_sum(&mut self.ws, &v)
     }
 
@@ -271,13 +305,13 @@ impl Elpmp {
     /// particle positions (for consistency studies).
     pub fn diffusion_rate(&mut self, t: &[f64]) -> Vec<f64> {
         assert_eq!(t.len(), self.p.len());
-        let view = ParticleView { t, ..view(&self.p, &self.h, &self.cn) };
+        let view = ParticleView { t, ..view(&self.p, &self.h, &self.cn, &self.depth) };
         let sums = self.op.pair_sums(&mut self.ws, &view);
         sums.heat.iter().zip(&self.p.heat_capacity).map(|(q, c)| q / c).collect()
     }
 
     fn current_dt_limit(&mut self) -> f64 {
-        let view = view(&self.p, &self.h, &self.cn);
+        let view = view(&self.p, &self.h, &self.cn, &self.depth);
         let sums = self.op.pair_sums(&mut self.ws, &view);
         sums.bounded_dt(&self.p.heat_capacity)
     }
@@ -299,7 +333,7 @@ impl Elpmp {
             if pressure.iter().all(|p| p.abs() <= tolerance) {
                 break;
             }
-            let v = view(&self.p, &self.h, &self.cn);
+            let v = view(&self.p, &self.h, &self.cn, &self.depth);
             let g = Operator::consistency_push(&mut self.ws, &v, &pressure);
             let p = &mut self.p;
             for (i, (gi, res)) in g.iter().zip(self.residual.iter_mut()).enumerate() {
@@ -315,8 +349,8 @@ impl Elpmp {
     }
 }
 
-fn view<'a>(p: &'a Particles, h: &'a [f64], cn: &'a [f64]) -> ParticleView<'a> {
-    ParticleView { x: &p.x, y: &p.y, z: &p.z, t: &p.t, volume: &p.volume, h, cn, phase: &p.phase }
+fn view<'a>(p: &'a Particles, h: &'a [f64], cn: &'a [f64], depth: &'a [f64]) -> ParticleView<'a> {
+    ParticleView { x: &p.x, y: &p.y, z: &p.z, t: &p.t, volume: &p.volume, h, cn, phase: &p.phase, depth }
 }
 
 impl Transport for Elpmp {
@@ -348,7 +382,8 @@ impl Transport for Elpmp {
             if self.opts.normalisation == Normalisation::Current {
                 self.renormalise()?;
             }
-            let v = view(&self.p, &self.h, &self.cn);
+            self.locate_interface();
+            let v = view(&self.p, &self.h, &self.cn, &self.depth);
             let (sums, limit) = bounded_pass(&self.op, &mut self.ws, &v, &self.p.heat_capacity, dt, "elpmp")?;
             self.dt_limit = limit;
             sums.apply(&mut self.p.t, &self.p.heat_capacity, dt);
@@ -418,7 +453,7 @@ mod tests {
         assert!((m[0] / 3.0 - 0.9817).abs() < 1e-4);
         assert!(m.iter().all(|v| (v - m[0]).abs() < 1e-12 * m[0]));
         let eta = Operator::new(ThermalKernel::TEXTBOOK, CloseRange::Eta2(0.01), &[1.0], ConductivityMean::Harmonic);
-        let v = view(&e.p, &e.h, &e.cn);
+        let v = view(&e.p, &e.h, &e.cn, &[]);
         let me = eta.second_moment(&mut e.ws, &v);
         assert!((me[0] - shell_moment(0.01)).abs() < 1e-12);
         assert!((me[0] / 3.0 - 0.9734).abs() < 1e-4, "{}", me[0] / 3.0);

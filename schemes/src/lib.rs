@@ -10,6 +10,7 @@ pub mod cleary_monaghan;
 pub mod elpmp;
 pub mod finite_volume;
 pub mod flow;
+pub mod interface;
 pub mod kernel;
 pub mod mesh;
 pub mod neighbours;

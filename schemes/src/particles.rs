@@ -55,7 +55,10 @@ impl Particles {
 /// The particle state a pair pass reads, in the particles' order or in the cell order of a
 /// neighbour search: positions [m], temperature [K] (or another field a pass carries in its
 /// place), volume [m^3], smoothing length [m], `cn` an extra per-particle normalisation (pair
-/// value: the mean of the two; 1.0 when the kernel's `c_n` is used alone) and phase.
+/// value: the mean of the two; 1.0 when the kernel's `c_n` is used alone), phase, and `depth`
+/// the distance from each particle to the interface inside its own phase [m]
+/// ([`crate::interface`]), read only by a pass with the series interface conductance and
+/// otherwise empty.
 #[derive(Clone, Copy, Debug)]
 pub struct ParticleView<'a> {
     pub x: &'a [f64],
@@ -66,6 +69,7 @@ pub struct ParticleView<'a> {
     pub h: &'a [f64],
     pub cn: &'a [f64],
     pub phase: &'a [u8],
+    pub depth: &'a [f64],
 }
 
 /// `X += dt (u_bar(X_mid) + memory u')` with `X_mid = X + dt/2 u_bar(X)` (the explicit

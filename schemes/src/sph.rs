@@ -90,7 +90,7 @@ impl Sph {
 }
 
 fn view<'a>(p: &'a Particles, h: &'a [f64], ones: &'a [f64]) -> ParticleView<'a> {
-    ParticleView { x: &p.x, y: &p.y, z: &p.z, t: &p.t, volume: &p.volume, h, cn: ones, phase: &p.phase }
+    ParticleView { x: &p.x, y: &p.y, z: &p.z, t: &p.t, volume: &p.volume, h, cn: ones, phase: &p.phase, depth: &[] }
 }
 
 impl Transport for Sph {

@@ -1,0 +1,214 @@
+//! Where an interface crosses a pair, from the particles' own phases, and the series
+//! conductance of a pair across it (Patankar 1980, Sec. 4.2-3; the jump coefficient of the
+//! ghost-fluid method, Liu, Fedkiw & Kang 2000, J. Comput. Phys. 160:151).
+//!
+//! A pair of particles of different phases `i` (conductivity `k_i`) and `j` (`k_j`) at distance
+//! `r` is cut by the interface into `d_i` on `i`'s side and `d_j` on `j`'s. Heat crossing it
+//! meets the two resistances in series, so the pair's conductivity is
+//!
+//! ```text
+//! K_ij = 2 (d_i + d_j) / (d_i / k_i + d_j / k_j)        [W/(m K)]
+//! ```
+//!
+//! in the Cleary–Monaghan scaling (`K = 2 k` inside one phase). At the midpoint
+//! (`d_i = d_j`) it is the harmonic form `4 k_i k_j / (k_i + k_j)`; off it, the harmonic form
+//! is wrong by a factor of order one (two to three for air against water), in a layer one
+//! support wide. Written this way the two sides compute the same bits (sums and products of
+//! the same operands in the same order), so pair exchanges stay exactly antisymmetric.
+//!
+//! **The distances come from the particles alone**, never from a case's geometry, so any
+//! interface shape works. Each particle's own-phase fraction
+//!
+//! ```text
+//! chi_i = sum_{j same phase} V_j W_ij / sum_j V_j W_ij      (the particle itself included)
+//! ```
+//!
+//! with the textbook M4 kernel is, next to a plane interface at depth `s` inside the particle's
+//! phase, the fraction of the kernel's volume on its own side,
+//! `Phi(s/h) = 1/2 + int_0^{s/h} w1(x) dx` with `w1(x) = 2 int_x^2 f(q) q dq` the kernel
+//! integrated over a plane (`f` the M4 shape, `W = f / (pi h^3)`). Inverting `Phi` gives the
+//! particle's depth [`depth_from_fraction`]; a pair across the interface then has
+//! `d_i = depth_i`, `d_j = depth_j` along the normal, and since both depths scale with the
+//! pair's cosine to the normal alike, their ratio is the same along the segment: the formula
+//! above needs only the ratio. A curved interface adds an error of order `h^2 kappa`.
+//!
+//! A particle whose fraction is at most 1/2 (the interface looks as if it had passed it, as at
+//! a sharp corner) is given the least depth `MIN_DEPTH h`; one with no other phase in its
+//! support keeps the kernel's reach `2h`.
+
+use crate::cleary_monaghan::{ParticleView, Workspace};
+use crate::kernel::{pair_h, ThermalKernel};
+
+/// The least depth a particle is given, in smoothing lengths (the pair conductivity then tends
+/// to the other phase's `2 k`).
+pub const MIN_DEPTH: f64 = 1e-3;
+
+/// Points of the table of `Phi` on `[0, 2]`.
+const TABLE: usize = 4096;
+
+/// The own-side kernel fraction `Phi(sigma)` at depth `sigma = s/h` from a plane, tabulated.
+#[derive(Clone, Debug)]
+pub struct PlaneFraction {
+    phi: Vec<f64>,
+}
+
+impl Default for PlaneFraction {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl PlaneFraction {
+    /// `Phi` at `TABLE` points, integrated in closed form piece by piece.
+    pub fn new() -> Self {
+        let phi = (0..TABLE).map(|k| 0.5 + plane_integral(2.0 * k as f64 / (TABLE - 1) as f64)).collect();
+        Self { phi }
+    }
+
+    /// `Phi(sigma)` by linear interpolation of the table (`sigma` clamped to `[0, 2]`).
+    pub fn fraction(&self, sigma: f64) -> f64 {
+        let u = (sigma.clamp(0.0, 2.0) / 2.0) * (TABLE - 1) as f64;
+        let k = (u.floor() as usize).min(TABLE - 2);
+        let w = u - k as f64;
+        self.phi[k] + w * (self.phi[k + 1] - self.phi[k])
+    }
+
+    /// The depth `sigma` whose fraction is `chi`: `MIN_DEPTH` for `chi <= Phi(MIN_DEPTH)`, 2 for
+    /// `chi >= 1`; in between the inverse of the interpolated table (monotone, so exact to it).
+    pub fn depth(&self, chi: f64) -> f64 {
+        if chi.is_nan() || chi <= self.fraction(MIN_DEPTH) {
+            return MIN_DEPTH;
+        }
+        if chi >= self.phi[TABLE - 1] {
+            return 2.0;
+        }
+        // the first table point at or above chi
+        let k = self.phi.partition_point(|&p| p < chi).max(1);
+        let (lo, hi) = (self.phi[k - 1], self.phi[k]);
+        let w = if hi > lo { (chi - lo) / (hi - lo) } else { 0.0 };
+        let sigma = 2.0 * ((k - 1) as f64 + w) / (TABLE - 1) as f64;
+        sigma.max(MIN_DEPTH)
+    }
+}
+
+/// `int_0^s w1(x) dx` for the M4 shape, `w1(x) = 2 int_x^2 f(q) q dq` (h = 1): the fraction of
+/// the kernel's volume in the slab `0 < x < s`. Exact polynomial pieces (`s` in `[0, 2]`).
+fn plane_integral(s: f64) -> f64 {
+    // F(q) = int f(q) q dq, piecewise; w1(x) = 2 (F2 - F(x)) with F continuous.
+    // f(q) = (2-q)^3/4 - (1-q)^3 for q < 1, (2-q)^3/4 for 1 <= q < 2.
+    let outer = |q: f64| {
+        // int (2-q)^3 q / 4 dq = (1/4) int (8q - 12q^2 + 6q^3 - q^4) dq
+        0.25 * (4.0 * q * q - 4.0 * q.powi(3) + 1.5 * q.powi(4) - q.powi(5) / 5.0)
+    };
+    let inner = |q: f64| {
+        // minus int (1-q)^3 q dq = - int (q - 3q^2 + 3q^3 - q^4) dq
+        -(0.5 * q * q - q.powi(3) + 0.75 * q.powi(4) - q.powi(5) / 5.0)
+    };
+    let f_cum = |q: f64| {
+        if q < 1.0 {
+            outer(q) + inner(q)
+        } else {
+            outer(q) + inner(1.0)
+        }
+    };
+    let top = f_cum(2.0);
+    let w1 = |x: f64| 2.0 * (top - f_cum(x));
+    // w1 is a polynomial of degree 5 on [0, 1] and on [1, 2]: Gauss-Legendre with 5 points is
+    // exact on each piece
+    let gauss = |a: f64, b: f64| {
+        const X: [f64; 5] = [-0.906_179_845_938_664, -0.538_469_310_105_683, 0.0, 0.538_469_310_105_683, 0.906_179_845_938_664];
+        const W: [f64; 5] = [0.236_926_885_056_189, 0.478_628_670_499_366, 0.568_888_888_888_889, 0.478_628_670_499_366, 0.236_926_885_056_189];
+        let (m, r) = (0.5 * (a + b), 0.5 * (b - a));
+        X.iter().zip(W).map(|(x, w)| w * w1(m + r * x)).sum::<f64>() * r
+    };
+    let s = s.clamp(0.0, 2.0);
+    if s <= 1.0 {
+        gauss(0.0, s)
+    } else {
+        gauss(0.0, 1.0) + gauss(1.0, s)
+    }
+}
+
+/// Every particle's own-phase fraction `chi_i` (see the module doc), textbook M4 kernel at the
+/// pair smoothing length, the particle itself included.
+pub fn own_phase_fraction(ws: &mut Workspace, p: &ParticleView) -> Vec<f64> {
+    let k = ThermalKernel::TEXTBOOK;
+    let (sums, _) = ws.gather::<2, false, _>(p, |s, a, b, _d, r2| {
+        let h = pair_h(s.h[a], s.h[b]);
+        if r2 >= 4.0 * h * h {
+            return None;
+        }
+        let w = s.volume[b] * k.w(r2.sqrt(), h);
+        Some([w, if s.phase[a] == s.phase[b] { w } else { 0.0 }])
+    });
+    sums.iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let own = p.volume[i] * k.w(0.0, p.h[i]);
+            (s[1] + own) / (s[0] + own)
+        })
+        .collect()
+}
+
+/// Every particle's depth inside its own phase [m] ([`PlaneFraction::depth`] times `h_i`).
+pub fn depths(ws: &mut Workspace, p: &ParticleView, plane: &PlaneFraction) -> Vec<f64> {
+    own_phase_fraction(ws, p).iter().zip(p.h).map(|(&chi, &h)| plane.depth(chi) * h).collect()
+}
+
+/// The series pair conductivity `2 (d_i + d_j) / (d_i / k_i + d_j / k_j)` [W/(m K)] (module
+/// doc); the same bits whichever side evaluates it. Zero when either phase does not conduct.
+#[inline(always)]
+pub fn series_conductivity(ki: f64, kj: f64, di: f64, dj: f64) -> f64 {
+    if ki == 0.0 || kj == 0.0 {
+        return 0.0;
+    }
+    2.0 * (di + dj) / (di / ki + dj / kj)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `Phi` runs from 1/2 at the plane to 1 at the kernel's reach, and its slope at the plane
+    /// is `w1(0)`, the kernel integrated over a plane through its centre.
+    #[test]
+    fn plane_fraction_spans_half_to_one() {
+        let p = PlaneFraction::new();
+        assert!((p.fraction(0.0) - 0.5).abs() < 1e-15);
+        assert!((p.fraction(2.0) - 1.0).abs() < 1e-12, "{}", p.fraction(2.0));
+        // w1(0) by a direct 1-D quadrature of 2 q f(q)
+        let f = |q: f64| if q < 1.0 { 0.25 * (2.0 - q).powi(3) - (1.0 - q).powi(3) } else { 0.25 * (2.0 - q).powi(3) };
+        let n = 200_000;
+        let w10: f64 = (0..n).map(|k| (k as f64 + 0.5) * 2.0 / n as f64).map(|q| 2.0 * f(q) * q * 2.0 / n as f64).sum();
+        let slope = (p.fraction(1e-3) - p.fraction(0.0)) / 1e-3;
+        assert!((slope - w10).abs() < 1e-3 * w10, "slope {slope} against w1(0) {w10}");
+    }
+
+    /// The depth inverts the fraction to the table's accuracy.
+    #[test]
+    fn depth_inverts_fraction() {
+        let p = PlaneFraction::new();
+        for k in 1..200 {
+            let s = 2.0 * k as f64 / 200.0;
+            let back = p.depth(p.fraction(s));
+            assert!((back - s).abs() < 1e-9, "{s} -> {back}");
+        }
+        assert_eq!(p.depth(0.3), MIN_DEPTH);
+        assert_eq!(p.depth(f64::NAN), MIN_DEPTH);
+        assert_eq!(p.depth(1.0), 2.0);
+    }
+
+    /// Series conductivity: the harmonic form at the midpoint, one phase's `2 k` when the other
+    /// side's share vanishes, and the same bits from both sides.
+    #[test]
+    fn series_conductivity_limits_and_symmetry() {
+        let (ka, kb) = (0.02587, 0.598);
+        let mid = series_conductivity(ka, kb, 0.3, 0.3);
+        assert!((mid - 4.0 * ka * kb / (ka + kb)).abs() < 1e-15);
+        assert!((series_conductivity(ka, kb, 1e-12, 1.0) - 2.0 * kb).abs() < 1e-9);
+        for (di, dj) in [(0.1, 0.7), (0.013, 2.2), (1.0, 1e-3)] {
+            assert_eq!(series_conductivity(ka, kb, di, dj).to_bits(), series_conductivity(kb, ka, dj, di).to_bits());
+        }
+        assert_eq!(series_conductivity(0.0, kb, 0.5, 0.5), 0.0);
+    }
+}
