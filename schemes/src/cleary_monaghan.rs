@@ -839,6 +839,33 @@ mod tests {
         assert!(sums.abs() > 1e-10 * scale, "one-sided h should not conserve: {sums}");
     }
 
+    /// With the series conductance across the interface the exchange stays antisymmetric bit
+    /// for bit, on one smoothing length (the lane exchange, in every wide build) and on many
+    /// (the general pass): the heat sums to zero to round-off. Depths that differ by side of
+    /// the pair break it (seen: a factor `1 + 1e-3 d_i` [m] left 6e-8 of the heat unbalanced).
+    #[test]
+    fn series_exchange_is_antisymmetric() {
+        let len = [0.3, 0.2, 0.1];
+        for uniform in [true, false] {
+            let mut c = Cloud::random(800, len, 7);
+            if uniform {
+                c.h.iter_mut().for_each(|h| *h = 0.012);
+            }
+            let hmax = c.h.iter().cloned().fold(0.0, f64::max);
+            let depth: Vec<f64> = (0..c.x.len()).map(|i| 1e-3 * (1.0 + (i * 37 % 11) as f64)).collect();
+            let mut ws = Workspace::new(len, [Boundary::Wall, Boundary::Periodic, Boundary::Periodic], 2.0 * hmax).unwrap();
+            let series = op().with_series_interface();
+            let s = series.pair_sums(&mut ws, &ParticleView { depth: &depth, ..c.view() });
+            let harmonic = op().pair_sums(&mut ws, &c.view());
+            let total: f64 = s.heat.iter().sum();
+            let scale: f64 = s.heat.iter().map(|q| q.abs()).sum();
+            assert!(scale > 0.0 && s.pairs > 5_000, "{} pairs", s.pairs);
+            assert!(total.abs() < 1e-14 * scale, "uniform h {uniform}: net heat {total} of {scale}");
+            // the series values differ from the harmonic ones
+            assert!(s.heat.iter().zip(&harmonic.heat).any(|(a, b)| (a - b).abs() > 1e-6 * scale / s.heat.len() as f64));
+        }
+    }
+
     /// Net heat when each side uses its own h (not the pair mean): brute force, all images.
     fn one_sided(op: &Operator, p: &ParticleView, len: [f64; 3]) -> f64 {
         let n = p.x.len();

@@ -59,9 +59,15 @@
 //! [`Work::cell_updates`] counts the cell values computed: cells times 3 stages, plus the cells
 //! BQUICK re-evaluates.
 //!
-//! No parameters: each variant rejects any.
+//! # Interface
+//!
+//! By default every cell takes the phase at its centre (a staircase interface). With the
+//! parameter `interface = "fractions"` (ours) each cell takes its `rho c`, `k` and initial `T`
+//! from the phase fractions inside it (`fractions.rs`), the same knowledge of the interface as
+//! a particle scheme's. No other parameter: each variant rejects any other.
 
 mod bquick;
+mod fractions;
 mod quick;
 mod stable_step;
 mod sweep;
@@ -174,7 +180,9 @@ pub struct FiniteVolume {
 impl FiniteVolume {
     /// Build `variant` for `problem`; no parameters are accepted.
     pub fn new(variant: Variant, problem: &Problem, params: &Params) -> Result<Self, SchemeError> {
-        ParamReader::new(variant.name(), params).finish()?;
+        let mut reader = ParamReader::new(variant.name(), params);
+        let use_fractions = reader.choice("interface", &["staircase", "fractions"], 0)? == 1;
+        reader.finish()?;
         let mesh = problem.mesh.clone();
         for m in &problem.materials {
             let ok = m.k >= 0.0 && m.rho > 0.0 && m.c > 0.0 && m.k.is_finite() && m.rho.is_finite() && m.c.is_finite();
@@ -222,6 +230,10 @@ impl FiniteVolume {
                     phase.push(ph8);
                 }
             }
+        }
+        if use_fractions {
+            let cells = fractions::from_fractions(problem, &mesh)?;
+            (rc, kc, t) = (cells.rc, cells.k, cells.t);
         }
         let cap: Vec<f64> = rc.iter().map(|r| r * vol).collect();
         let inv_cap: Vec<f64> = cap.iter().map(|c| 1.0 / c).collect();
