@@ -597,10 +597,7 @@ impl Operator {
         let close = self.close;
         let kernel = self.kernel;
         let exchange = |s: &ParticleView, a: usize, b: usize, f: f64| {
-            let w = (s.volume[a] * s.volume[b])
-                * self.pair_conductivity_of(s, a, b)
-                * (0.5 * (s.cn[a] + s.cn[b]))
-                * f;
+            let w = (s.volume[a] * s.volume[b]) * self.pair_conductivity_of(s, a, b) * (0.5 * (s.cn[a] + s.cn[b])) * f;
             // an image of the particle itself exchanges nothing and adds no conductance
             Some([w * (s.t[a] - s.t[b]), if a == b { 0.0 } else { -w }])
         };
@@ -853,7 +850,8 @@ mod tests {
             }
             let hmax = c.h.iter().cloned().fold(0.0, f64::max);
             let depth: Vec<f64> = (0..c.x.len()).map(|i| 1e-3 * (1.0 + (i * 37 % 11) as f64)).collect();
-            let mut ws = Workspace::new(len, [Boundary::Wall, Boundary::Periodic, Boundary::Periodic], 2.0 * hmax).unwrap();
+            let mut ws =
+                Workspace::new(len, [Boundary::Wall, Boundary::Periodic, Boundary::Periodic], 2.0 * hmax).unwrap();
             let series = op().with_series_interface();
             let s = series.pair_sums(&mut ws, &ParticleView { depth: &depth, ..c.view() });
             let harmonic = op().pair_sums(&mut ws, &c.view());

@@ -513,4 +513,39 @@ mod tests {
         assert!(matches!(e.advance(&flow, 1.01 * lim), Err(SchemeError::Unstable { .. })));
         assert!(e.advance(&flow, 0.99 * lim).is_ok());
     }
+
+    fn params(pairs: &[(&str, &str)]) -> Params {
+        let mut p = Params::new();
+        for (k, v) in pairs {
+            p.insert(k.to_string(), Param::Text(v.to_string()));
+        }
+        p
+    }
+
+    /// On one phase no pair crosses an interface: the series variant is the current one, bit
+    /// for bit, through steps of a sheared flow. On two phases it is not.
+    #[test]
+    fn series_interface_changes_nothing_in_one_phase() {
+        let run = |two_phases: bool, series: bool| {
+            let mut prob = lattice_problem(12);
+            if two_phases {
+                prob.materials.push(Material { name: "w".into(), rho: 800.0, k: 20.0, c: 4.0 });
+                prob.phase = Arc::new(|p| usize::from(p[0] > 0.5));
+            }
+            let mut kv = vec![("normalisation", "current"), ("motion", "interpolated")];
+            if series {
+                kv.push(("interface", "series"));
+            }
+            let mut e = Elpmp::new(&prob, &params(&kv)).unwrap();
+            let mut flow = Flow::at_rest(&prob.mesh);
+            flow.v.indexed_iter_mut().for_each(|((i, _, _), v)| *v = 0.01 * (i as f64 - 6.0));
+            for _ in 0..3 {
+                let dt = 0.5 * e.stable_dt(&flow);
+                e.advance(&flow, dt).unwrap();
+            }
+            e.samples().t.iter().map(|t| t.to_bits()).collect::<Vec<_>>()
+        };
+        assert_eq!(run(false, true), run(false, false));
+        assert_ne!(run(true, true), run(true, false));
+    }
 }

@@ -116,8 +116,15 @@ fn plane_integral(s: f64) -> f64 {
     // w1 is a polynomial of degree 5 on [0, 1] and on [1, 2]: Gauss-Legendre with 5 points is
     // exact on each piece
     let gauss = |a: f64, b: f64| {
-        const X: [f64; 5] = [-0.906_179_845_938_664, -0.538_469_310_105_683, 0.0, 0.538_469_310_105_683, 0.906_179_845_938_664];
-        const W: [f64; 5] = [0.236_926_885_056_189, 0.478_628_670_499_366, 0.568_888_888_888_889, 0.478_628_670_499_366, 0.236_926_885_056_189];
+        const X: [f64; 5] =
+            [-0.906_179_845_938_664, -0.538_469_310_105_683, 0.0, 0.538_469_310_105_683, 0.906_179_845_938_664];
+        const W: [f64; 5] = [
+            0.236_926_885_056_189,
+            0.478_628_670_499_366,
+            0.568_888_888_888_889,
+            0.478_628_670_499_366,
+            0.236_926_885_056_189,
+        ];
         let (m, r) = (0.5 * (a + b), 0.5 * (b - a));
         X.iter().zip(W).map(|(x, w)| w * w1(m + r * x)).sum::<f64>() * r
     };
@@ -194,7 +201,12 @@ mod tests {
         let t: Vec<f64> = x.iter().zip(&ph).map(|(&x, &p)| g[p as usize] * (x - x_i)).collect();
         let np = x.len();
         let (vol, h, cn) = (vec![1.0; np], vec![1.2; np], vec![1.0; np]);
-        let mut ws = Workspace::new([nx as f64, n as f64, n as f64], [Boundary::Wall, Boundary::Periodic, Boundary::Periodic], 2.4).unwrap();
+        let mut ws = Workspace::new(
+            [nx as f64, n as f64, n as f64],
+            [Boundary::Wall, Boundary::Periodic, Boundary::Periodic],
+            2.4,
+        )
+        .unwrap();
         let plain = ParticleView { x: &x, y: &y, z: &z, t: &t, volume: &vol, h: &h, cn: &cn, phase: &ph, depth: &[] };
         let depth = depths(&mut ws, &plain, &PlaneFraction::new());
         let op = Operator::new(ThermalKernel::TEXTBOOK, CloseRange::Cut, &k, ConductivityMean::Harmonic);

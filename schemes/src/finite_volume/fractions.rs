@@ -56,7 +56,9 @@ pub fn from_fractions(problem: &Problem, mesh: &Mesh) -> Result<CellProperties, 
                             let m = &problem.materials[ph];
                             let t = (problem.initial_t)(p);
                             if !t.is_finite() {
-                                return Err(SchemeError::Setup(format!("initial temperature {t} at {p:?} is not finite")));
+                                return Err(SchemeError::Setup(format!(
+                                    "initial temperature {t} at {p:?} is not finite"
+                                )));
                             }
                             count[ph] += 1;
                             (t_lo, t_hi) = (t_lo.min(t), t_hi.max(t));
@@ -95,7 +97,8 @@ mod tests {
     use std::sync::Arc;
 
     fn half_and_half(x_i: f64) -> Problem {
-        let mesh = Mesh::new([4, 1, 1], [4.0, 1.0, 1.0], [Boundary::Wall, Boundary::Periodic, Boundary::Periodic]).unwrap();
+        let mesh =
+            Mesh::new([4, 1, 1], [4.0, 1.0, 1.0], [Boundary::Wall, Boundary::Periodic, Boundary::Periodic]).unwrap();
         Problem {
             mesh,
             materials: vec![
