@@ -232,17 +232,16 @@ mod tests {
     /// through one particle's face.
     #[test]
     fn steady_two_phase_profile_is_kept_with_the_series_conductance() {
-        for x_i in [12.0] {
-            let (series, d_lo, d_hi) = steady_two_phase(x_i, true);
-            let (harmonic, _, _) = steady_two_phase(x_i, false);
-            let below = (x_i - 0.5).floor() + 0.5;
-            eprintln!("x_i = {x_i}: depths {d_lo:.4} {d_hi:.4} against {:.4} {:.4}", x_i - below, below + 1.0 - x_i);
-            eprintln!("x_i = {x_i}: relative heat rate {series:.2e} series, {harmonic:.2e} harmonic");
-            assert!((d_lo - (x_i - below)).abs() < 0.1, "x_i = {x_i}: depth below {d_lo}");
-            assert!((d_hi - (below + 1.0 - x_i)).abs() < 0.1, "x_i = {x_i}: depth above {d_hi}");
-            assert!(series < 4e-3, "x_i = {x_i}: series leaves {series}");
-            assert!(harmonic > 1e-2, "x_i = {x_i}: harmonic leaves only {harmonic}");
-        }
+        let x_i = 12.0;
+        let (series, d_lo, d_hi) = steady_two_phase(x_i, true);
+        let (harmonic, _, _) = steady_two_phase(x_i, false);
+        let below = (x_i - 0.5).floor() + 0.5;
+        eprintln!("x_i = {x_i}: depths {d_lo:.4} {d_hi:.4} against {:.4} {:.4}", x_i - below, below + 1.0 - x_i);
+        eprintln!("x_i = {x_i}: relative heat rate {series:.2e} series, {harmonic:.2e} harmonic");
+        assert!((d_lo - (x_i - below)).abs() < 0.1, "x_i = {x_i}: depth below {d_lo}");
+        assert!((d_hi - (below + 1.0 - x_i)).abs() < 0.1, "x_i = {x_i}: depth above {d_hi}");
+        assert!(series < 4e-3, "x_i = {x_i}: series leaves {series}");
+        assert!(harmonic > 1e-2, "x_i = {x_i}: harmonic leaves only {harmonic}");
     }
 
     /// `Phi` runs from 1/2 at the plane to 1 at the kernel's reach, and its slope at the plane
