@@ -516,7 +516,7 @@ pub fn estimate(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Resul
                 .saturating_mul(entry.bytes_per_sample + snapshots * SNAPSHOT_BYTES)
                 .saturating_add(steps.saturating_mul(ROW_BYTES));
             total = total.saturating_add(bytes);
-            core_s += samples as f64 * steps as f64 * entry.ns_per_sample_step as f64 * 1e-9;
+            core_s += samples as f64 * steps as f64 * entry.ns_per_sample_step_with(&run.params) as f64 * 1e-9;
         }
     }
     Ok((total, core_s))

@@ -290,10 +290,20 @@ pub struct Entry {
     /// cell and RK3 step on 2 threads, up to three substeps a case step), for the study's time
     /// estimate; plain SPH runs two pair passes.
     pub ns_per_sample_step: u64,
+    /// Pair passes a step of this scheme makes beyond its own with these parameters (ELPMP's
+    /// `normalisation = "current"` and `interface = "series"` each add one; measured at
+    /// Nx = 120 on one thread: 10.6, 25.3 and 39.1 ms a step for the paper's, the current
+    /// and the series variant), each costing [`EXTRA_PASS_NS`] per sample.
+    pub extra_passes: fn(&Params) -> u64,
     pub build: Builder,
 }
 
 impl Entry {
+    /// Typical cost of one case step per sample on one core with `params` [ns].
+    pub fn ns_per_sample_step_with(&self, params: &Params) -> u64 {
+        self.ns_per_sample_step + (self.extra_passes)(params) * EXTRA_PASS_NS
+    }
+
     /// The samples of this scheme on `cells` mesh cells with `n_pc` particles per cell.
     pub fn sample_count(&self, cells: u64, n_pc: u64) -> u64 {
         match self.samples {
@@ -307,6 +317,20 @@ const PARTICLE_BYTES: u64 = 300;
 const CELL_BYTES: u64 = 230;
 const PARTICLE_NS: u64 = 600;
 const CELL_NS: u64 = 150;
+/// Cost of one more particle pair pass per sample [ns]: 1.3 times a step's (the extra passes
+/// take the general gather, not the step's lane exchange).
+pub const EXTRA_PASS_NS: u64 = 800;
+
+fn no_extra_pass(_: &Params) -> u64 {
+    0
+}
+
+/// ELPMP's extra passes: one to renormalise on the current arrangement, one to locate the
+/// interface.
+fn elpmp_extra_passes(params: &Params) -> u64 {
+    let is = |key: &str, value: &str| matches!(params.get(key), Some(Param::Text(v)) if v == value);
+    u64::from(is("normalisation", "current")) + u64::from(is("interface", "series"))
+}
 
 /// The one registry of schemes.
 pub const REGISTRY: &[Entry] = &[
@@ -316,6 +340,7 @@ pub const REGISTRY: &[Entry] = &[
         samples: SampleKind::Particles,
         bytes_per_sample: PARTICLE_BYTES,
         ns_per_sample_step: PARTICLE_NS,
+        extra_passes: elpmp_extra_passes,
         build: |p, q| Ok(Box::new(elpmp::Elpmp::new(p, q)?)),
     },
     Entry {
@@ -325,6 +350,7 @@ pub const REGISTRY: &[Entry] = &[
         samples: SampleKind::Particles,
         bytes_per_sample: PARTICLE_BYTES,
         ns_per_sample_step: 2 * PARTICLE_NS,
+        extra_passes: no_extra_pass,
         build: |p, q| Ok(Box::new(sph::Sph::new(p, q)?)),
     },
     Entry {
@@ -333,6 +359,7 @@ pub const REGISTRY: &[Entry] = &[
         samples: SampleKind::Cells,
         bytes_per_sample: CELL_BYTES,
         ns_per_sample_step: CELL_NS,
+        extra_passes: no_extra_pass,
         build: |p, q| Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Upwind, p, q)?)),
     },
     Entry {
@@ -341,6 +368,7 @@ pub const REGISTRY: &[Entry] = &[
         samples: SampleKind::Cells,
         bytes_per_sample: CELL_BYTES,
         ns_per_sample_step: CELL_NS,
+        extra_passes: no_extra_pass,
         build: |p, q| Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Quick, p, q)?)),
     },
     Entry {
@@ -349,6 +377,7 @@ pub const REGISTRY: &[Entry] = &[
         samples: SampleKind::Cells,
         bytes_per_sample: CELL_BYTES,
         ns_per_sample_step: CELL_NS,
+        extra_passes: no_extra_pass,
         build: |p, q| Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Bquick, p, q)?)),
     },
     Entry {
@@ -357,6 +386,7 @@ pub const REGISTRY: &[Entry] = &[
         samples: SampleKind::Cells,
         bytes_per_sample: CELL_BYTES,
         ns_per_sample_step: CELL_NS,
+        extra_passes: no_extra_pass,
         build: |p, q| Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::VanLeer, p, q)?)),
     },
 ];
@@ -464,6 +494,22 @@ pub fn compensated_sum(values: impl Iterator<Item = f64>) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The time estimate counts ELPMP's extra pair passes from its parameters, and nothing for
+    /// a parameter the scheme does not read that way.
+    #[test]
+    fn estimate_counts_the_extra_passes() {
+        let text = |pairs: &[(&str, &str)]| -> Params {
+            pairs.iter().map(|(k, v)| (k.to_string(), Param::Text(v.to_string()))).collect()
+        };
+        let e = entry("elpmp").unwrap();
+        assert_eq!(e.ns_per_sample_step_with(&Params::new()), PARTICLE_NS);
+        assert_eq!(e.ns_per_sample_step_with(&text(&[("normalisation", "computed")])), PARTICLE_NS);
+        assert_eq!(e.ns_per_sample_step_with(&text(&[("normalisation", "current")])), PARTICLE_NS + EXTRA_PASS_NS);
+        let series = text(&[("normalisation", "current"), ("interface", "series")]);
+        assert_eq!(e.ns_per_sample_step_with(&series), PARTICLE_NS + 2 * EXTRA_PASS_NS);
+        assert_eq!(entry("bquick").unwrap().ns_per_sample_step_with(&series), CELL_NS);
+    }
 
     #[test]
     fn unknown_scheme_names_the_known_ones() {
