@@ -8,7 +8,10 @@ mod case;
 mod cases;
 mod check;
 mod consistency;
+mod merge;
 mod metrics;
+mod part;
+mod plan;
 mod report;
 mod study;
 
@@ -46,6 +49,9 @@ enum Command {
     /// Time scheme steps and print throughput (particle-pair interactions/s, ns per
     /// particle-step).
     Bench(BenchArgs),
+    /// Build a study from the part files of its jobs (`study --plan`, `study --only`): the
+    /// same files as one `study` process writes from the same runs.
+    Merge(MergeArgs),
     /// List the cases in studies/ and the registered schemes.
     List,
 }
@@ -72,6 +78,26 @@ struct StudyArgs {
     /// (the estimate is printed in the refusal; memory that cannot fit is always refused).
     #[arg(long, default_value_t = 24.0)]
     max_hours: f64,
+    /// Print the study's independent jobs as JSON, each with its command line, and the merge
+    /// command; `--out` is then the folder of their part files [default: parts/<case>].
+    #[arg(long, conflicts_with = "only")]
+    plan: bool,
+    /// Run one job of the plan and write its part file to `--out` [default:
+    /// parts/<case>/JOB.part]: `LABEL@N`, or `@N` where the schemes share a solved flow.
+    #[arg(long)]
+    only: Option<String>,
+}
+
+#[derive(clap::Args)]
+struct MergeArgs {
+    /// The case the parts belong to (as for `study`).
+    case: String,
+    /// The part files, one per job of the plan.
+    #[arg(required = true)]
+    parts: Vec<PathBuf>,
+    /// Output folder [default: reports/<case>].
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -146,22 +172,45 @@ fn run_study(a: StudyArgs) -> Result<Outcome> {
     case.apply_overrides(&a.params)?;
     let runs = case.select_schemes(a.schemes.as_deref())?;
     let resolutions = a.resolutions.unwrap_or_else(|| case.study.resolutions.clone());
+    if a.plan || a.only.is_some() {
+        let split =
+            plan::Split { case_spec: &a.case, case: &case, runs: &runs, resolutions: &resolutions, params: &a.params };
+        return split.cli(a.only.as_deref(), a.out, a.max_hours).map(|_| Outcome::Ok);
+    }
     let results = study::run_all(&case, &runs, &resolutions, a.max_hours)?;
     let summary = study::summarise(&results, &case.kind.phase_names())?;
     let consistency = if case.study.operator_consistency { Some(consistency::run(&case, &resolutions)?) } else { None };
     let out = a.out.unwrap_or_else(|| PathBuf::from("reports").join(&case.name));
     let output = report::StudyOutput {
         case: &case,
-        command: command_line(),
+        command: plan::study_command(&a.case, &runs, &resolutions, &a.params),
         overrides: a.params.clone(),
         runs: results,
         summary,
         consistency,
     };
-    let written = report::write_study(&out, &output)?;
-    print!("{}", summary_table(&output));
+    write_and_show(&out, &output)
+}
+
+fn write_and_show(out: &std::path::Path, output: &report::StudyOutput) -> Result<Outcome> {
+    let written = report::write_study(out, output)?;
+    print!("{}", summary_table(output));
     println!("wrote {} files to {}", written.len(), out.display());
     Ok(Outcome::Ok)
+}
+
+fn run_merge(a: MergeArgs) -> Result<Outcome> {
+    let m = merge::merge(&a.case, &a.parts)?;
+    let out = a.out.unwrap_or_else(|| PathBuf::from("reports").join(&m.case.name));
+    let output = report::StudyOutput {
+        case: &m.case,
+        command: m.command,
+        overrides: m.overrides,
+        runs: m.runs,
+        summary: m.summary,
+        consistency: m.consistency,
+    };
+    write_and_show(&out, &output)
 }
 
 fn summary_table(s: &report::StudyOutput) -> String {
@@ -443,6 +492,7 @@ fn main() -> ExitCode {
         Command::Check(a) => run_check(a),
         Command::Bench(a) if a.sweep => bench::sweep(a.out).map(|_| Outcome::Ok),
         Command::Bench(a) => bench::run(a.case, a.resolutions, a.scheme, a.steps, a.out).map(|_| Outcome::Ok),
+        Command::Merge(a) => run_merge(a),
         Command::List => list(),
     };
     match result {

@@ -79,7 +79,7 @@ pub fn max_of(values: impl IntoIterator<Item = f64>) -> Option<f64> {
 }
 
 /// Error norms at one time.
-#[derive(Clone, Debug, Default, serde::Serialize)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Norms {
     /// [% of delta T]
     pub linf_pct: f64,

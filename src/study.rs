@@ -15,7 +15,7 @@ use std::io::IsTerminal;
 use std::time::Instant;
 
 /// One step of one run.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct StepRow {
     pub step: usize,
     /// [s]
@@ -41,7 +41,7 @@ pub struct StepRow {
 }
 
 /// Sample points at one output time.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Snapshot {
     pub x: Vec<f64>,
     pub y: Vec<f64>,
@@ -54,7 +54,7 @@ pub struct Snapshot {
 }
 
 /// What a run records at an output time.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct OutputRow {
     /// The output time the case asked for [s].
     pub target: f64,
@@ -71,7 +71,7 @@ pub struct OutputRow {
 }
 
 /// One scheme at one resolution.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Run {
     pub label: String,
     pub scheme: String,
@@ -97,6 +97,7 @@ pub struct Run {
     pub cell_updates: u64,
     pub samples: usize,
     /// (step, time [s], consistency) for particle schemes.
+    #[serde(with = "crate::part::consistency")]
     pub consistency: Vec<(usize, f64, schemes::Consistency)>,
     /// The solved flow's diagnostics, step 0 first (empty for a closed-form flow); the same
     /// for every scheme of a resolution.
@@ -584,11 +585,7 @@ pub fn run_all(case: &Case, runs: &[SchemeRun], resolutions: &[usize], max_hours
     );
     // independent jobs side by side (each one's own loops share the same thread pool): one per
     // scheme and resolution, or one per resolution when the schemes share a solved flow
-    let jobs: Vec<(Vec<&SchemeRun>, usize)> = if case.kind.solves_flow() {
-        resolutions.iter().map(|&n| (runs.iter().collect(), n)).collect()
-    } else {
-        runs.iter().flat_map(|r| resolutions.iter().map(move |&n| (vec![r], n))).collect()
-    };
+    let jobs = crate::plan::jobs(case, runs, resolutions);
     pb.set_message(format!("{} runs", runs.len() * resolutions.len()));
     let out: Vec<Result<Vec<Run>>> = jobs.into_par_iter().map(|(group, n)| run_group(case, &group, n, &pb)).collect();
     pb.finish_and_clear();

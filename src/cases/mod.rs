@@ -118,7 +118,7 @@ pub trait SecondReference: Sync {
 }
 
 /// What a solved flow reports after each step.
-#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct FlowRow {
     pub step: usize,
     /// [s]
