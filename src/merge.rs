@@ -129,3 +129,118 @@ impl Part {
 fn join(v: &[usize]) -> String {
     v.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(",")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::{write_study, StudyOutput};
+
+    /// The study of `schemes` at `resolutions` of the slab, run in this process, and its jobs'
+    /// part files (made from those same runs) in `dir`.
+    fn study_and_parts(schemes: &[&str], resolutions: &[usize], dir: &Path) -> (Case, Vec<Run>, Vec<PathBuf>) {
+        let case = case::load("slab").unwrap();
+        let labels: Vec<String> = schemes.iter().map(|s| s.to_string()).collect();
+        let runs = case.select_schemes(Some(&labels)).unwrap();
+        let all = study::run_all(&case, &runs, resolutions, 24.0).unwrap();
+        let split = plan::Split { case_spec: "slab", case: &case, runs: &runs, resolutions, params: &[] };
+        let mut files = Vec::new();
+        for (group, n) in plan::jobs(&case, &runs, resolutions) {
+            let id = plan::job_id(&case, &group, n);
+            let mine: Vec<Run> =
+                all.iter().filter(|r| r.resolution == n && group.iter().any(|g| g.label == r.label)).cloned().collect();
+            let path = plan::part_path(dir, &id);
+            part::write(&path, &split.part(&id, mine).unwrap()).unwrap();
+            files.push(path);
+        }
+        (case, all, files)
+    }
+
+    /// Every file the writer makes, by name, with its bytes.
+    fn files_of(dir: &Path) -> Vec<(String, Vec<u8>)> {
+        let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap()))
+            .collect();
+        v.sort();
+        v
+    }
+
+    /// Merged from parts that hold the same runs, a study writes every file, wall times,
+    /// thread counts and command included, byte for byte as the process that ran them; the
+    /// parts are given in shuffled order.
+    #[test]
+    fn a_merged_study_is_the_single_process_study_byte_for_byte() {
+        let dir = tempfile::tempdir().unwrap();
+        let (case, all, mut files) = study_and_parts(&["elpmp", "bquick"], &[30, 60], &dir.path().join("parts"));
+        files.reverse();
+        files.swap(0, 1);
+        let runs = case.select_schemes(Some(&["elpmp".to_string(), "bquick".to_string()])).unwrap();
+        let single = StudyOutput {
+            case: &case,
+            command: plan::study_command("slab", &runs, &[30, 60], &[]),
+            overrides: Vec::new(),
+            summary: study::summarise(&all, &case.kind.phase_names()).unwrap(),
+            consistency: Some(consistency::run(&case, &[30, 60]).unwrap()),
+            runs: all,
+        };
+        write_study(&dir.path().join("single"), &single).unwrap();
+        let m = merge("slab", &files).unwrap();
+        let merged = StudyOutput {
+            case: &m.case,
+            command: m.command,
+            overrides: m.overrides,
+            runs: m.runs,
+            summary: m.summary,
+            consistency: m.consistency,
+        };
+        write_study(&dir.path().join("merged"), &merged).unwrap();
+        let (a, b) = (files_of(&dir.path().join("single")), files_of(&dir.path().join("merged")));
+        assert!(a.len() > 20 && a.iter().any(|(n, _)| n == "timing.csv") && a.iter().any(|(n, _)| n.ends_with(".png")));
+        assert_eq!(a.iter().map(|f| &f.0).collect::<Vec<_>>(), b.iter().map(|f| &f.0).collect::<Vec<_>>());
+        for ((name, x), (_, y)) in a.iter().zip(&b) {
+            assert!(x == y, "{name} differs");
+        }
+    }
+
+    fn refusal(files: &[PathBuf]) -> String {
+        format!("{:#}", merge("slab", files).map(|_| ()).unwrap_err())
+    }
+
+    /// A part of another case, from another case file, of another study (schemes,
+    /// resolutions, overrides), a job twice, a job missing, a job not in the plan: each
+    /// refused, naming the file (or the missing job).
+    #[test]
+    fn parts_that_do_not_make_one_study_are_refused_naming_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let (_, _, files) = study_and_parts(&["bquick", "upwind"], &[30], dir.path());
+        assert!(merge("slab", &files).is_ok());
+        let edited = |name: &str, edit: &dyn Fn(&mut Part)| {
+            let mut p = part::read(&files[1]).unwrap();
+            edit(&mut p);
+            let path = dir.path().join(name);
+            part::write(&path, &p).unwrap();
+            vec![files[0].clone(), path]
+        };
+        let e = refusal(&edited("other-case.part", &|p| p.case = "gaussian".into()));
+        assert!(e.contains("other-case.part: a part of case `gaussian`, not of `slab`"), "{e}");
+        let e = refusal(&edited("old-text.part", &|p| p.case_text.push_str("\n# edited\n")));
+        assert!(e.contains("old-text.part: made from another version of"), "{e}");
+        let e = refusal(&edited("params.part", &|p| p.params = vec!["bquick.x=1".into()]));
+        assert!(e.contains("params.part: made with --param `bquick.x=1`"), "{e}");
+        let e = refusal(&edited("res.part", &|p| p.resolutions = vec![30, 60]));
+        assert!(e.contains("res.part: made with --resolutions `30,60`"), "{e}");
+        let e = refusal(&edited("schemes.part", &|p| p.schemes = vec!["upwind".into(), "bquick".into()]));
+        assert!(e.contains("schemes.part: made with --schemes `upwind,bquick`"), "{e}");
+        let e = refusal(&edited("stranger.part", &|p| p.job = "quick@30".into()));
+        assert!(e.contains("stranger.part: job `quick@30` is not one of this study's (bquick@30, upwind@30)"), "{e}");
+        let e = refusal(&edited("wrong-runs.part", &|p| p.job = "bquick@30".into()));
+        assert!(e.contains("wrong-runs.part: job `bquick@30` again (already in"), "{e}");
+        let e = refusal(&edited("mislabelled.part", &|p| p.runs[0].resolution = 60));
+        assert!(e.contains("mislabelled.part: job `upwind@30` holds runs"), "{e}");
+        let e = refusal(&files[..1]);
+        assert!(e.contains("1 of 2 jobs missing: upwind@30"), "{e}");
+        let e = refusal(&[]);
+        assert!(e.contains("no part files"), "{e}");
+    }
+}

@@ -117,9 +117,14 @@ impl Split<'_> {
     pub fn run_job(&self, id: &str, path: &Path, max_hours: f64) -> Result<()> {
         let (group, n) = find_job(self.case, self.runs, self.resolutions, id)?;
         let runs = crate::study::run_all(self.case, &group, &[n], max_hours)?;
+        crate::part::write(path, &self.part(id, runs)?)
+    }
+
+    /// The part file's content for job `id` with its `runs`.
+    pub fn part(&self, id: &str, runs: Vec<crate::study::Run>) -> Result<Part> {
         let case_text = std::fs::read_to_string(&self.case.path)
             .with_context(|| format!("cannot read {}", self.case.path.display()))?;
-        let part = Part {
+        Ok(Part {
             format: crate::part::FORMAT.into(),
             case: self.case.name.clone(),
             case_spec: self.case_spec.into(),
@@ -129,8 +134,7 @@ impl Split<'_> {
             params: self.params.to_vec(),
             job: id.into(),
             runs,
-        };
-        crate::part::write(path, &part)
+        })
     }
 
     /// The plan: the jobs with their command lines (as argument lists and as shell text), the

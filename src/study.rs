@@ -93,6 +93,8 @@ pub struct Run {
     pub outputs: Vec<OutputRow>,
     /// Wall time of this scheme's own steps [s].
     pub wall_s: f64,
+    /// Worker threads the run had.
+    pub threads: usize,
     pub pairs: u64,
     pub cell_updates: u64,
     pub samples: usize,
@@ -428,6 +430,7 @@ impl<'a> Runner<'a> {
             rows: self.rows,
             outputs: self.outputs,
             wall_s: self.wall_s,
+            threads: rayon::current_num_threads(),
             pairs: self.pairs,
             cell_updates: self.cells,
             consistency: self.consistency,

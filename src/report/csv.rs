@@ -294,7 +294,6 @@ pub fn timing(runs: &[Run]) -> Result<Vec<u8>> {
         "cell_updates_per_s",
         "threads",
     ]);
-    let threads = rayon::current_num_threads();
     table(
         &header,
         runs.iter().map(|r| {
@@ -312,7 +311,7 @@ pub fn timing(runs: &[Run]) -> Result<Vec<u8>> {
                 r.pairs.to_string(),
                 f(r.pairs as f64 / r.wall_s),
                 f(r.cell_updates as f64 / r.wall_s),
-                threads.to_string(),
+                r.threads.to_string(),
             ]
         }),
     )
