@@ -78,14 +78,17 @@ struct StudyArgs {
     /// (the estimate is printed in the refusal; memory that cannot fit is always refused).
     #[arg(long, default_value_t = 24.0)]
     max_hours: f64,
-    /// Print the study's independent jobs as JSON, each with its command line, and the merge
-    /// command; `--out` is then the folder of their part files [default: parts/<case>].
+    /// Print the study's independent jobs as JSON, each with its command line and part file,
+    /// and the command that merges them into `--out`.
     #[arg(long, conflicts_with = "only")]
     plan: bool,
-    /// Run one job of the plan and write its part file to `--out` [default:
-    /// parts/<case>/JOB.part]: `LABEL@N`, or `@N` where the schemes share a solved flow.
-    #[arg(long)]
+    /// Run one job of the plan and write its part file, `--parts`/JOB.part: `LABEL@N`, or `@N`
+    /// where the schemes share a solved flow.
+    #[arg(long, conflicts_with = "out")]
     only: Option<String>,
+    /// With `--plan` or `--only`: the folder of the part files [default: parts/<case>].
+    #[arg(long)]
+    parts: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -175,7 +178,10 @@ fn run_study(a: StudyArgs) -> Result<Outcome> {
     if a.plan || a.only.is_some() {
         let split =
             plan::Split { case_spec: &a.case, case: &case, runs: &runs, resolutions: &resolutions, params: &a.params };
-        return split.cli(a.only.as_deref(), a.out, a.max_hours).map(|_| Outcome::Ok);
+        return split.cli(a.only.as_deref(), a.parts, a.out, a.max_hours).map(|_| Outcome::Ok);
+    }
+    if a.parts.is_some() {
+        return Err(anyhow!("--parts is the folder of the part files of --plan or --only: give one of them"));
     }
     let results = study::run_all(&case, &runs, &resolutions, a.max_hours)?;
     let summary = study::summarise(&results, &case.kind.phase_names())?;

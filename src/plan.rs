@@ -92,20 +92,19 @@ pub struct Split<'a> {
 }
 
 impl Split<'_> {
-    /// `study --plan` (print the plan; `out` is the parts folder) or `study --only ID` (run the
-    /// job; `out` is its part file).
-    pub fn cli(&self, only: Option<&str>, out: Option<PathBuf>, max_hours: f64) -> Result<()> {
+    /// `study --plan` (print the plan: parts into `parts`, merged into `out`) or `study --only
+    /// ID` (run the job, its part file into `parts`).
+    pub fn cli(&self, only: Option<&str>, parts: Option<PathBuf>, out: Option<PathBuf>, max_hours: f64) -> Result<()> {
         crate::case::validate_resolutions(self.resolutions).map_err(|e| anyhow!("--resolutions: {e}"))?;
-        let parts = PathBuf::from("parts").join(&self.case.name);
+        let parts = parts.unwrap_or_else(|| PathBuf::from("parts").join(&self.case.name));
         match only {
             None => {
                 let program = std::env::args().next().unwrap_or_else(|| "elpmp-bench".into());
-                let reports = PathBuf::from("reports").join(&self.case.name);
-                let plan = self.plan_json(&program, &out.unwrap_or(parts), &reports);
-                println!("{}", serde_json::to_string_pretty(&plan)?);
+                let out = out.unwrap_or_else(|| PathBuf::from("reports").join(&self.case.name));
+                println!("{}", serde_json::to_string_pretty(&self.plan_json(&program, &parts, &out))?);
             }
             Some(id) => {
-                let path = out.unwrap_or_else(|| part_path(&parts, id));
+                let path = part_path(&parts, id);
                 self.run_job(id, &path, max_hours)?;
                 println!("wrote job {id} to {}", path.display());
             }
@@ -150,7 +149,7 @@ impl Split<'_> {
                 let part = part_path(parts_dir, &id).display().to_string();
                 let mut argv = vec![program.to_string()];
                 argv.extend(args.iter().cloned());
-                argv.extend(["--only".to_string(), id.clone(), "--out".into(), part.clone()]);
+                argv.extend(["--only".to_string(), id.clone(), "--parts".into(), parts_dir.display().to_string()]);
                 parts.push(part.clone());
                 serde_json::json!({
                     "id": id,

@@ -1,0 +1,131 @@
+//! A study split into jobs (`study --plan`, `study --only`), each job its own process, then
+//! `merge`: the same files as one `study` process, byte for byte, but for what measures the
+//! run itself ([`TIMED`]); the same `check` verdicts.
+
+mod common;
+
+use common::{run, stderr, stdout, tmp};
+use std::path::Path;
+
+/// What differs between two processes running the same study: wall time, what is computed
+/// from it, and the thread count the runs had (file, column or JSON key). Nothing else may.
+const TIMED: &[(&str, &[&str])] = &[
+    ("summary.json", &["wall_s", "ms_per_step"]),
+    ("summary.csv", &["wall_s", "ms_per_step"]),
+    ("timing.csv", &["wall_s", "ns_per_sample_step", "pairs_per_s", "cell_updates_per_s", "threads"]),
+];
+
+/// A file's bytes without the [`TIMED`] fields: those CSV columns dropped, those JSON keys'
+/// lines dropped (the writer puts one key on a line).
+fn untimed(name: &str, bytes: &[u8]) -> Vec<u8> {
+    let Some((_, fields)) = TIMED.iter().find(|(n, _)| *n == name) else { return bytes.to_vec() };
+    let text = String::from_utf8(bytes.to_vec()).expect("UTF-8");
+    let kept: Vec<String> = if name.ends_with(".json") {
+        text.lines()
+            .filter(|l| !fields.iter().any(|f| l.trim_start().starts_with(&format!("\"{f}\":"))))
+            .map(String::from)
+            .collect()
+    } else {
+        let header: Vec<&str> = text.lines().next().unwrap_or("").split(',').collect();
+        let drop: Vec<usize> =
+            fields.iter().map(|f| header.iter().position(|h| h == f).expect("a timed column")).collect();
+        text.lines()
+            .map(|l| {
+                l.split(',')
+                    .enumerate()
+                    .filter(|(i, _)| !drop.contains(i))
+                    .map(|(_, c)| c)
+                    .collect::<Vec<_>>()
+                    .join(",")
+            })
+            .collect()
+    };
+    kept.join("\n").into_bytes()
+}
+
+fn listing(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    v.sort();
+    v
+}
+
+/// The files of `a` and `b` that differ beyond the [`TIMED`] fields (and names in one only).
+fn differences(a: &Path, b: &Path) -> Vec<String> {
+    let (la, lb) = (listing(a), listing(b));
+    let mut d: Vec<String> =
+        la.iter().filter(|n| !lb.contains(n)).chain(lb.iter().filter(|n| !la.contains(n))).cloned().collect();
+    for name in la.iter().filter(|n| lb.contains(n)) {
+        let (x, y) = (std::fs::read(a.join(name)).unwrap(), std::fs::read(b.join(name)).unwrap());
+        if untimed(name, &x) != untimed(name, &y) {
+            d.push(name.clone());
+        }
+    }
+    d
+}
+
+fn ok(args: &[&str]) -> String {
+    let o = run(args);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    stdout(&o)
+}
+
+/// The slab's study at Nx = 30, 60 with two schemes: in one process on 2 threads, and as its
+/// plan's jobs on 1 thread each, merged. Every file is the same but for the timed fields
+/// (which the check below proves are the only ones dropped); `check` gives the same verdicts.
+#[test]
+fn a_planned_study_merged_equals_the_single_process_study() {
+    let dir = tmp();
+    let (single, parts, merged) = (dir.path().join("single"), dir.path().join("parts"), dir.path().join("merged"));
+    let (single_s, parts_s, merged_s) = (single.to_str().unwrap(), parts.to_str().unwrap(), merged.to_str().unwrap());
+    let study = ["study", "slab", "--resolutions", "30,60", "--schemes", "elpmp,bquick"];
+    ok(&[&["--threads", "2"], &study[..], &["--out", single_s]].concat());
+    let plan: serde_json::Value =
+        serde_json::from_str(&ok(&[&study[..], &["--plan", "--parts", parts_s, "--out", merged_s]].concat())).unwrap();
+    let jobs = plan["jobs"].as_array().unwrap();
+    let ids: Vec<&str> = jobs.iter().map(|j| j["id"].as_str().unwrap()).collect();
+    assert_eq!(ids, ["elpmp@30", "elpmp@60", "bquick@30", "bquick@60"]);
+    assert_eq!(plan["study_command"], "elpmp-bench study slab --resolutions 30,60 --schemes elpmp,bquick");
+    // each job as the plan says (less the program, which the test's binary stands for)
+    for j in jobs {
+        let argv: Vec<&str> = j["argv"].as_array().unwrap().iter().map(|a| a.as_str().unwrap()).collect();
+        ok(&[&["--threads", "1"], &argv[1..]].concat());
+        assert!(Path::new(j["part"].as_str().unwrap()).is_file());
+    }
+    let merge: Vec<&str> = plan["merge"]["argv"].as_array().unwrap().iter().map(|a| a.as_str().unwrap()).collect();
+    ok(&merge[1..]);
+    assert!(listing(&single).len() > 20);
+    assert_eq!(differences(&single, &merged), Vec::<String>::new());
+    // the timed fields are there and do differ: without dropping them, files differ
+    let raw = |n: &str| std::fs::read(single.join(n)).unwrap() != std::fs::read(merged.join(n)).unwrap();
+    assert!(raw("timing.csv") && raw("summary.json"));
+    let check = |from: &str| run(&["check", "slab", "--from", from]);
+    let (a, b) = (check(single_s), check(merged_s));
+    assert_eq!((a.status.code(), stdout(&a)), (b.status.code(), stdout(&b)));
+    assert!(stdout(&a).contains("bquick"), "{}", stdout(&a));
+}
+
+/// A part merged as another case, an unknown job, `--parts` without a plan: exit 2 with
+/// the file, job or flag named.
+#[test]
+fn split_study_misuse_exits_2_naming_what() {
+    let dir = tmp();
+    let parts = dir.path().join("p");
+    let p = parts.to_str().unwrap();
+    let study = ["study", "slab", "--resolutions", "30", "--schemes", "upwind"];
+    ok(&[&study[..], &["--only", "upwind@30", "--parts", p]].concat());
+    let part = parts.join("upwind@30.part");
+    let o = run(&["merge", "cellular", part.to_str().unwrap(), "--out", dir.path().join("m").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("upwind@30.part: a part of case `slab`, not of `cellular`"), "{}", stderr(&o));
+    let o = run(&[&study[..], &["--only", "upwind@90", "--parts", p]].concat());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("--only `upwind@90`: no such job") && stderr(&o).contains("jobs: upwind@30"),
+        "{}",
+        stderr(&o)
+    );
+    let o = run(&[&study[..], &["--parts", p]].concat());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--parts"), "{}", stderr(&o));
+}
