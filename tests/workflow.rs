@@ -70,22 +70,20 @@ fn ok(args: &[&str]) -> String {
     stdout(&o)
 }
 
-/// The slab's study at Nx = 30, 60 with two schemes: in one process on 2 threads, and as its
-/// plan's jobs on 1 thread each, merged. Every file is the same but for the timed fields
-/// (which the check below proves are the only ones dropped); `check` gives the same verdicts.
-#[test]
-fn a_planned_study_merged_equals_the_single_process_study() {
+/// `study` with `args` in one process on 2 threads, and as its plan's jobs (`ids`) on 1
+/// thread each, merged: every file is the same but for the timed fields (which are there and
+/// differ, so dropping them is what makes them equal); `check` gives the same verdicts.
+fn split_equals_single(args: &[&str], ids: &[&str], command: &str) {
     let dir = tmp();
     let (single, parts, merged) = (dir.path().join("single"), dir.path().join("parts"), dir.path().join("merged"));
     let (single_s, parts_s, merged_s) = (single.to_str().unwrap(), parts.to_str().unwrap(), merged.to_str().unwrap());
-    let study = ["study", "slab", "--resolutions", "30,60", "--schemes", "elpmp,bquick"];
+    let study = [&["study"], args].concat();
     ok(&[&["--threads", "2"], &study[..], &["--out", single_s]].concat());
     let plan: serde_json::Value =
         serde_json::from_str(&ok(&[&study[..], &["--plan", "--parts", parts_s, "--out", merged_s]].concat())).unwrap();
     let jobs = plan["jobs"].as_array().unwrap();
-    let ids: Vec<&str> = jobs.iter().map(|j| j["id"].as_str().unwrap()).collect();
-    assert_eq!(ids, ["elpmp@30", "elpmp@60", "bquick@30", "bquick@60"]);
-    assert_eq!(plan["study_command"], "elpmp-bench study slab --resolutions 30,60 --schemes elpmp,bquick");
+    assert_eq!(jobs.iter().map(|j| j["id"].as_str().unwrap()).collect::<Vec<_>>(), ids);
+    assert_eq!(plan["study_command"], command);
     // each job as the plan says (less the program, which the test's binary stands for)
     for j in jobs {
         let argv: Vec<&str> = j["argv"].as_array().unwrap().iter().map(|a| a.as_str().unwrap()).collect();
@@ -94,15 +92,36 @@ fn a_planned_study_merged_equals_the_single_process_study() {
     }
     let merge: Vec<&str> = plan["merge"]["argv"].as_array().unwrap().iter().map(|a| a.as_str().unwrap()).collect();
     ok(&merge[1..]);
-    assert!(listing(&single).len() > 20);
+    assert!(listing(&single).len() > 15);
     assert_eq!(differences(&single, &merged), Vec::<String>::new());
-    // the timed fields are there and do differ: without dropping them, files differ
     let raw = |n: &str| std::fs::read(single.join(n)).unwrap() != std::fs::read(merged.join(n)).unwrap();
     assert!(raw("timing.csv") && raw("summary.json"));
-    let check = |from: &str| run(&["check", "slab", "--from", from]);
+    let case = args[0];
+    let check = |from: &str| run(&["check", case, "--from", from]);
     let (a, b) = (check(single_s), check(merged_s));
     assert_eq!((a.status.code(), stdout(&a)), (b.status.code(), stdout(&b)));
     assert!(stdout(&a).contains("bquick"), "{}", stdout(&a));
+}
+
+/// The slab: a job per scheme and resolution.
+#[test]
+fn a_planned_slab_study_merged_equals_the_single_process_study() {
+    split_equals_single(
+        &["slab", "--resolutions", "30,60", "--schemes", "elpmp,bquick"],
+        &["elpmp@30", "elpmp@60", "bquick@30", "bquick@60"],
+        "elpmp-bench study slab --resolutions 30,60 --schemes elpmp,bquick",
+    );
+}
+
+/// The mixing layer: its schemes share the solved flow, a job per resolution (flow and mesh
+/// fields come through the parts too).
+#[test]
+fn a_planned_mixing_layer_study_merged_equals_the_single_process_study() {
+    split_equals_single(
+        &["mixing_layer:coarse", "--resolutions", "16,24"],
+        &["@16", "@24"],
+        "elpmp-bench study mixing_layer:coarse --resolutions 16,24 --schemes elpmp,sph,bquick,quick,upwind",
+    );
 }
 
 /// A part merged as another case, an unknown job, `--parts` without a plan: exit 2 with
