@@ -1,6 +1,6 @@
 //! A study split into jobs (`study --plan`, `study --only`), each job its own process, then
 //! `merge`: the same files as one `study` process, byte for byte, but for what measures the
-//! run itself ([`TIMED`]); the same `check` verdicts.
+//! run itself (`timed`); the same `check` verdicts.
 
 mod common;
 
@@ -8,28 +8,34 @@ use common::{run, stderr, stdout, tmp};
 use std::path::Path;
 
 /// What differs between two processes running the same study: wall time, what is computed
-/// from it, and the thread count the runs had (file, column or JSON key). Nothing else may.
-const TIMED: &[(&str, &[&str])] = &[
-    ("summary.json", &["wall_s", "ms_per_step"]),
-    ("summary.csv", &["wall_s", "ms_per_step"]),
-    ("timing.csv", &["wall_s", "ns_per_sample_step", "pairs_per_s", "cell_updates_per_s", "threads"]),
-];
+/// from it, and the thread count the runs had, as (file, columns or JSON keys), from
+/// workflow/timed-fields.json (which workflow/compare.py reads too). Nothing else may differ.
+fn timed() -> Vec<(String, Vec<String>)> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("workflow/timed-fields.json");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let fields = v["fields"].as_object().unwrap();
+    fields
+        .iter()
+        .map(|(f, c)| (f.clone(), c.as_array().unwrap().iter().map(|s| s.as_str().unwrap().to_string()).collect()))
+        .collect()
+}
 
-/// A file's bytes without the [`TIMED`] fields: those CSV columns dropped, those JSON keys'
+/// A file's bytes without the [`timed`] fields: those CSV columns dropped, those JSON keys'
 /// lines dropped (the writer puts one key on a line).
 fn untimed(name: &str, bytes: &[u8]) -> Vec<u8> {
-    let Some((_, fields)) = TIMED.iter().find(|(n, _)| *n == name) else { return bytes.to_vec() };
+    let timed = timed();
+    let Some((_, fields)) = timed.iter().find(|(n, _)| n == name) else { return bytes.to_vec() };
     let text = String::from_utf8(bytes.to_vec()).expect("UTF-8");
     let kept: Vec<String> = if name.ends_with(".json") {
-        text.lines()
+        text.split('\n')
             .filter(|l| !fields.iter().any(|f| l.trim_start().starts_with(&format!("\"{f}\":"))))
             .map(String::from)
             .collect()
     } else {
-        let header: Vec<&str> = text.lines().next().unwrap_or("").split(',').collect();
+        let header: Vec<&str> = text.split('\n').next().unwrap_or("").split(',').collect();
         let drop: Vec<usize> =
             fields.iter().map(|f| header.iter().position(|h| h == f).expect("a timed column")).collect();
-        text.lines()
+        text.split('\n')
             .map(|l| {
                 l.split(',')
                     .enumerate()
@@ -50,7 +56,7 @@ fn listing(dir: &Path) -> Vec<String> {
     v
 }
 
-/// The files of `a` and `b` that differ beyond the [`TIMED`] fields (and names in one only).
+/// The files of `a` and `b` that differ beyond the [`timed`] fields (and names in one only).
 fn differences(a: &Path, b: &Path) -> Vec<String> {
     let (la, lb) = (listing(a), listing(b));
     let mut d: Vec<String> =
@@ -71,7 +77,7 @@ fn ok(args: &[&str]) -> String {
 }
 
 /// `study` with `args` in one process on 2 threads, and as its plan's jobs (`ids`) on 1
-/// thread each, merged: every file is the same but for the timed fields (which are there and
+/// thread each, merged: every file is the same but for the [`timed`] fields (which are there and
 /// differ, so dropping them is what makes them equal); `check` gives the same verdicts.
 fn split_equals_single(args: &[&str], ids: &[&str], command: &str) {
     let dir = tmp();

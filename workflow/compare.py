@@ -1,0 +1,49 @@
+"""Compare two study folders: every file byte for byte, but for the fields that measure the run
+itself (workflow/timed-fields.json), which are dropped from both first. Exit 1 naming each file
+that differs or is in one folder only.
+
+    python3 workflow/compare.py SINGLE MERGED
+"""
+
+import json
+import os
+import sys
+
+
+def untimed(name, data, fields):
+    drop = fields.get(name)
+    if not drop:
+        return data
+    lines = data.decode().split("\n")
+    if name.endswith(".json"):
+        keep = [l for l in lines if not any(l.lstrip().startswith(f'"{f}":') for f in drop)]
+    else:
+        header = lines[0].split(",")
+        cols = [header.index(f) for f in drop]
+        keep = [",".join(c for i, c in enumerate(l.split(",")) if i not in cols) for l in lines]
+    return "\n".join(keep).encode()
+
+
+def main(a, b):
+    here = os.path.dirname(os.path.abspath(__file__))
+    with open(os.path.join(here, "timed-fields.json")) as f:
+        fields = json.load(f)["fields"]
+    la, lb = sorted(os.listdir(a)), sorted(os.listdir(b))
+    bad = [f"{n}: only in {a}" for n in la if n not in lb] + [f"{n}: only in {b}" for n in lb if n not in la]
+    same = [n for n in la if n in lb]
+    for n in same:
+        with open(os.path.join(a, n), "rb") as x, open(os.path.join(b, n), "rb") as y:
+            if untimed(n, x.read(), fields) != untimed(n, y.read(), fields):
+                bad.append(f"{n}: differs")
+    for line in bad:
+        print(f"compare: {line}", file=sys.stderr)
+    timed = sum(1 for n in same if n in fields)
+    print(f"compare: {len(same)} files, {len(same) - timed} byte for byte, {timed} but for their timed fields; "
+          f"{len(bad)} differ")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 3:
+        sys.exit(__doc__)
+    sys.exit(main(sys.argv[1], sys.argv[2]))
