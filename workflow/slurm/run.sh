@@ -114,7 +114,7 @@ t_up=$(now)
 tmp=$(mktemp -d)
 "$bin" study "$case" --resolutions "$resolutions" --out "$tmp/single" >/dev/null
 t_single=$(now)
-workflow/.venv/bin/snakemake -s workflow/Snakefile --executor slurm --jobs 2 --latency-wait 5 \
+timeout 900 workflow/.venv/bin/snakemake -s workflow/Snakefile --executor slurm --jobs 2 --latency-wait 5 \
     --slurm-no-account --slurm-status-command squeue \
     --slurm-init-seconds-before-status-checks 1 --seconds-between-status-checks 1 \
     --default-resources slurm_partition=main mem_mb=500 runtime=30 \
