@@ -71,13 +71,6 @@ struct StudyArgs {
     /// Output folder [default: reports/<case>].
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Override a scheme parameter, LABEL.KEY=VALUE (repeatable), e.g. `elpmp.c_n=1.0`.
-    #[arg(long = "param")]
-    params: Vec<String>,
-    /// Refuse a study estimated to take longer than this on the threads given [hours]
-    /// (the estimate is printed in the refusal; memory that cannot fit is always refused).
-    #[arg(long, default_value_t = 24.0)]
-    max_hours: f64,
     /// Print the study's independent jobs as JSON, each with its command line and part file,
     /// and the command that merges them into `--out`.
     #[arg(long, conflicts_with = "only")]
@@ -89,6 +82,13 @@ struct StudyArgs {
     /// With `--plan` or `--only`: the folder of the part files [default: parts/<case>].
     #[arg(long)]
     parts: Option<PathBuf>,
+    /// Override a scheme parameter, LABEL.KEY=VALUE (repeatable), e.g. `elpmp.c_n=1.0`.
+    #[arg(long = "param")]
+    params: Vec<String>,
+    /// Refuse a study estimated to take longer than this on the threads given [hours]
+    /// (the estimate is printed in the refusal; memory that cannot fit is always refused).
+    #[arg(long, default_value_t = 24.0)]
+    max_hours: f64,
 }
 
 #[derive(clap::Args)]
