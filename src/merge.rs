@@ -3,7 +3,7 @@
 //! puts them, and go through the same summary and the same writer, so every file is the one a
 //! single-process study writes from the same runs.
 //!
-//! The parts must make one study: every part of case CASE, from the same case file text, with
+//! The parts must make one study: every part made by this build, of case CASE, from the same case file text, with
 //! the same schemes, resolutions and overrides; each job of that study exactly once. A part
 //! that breaks this is refused naming its file.
 
@@ -36,8 +36,12 @@ pub fn merge(case_spec: &str, files: &[PathBuf]) -> Result<Merged> {
     let first_file = parts[0].0;
     // the first part's study, without its runs
     let first = parts[0].1.clone_header();
+    let binary = part::binary_identity()?;
     for (file, p) in &parts {
         let file = file.display();
+        if p.binary != binary {
+            bail!("{file}: made by another build of elpmp-bench ({}; this one: {binary}): run its job again", p.binary);
+        }
         if p.case != case.name {
             bail!("{file}: a part of case `{}`, not of `{}`", p.case, case.name);
         }
@@ -114,6 +118,7 @@ impl Part {
     fn clone_header(&self) -> Part {
         Part {
             format: self.format.clone(),
+            binary: self.binary.clone(),
             case: self.case.clone(),
             case_spec: self.case_spec.clone(),
             case_text: self.case_text.clone(),
@@ -207,7 +212,7 @@ mod tests {
         format!("{:#}", merge("slab", files).map(|_| ()).unwrap_err())
     }
 
-    /// A part of another case, from another case file, of another study (schemes,
+    /// A part of another build, of another case, from another case file, of another study (schemes,
     /// resolutions, overrides), a job twice, a job missing, a job not in the plan: each
     /// refused, naming the file (or the missing job).
     #[test]
@@ -222,6 +227,8 @@ mod tests {
             part::write(&path, &p).unwrap();
             vec![files[0].clone(), path]
         };
+        let e = refusal(&edited("build.part", &|p| p.binary = "1 bytes, hash 0".into()));
+        assert!(e.contains("build.part: made by another build of elpmp-bench (1 bytes, hash 0; this one: "), "{e}");
         let e = refusal(&edited("other-case.part", &|p| p.case = "gaussian".into()));
         assert!(e.contains("other-case.part: a part of case `gaussian`, not of `slab`"), "{e}");
         let e = refusal(&edited("old-text.part", &|p| p.case_text.push_str("\n# edited\n")));

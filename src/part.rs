@@ -3,9 +3,9 @@
 //!
 //! The format is CBOR (RFC 8949) of [`Part`]: binary, and a float is written at the narrowest
 //! width that holds its bits unchanged, so every `f64` (NaN and its payload, -0.0) reads back
-//! bit for bit. A part also records what it was made from: the case name, the case file's text,
-//! the study's schemes, resolutions and overrides, so that `merge` can refuse parts that do not
-//! belong together.
+//! bit for bit. A part also records what it was made from: the build of elpmp-bench, the case
+//! name, the case file's text, the study's schemes, resolutions and overrides, so that `merge`
+//! can refuse parts that do not belong together.
 
 use crate::study::Run;
 use anyhow::{anyhow, bail, Context, Result};
@@ -17,6 +17,8 @@ pub const FORMAT: &str = "elpmp-bench part 1";
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Part {
     pub format: String,
+    /// The build that ran the job ([`binary_identity`]).
+    pub binary: String,
     /// The case's name (`slab`, `mixing_layer-coarse`).
     pub case: String,
     /// The case as the study was given it (`slab`, `studies/slab.toml`).
@@ -30,6 +32,18 @@ pub struct Part {
     /// This part's job ([`crate::plan::job_id`]).
     pub job: String,
     pub runs: Vec<Run>,
+}
+
+/// The running build of elpmp-bench: its size and a hash of its bytes. Another build (other
+/// scheme code, another compiler) may give other bits, so `merge` takes parts of its own build
+/// only.
+pub fn binary_identity() -> Result<String> {
+    use std::hash::{Hash, Hasher};
+    let exe = std::env::current_exe().context("cannot find the running binary")?;
+    let bytes = std::fs::read(&exe).with_context(|| format!("cannot read {}", exe.display()))?;
+    let mut h = std::hash::DefaultHasher::new();
+    bytes.hash(&mut h);
+    Ok(format!("{} bytes, hash {:016x}", bytes.len(), h.finish()))
 }
 
 /// Write a part file atomically (creating its folder).
@@ -81,6 +95,7 @@ mod tests {
     fn part_with(runs: Vec<Run>) -> Part {
         Part {
             format: FORMAT.into(),
+            binary: String::new(),
             case: "slab".into(),
             case_spec: "slab".into(),
             case_text: String::new(),

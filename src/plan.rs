@@ -125,6 +125,7 @@ impl Split<'_> {
             .with_context(|| format!("cannot read {}", self.case.path.display()))?;
         Ok(Part {
             format: crate::part::FORMAT.into(),
+            binary: crate::part::binary_identity()?,
             case: self.case.name.clone(),
             case_spec: self.case_spec.into(),
             case_text,
