@@ -8,7 +8,9 @@ use schemes::{Param, Params};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
-pub use crate::cases::parse::{validate_resolutions, CaseMeta, DtRule, SchemeRun, StudySpec, Substeps, TimeSpec};
+pub use crate::cases::parse::{
+    validate_resolutions, CaseMeta, DtRule, OutputSpec, SchemeRun, StudySpec, Substeps, TimeSpec,
+};
 
 #[derive(Deserialize)]
 struct KindOnly {
@@ -29,6 +31,7 @@ pub struct Case {
     pub time: TimeSpec,
     pub n_pc: usize,
     pub study: StudySpec,
+    pub output: OutputSpec,
     pub schemes: Vec<SchemeRun>,
     pub thresholds: Vec<crate::check::Bound>,
 }
@@ -134,6 +137,7 @@ pub fn from_text(path: &Path, text: &str, variant: Option<&str>) -> Result<Case>
         time: common.time,
         n_pc: common.n_pc,
         study: common.study,
+        output: common.output,
         schemes: common.schemes,
         thresholds: common.thresholds,
     })

@@ -72,6 +72,10 @@ struct StudyArgs {
     /// (the estimate is printed in the refusal; memory that cannot fit is always refused).
     #[arg(long, default_value_t = 24.0)]
     max_hours: f64,
+    /// Also write VTK files of every output time (particles, mesh fields, a `.pvd` time series
+    /// per run) under OUT/vtk, as `[output] vtk = true` in the case file does.
+    #[arg(long)]
+    vtk: bool,
 }
 
 #[derive(clap::Args)]
@@ -144,6 +148,7 @@ fn command_line() -> String {
 fn run_study(a: StudyArgs) -> Result<Outcome> {
     let mut case = case::load(&a.case)?;
     case.apply_overrides(&a.params)?;
+    case.output.vtk |= a.vtk;
     let runs = case.select_schemes(a.schemes.as_deref())?;
     let resolutions = a.resolutions.unwrap_or_else(|| case.study.resolutions.clone());
     let results = study::run_all(&case, &runs, &resolutions, a.max_hours)?;

@@ -7,7 +7,7 @@ use crate::cases::{self, FlowRow};
 use crate::metrics::{self, Metric, Norms};
 use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use ndarray::Array2;
+use ndarray::{Array2, Array3};
 use rayon::prelude::*;
 use schemes::mesh::Flow;
 use schemes::{Problem, Samples, Transport};
@@ -68,6 +68,34 @@ pub struct OutputRow {
     pub snapshot: Snapshot,
     /// Temperature on the mesh, averaged over z, `[nx, ny]` [K] (cases with mesh fields).
     pub field: Option<Array2<f64>>,
+    /// The whole mesh state, for the VTK files (only when the case asks for them).
+    pub mesh: Option<MeshState>,
+}
+
+/// A run's state on the mesh at an output time, as the VTK files show it.
+#[derive(Clone, Debug)]
+pub struct MeshState {
+    pub mesh: schemes::mesh::Mesh,
+    /// The scheme's temperature on the mesh, `[nx, ny, nz]` [K] (NaN in a cell without a sample).
+    pub t: Array3<f64>,
+    /// Cell-centre velocity (u, v, w), each the mean of its cell's two faces, of the face
+    /// velocities that advanced the run to this step [m/s]; None where the fluid is at rest.
+    pub velocity: Option<[Array3<f64>; 3]>,
+}
+
+impl MeshState {
+    fn capture(scheme: &dyn Transport, mesh: &schemes::mesh::Mesh, flow: &Flow) -> Self {
+        let [nx, ny, nz] = mesh.n;
+        let moving = [&flow.u, &flow.v, &flow.w].iter().any(|f| f.iter().any(|&v| v != 0.0));
+        let velocity = moving.then(|| {
+            [
+                Array3::from_shape_fn((nx, ny, nz), |(i, j, k)| 0.5 * (flow.u[[i, j, k]] + flow.u[[i + 1, j, k]])),
+                Array3::from_shape_fn((nx, ny, nz), |(i, j, k)| 0.5 * (flow.v[[i, j, k]] + flow.v[[i, j + 1, k]])),
+                Array3::from_shape_fn((nx, ny, nz), |(i, j, k)| 0.5 * (flow.w[[i, j, k]] + flow.w[[i, j, k + 1]])),
+            ]
+        });
+        MeshState { mesh: mesh.clone(), t: scheme.to_mesh(mesh), velocity }
+    }
 }
 
 /// One scheme at one resolution.
@@ -258,7 +286,7 @@ impl<'a> Runner<'a> {
             cells: 0,
             wall_s: 0.0,
         };
-        r.record(0)?;
+        r.record(0, flow0)?;
         if let Some(c) = r.scheme.consistency() {
             r.consistency.push((0, 0.0, c));
         }
@@ -282,7 +310,7 @@ impl<'a> Runner<'a> {
             self.cells += w.cell_updates;
         }
         self.wall_s += start.elapsed().as_secs_f64();
-        self.record(step)?;
+        self.record(step, flow)?;
         let every = self.case.study.consistency_every;
         if self.out_steps.contains(&step) || (every > 0 && step.is_multiple_of(every)) {
             if let Some(c) = self.scheme.consistency() {
@@ -293,7 +321,7 @@ impl<'a> Runner<'a> {
     }
 
     /// The step's row, and the output's norms and snapshot at an output step (and step 0).
-    fn record(&mut self, step: usize) -> Result<()> {
+    fn record(&mut self, step: usize, flow: &Flow) -> Result<()> {
         let case = self.case;
         let time = step as f64 * self.dt;
         let delta_t = case.kind.delta_t();
@@ -394,6 +422,7 @@ impl<'a> Runner<'a> {
         }
         let second = second.unwrap_or((f64::NAN, f64::NAN));
         let field = case.kind.mesh_fields().then(|| mesh_field(self.scheme.as_ref(), &self.mesh));
+        let mesh = case.output.vtk.then(|| MeshState::capture(self.scheme.as_ref(), &self.mesh, flow));
         let snap = snapshot(&s, exact);
         for target in targets {
             self.outputs.push(OutputRow {
@@ -404,6 +433,7 @@ impl<'a> Runner<'a> {
                 second,
                 snapshot: snap.clone(),
                 field: field.clone(),
+                mesh: mesh.clone(),
             });
         }
         Ok(())

@@ -18,6 +18,8 @@
 //!   times (`particle_figure_times`, `profile_figure_times`, `field_figure_times`) and, for
 //!   cases with mesh fields, `compare_schemes` drawn side by side at `compare_time`.
 //! - `[schemes.<label>]`: `scheme` (registry name) and that scheme's parameters.
+//! - `[output]`: `vtk` (also write the particles and mesh fields at every output time as VTK
+//!   files, [`crate::report::vtk`]; `study --vtk` sets it too).
 //! - `[[threshold]]`: `scheme`, `resolution` (absent: every resolution), `metric`, `max`
 //!   and/or `min`, `why` ([`crate::check`]).
 
@@ -86,6 +88,15 @@ fn one() -> usize {
     1
 }
 
+/// What a study writes beyond CSV, figures and the summary.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// VTK files of every output time (particles, mesh fields, a `.pvd` per run).
+    #[serde(default)]
+    pub vtk: bool,
+}
+
 impl Default for ParticleSpec {
     fn default() -> Self {
         Self { per_cell: 1 }
@@ -139,6 +150,8 @@ struct CaseFile<S> {
     #[serde(default)]
     particles: ParticleSpec,
     study: StudySpec,
+    #[serde(default)]
+    output: OutputSpec,
     schemes: BTreeMap<String, SchemeSpec>,
     #[serde(default)]
     threshold: Vec<Threshold>,
@@ -335,6 +348,7 @@ pub fn parse<S: DeserializeOwned>(path: &Path, text: &str) -> Result<(Parsed<S>,
             time: f.time,
             n_pc: f.particles.per_cell,
             study: f.study,
+            output: f.output,
             schemes,
             thresholds,
         },
@@ -348,6 +362,7 @@ pub struct CaseCommon {
     pub time: TimeSpec,
     pub n_pc: usize,
     pub study: StudySpec,
+    pub output: OutputSpec,
     pub schemes: Vec<SchemeRun>,
     pub thresholds: Vec<Bound>,
 }

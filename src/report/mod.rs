@@ -9,6 +9,7 @@
 
 pub mod csv;
 pub mod plot;
+pub mod vtk;
 
 use crate::case::Case;
 use crate::consistency::ConsistencyRow;
@@ -84,7 +85,7 @@ pub fn write_study(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         std::fs::remove_dir_all(&aside)
             .with_context(|| format!("cannot remove the old results {}", aside.display()))?;
     }
-    Ok(files.iter().map(|f| out.join(f.file_name().expect("a file"))).collect())
+    Ok(files.iter().map(|f| out.join(f.strip_prefix(&staged).unwrap_or(f))).collect())
 }
 
 /// Write every file of the study into `out` (an empty folder).
@@ -93,6 +94,9 @@ fn write_files(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
     let phase_names = s.case.kind.phase_names();
     let mut put = |name: &str, bytes: Vec<u8>| -> Result<()> {
         let p = out.join(name);
+        if let Some(dir) = p.parent() {
+            std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        }
         write_atomic(&p, &bytes)?;
         written.push(p);
         Ok(())
@@ -131,6 +135,11 @@ fn write_files(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         "summary": s.summary.iter().map(SummaryRow::to_json).collect::<Vec<_>>(),
     });
     put("summary.json", serde_json::to_vec_pretty(&json)?)?;
+    if s.case.output.vtk {
+        let particles =
+            |r: &Run| schemes::entry(&r.scheme).is_ok_and(|e| matches!(e.samples, schemes::SampleKind::Particles));
+        vtk::write(&s.runs, &particles, &mut put)?;
+    }
     written.extend(plot::study_figures(out, s)?);
     Ok(written)
 }
