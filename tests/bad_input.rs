@@ -63,6 +63,26 @@ fn cases() -> Vec<(&'static str, Bad, Vec<&'static str>, Vec<&'static str>)> {
             vec!["study.schemes", "nope"],
         ),
         (
+            "VTK output not a boolean",
+            Bad::Edit(|t| {
+                let mut o = toml::Table::new();
+                o.insert("vtk".into(), Value::String("yes".into()));
+                t.insert("output".into(), Value::Table(o));
+            }),
+            vec![],
+            vec!["slab.toml", "vtk"],
+        ),
+        (
+            "unknown key in [output]",
+            Bad::Edit(|t| {
+                let mut o = toml::Table::new();
+                o.insert("vkt".into(), Value::Boolean(true));
+                t.insert("output".into(), Value::Table(o));
+            }),
+            vec![],
+            vec!["slab.toml", "vkt"],
+        ),
+        (
             "unknown scheme on the command line",
             Bad::Edit(|_| {}),
             vec!["--schemes", "bquik"],
