@@ -9,6 +9,7 @@
 
 pub mod csv;
 pub mod plot;
+pub mod ticks;
 pub mod vtk;
 
 use crate::case::Case;

@@ -11,12 +11,15 @@
 //!   6–8: `fig9_field_<scheme>`, `fig10_field_compare`, `fig11_history`, `fig12_pdf` (see
 //!   [`field_figures`]).
 
+use super::ticks::Axis;
 use super::{temp_path, write_atomic, StudyOutput};
 use crate::metrics::Metric;
 use crate::study::{OutputRow, Run};
 use anyhow::{anyhow, Result};
 use ndarray::Array2;
-use plotters::coord::ranged1d::Ranged;
+use plotters::coord::combinators::LogCoord;
+use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
@@ -47,6 +50,46 @@ trait Figure {
 fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("drawing failed: {e:?}")
 }
+
+/// A coordinate (linear or log) whose ticks are those of an [`Axis`]: labelled ticks and bold
+/// mesh lines at `ticks`, light mesh lines at `minor`. (plotters' own `WithKeyPoints` over an
+/// f64 axis cannot take a label formatter.)
+struct Ticked<R> {
+    inner: R,
+    ticks: Vec<f64>,
+    minor: Vec<f64>,
+}
+
+impl<R: Ranged<ValueType = f64>> Ranged for Ticked<R> {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        self.inner.map(value, limit)
+    }
+    fn key_points<Hint: KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
+        if hint.weight().allow_light_points() {
+            self.minor.clone()
+        } else {
+            self.ticks.clone()
+        }
+    }
+    fn range(&self) -> std::ops::Range<f64> {
+        self.inner.range()
+    }
+}
+
+/// A linear coordinate with the ticks of `a`.
+fn lin(a: &Axis) -> Ticked<RangedCoordf64> {
+    Ticked { inner: (a.lo..a.hi).into(), ticks: a.ticks.clone(), minor: a.minor.clone() }
+}
+
+/// A log coordinate with the ticks of `a` and its minor ticks as light mesh lines.
+fn log(a: &Axis) -> Ticked<LogCoord<f64>> {
+    Ticked { inner: (a.lo..a.hi).log_scale().into(), ticks: a.ticks.clone(), minor: a.minor.clone() }
+}
+
+/// A chart with two linear axes.
+type LinChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<Ticked<RangedCoordf64>, Ticked<RangedCoordf64>>>;
 
 /// Write `<stem>.png` and `<stem>.svg` into `dir`, atomically.
 fn save(fig: &impl Figure, dir: &Path, stem: &str) -> Result<Vec<PathBuf>> {
@@ -125,18 +168,17 @@ fn map_panel<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
     caption: &str,
     extent: (f64, f64),
-) -> Result<
-    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>,
->
+) -> Result<LinChart<'a, DB>>
 where
     DB::ErrorType: 'static,
 {
+    let (xa, ya) = (Axis::linear(0.0, extent.0, 6), Axis::linear(0.0, extent.1, 6));
     let mut ch = ChartBuilder::on(area)
         .caption(caption, (FONT, 22))
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(60)
-        .build_cartesian_2d(0.0..extent.0, 0.0..extent.1)
+        .build_cartesian_2d(lin(&xa), lin(&ya))
         .map_err(err)?;
     ch.configure_mesh()
         .disable_mesh()
@@ -144,6 +186,8 @@ where
         .y_desc("y [m]")
         .label_style((FONT, 16))
         .axis_desc_style((FONT, 18))
+        .x_label_formatter(&|v| xa.label(*v))
+        .y_label_formatter(&|v| ya.label(*v))
         .draw()
         .map_err(err)?;
     Ok(ch)
@@ -154,19 +198,20 @@ fn colour_bar<DB: DrawingBackend>(bar: &DrawingArea<DB, Shift>, lo: f64, hi: f64
 where
     DB::ErrorType: 'static,
 {
+    let ya = Axis::linear(lo, hi, 8);
     let mut cb = ChartBuilder::on(bar)
         .margin_top(60)
         .margin_bottom(60)
         .margin_right(10)
         .y_label_area_size(70)
         .caption("T [K]", (FONT, 20))
-        .build_cartesian_2d(0.0..1.0, lo..hi)
+        .build_cartesian_2d(0.0..1.0, lin(&ya))
         .map_err(err)?;
     cb.configure_mesh()
         .disable_mesh()
         .disable_x_axis()
         .label_style((FONT, 16))
-        .y_label_formatter(&|v| format!("{v:.2}"))
+        .y_label_formatter(&|v| ya.label(*v))
         .draw()
         .map_err(err)?;
     let n = 100;
@@ -247,18 +292,20 @@ impl Figure for Panels {
             }
             let pad = 0.06 * (yhi - ylo).max(1e-3 * yhi.abs().max(ylo.abs())).max(1e-300);
             let xhi = if xhi > xlo { xhi } else { xlo + 1.0 };
+            let (xa, ya) = (Axis::linear(xlo, xhi, 6), Axis::linear(ylo - pad, yhi + pad, 6));
             let mut ch = ChartBuilder::on(area)
                 .margin(15)
                 .x_label_area_size(50)
                 .y_label_area_size(95)
-                .build_cartesian_2d(xlo..xhi, (ylo - pad)..(yhi + pad))
+                .build_cartesian_2d(lin(&xa), lin(&ya))
                 .map_err(err)?;
             ch.configure_mesh()
                 .x_desc(&self.x_desc)
                 .y_desc(y_desc)
                 .label_style((FONT, 16))
                 .axis_desc_style((FONT, 18))
-                .y_label_formatter(&|v| format!("{v:.3e}"))
+                .x_label_formatter(&|v| xa.label(*v))
+                .y_label_formatter(&|v| ya.label(*v))
                 .draw()
                 .map_err(err)?;
             draw_lines(&mut ch, series, false)?;
@@ -291,20 +338,23 @@ impl Figure for Profiles<'_> {
         let root = root.titled(&self.title, (FONT, 28)).map_err(err)?;
         let (r, c) = (self.panels.len().div_ceil(3).max(1), self.panels.len().clamp(1, 3));
         let pad = 0.04 * (self.t_range.1 - self.t_range.0);
+        let xa = Axis::linear(0.0, self.x_max, 6);
+        let ya = Axis::linear(self.t_range.0 - pad, self.t_range.1 + pad, 6);
         for (area, (caption, o, line)) in root.split_evenly((r, c)).iter().zip(&self.panels) {
             let mut ch = ChartBuilder::on(area)
                 .caption(caption, (FONT, 22))
                 .margin(12)
                 .x_label_area_size(45)
                 .y_label_area_size(75)
-                .build_cartesian_2d(0.0..self.x_max, (self.t_range.0 - pad)..(self.t_range.1 + pad))
+                .build_cartesian_2d(lin(&xa), lin(&ya))
                 .map_err(err)?;
             ch.configure_mesh()
                 .x_desc("x [m]")
                 .y_desc("T [K]")
                 .label_style((FONT, 16))
                 .axis_desc_style((FONT, 18))
-                .y_label_formatter(&|v| format!("{v:.2}"))
+                .x_label_formatter(&|v| xa.label(*v))
+                .y_label_formatter(&|v| ya.label(*v))
                 .draw()
                 .map_err(err)?;
             let s = &o.snapshot;
@@ -337,17 +387,27 @@ struct Lines {
     y_desc: String,
     series: Vec<(String, Vec<(f64, f64)>)>,
     log_x: bool,
+    /// Both log axes widened to whole decades and labelled at the decades only (the
+    /// convergence figure); otherwise a log axis is labelled as [`Axis::log`] chooses.
+    decades: bool,
     /// A marker at every point; a non-finite y breaks a line (a gap).
     markers: bool,
     /// Slope guides (order, label) anchored at the first series' coarsest point.
     guides: Vec<f64>,
 }
 
-fn positive_range(v: impl Iterator<Item = f64>) -> (f64, f64) {
+/// The smallest and largest positive finite values (None: there are none).
+fn positive_extent(v: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     let (lo, hi) =
         v.filter(|x| *x > 0.0 && x.is_finite()).fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(x), b.max(x)));
-    if lo.is_finite() {
-        (lo / 1.5, hi * 1.5)
+    lo.is_finite().then_some((lo, hi))
+}
+
+fn positive_range(v: impl Iterator<Item = f64>) -> (f64, f64) {
+    if let Some((lo, hi)) = positive_extent(v) {
+        // a factor of 1.5 around data that spans decades, less around a narrow band
+        let pad = (hi / lo).max(1.0).powf(0.08).clamp(1.002, 1.5);
+        (lo / pad, hi * pad)
     } else {
         (1e-3, 1.0)
     }
@@ -369,14 +429,24 @@ impl Figure for Lines {
         b.caption(&self.title, (FONT, 26)).margin(20).x_label_area_size(55).y_label_area_size(90);
         if self.log_x {
             let (xl, xh) = (xlo / 1.3, xhi * 1.3);
-            let mut ch = b.build_cartesian_2d((xl..xh).log_scale(), (ylo..yhi).log_scale()).map_err(err)?;
+            let (xa, ya) = if self.decades {
+                // whole decades around the data itself: no padding that could add a decade
+                let (y0, y1) =
+                    positive_extent(self.series.iter().flat_map(|s| s.1.iter().map(|p| p.1))).unwrap_or((1e-3, 1.0));
+                (Axis::log_decades(xlo, xhi), Axis::log_decades(y0, y1))
+            } else {
+                (Axis::log(xl, xh), Axis::log(ylo, yhi))
+            };
+            let mut ch = b.build_cartesian_2d(log(&xa), log(&ya)).map_err(err)?;
             ch.configure_mesh()
                 .x_desc(&self.x_desc)
                 .y_desc(&self.y_desc)
                 .label_style((FONT, 18))
                 .axis_desc_style((FONT, 20))
-                .x_label_formatter(&|v| format!("{v:.3e}"))
-                .y_label_formatter(&|v| format!("{v:.2e}"))
+                .x_label_formatter(&|v| xa.label(*v))
+                .y_label_formatter(&|v| ya.label(*v))
+                .light_line_style(BLACK.mix(0.06))
+                .bold_line_style(BLACK.mix(0.25))
                 .draw()
                 .map_err(err)?;
             draw_lines(&mut ch, &self.series, self.markers)?;
@@ -386,24 +456,36 @@ impl Figure for Lines {
                 for (k, &order) in self.guides.iter().enumerate() {
                     let f = |x: f64| anchor.1 * 0.5 * (x / anchor.0).powf(order);
                     let line = vec![(xlo, f(xlo)), (anchor.0, f(anchor.0))];
-                    let style = BLACK.mix(0.6).stroke_width(2);
-                    ch.draw_series(DashedLineSeries::new(line, 8, 6, style))
+                    // slope 1 long dashes, slope 2 short ones, grey: guides, not data
+                    let (dash, gap) = if k == 0 { (12, 6) } else { (4, 4) };
+                    let style = BLACK.mix(0.55).stroke_width(2);
+                    ch.draw_series(DashedLineSeries::new(line, dash, gap, style))
                         .map_err(err)?
-                        .label(format!("slope {order}"))
+                        .label(format!("slope {order} (guide)"))
                         .legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.3 + 0.3 * k as f64).stroke_width(2))
+                            let seg = |a: i32, b: i32| PathElement::new(vec![(a, 0), (b, 0)], style);
+                            let cuts =
+                                if k == 0 { [(0, 12), (18, 30), (30, 30)] } else { [(0, 5), (10, 15), (20, 25)] };
+                            EmptyElement::at((x, y))
+                                + seg(cuts[0].0, cuts[0].1)
+                                + seg(cuts[1].0, cuts[1].1)
+                                + seg(cuts[2].0, cuts[2].1)
                         });
                 }
             }
             draw_legend(&mut ch, SeriesLabelPosition::LowerRight)?;
         } else {
-            let mut ch = b.build_cartesian_2d(xlo..xhi, (ylo..yhi).log_scale()).map_err(err)?;
+            let (xa, ya) = (Axis::linear(xlo, xhi, 8), Axis::log(ylo, yhi));
+            let mut ch = b.build_cartesian_2d(lin(&xa), log(&ya)).map_err(err)?;
             ch.configure_mesh()
                 .x_desc(&self.x_desc)
                 .y_desc(&self.y_desc)
                 .label_style((FONT, 18))
                 .axis_desc_style((FONT, 20))
-                .y_label_formatter(&|v| format!("{v:.2e}"))
+                .x_label_formatter(&|v| xa.label(*v))
+                .y_label_formatter(&|v| ya.label(*v))
+                .light_line_style(BLACK.mix(0.06))
+                .bold_line_style(BLACK.mix(0.25))
                 .draw()
                 .map_err(err)?;
             draw_lines(&mut ch, &self.series, self.markers)?;
@@ -413,7 +495,55 @@ impl Figure for Lines {
     }
 }
 
-/// One coloured line per series (with point markers if asked), each with its legend entry.
+/// Whether two curves coincide on the figure: the same x and y within 1 % at every point.
+pub fn coincide(a: &[(f64, f64)], b: &[(f64, f64)]) -> bool {
+    !a.is_empty()
+        && a.len() == b.len()
+        && a.iter().zip(b).all(|(p, q)| {
+            p.0 == q.0 && ((p.1 == q.1) || (p.1.is_finite() && q.1.is_finite() && (p.1 / q.1 - 1.0).abs() < 0.01))
+        })
+}
+
+/// The legend of series `i`: its name, and which earlier series it lies on, if any.
+pub fn legend_name(series: &[(String, Vec<(f64, f64)>)], i: usize) -> String {
+    let (name, pts) = &series[i];
+    let under: Vec<&str> = series[..i].iter().filter(|s| coincide(&s.1, pts)).map(|s| s.0.as_str()).collect();
+    match under.first() {
+        // the name without its own parenthesis: "bquick (order 2.02)" -> "bquick"
+        Some(first) => format!("{name}, on {}", first.split(" (").next().unwrap_or(first)),
+        None => name.clone(),
+    }
+}
+
+/// Line pattern k: solid, long dashes, short dashes ([dash, gap] in pixels; None: solid).
+fn dash_of(k: usize) -> Option<(u32, u32)> {
+    [None, Some((14, 7)), Some((5, 5))][k % 3]
+}
+
+/// The outline of marker shape k around `c` (pixels): circle, triangle, square, cross,
+/// diamond, so that markers drawn on top of each other stay apart.
+fn marker_points(k: usize, c: (i32, i32)) -> Vec<(i32, i32)> {
+    let at = |pts: &[(f64, f64)]| pts.iter().map(|p| (c.0 + p.0.round() as i32, c.1 + p.1.round() as i32)).collect();
+    match k % 5 {
+        0 => at(&(0..=16)
+            .map(|a| {
+                let t = a as f64 * std::f64::consts::TAU / 16.0;
+                (7.0 * t.cos(), 7.0 * t.sin())
+            })
+            .collect::<Vec<_>>()),
+        1 => at(&[(0.0, -9.0), (8.0, 6.0), (-8.0, 6.0), (0.0, -9.0)]),
+        2 => at(&[(-6.0, -6.0), (6.0, -6.0), (6.0, 6.0), (-6.0, 6.0), (-6.0, -6.0)]),
+        3 => at(&[(-7.0, -7.0), (7.0, 7.0), (0.0, 0.0), (-7.0, 7.0), (7.0, -7.0)]),
+        _ => at(&[(0.0, -9.0), (9.0, 0.0), (0.0, 9.0), (-9.0, 0.0), (0.0, -9.0)]),
+    }
+}
+
+fn marker(k: usize, c: (i32, i32), style: ShapeStyle) -> PathElement<(i32, i32)> {
+    PathElement::new(marker_points(k, c), style)
+}
+
+/// One line per series, each with its own colour, line pattern and (if asked) marker shape, in
+/// the legend too; a series on top of an earlier one says so in the legend.
 fn draw_lines<'a, DB: DrawingBackend + 'a, X: Ranged<ValueType = f64>, Y: Ranged<ValueType = f64>>(
     ch: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
     series: &[(String, Vec<(f64, f64)>)],
@@ -422,21 +552,38 @@ fn draw_lines<'a, DB: DrawingBackend + 'a, X: Ranged<ValueType = f64>, Y: Ranged
 where
     DB::ErrorType: 'static,
 {
-    for (i, (name, pts)) in series.iter().enumerate() {
+    for (i, (_, pts)) in series.iter().enumerate() {
         let col = Palette99::pick(i).to_rgba();
+        let style = col.stroke_width(3);
+        let mark = col.stroke_width(2);
+        let dash = dash_of(i);
         // segments between non-finite points; the legend entry goes with the first
-        let mut segments = pts.split(|p| !p.1.is_finite()).filter(|seg| !seg.is_empty());
-        let first = segments.next().unwrap_or(&[]);
-        ch.draw_series(LineSeries::new(first.iter().cloned(), col.stroke_width(3)))
-            .map_err(err)?
-            .label(name.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(3)));
-        for seg in segments {
-            ch.draw_series(LineSeries::new(seg.iter().cloned(), col.stroke_width(3))).map_err(err)?;
+        let segments: Vec<&[(f64, f64)]> = pts.split(|p| !p.1.is_finite()).filter(|seg| !seg.is_empty()).collect();
+        for (k, seg) in segments.iter().enumerate() {
+            let drawn = match dash {
+                None => ch.draw_series(LineSeries::new(seg.iter().cloned(), style)),
+                Some((d, g)) => ch.draw_series(DashedLineSeries::new(seg.iter().cloned(), d, g, style)),
+            }
+            .map_err(err)?;
+            if k == 0 {
+                // the legend's 36-pixel sample: the pattern in three pieces, the marker mid-way
+                let cuts = match dash {
+                    None => [(0, 36), (36, 36), (36, 36)],
+                    Some((d, _)) if d > 8 => [(0, 11), (17, 28), (34, 36)],
+                    Some(_) => [(0, 6), (14, 22), (30, 36)],
+                };
+                drawn.label(legend_name(series, i)).legend(move |(x, y)| {
+                    let seg = |(a, b): (i32, i32)| PathElement::new(vec![(a, 0), (b, 0)], style);
+                    let m = if markers { marker(i, (18, 0), mark) } else { PathElement::new(vec![], mark) };
+                    EmptyElement::at((x, y)) + seg(cuts[0]) + seg(cuts[1]) + seg(cuts[2]) + m
+                });
+            }
         }
         if markers {
-            ch.draw_series(pts.iter().filter(|p| p.1.is_finite()).map(|p| Circle::new(*p, 5, col.filled())))
-                .map_err(err)?;
+            ch.draw_series(
+                pts.iter().filter(|p| p.1.is_finite()).map(|&p| EmptyElement::at(p) + marker(i, (0, 0), mark)),
+            )
+            .map_err(err)?;
         }
     }
     Ok(())
@@ -451,6 +598,7 @@ where
 {
     ch.configure_series_labels()
         .position(at)
+        .legend_area_size(48)
         .label_font((FONT, 18))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
@@ -557,6 +705,7 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
             y_desc: "L_inf [% of ΔT]".into(),
             series,
             log_x: false,
+            decades: false,
             markers: false,
             guides: vec![],
         };
@@ -587,6 +736,7 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         y_desc: "L_inf [% of ΔT]".into(),
         series,
         log_x: true,
+        decades: true,
         markers: true,
         guides: vec![1.0, 2.0],
     };
@@ -614,9 +764,10 @@ fn consistency_figure(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Ve
         let fig = Lines {
             title: format!("{}: consistency |rho_SPH/rho_Euler - 1|", s.case.meta.title),
             x_desc: "t [s]".into(),
-            y_desc: "consistency error".into(),
+            y_desc: "consistency error [-]".into(),
             series,
             log_x: false,
+            decades: false,
             markers: false,
             guides: vec![],
         };
@@ -692,6 +843,7 @@ fn comparison_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Ve
             y_desc: "L_inf [% of ΔT]".into(),
             series,
             log_x: false,
+            decades: false,
             markers: false,
             guides: vec![],
         };
@@ -717,9 +869,10 @@ fn comparison_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Ve
             s.case.kind.resolution_name()
         ),
         x_desc: "t [s]".into(),
-        y_desc: "variance ratio".into(),
+        y_desc: "variance ratio [-]".into(),
         series,
         log_x: false,
+        decades: false,
         markers: false,
         guides: vec![],
     };
@@ -827,10 +980,10 @@ fn field_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Vec<Pat
         }
     }
     let mut panels = vec![
-        ("variance / initial variance".to_string(), variance),
-        ("mixed fraction (0.05 < Z < 0.95)".to_string(), per_scheme(|r| r.mixed_fraction)),
+        ("variance / initial variance [-]".to_string(), variance),
+        ("mixed fraction (0.05 < Z < 0.95) [-]".to_string(), per_scheme(|r| r.mixed_fraction)),
         ("overshoot beyond the bounds [K]".to_string(), per_scheme(|r| r.overshoot)),
-        ("|E - E0| / |E0|".to_string(), per_scheme(|r| r.energy_drift)),
+        ("|E - E0| / |E0| [-]".to_string(), per_scheme(|r| r.energy_drift)),
     ];
     if !thickness.is_empty() {
         panels.push(("momentum thickness [m]".to_string(), thickness));
@@ -863,6 +1016,7 @@ fn field_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Vec<Pat
         y_desc: "PDF [1/K]".into(),
         series: pdfs,
         log_x: false,
+        decades: false,
         markers: true,
         guides: vec![],
     };
@@ -875,12 +1029,47 @@ fn field_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Vec<Pat
 pub fn scaling_figure(out: &Path, series: Vec<Series>) -> Result<Vec<PathBuf>> {
     let fig = Lines {
         title: format!("cost per sample-step against size ({} threads)", rayon::current_num_threads()),
-        x_desc: "samples (particles or cells)".into(),
+        x_desc: "number of samples (particles or cells)".into(),
         y_desc: "ns per sample-step".into(),
         series,
         log_x: true,
+        decades: false,
         markers: true,
         guides: vec![],
     };
     save(&fig, out, "fig_scaling")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A curve within 1 % of an earlier one at every point names it in its legend; one that
+    /// departs anywhere does not.
+    #[test]
+    fn a_curve_on_an_earlier_one_says_so_in_the_legend() {
+        let a = vec![(0.05, 0.68), (0.025, 0.18), (0.0125, 0.045)];
+        let near: Vec<(f64, f64)> = a.iter().map(|p| (p.0, p.1 * 1.004)).collect();
+        let off: Vec<(f64, f64)> =
+            a.iter().enumerate().map(|(i, p)| (p.0, p.1 * if i == 2 { 1.05 } else { 1.0 })).collect();
+        let series = vec![
+            ("bquick (order 2.02)".to_string(), a),
+            ("quick (order 2.02)".to_string(), near),
+            ("sph".to_string(), off),
+        ];
+        assert_eq!(legend_name(&series, 0), "bquick (order 2.02)");
+        assert_eq!(legend_name(&series, 1), "quick (order 2.02), on bquick");
+        assert_eq!(legend_name(&series, 2), "sph");
+    }
+
+    /// Up to fifteen series, no two share both line pattern and marker shape.
+    #[test]
+    fn series_differ_in_pattern_or_marker() {
+        let styles: Vec<(Option<(u32, u32)>, usize)> = (0..15).map(|i| (dash_of(i), i % 5)).collect();
+        for i in 0..styles.len() {
+            assert!(!styles[..i].contains(&styles[i]), "series {i}");
+        }
+        let shape = |k| marker_points(k, (0, 0));
+        assert!((0..5).all(|k| (0..k).all(|j| shape(j) != shape(k))));
+    }
 }
