@@ -8,6 +8,7 @@
 //! its aside name `.NAME.old-PID`), never new files beside old ones.
 
 pub mod csv;
+pub mod page;
 pub mod plot;
 pub mod ticks;
 pub mod vtk;
@@ -142,5 +143,15 @@ fn write_files(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         vtk::write(&s.runs, &particles, &mut put)?;
     }
     written.extend(plot::study_figures(out, s)?);
+    let names: Vec<String> = written
+        .iter()
+        .filter_map(|p| p.strip_prefix(out).ok())
+        .map(|p| p.to_string_lossy().replace(std::path::MAIN_SEPARATOR, "/"))
+        .collect();
+    let case_text = std::fs::read_to_string(&s.case.path)
+        .with_context(|| format!("cannot read {} for the report page", s.case.path.display()))?;
+    let index = out.join("index.html");
+    write_atomic(&index, page::index(s, &case_text, &names).as_bytes())?;
+    written.push(index);
     Ok(written)
 }

@@ -1,0 +1,266 @@
+//! `index.html`: one page per study, self-contained (inline style, no script, nothing from the
+//! network; the figures beside it by relative links): the case's description (the comment
+//! that opens its case file) and citation, the command that regenerates the study, the
+//! summary table, every threshold of the case file with its verdict against the summary just
+//! produced ([`crate::check::evaluate`], as `check` judges it), the figures, and the VTK time
+//! series when there are any. It is well-formed XML as well as HTML.
+
+use super::StudyOutput;
+use crate::check::{self, Verdict};
+use crate::metrics::Metric;
+use std::fmt::Write as _;
+
+/// Text safe in XML content and double-quoted attributes.
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// A number for a table: four significant digits, as people write them.
+fn num(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if !v.is_finite() {
+        format!("{v}")
+    } else if (1e-3..1e5).contains(&v.abs()) {
+        let decimals = (3 - v.abs().log10().floor() as i32).max(0) as usize;
+        format!("{v:.decimals$}")
+    } else {
+        let e = v.abs().log10().floor() as i32;
+        let m = format!("{:.3}", v / 10f64.powi(e));
+        let m = m.trim_end_matches('0').trim_end_matches('.');
+        format!("{m}e{e}")
+    }
+}
+
+/// The opening comment of a case file, without its `#` marks (the case's description).
+pub fn description(case_text: &str) -> Vec<String> {
+    let mut paragraphs = vec![String::new()];
+    for line in case_text.lines() {
+        let Some(rest) = line.strip_prefix('#') else { break };
+        let rest = rest.trim();
+        if rest.is_empty() {
+            if !paragraphs.last().is_some_and(|p| p.is_empty()) {
+                paragraphs.push(String::new());
+            }
+            continue;
+        }
+        let p = paragraphs.last_mut().expect("one paragraph");
+        if !p.is_empty() {
+            p.push(' ');
+        }
+        p.push_str(rest);
+    }
+    paragraphs.retain(|p| !p.is_empty());
+    paragraphs
+}
+
+/// The command that regenerates the study, the program named `elpmp-bench` whatever the path
+/// it ran from.
+fn regenerate(command: &str) -> String {
+    std::iter::once("elpmp-bench").chain(command.split_whitespace().skip(1)).collect::<Vec<_>>().join(" ")
+}
+
+/// A number as a case file would write it: `1`, `0.5`, `1e-12`, `2.2`.
+fn written(v: f64) -> String {
+    let plain = format!("{v}");
+    let sci = format!("{v:e}");
+    if plain.len() <= sci.len() {
+        plain
+    } else {
+        sci
+    }
+}
+
+fn bound_text(v: &Verdict) -> String {
+    match (v.bound.min, v.bound.max) {
+        (Some(lo), Some(hi)) => format!("in [{}, {}]", written(lo), written(hi)),
+        (None, Some(m)) => format!("≤ {}", written(m)),
+        (Some(m), None) => format!("≥ {}", written(m)),
+        (None, None) => "none".into(),
+    }
+}
+
+const STYLE: &str = "div.wide{overflow-x:auto}body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}\
+table{border-collapse:collapse;font-size:0.85em;margin:1em 0}th,td{border:1px solid #bbb;padding:0.25em 0.5em;text-align:right}\
+th{background:#eee}td.l{text-align:left}tr.pass td.status{background:#d8f0d8}tr.fail td.status{background:#f6d0d0;font-weight:bold}\
+tr.missing td.status{background:#f3e6c4}code,pre{background:#f4f4f4;padding:0.2em 0.4em}\
+figure{margin:1.5em 0}figure img{max-width:100%;border:1px solid #ddd}figcaption{font-size:0.9em;color:#555}";
+
+/// The page of study `s`; `files` are the names of the files written beside it (figures
+/// `fig*.png` and `.svg`, VTK collections `vtk/*.pvd`), relative to the study folder.
+pub fn index(s: &StudyOutput, case_text: &str, files: &[String]) -> String {
+    let fig_number = |f: &str| f.strip_prefix("fig").and_then(|r| r.split('_').next()?.parse::<u32>().ok());
+    let mut figures: Vec<&String> = files.iter().filter(|f| f.ends_with(".png") && fig_number(f).is_some()).collect();
+    // by figure number; within one, in the order the study wrote them (its schemes' order)
+    figures.sort_by_key(|f| fig_number(f));
+    let vtk: Vec<&String> = files.iter().filter(|f| f.starts_with("vtk/") && f.ends_with(".pvd")).collect();
+    let case = s.case;
+    let summary = &s.summary;
+    let verdicts = check::evaluate(&case.thresholds, &|scheme, n, m| {
+        summary.iter().find(|r| r.scheme == scheme && r.resolution == n).and_then(|r| r.get(m))
+    });
+    let ran = |scheme: &str, n: usize| summary.iter().any(|r| r.scheme == scheme && r.resolution == n);
+    let mut h = String::new();
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\">\n<head>\n<meta charset=\"utf-8\"/>\n\
+         <title>{} — elpmp-bench</title>\n<style>{STYLE}</style>\n</head>\n<body>\n<h1>{}</h1>\n",
+        esc(&case.meta.title),
+        esc(&case.meta.title)
+    );
+    let _ = writeln!(
+        h,
+        "<p>Case <code>{}</code> from <code>{}</code> (kind <code>{}</code>).</p>",
+        esc(&case.name),
+        esc(&case.path.display().to_string()),
+        esc(&case.meta.kind)
+    );
+    h.push_str("<h2>Description</h2>\n");
+    for p in description(case_text) {
+        let _ = writeln!(h, "<p class=\"description\">{}</p>", esc(&p));
+    }
+    if !case.meta.citation.is_empty() {
+        let _ = writeln!(h, "<p class=\"citation\"><strong>Citation:</strong> {}</p>", esc(&case.meta.citation));
+    }
+    h.push_str("<h2>Regenerate</h2>\n");
+    let _ = writeln!(h, "<pre class=\"command\">{}</pre>", esc(&regenerate(&s.command)));
+    if !s.overrides.is_empty() {
+        let _ = writeln!(
+            h,
+            "<p><strong>Run with --param {}</strong>: its numbers are not the case file's, and the thresholds below do not apply to them.</p>",
+            esc(&s.overrides.join(" "))
+        );
+    }
+    // the summary: every metric that some run measured
+    let metrics: Vec<Metric> =
+        Metric::ALL.iter().copied().filter(|&m| summary.iter().any(|r| r.get(m).is_some())).collect();
+    h.push_str("<h2>Summary</h2>\n<div class=\"wide\"><table class=\"summary\">\n<tr><th>scheme</th><th>N</th><th>dx [m]</th><th>dt [s]</th><th>steps</th><th>substeps</th><th>Courant</th><th>t end [s]</th>");
+    for m in &metrics {
+        // a metric's name may break after each underscore
+        let _ = write!(h, "<th title=\"{}\">{}</th>", esc(m.doc()), esc(m.name()).replace('_', "_<wbr/>"));
+    }
+    h.push_str("<th>wall [s]</th></tr>\n");
+    for r in summary {
+        let _ = write!(
+            h,
+            "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>",
+            esc(&r.scheme),
+            r.resolution,
+            num(r.dx),
+            num(r.dt),
+            r.steps,
+            r.substeps,
+            num(r.courant),
+            num(r.t_final)
+        );
+        for &m in &metrics {
+            let _ = write!(h, "<td>{}</td>", r.get(m).map_or("–".to_string(), num));
+        }
+        let _ = writeln!(h, "<td>{}</td></tr>", num(r.wall_s));
+    }
+    h.push_str("</table></div>\n");
+    let _ = writeln!(
+        h,
+        "<p>Metrics as <code>summary.json</code> names them; hover a column for what it measures. \
+         The data: <a href=\"summary.csv\">summary.csv</a>, <a href=\"summary.json\">summary.json</a>, \
+         <a href=\"outputs.csv\">outputs.csv</a>, <a href=\"series.csv\">series.csv</a>.</p>"
+    );
+    let (ok, failed) = check::counts(&verdicts);
+    let missing = verdicts.iter().filter(|v| !ran(&v.bound.scheme, v.bound.resolution)).count();
+    let _ = writeln!(
+        h,
+        "<h2>Thresholds</h2>\n<p class=\"counts\">{} thresholds of {}: {ok} within bounds, {} exceeded, {missing} not run by this study \
+         (as <code>elpmp-bench check {} --from</code> this folder judges them).</p>",
+        verdicts.len(),
+        esc(&case.path.display().to_string()),
+        failed - missing,
+        esc(&case.name)
+    );
+    h.push_str("<table class=\"thresholds\">\n<tr><th>scheme</th><th>N</th><th>metric</th><th>value</th><th>bound</th><th>status</th><th>where the bound comes from</th></tr>\n");
+    for v in &verdicts {
+        let b = &v.bound;
+        let (class, status) = if v.pass {
+            ("pass", "pass")
+        } else if !ran(&b.scheme, b.resolution) {
+            ("missing", "FAIL: not run")
+        } else if v.value.is_none() {
+            ("fail", "FAIL: not measured")
+        } else {
+            ("fail", "FAIL")
+        };
+        let _ = writeln!(
+            h,
+            "<tr class=\"{class}\" data-scheme=\"{}\" data-resolution=\"{}\" data-metric=\"{}\"><td class=\"l\">{}</td><td>{}</td>\
+             <td class=\"l\" title=\"{}\">{}</td><td>{}</td><td>{}</td><td class=\"status\">{status}</td><td class=\"l\">{}</td></tr>",
+            esc(&b.scheme),
+            b.resolution,
+            b.metric.name(),
+            esc(&b.scheme),
+            b.resolution,
+            esc(b.metric.doc()),
+            b.metric.name(),
+            v.value.map_or("missing".to_string(), num),
+            esc(&bound_text(v)),
+            esc(&b.why)
+        );
+    }
+    h.push_str("</table>\n");
+    if !figures.is_empty() {
+        h.push_str("<h2>Figures</h2>\n");
+    }
+    for f in figures {
+        let stem = f.trim_end_matches(".png");
+        let _ = write!(h, "<figure><img src=\"{}\" alt=\"{}\"/><figcaption>{}", esc(f), esc(stem), esc(stem));
+        let svg = format!("{stem}.svg");
+        if files.contains(&svg) {
+            let _ = write!(h, " (<a href=\"{}\">SVG</a>)", esc(&svg));
+        }
+        h.push_str("</figcaption></figure>\n");
+    }
+    if !vtk.is_empty() {
+        h.push_str("<h2>VTK time series</h2>\n<p>One collection per run; open it in ParaView.</p>\n<ul>\n");
+        for p in vtk {
+            let _ = writeln!(h, "<li><a href=\"{}\">{}</a></li>", esc(p), esc(p));
+        }
+        h.push_str("</ul>\n");
+    }
+    h.push_str("</body>\n</html>\n");
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_description_is_the_opening_comment_in_paragraphs() {
+        let text = "# Title line\n#\n# first para\n# continues\n#\n# second\n\n[case]\n# not this\n";
+        assert_eq!(description(text), ["Title line", "first para continues", "second"]);
+    }
+
+    #[test]
+    fn table_numbers_read_as_written() {
+        assert_eq!(num(0.0), "0");
+        assert_eq!(num(1.7399), "1.740");
+        assert_eq!(num(636.9578), "637.0");
+        assert_eq!(num(2.02), "2.020");
+        assert_eq!(num(3.2e-16), "3.2e-16");
+        assert_eq!(num(-0.04), "-0.04000");
+    }
+
+    #[test]
+    fn bounds_read_as_a_case_file_writes_them() {
+        assert_eq!(written(1.0), "1");
+        assert_eq!(written(1e-12), "1e-12");
+        assert_eq!(written(0.001), "1e-3");
+        assert_eq!(written(2.2), "2.2");
+        assert_eq!(written(1e-5), "1e-5");
+        assert_eq!(written(0.05), "0.05");
+    }
+
+    #[test]
+    fn the_command_names_the_program_as_installed() {
+        assert_eq!(regenerate("/tmp/x/target/release/elpmp-bench study slab"), "elpmp-bench study slab");
+        assert_eq!(regenerate("./eb study gaussian:high --vtk"), "elpmp-bench study gaussian:high --vtk");
+    }
+}

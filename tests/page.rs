@@ -1,0 +1,88 @@
+//! The report page of a study: well-formed, every image it shows exists beside it, every
+//! threshold of the case file is on it with the verdict `check --from` gives, and the case's
+//! citation and regenerating command are there.
+
+mod common;
+use common::*;
+
+/// (scheme, resolution, metric) of every bound the case file's thresholds expand to.
+fn expected_bounds(case: &str) -> Vec<(String, usize, String)> {
+    let t: toml::Table = std::fs::read_to_string(studies(case)).unwrap().parse().unwrap();
+    let mut res: Vec<usize> =
+        t["study"]["resolutions"].as_array().unwrap().iter().map(|v| v.as_integer().unwrap() as usize).collect();
+    res.sort();
+    let mut out = Vec::new();
+    for th in t["threshold"].as_array().unwrap() {
+        let scheme = th["scheme"].as_str().unwrap().to_string();
+        let metric = th["metric"].as_str().unwrap().to_string();
+        let at: Vec<usize> = match th.get("resolution") {
+            Some(n) => vec![n.as_integer().unwrap() as usize],
+            None if metric.starts_with("order_") => res[1..].to_vec(),
+            None => res.clone(),
+        };
+        out.extend(at.into_iter().map(|n| (scheme.clone(), n, metric.clone())));
+    }
+    out
+}
+
+#[test]
+fn the_page_shows_existing_figures_and_every_threshold_with_checks_verdict() {
+    let d = tmp();
+    let out = d.path().join("slab");
+    let o =
+        run(&["study", "slab", "--resolutions", "30,60", "--schemes", "elpmp,bquick", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let html = std::fs::read_to_string(out.join("index.html")).expect("index.html");
+    let opts = roxmltree::ParsingOptions { allow_dtd: true, ..Default::default() };
+    let doc = roxmltree::Document::parse_with_options(&html, opts).expect("the page is well-formed");
+    // every image is a file beside the page, by a relative link
+    let imgs: Vec<&str> =
+        doc.descendants().filter(|n| n.has_tag_name("img")).filter_map(|n| n.attribute("src")).collect();
+    assert!(imgs.len() >= 8, "{imgs:?}");
+    for src in &imgs {
+        assert!(!src.contains("://") && !src.starts_with('/'), "not relative: {src}");
+        assert!(out.join(src).is_file(), "broken image {src}");
+    }
+    for n in doc.descendants().filter(|n| n.has_tag_name("a")) {
+        let href = n.attribute("href").unwrap();
+        assert!(out.join(href).is_file(), "broken link {href}");
+    }
+    // nothing from the network: no address but the XHTML namespace's
+    let rest = html.replace("xmlns=\"http://www.w3.org/1999/xhtml\"", "");
+    assert!(!rest.contains("http://") && !rest.contains("https://") && !rest.contains("<script"));
+    // every threshold, with the verdict check gives from the same folder
+    let check = run(&["check", "slab", "--from", out.to_str().unwrap()]);
+    let table = stdout(&check);
+    let rows: Vec<roxmltree::Node> =
+        doc.descendants().filter(|n| n.has_tag_name("tr") && n.attribute("data-metric").is_some()).collect();
+    let bounds = expected_bounds("slab");
+    assert_eq!(rows.len(), bounds.len());
+    for (scheme, n, metric) in &bounds {
+        let row = rows
+            .iter()
+            .find(|r| {
+                r.attribute("data-scheme") == Some(scheme)
+                    && r.attribute("data-resolution") == Some(&n.to_string())
+                    && r.attribute("data-metric") == Some(metric)
+            })
+            .unwrap_or_else(|| panic!("threshold {scheme} {n} {metric} is not on the page"));
+        let line = table
+            .lines()
+            .find(|l| {
+                let w: Vec<&str> = l.split_whitespace().collect();
+                w.len() >= 3 && w[0] == scheme && w[1] == n.to_string() && w[2] == metric
+            })
+            .unwrap_or_else(|| panic!("check prints no {scheme} {n} {metric}: {table}"));
+        let check_pass = line.trim_end().ends_with(" ok");
+        assert_eq!(row.attribute("class") == Some("pass"), check_pass, "{scheme} {n} {metric}: {line}");
+    }
+    // thresholds at Nx = 120, which this study did not run, are failures that say so
+    assert!(rows
+        .iter()
+        .any(|r| r.attribute("data-resolution") == Some("120") && r.attribute("class") == Some("missing")));
+    assert!(rows.iter().any(|r| r.attribute("class") == Some("pass")));
+    let text: String = doc.descendants().filter_map(|n| n.text()).collect();
+    assert!(text.contains("Cleary & Monaghan"), "no citation");
+    assert!(text.contains("elpmp-bench study slab --resolutions 30,60 --schemes elpmp,bquick --out"), "no command");
+    assert!(text.contains("Air (left) at 300 K against water (right) at 301 K"), "no description");
+}
