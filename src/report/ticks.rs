@@ -169,7 +169,7 @@ mod tests {
     fn log_axes_are_labelled_at_the_decades() {
         let a = Axis::log(2e-4, 30.0);
         assert_eq!(labels(&a), ["1e-3", "0.01", "0.1", "1", "10"]);
-        assert!(a.minor.contains(&2e-4) && a.minor.iter().all(|&m| m >= 2e-4 && m <= 30.0));
+        assert!(a.minor.contains(&2e-4) && a.minor.iter().all(|m| (2e-4..=30.0).contains(m)));
         assert_eq!(labels(&Axis::log(5e4, 2e6)), ["1e5", "1e6"]);
         // under two decades: 1-2-5, then linear steps
         assert_eq!(labels(&Axis::log(0.15, 3.0)), ["0.2", "0.5", "1", "2"]);
