@@ -82,7 +82,7 @@ fn bound_text(v: &Verdict) -> String {
 
 const STYLE: &str = "div.wide{overflow-x:auto}body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}\
 table{border-collapse:collapse;font-size:0.85em;margin:1em 0}th,td{border:1px solid #bbb;padding:0.25em 0.5em;text-align:right}\
-th{background:#eee}td.l{text-align:left}tr.pass td.status{background:#d8f0d8}tr.fail td.status{background:#f6d0d0;font-weight:bold}\
+th{background:#eee}td{white-space:nowrap}td.l{text-align:left;white-space:normal}tr.pass td.status{background:#d8f0d8}tr.fail td.status{background:#f6d0d0;font-weight:bold}\
 tr.missing td.status{background:#f3e6c4}code,pre{background:#f4f4f4;padding:0.2em 0.4em}\
 figure{margin:1.5em 0}figure img{max-width:100%;border:1px solid #ddd}figcaption{font-size:0.9em;color:#555}";
 
