@@ -526,8 +526,9 @@ fn planned_steps(case: &Case, n: usize) -> Result<u64> {
 /// Memory a study will hold at its peak [bytes], estimated before anything is allocated: every
 /// run's scheme (the registry's bytes per sample), its snapshots at the outputs (x, y, z, T,
 /// heat capacity, reference: six numbers and a phase byte per sample, at step 0 and each
-/// output) and its per-step rows (about 500 bytes a step with the CSV text they become). All
-/// runs are counted at once: the study keeps every run until it writes.
+/// output) and its per-step rows (about 500 bytes a step with the CSV text they become), and
+/// with VTK output its mesh state at each output (T and three velocity components a cell).
+/// All runs are counted at once: the study keeps every run until it writes.
 /// Also the study's core-seconds from the registry's typical cost per sample-step.
 pub fn estimate(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Result<(u64, f64)> {
     const SNAPSHOT_BYTES: u64 = 6 * 8 + 1;
@@ -542,9 +543,11 @@ pub fn estimate(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Resul
         for run in runs {
             let entry = schemes::entry(&run.scheme)?;
             let samples = entry.sample_count(cells, case.n_pc as u64);
+            let mesh_state = if case.output.vtk { snapshots * cells * 4 * 8 } else { 0 };
             let bytes = samples
                 .saturating_mul(entry.bytes_per_sample + snapshots * SNAPSHOT_BYTES)
-                .saturating_add(steps.saturating_mul(ROW_BYTES));
+                .saturating_add(steps.saturating_mul(ROW_BYTES))
+                .saturating_add(mesh_state);
             total = total.saturating_add(bytes);
             core_s += samples as f64 * steps as f64 * entry.ns_per_sample_step as f64 * 1e-9;
         }
@@ -821,6 +824,20 @@ mod tests {
             let e = run_all(&case, &runs, &[30], 24.0).map(|_| ()).unwrap_err().to_string();
             assert!(e.contains("scheme `bquick` at Nx = 30") && e.contains(step) && e.contains("NaN"), "{e}");
         }
+    }
+
+    /// With VTK output the memory estimate counts each output's mesh state: T and three
+    /// velocity components a cell, at step 0 and every output, for every run.
+    #[test]
+    fn the_memory_estimate_counts_the_vtk_mesh_state() {
+        let mut case = crate::case::load("slab").unwrap();
+        let runs = case.select_schemes(Some(&["bquick".to_string(), "elpmp".to_string()])).unwrap();
+        let (without, _) = estimate(&case, &runs, &[30]).unwrap();
+        case.output.vtk = true;
+        let (with, _) = estimate(&case, &runs, &[30]).unwrap();
+        let cells = 30 * 10 * 3;
+        let outputs = case.time.outputs.len() as u64 + 1;
+        assert_eq!(with - without, 2 * outputs * cells * 4 * 8);
     }
 
     /// The summary refuses a non-finite measured metric, naming run and metric.
