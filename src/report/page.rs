@@ -32,7 +32,8 @@ fn num(v: f64) -> String {
     }
 }
 
-/// The opening comment of a case file, without its `#` marks (the case's description).
+/// The opening comment of a case file, without its `#` marks (the case's description), in
+/// paragraphs: a blank comment line ends one, and each `- ` item of a list is one.
 pub fn description(case_text: &str) -> Vec<String> {
     let mut paragraphs = vec![String::new()];
     for line in case_text.lines() {
@@ -43,6 +44,9 @@ pub fn description(case_text: &str) -> Vec<String> {
                 paragraphs.push(String::new());
             }
             continue;
+        }
+        if rest.starts_with("- ") && !paragraphs.last().is_some_and(|p| p.is_empty()) {
+            paragraphs.push(String::new());
         }
         let p = paragraphs.last_mut().expect("one paragraph");
         if !p.is_empty() {
@@ -165,6 +169,9 @@ pub fn index(s: &StudyOutput, case_text: &str, files: &[String]) -> String {
          The data: <a href=\"summary.csv\">summary.csv</a>, <a href=\"summary.json\">summary.json</a>, \
          <a href=\"outputs.csv\">outputs.csv</a>, <a href=\"series.csv\">series.csv</a>.</p>"
     );
+    // the case as the command named it (`mixing-layer:coarse`), which `check` takes too
+    let words: Vec<&str> = s.command.split_whitespace().collect();
+    let spec = words.iter().position(|w| *w == "study").and_then(|i| words.get(i + 1)).copied().unwrap_or(&case.name);
     let (ok, failed) = check::counts(&verdicts);
     let missing = verdicts.iter().filter(|v| !ran(&v.bound.scheme, v.bound.resolution)).count();
     let _ = writeln!(
@@ -174,7 +181,7 @@ pub fn index(s: &StudyOutput, case_text: &str, files: &[String]) -> String {
         verdicts.len(),
         esc(&case.path.display().to_string()),
         failed - missing,
-        esc(&case.name)
+        esc(spec)
     );
     h.push_str("<table class=\"thresholds\">\n<tr><th>scheme</th><th>N</th><th>metric</th><th>value</th><th>bound</th><th>status</th><th>where the bound comes from</th></tr>\n");
     for v in &verdicts {
@@ -234,8 +241,8 @@ mod tests {
 
     #[test]
     fn the_description_is_the_opening_comment_in_paragraphs() {
-        let text = "# Title line\n#\n# first para\n# continues\n#\n# second\n\n[case]\n# not this\n";
-        assert_eq!(description(text), ["Title line", "first para continues", "second"]);
+        let text = "# Title line\n#\n# first para\n# continues\n#\n# second:\n# - one\n#   more\n# - two\n\n[case]\n# not this\n";
+        assert_eq!(description(text), ["Title line", "first para continues", "second:", "- one more", "- two"]);
     }
 
     #[test]
