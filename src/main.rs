@@ -89,6 +89,10 @@ struct StudyArgs {
     /// (the estimate is printed in the refusal; memory that cannot fit is always refused).
     #[arg(long, default_value_t = 24.0)]
     max_hours: f64,
+    /// Also write VTK files of every output time (particles, mesh fields, a `.pvd` time series
+    /// per run) under OUT/vtk, as `[output] vtk = true` in the case file does.
+    #[arg(long)]
+    vtk: bool,
 }
 
 #[derive(clap::Args)]
@@ -173,6 +177,7 @@ fn command_line() -> String {
 fn run_study(a: StudyArgs) -> Result<Outcome> {
     let mut case = case::load(&a.case)?;
     case.apply_overrides(&a.params)?;
+    case.output.vtk |= a.vtk;
     let runs = case.select_schemes(a.schemes.as_deref())?;
     let resolutions = a.resolutions.unwrap_or_else(|| case.study.resolutions.clone());
     if a.plan || a.only.is_some() {
@@ -189,7 +194,7 @@ fn run_study(a: StudyArgs) -> Result<Outcome> {
     let out = a.out.unwrap_or_else(|| PathBuf::from("reports").join(&case.name));
     let output = report::StudyOutput {
         case: &case,
-        command: plan::study_command(&a.case, &runs, &resolutions, &a.params),
+        command: plan::study_command(&a.case, &runs, &resolutions, &a.params, case.output.vtk),
         overrides: a.params.clone(),
         runs: results,
         summary,

@@ -109,7 +109,10 @@ pub fn merge(case_spec: &str, files: &[PathBuf]) -> Result<Merged> {
     all.sort_by_key(order);
     let summary = study::summarise(&all, &case.kind.phase_names())?;
     let consistency = if case.study.operator_consistency { Some(consistency::run(&case, resolutions)?) } else { None };
-    let command = plan::study_command(&first.case_spec, &runs, resolutions, &first.params);
+    // the parts hold mesh states exactly when their study wrote VTK files (flag or case file)
+    let mut case = case;
+    case.output.vtk |= all.iter().any(|r| r.outputs.iter().any(|o| o.mesh.is_some()));
+    let command = plan::study_command(&first.case_spec, &runs, resolutions, &first.params, case.output.vtk);
     let overrides = first.params.clone();
     Ok(Merged { case, command, overrides, runs: all, summary, consistency })
 }
@@ -183,7 +186,7 @@ mod tests {
         let runs = case.select_schemes(Some(&["elpmp".to_string(), "bquick".to_string()])).unwrap();
         let single = StudyOutput {
             case: &case,
-            command: plan::study_command("slab", &runs, &[30, 60], &[]),
+            command: plan::study_command("slab", &runs, &[30, 60], &[], false),
             overrides: Vec::new(),
             summary: study::summarise(&all, &case.kind.phase_names()).unwrap(),
             consistency: Some(consistency::run(&case, &[30, 60]).unwrap()),

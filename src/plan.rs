@@ -53,16 +53,23 @@ pub fn find_job(case: &Case, runs: &[SchemeRun], resolutions: &[usize], id: &str
 
 /// The single-process study command these runs reproduce (`summary.json`'s `command`), the same
 /// whether the study ran in one process or was merged from parts: the case as given, the
-/// resolutions and schemes in full, the overrides. Thread count, output folder and time limit
-/// do not change a result and are left out.
-pub fn study_command(case_spec: &str, runs: &[SchemeRun], resolutions: &[usize], params: &[String]) -> String {
+/// resolutions and schemes in full, the overrides, and `--vtk` when the study writes VTK files
+/// (`vtk`, from the flag or the case file: harmless twice). Thread count, output folder and time
+/// limit do not change a result and are left out.
+pub fn study_command(
+    case_spec: &str,
+    runs: &[SchemeRun],
+    resolutions: &[usize],
+    params: &[String],
+    vtk: bool,
+) -> String {
     let mut argv = vec!["elpmp-bench".to_string()];
-    argv.extend(study_args(case_spec, runs, resolutions, params));
+    argv.extend(study_args(case_spec, runs, resolutions, params, vtk));
     shell_join(&argv)
 }
 
-/// `study CASE --resolutions .. --schemes .. [--param ..]`.
-fn study_args(case_spec: &str, runs: &[SchemeRun], resolutions: &[usize], params: &[String]) -> Vec<String> {
+/// `study CASE --resolutions .. --schemes .. [--param ..] [--vtk]`.
+fn study_args(case_spec: &str, runs: &[SchemeRun], resolutions: &[usize], params: &[String], vtk: bool) -> Vec<String> {
     let mut a = vec![
         "study".to_string(),
         case_spec.to_string(),
@@ -73,6 +80,9 @@ fn study_args(case_spec: &str, runs: &[SchemeRun], resolutions: &[usize], params
     ];
     for p in params {
         a.extend(["--param".to_string(), p.clone()]);
+    }
+    if vtk {
+        a.push("--vtk".into());
     }
     a
 }
@@ -141,7 +151,7 @@ impl Split<'_> {
     /// part file each writes into `parts`, and the merge command into `out`; the commands start
     /// with `program`.
     pub fn plan_json(&self, program: &str, parts_dir: &Path, out: &Path) -> serde_json::Value {
-        let args = study_args(self.case_spec, self.runs, self.resolutions, self.params);
+        let args = study_args(self.case_spec, self.runs, self.resolutions, self.params, self.case.output.vtk);
         let mut parts = Vec::new();
         let jobs: Vec<serde_json::Value> = jobs(self.case, self.runs, self.resolutions)
             .iter()
@@ -169,7 +179,7 @@ impl Split<'_> {
             "case": self.case.name,
             "case_file": self.case.path.display().to_string(),
             "shared_flow": self.case.kind.solves_flow(),
-            "study_command": study_command(self.case_spec, self.runs, self.resolutions, self.params),
+            "study_command": study_command(self.case_spec, self.runs, self.resolutions, self.params, self.case.output.vtk),
             "parts": parts_dir.display().to_string(),
             "out": out.display().to_string(),
             "jobs": jobs,

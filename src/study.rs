@@ -7,7 +7,7 @@ use crate::cases::{self, FlowRow};
 use crate::metrics::{self, Metric, Norms};
 use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use ndarray::Array2;
+use ndarray::{Array2, Array3};
 use rayon::prelude::*;
 use schemes::mesh::Flow;
 use schemes::{Problem, Samples, Transport};
@@ -68,6 +68,34 @@ pub struct OutputRow {
     pub snapshot: Snapshot,
     /// Temperature on the mesh, averaged over z, `[nx, ny]` [K] (cases with mesh fields).
     pub field: Option<Array2<f64>>,
+    /// The whole mesh state, for the VTK files (only when the case asks for them).
+    pub mesh: Option<MeshState>,
+}
+
+/// A run's state on the mesh at an output time, as the VTK files show it.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct MeshState {
+    pub mesh: schemes::mesh::Mesh,
+    /// The scheme's temperature on the mesh, `[nx, ny, nz]` [K] (NaN in a cell without a sample).
+    pub t: Array3<f64>,
+    /// Cell-centre velocity (u, v, w), each the mean of its cell's two faces, of the face
+    /// velocities that advanced the run to this step [m/s]; None where the fluid is at rest.
+    pub velocity: Option<[Array3<f64>; 3]>,
+}
+
+impl MeshState {
+    fn capture(scheme: &dyn Transport, mesh: &schemes::mesh::Mesh, flow: &Flow) -> Self {
+        let [nx, ny, nz] = mesh.n;
+        let moving = [&flow.u, &flow.v, &flow.w].iter().any(|f| f.iter().any(|&v| v != 0.0));
+        let velocity = moving.then(|| {
+            [
+                Array3::from_shape_fn((nx, ny, nz), |(i, j, k)| 0.5 * (flow.u[[i, j, k]] + flow.u[[i + 1, j, k]])),
+                Array3::from_shape_fn((nx, ny, nz), |(i, j, k)| 0.5 * (flow.v[[i, j, k]] + flow.v[[i, j + 1, k]])),
+                Array3::from_shape_fn((nx, ny, nz), |(i, j, k)| 0.5 * (flow.w[[i, j, k]] + flow.w[[i, j, k + 1]])),
+            ]
+        });
+        MeshState { mesh: mesh.clone(), t: scheme.to_mesh(mesh), velocity }
+    }
 }
 
 /// One scheme at one resolution.
@@ -261,7 +289,7 @@ impl<'a> Runner<'a> {
             cells: 0,
             wall_s: 0.0,
         };
-        r.record(0)?;
+        r.record(0, flow0)?;
         if let Some(c) = r.scheme.consistency() {
             r.consistency.push((0, 0.0, c));
         }
@@ -285,7 +313,7 @@ impl<'a> Runner<'a> {
             self.cells += w.cell_updates;
         }
         self.wall_s += start.elapsed().as_secs_f64();
-        self.record(step)?;
+        self.record(step, flow)?;
         let every = self.case.study.consistency_every;
         if self.out_steps.contains(&step) || (every > 0 && step.is_multiple_of(every)) {
             if let Some(c) = self.scheme.consistency() {
@@ -296,7 +324,7 @@ impl<'a> Runner<'a> {
     }
 
     /// The step's row, and the output's norms and snapshot at an output step (and step 0).
-    fn record(&mut self, step: usize) -> Result<()> {
+    fn record(&mut self, step: usize, flow: &Flow) -> Result<()> {
         let case = self.case;
         let time = step as f64 * self.dt;
         let delta_t = case.kind.delta_t();
@@ -397,6 +425,7 @@ impl<'a> Runner<'a> {
         }
         let second = second.unwrap_or((f64::NAN, f64::NAN));
         let field = case.kind.mesh_fields().then(|| mesh_field(self.scheme.as_ref(), &self.mesh));
+        let mesh = case.output.vtk.then(|| MeshState::capture(self.scheme.as_ref(), &self.mesh, flow));
         let snap = snapshot(&s, exact);
         for target in targets {
             self.outputs.push(OutputRow {
@@ -407,6 +436,7 @@ impl<'a> Runner<'a> {
                 second,
                 snapshot: snap.clone(),
                 field: field.clone(),
+                mesh: mesh.clone(),
             });
         }
         Ok(())
@@ -500,8 +530,9 @@ fn planned_steps(case: &Case, n: usize) -> Result<u64> {
 /// Memory a study will hold at its peak [bytes], estimated before anything is allocated: every
 /// run's scheme (the registry's bytes per sample), its snapshots at the outputs (x, y, z, T,
 /// heat capacity, reference: six numbers and a phase byte per sample, at step 0 and each
-/// output) and its per-step rows (about 500 bytes a step with the CSV text they become). All
-/// runs are counted at once: the study keeps every run until it writes.
+/// output) and its per-step rows (about 500 bytes a step with the CSV text they become), and
+/// with VTK output its mesh state at each output (T and three velocity components a cell).
+/// All runs are counted at once: the study keeps every run until it writes.
 /// Also the study's core-seconds from the registry's typical cost per sample-step.
 pub fn estimate(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Result<(u64, f64)> {
     const SNAPSHOT_BYTES: u64 = 6 * 8 + 1;
@@ -516,9 +547,11 @@ pub fn estimate(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Resul
         for run in runs {
             let entry = schemes::entry(&run.scheme)?;
             let samples = entry.sample_count(cells, case.n_pc as u64);
+            let mesh_state = if case.output.vtk { snapshots * cells * 4 * 8 } else { 0 };
             let bytes = samples
                 .saturating_mul(entry.bytes_per_sample + snapshots * SNAPSHOT_BYTES)
-                .saturating_add(steps.saturating_mul(ROW_BYTES));
+                .saturating_add(steps.saturating_mul(ROW_BYTES))
+                .saturating_add(mesh_state);
             total = total.saturating_add(bytes);
             core_s += samples as f64 * steps as f64 * entry.ns_per_sample_step_with(&run.params) as f64 * 1e-9;
         }
@@ -791,6 +824,20 @@ mod tests {
             let e = run_all(&case, &runs, &[30], 24.0).map(|_| ()).unwrap_err().to_string();
             assert!(e.contains("scheme `bquick` at Nx = 30") && e.contains(step) && e.contains("NaN"), "{e}");
         }
+    }
+
+    /// With VTK output the memory estimate counts each output's mesh state: T and three
+    /// velocity components a cell, at step 0 and every output, for every run.
+    #[test]
+    fn the_memory_estimate_counts_the_vtk_mesh_state() {
+        let mut case = crate::case::load("slab").unwrap();
+        let runs = case.select_schemes(Some(&["bquick".to_string(), "elpmp".to_string()])).unwrap();
+        let (without, _) = estimate(&case, &runs, &[30]).unwrap();
+        case.output.vtk = true;
+        let (with, _) = estimate(&case, &runs, &[30]).unwrap();
+        let cells = 30 * 10 * 3;
+        let outputs = case.time.outputs.len() as u64 + 1;
+        assert_eq!(with - without, 2 * outputs * cells * 4 * 8);
     }
 
     /// The summary refuses a non-finite measured metric, naming run and metric.

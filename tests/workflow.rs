@@ -49,9 +49,20 @@ fn untimed(name: &str, bytes: &[u8]) -> Vec<u8> {
     kept.join("\n").into_bytes()
 }
 
+/// Every file under `dir` (sub-folders such as `vtk/` included), as paths relative to it.
 fn listing(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> =
-        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    fn walk(root: &Path, dir: &Path, out: &mut Vec<String>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else {
+                out.push(p.strip_prefix(root).unwrap().to_string_lossy().into_owned());
+            }
+        }
+    }
+    let mut v = Vec::new();
+    walk(dir, dir, &mut v);
     v.sort();
     v
 }
@@ -99,6 +110,8 @@ fn split_equals_single(args: &[&str], ids: &[&str], command: &str) {
     let merge: Vec<&str> = plan["merge"]["argv"].as_array().unwrap().iter().map(|a| a.as_str().unwrap()).collect();
     ok(&merge[1..]);
     assert!(listing(&single).len() > 15);
+    // a --vtk study's files reach the merged folder too
+    assert_eq!(listing(&single).iter().any(|n| n.ends_with(".pvd")), args.contains(&"--vtk"));
     assert_eq!(differences(&single, &merged), Vec::<String>::new());
     let raw = |n: &str| std::fs::read(single.join(n)).unwrap() != std::fs::read(merged.join(n)).unwrap();
     assert!(raw("timing.csv") && raw("summary.json"));
@@ -116,6 +129,17 @@ fn a_planned_slab_study_merged_equals_the_single_process_study() {
         &["slab", "--resolutions", "30,60", "--schemes", "elpmp,bquick"],
         &["elpmp@30", "elpmp@60", "bquick@30", "bquick@60"],
         "elpmp-bench study slab --resolutions 30,60 --schemes elpmp,bquick",
+    );
+}
+
+/// With `--vtk` the jobs carry the flag and their mesh states, and the merged study writes the
+/// same VTK files, byte for byte.
+#[test]
+fn a_planned_study_with_vtk_merged_writes_the_same_vtk_files() {
+    split_equals_single(
+        &["slab", "--resolutions", "30", "--schemes", "elpmp,bquick", "--vtk"],
+        &["elpmp@30", "bquick@30"],
+        "elpmp-bench study slab --resolutions 30 --schemes elpmp,bquick --vtk",
     );
 }
 

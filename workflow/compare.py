@@ -24,11 +24,19 @@ def untimed(name, data, fields):
     return "\n".join(keep).encode()
 
 
+def files(root):
+    """Every file under root, as a path relative to it (the vtk/ folder included)."""
+    out = []
+    for d, _, names in os.walk(root):
+        out += [os.path.relpath(os.path.join(d, n), root) for n in names]
+    return sorted(out)
+
+
 def main(a, b):
     here = os.path.dirname(os.path.abspath(__file__))
     with open(os.path.join(here, "timed-fields.json")) as f:
         fields = json.load(f)["fields"]
-    la, lb = sorted(os.listdir(a)), sorted(os.listdir(b))
+    la, lb = files(a), files(b)
     bad = [f"{n}: only in {a}" for n in la if n not in lb] + [f"{n}: only in {b}" for n in lb if n not in la]
     same = [n for n in la if n in lb]
     for n in same:

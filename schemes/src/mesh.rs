@@ -14,7 +14,7 @@ use crate::SchemeError;
 use ndarray::Array3;
 
 /// What happens at both ends of an axis.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Boundary {
     /// The axis wraps around.
     Periodic,
@@ -23,7 +23,7 @@ pub enum Boundary {
 }
 
 /// A uniform Cartesian mesh.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Mesh {
     /// Cells per axis.
     pub n: [usize; 3],

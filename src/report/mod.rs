@@ -8,7 +8,10 @@
 //! its aside name `.NAME.old-PID`), never new files beside old ones.
 
 pub mod csv;
+pub mod page;
 pub mod plot;
+pub mod ticks;
+pub mod vtk;
 
 use crate::case::Case;
 use crate::consistency::ConsistencyRow;
@@ -84,7 +87,7 @@ pub fn write_study(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         std::fs::remove_dir_all(&aside)
             .with_context(|| format!("cannot remove the old results {}", aside.display()))?;
     }
-    Ok(files.iter().map(|f| out.join(f.file_name().expect("a file"))).collect())
+    Ok(files.iter().map(|f| out.join(f.strip_prefix(&staged).unwrap_or(f))).collect())
 }
 
 /// Write every file of the study into `out` (an empty folder).
@@ -93,6 +96,9 @@ fn write_files(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
     let phase_names = s.case.kind.phase_names();
     let mut put = |name: &str, bytes: Vec<u8>| -> Result<()> {
         let p = out.join(name);
+        if let Some(dir) = p.parent() {
+            std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        }
         write_atomic(&p, &bytes)?;
         written.push(p);
         Ok(())
@@ -131,6 +137,21 @@ fn write_files(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         "summary": s.summary.iter().map(SummaryRow::to_json).collect::<Vec<_>>(),
     });
     put("summary.json", serde_json::to_vec_pretty(&json)?)?;
+    if s.case.output.vtk {
+        let particles =
+            |r: &Run| schemes::entry(&r.scheme).is_ok_and(|e| matches!(e.samples, schemes::SampleKind::Particles));
+        vtk::write(&s.runs, &particles, &mut put)?;
+    }
     written.extend(plot::study_figures(out, s)?);
+    let names: Vec<String> = written
+        .iter()
+        .filter_map(|p| p.strip_prefix(out).ok())
+        .map(|p| p.to_string_lossy().replace(std::path::MAIN_SEPARATOR, "/"))
+        .collect();
+    let case_text = std::fs::read_to_string(&s.case.path)
+        .with_context(|| format!("cannot read {} for the report page", s.case.path.display()))?;
+    let index = out.join("index.html");
+    write_atomic(&index, page::index(s, &case_text, &names).as_bytes())?;
+    written.push(index);
     Ok(written)
 }
