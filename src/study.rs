@@ -51,6 +51,9 @@ pub struct Snapshot {
     pub w: Vec<f64>,
     pub exact: Vec<f64>,
     pub phase: Vec<u8>,
+    /// Each sample's `|phi_i - 1|`, its volume sum's departure from consistency (particle
+    /// schemes, and only for the VTK files; else empty).
+    pub consistency: Vec<f64>,
 }
 
 /// What a run records at an output time.
@@ -171,7 +174,7 @@ pub fn output_steps(outputs: &[f64], dt: f64) -> Vec<usize> {
     outputs.iter().map(|t| ((t / dt).round() as usize).max(1)).collect()
 }
 
-fn snapshot(s: &Samples, exact: Vec<f64>) -> Snapshot {
+fn snapshot(s: &Samples, exact: Vec<f64>, consistency: Vec<f64>) -> Snapshot {
     Snapshot {
         x: s.x.to_vec(),
         y: s.y.to_vec(),
@@ -180,6 +183,7 @@ fn snapshot(s: &Samples, exact: Vec<f64>) -> Snapshot {
         w: s.w.to_vec(),
         exact,
         phase: s.phase.to_vec(),
+        consistency,
     }
 }
 
@@ -426,7 +430,9 @@ impl<'a> Runner<'a> {
         let second = second.unwrap_or((f64::NAN, f64::NAN));
         let field = case.kind.mesh_fields().then(|| mesh_field(self.scheme.as_ref(), &self.mesh));
         let mesh = case.output.vtk.then(|| MeshState::capture(self.scheme.as_ref(), &self.mesh, flow));
-        let snap = snapshot(&s, exact);
+        let consistency = if case.output.vtk { self.scheme.volume_sums().unwrap_or_default() } else { Vec::new() };
+        let s = self.scheme.samples();
+        let snap = snapshot(&s, exact, consistency.iter().map(|phi| (phi - 1.0).abs()).collect());
         for target in targets {
             self.outputs.push(OutputRow {
                 target,

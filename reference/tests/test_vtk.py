@@ -105,6 +105,11 @@ def test_slab_particles_are_the_csv_samples(slab):
             np.testing.assert_array_equal(got, np.array([float(r[col]) for r in want]), err_msg=f"{col} at {t}")
         field = arrays(poly.GetFieldData())
         assert 0 <= field["consistency_mean"][0] <= field["consistency_max"][0] < 0.1
+        # each particle's |phi - 1|: its largest and mean are the step's measured ones
+        c = a["consistency"]
+        assert len(c) == len(xyz)
+        assert c.max() == field["consistency_max"][0]
+        assert abs(c.mean() - field["consistency_mean"][0]) <= 1e-12 * field["consistency_mean"][0]
 
 
 def test_slab_mesh_is_the_finite_volume_cells(slab):

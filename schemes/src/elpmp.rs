@@ -73,7 +73,7 @@ use crate::interface::PlaneFraction;
 use crate::kernel::ThermalKernel;
 use crate::mesh::{Flow, Mesh};
 use crate::particles::{advect_midpoint, seed_jittered, Jitter, Particles};
-use crate::{Consistency, ParamReader, Params, Problem, Samples, SchemeError, Transport, Work};
+use crate::{ParamReader, Params, Problem, Samples, SchemeError, Transport, Work};
 
 /// How particles move.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -400,8 +400,8 @@ impl Transport for Elpmp {
         self.work
     }
 
-    fn consistency(&mut self) -> Option<Consistency> {
-        Some(Consistency::of(&self.volume_sum()))
+    fn volume_sums(&mut self) -> Option<Vec<f64>> {
+        Some(self.volume_sum())
     }
 }
 

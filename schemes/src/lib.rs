@@ -167,9 +167,15 @@ pub trait Transport: Send {
     fn work(&self) -> Work {
         Work::default()
     }
-    /// Consistency of the sample distribution with the Eulerian density (particle schemes).
-    fn consistency(&mut self) -> Option<Consistency> {
+    /// Every sample's volume sum `phi_i = sum_j V_j W_ij` (particle schemes; 1 is consistent
+    /// with the Eulerian density, see [`Consistency`]).
+    fn volume_sums(&mut self) -> Option<Vec<f64>> {
         None
+    }
+    /// Consistency of the sample distribution with the Eulerian density (particle schemes),
+    /// from [`Self::volume_sums`].
+    fn consistency(&mut self) -> Option<Consistency> {
+        self.volume_sums().map(|phi| Consistency::of(&phi))
     }
     /// Heat-capacity-weighted mean temperature of the samples in each mesh cell [K]
     /// (NaN in a cell with no sample).

@@ -28,7 +28,7 @@ use crate::cleary_monaghan::{bounded_pass, CloseRange, ConductivityMean, Operato
 use crate::kernel::ThermalKernel;
 use crate::mesh::{Flow, Mesh};
 use crate::particles::{advect_midpoint, seed_jittered, Jitter, Particles};
-use crate::{Consistency, ParamReader, Params, Problem, Samples, SchemeError, Transport, Work};
+use crate::{ParamReader, Params, Problem, Samples, SchemeError, Transport, Work};
 
 pub struct Sph {
     mesh: Mesh,
@@ -133,9 +133,9 @@ impl Transport for Sph {
     }
 
     /// The same measure as ELPMP's: `|sum_j V_j W_ij - 1|` with the seeded volumes.
-    fn consistency(&mut self) -> Option<Consistency> {
+    fn volume_sums(&mut self) -> Option<Vec<f64>> {
         let v = ParticleView { volume: &self.seeded_volume, ..view(&self.p, &self.h, &self.ones) };
-        Some(Consistency::of(&Operator::volume_sum(&mut self.ws, &v)))
+        Some(Operator::volume_sum(&mut self.ws, &v))
     }
 }
 

@@ -12,8 +12,9 @@
 //!   centre, the mean of each cell's two faces) [m/s].
 //! - `vtk/<label>-<N>/particles_<k>.vtp` (particle schemes): PolyData, one vertex per
 //!   particle, point data `T` [K], `phase`, `id` (the particle's index, which a run keeps),
-//!   `heat_capacity` [J/K] and `T_reference` [K] where the case has a reference; field data
-//!   `consistency_mean` and `consistency_max` where measured at that step.
+//!   `heat_capacity` [J/K], `T_reference` [K] where the case has a reference and `consistency`
+//!   (`|phi_i - 1|`, the particle's volume sum against the Eulerian density) where the scheme
+//!   has one; field data `consistency_mean` and `consistency_max` where measured at that step.
 //!
 //! Output `k` is the k-th of the run's outputs (0: the initial state). Every file carries its
 //! time as field data `TIME`. Arrays are inline binary (base64 of a UInt64 byte count and the
@@ -195,6 +196,9 @@ fn particle_file(r: &Run, o: &OutputRow) -> String {
     ];
     if s.exact.len() == s.t.len() {
         points.push(Array { name: "T_reference", components: 1, values: Values::F64(&s.exact) });
+    }
+    if s.consistency.len() == s.t.len() {
+        points.push(Array { name: "consistency", components: 1, values: Values::F64(&s.consistency) });
     }
     let mut fields = vec![("TIME", o.time)];
     if let Some(c) = r.consistency.iter().find(|c| c.0 == o.step) {
