@@ -4,7 +4,7 @@
 
 use crate::case;
 use crate::report::write_atomic;
-use anyhow::{anyhow, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use schemes::mesh::Flow;
 use schemes::{SchemeError, Transport};
 use std::path::PathBuf;
@@ -201,14 +201,53 @@ pub fn sweep(out: Option<PathBuf>) -> Result<()> {
         );
     }
     write_atomic(&dir.join("scaling.csv"), csv.as_bytes())?;
+    let points: Vec<(String, f64, f64)> =
+        rows.iter().map(|r| (r.scheme.to_string(), r.samples as f64, r.ns_per_sample_step)).collect();
+    crate::report::plot::scaling_figure(&dir, by_scheme(&points), threads)?;
+    println!("threads: {threads}; wrote {} and fig_scaling.png/.svg", dir.join("scaling.csv").display());
+    Ok(())
+}
+
+/// (scheme, samples, ns per sample-step) points as one series per scheme, in first-seen order.
+fn by_scheme(points: &[(String, f64, f64)]) -> Vec<(String, Vec<(f64, f64)>)> {
     let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
-    for r in &rows {
-        match series.iter_mut().find(|s| s.0 == r.scheme) {
-            Some(s) => s.1.push((r.samples as f64, r.ns_per_sample_step)),
-            None => series.push((r.scheme.to_string(), vec![(r.samples as f64, r.ns_per_sample_step)])),
+    for (scheme, n, ns) in points {
+        match series.iter_mut().find(|s| &s.0 == scheme) {
+            Some(s) => s.1.push((*n, *ns)),
+            None => series.push((scheme.clone(), vec![(*n, *ns)])),
         }
     }
-    crate::report::plot::scaling_figure(&dir, series)?;
-    println!("threads: {threads}; wrote {} and fig_scaling.png/.svg", dir.join("scaling.csv").display());
+    series
+}
+
+/// `bench --sweep --replot`: fig_scaling drawn again from `scaling.csv` in `out` (default
+/// `reports/bench`), with the thread count it records; nothing is measured.
+pub fn replot(out: Option<PathBuf>) -> Result<()> {
+    let dir = out.unwrap_or_else(|| PathBuf::from("reports/bench"));
+    let path = dir.join("scaling.csv");
+    let mut reader = csv::Reader::from_path(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let headers = reader.headers().with_context(|| format!("{}: no header", path.display()))?.clone();
+    let col = |name: &str| {
+        headers.iter().position(|h| h == name).ok_or_else(|| anyhow!("{}: no column `{name}`", path.display()))
+    };
+    let (cs, cn, cns, ct) = (col("scheme")?, col("samples")?, col("ns_per_sample_step")?, col("threads")?);
+    let (mut points, mut threads) = (Vec::new(), None);
+    for (line, rec) in reader.records().enumerate() {
+        let rec = rec.with_context(|| format!("{}: row {}", path.display(), line + 2))?;
+        let num = |c: usize| -> Result<f64> {
+            let v: f64 = rec[c]
+                .parse()
+                .map_err(|_| anyhow!("{}: row {}: `{}` is not a number", path.display(), line + 2, &rec[c]))?;
+            if !v.is_finite() || v <= 0.0 {
+                bail!("{}: row {}: `{}` must be positive and finite", path.display(), line + 2, &rec[c]);
+            }
+            Ok(v)
+        };
+        points.push((rec[cs].to_string(), num(cn)?, num(cns)?));
+        threads = Some(num(ct)? as usize);
+    }
+    let threads = threads.ok_or_else(|| anyhow!("{}: no rows", path.display()))?;
+    crate::report::plot::scaling_figure(&dir, by_scheme(&points), threads)?;
+    println!("redrew fig_scaling.png/.svg from {}", path.display());
     Ok(())
 }

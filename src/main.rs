@@ -162,6 +162,9 @@ struct BenchArgs {
     /// Instead: the scaling sweep, 1e3 to 1e6 particles and cells (scaling.csv, fig_scaling).
     #[arg(long)]
     sweep: bool,
+    /// With --sweep: redraw fig_scaling from the folder's scaling.csv, measuring nothing.
+    #[arg(long, requires = "sweep")]
+    replot: bool,
 }
 
 /// What `main` maps to an exit code.
@@ -501,6 +504,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Study(a) => run_study(a),
         Command::Check(a) => run_check(a),
+        Command::Bench(a) if a.replot => bench::replot(a.out).map(|_| Outcome::Ok),
         Command::Bench(a) if a.sweep => bench::sweep(a.out).map(|_| Outcome::Ok),
         Command::Bench(a) => bench::run(a.case, a.resolutions, a.scheme, a.steps, a.out).map(|_| Outcome::Ok),
         Command::Merge(a) => run_merge(a),

@@ -394,6 +394,8 @@ struct Lines {
     markers: bool,
     /// Slope guides (order, label) anchored at the first series' coarsest point.
     guides: Vec<f64>,
+    /// Where the legend goes (a corner the data leave free).
+    legend: SeriesLabelPosition,
 }
 
 /// The smallest and largest positive finite values (None: there are none).
@@ -473,7 +475,7 @@ impl Figure for Lines {
                         });
                 }
             }
-            draw_legend(&mut ch, SeriesLabelPosition::LowerRight)?;
+            draw_legend(&mut ch, self.legend.clone())?;
         } else {
             let (xa, ya) = (Axis::linear(xlo, xhi, 8), Axis::log(ylo, yhi));
             let mut ch = b.build_cartesian_2d(lin(&xa), log(&ya)).map_err(err)?;
@@ -489,7 +491,7 @@ impl Figure for Lines {
                 .draw()
                 .map_err(err)?;
             draw_lines(&mut ch, &self.series, self.markers)?;
-            draw_legend(&mut ch, SeriesLabelPosition::UpperRight)?;
+            draw_legend(&mut ch, self.legend.clone())?;
         }
         Ok(())
     }
@@ -708,6 +710,7 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
             decades: false,
             markers: false,
             guides: vec![],
+            legend: SeriesLabelPosition::UpperRight,
         };
         written.extend(save(&fig, out, &format!("fig3_linf_time_{label}"))?);
     }
@@ -739,6 +742,7 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         decades: true,
         markers: true,
         guides: vec![1.0, 2.0],
+        legend: SeriesLabelPosition::LowerRight,
     };
     written.extend(save(&fig, out, "fig4_convergence")?);
     written.extend(comparison_figures(out, s, &labels)?);
@@ -770,6 +774,7 @@ fn consistency_figure(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Ve
             decades: false,
             markers: false,
             guides: vec![],
+            legend: SeriesLabelPosition::UpperRight,
         };
         written.extend(save(&fig, out, "fig5_consistency")?);
     }
@@ -846,6 +851,7 @@ fn comparison_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Ve
             decades: false,
             markers: false,
             guides: vec![],
+            legend: SeriesLabelPosition::UpperRight,
         };
         written.extend(save(&fig, out, "fig7_linf_time_schemes")?);
     }
@@ -875,6 +881,7 @@ fn comparison_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Ve
         decades: false,
         markers: false,
         guides: vec![],
+        legend: SeriesLabelPosition::UpperRight,
     };
     written.extend(save(&fig, out, "fig8_variance_schemes")?);
     Ok(written)
@@ -1019,6 +1026,7 @@ fn field_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Vec<Pat
         decades: false,
         markers: true,
         guides: vec![],
+        legend: SeriesLabelPosition::UpperRight,
     };
     written.extend(save(&fig, out, "fig12_pdf")?);
     Ok(written)
@@ -1026,9 +1034,9 @@ fn field_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Vec<Pat
 
 /// Cost per sample-step against the number of samples, log-log (`bench --sweep`): one series
 /// of (samples, ns per sample-step) per scheme.
-pub fn scaling_figure(out: &Path, series: Vec<Series>) -> Result<Vec<PathBuf>> {
+pub fn scaling_figure(out: &Path, series: Vec<Series>, threads: usize) -> Result<Vec<PathBuf>> {
     let fig = Lines {
-        title: format!("cost per sample-step against size ({} threads)", rayon::current_num_threads()),
+        title: format!("cost per sample-step against size ({threads} threads)"),
         x_desc: "number of samples (particles or cells)".into(),
         y_desc: "ns per sample-step".into(),
         series,
@@ -1036,6 +1044,7 @@ pub fn scaling_figure(out: &Path, series: Vec<Series>) -> Result<Vec<PathBuf>> {
         decades: false,
         markers: true,
         guides: vec![],
+        legend: SeriesLabelPosition::MiddleRight,
     };
     save(&fig, out, "fig_scaling")
 }
