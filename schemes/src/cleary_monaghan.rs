@@ -647,12 +647,18 @@ impl Operator {
             if r2 >= 4.0 * h * h {
                 return None;
             }
-            Some([-s.volume[b] * self.grad_over_r(r2, h) * r2 * (0.5 * (s.cn[a] + s.cn[b]))])
+            Some([self.moment_term(s, a, b, r2, h)])
         })
         .0
         .iter()
         .map(|m| m[0])
         .collect()
+    }
+
+    /// Pair `(a, b)`'s term of [`Self::second_moment`], inside the support of `h`.
+    #[inline(always)]
+    pub(crate) fn moment_term(&self, s: &ParticleView, a: usize, b: usize, r2: f64, h: f64) -> f64 {
+        -s.volume[b] * self.grad_over_r(r2, h) * r2 * (0.5 * (s.cn[a] + s.cn[b]))
     }
 
     /// Volume sum `phi_i = sum_j V_j W_ij` including the particle itself, with the textbook

@@ -268,10 +268,33 @@ impl Elpmp {
         let ones = vec![1.0; self.p.len()];
         let v = view(&self.p, &self.h, &ones, &[]);
         let m = self.op.second_moment(&mut self.ws, &v);
+        self.normalise_by(&m)
+    }
+
+    /// `c_i = 3 / M_i` from second moments `m`; refused where a particle has no neighbour.
+    fn normalise_by(&mut self, m: &[f64]) -> Result<(), SchemeError> {
         if let Some(bad) = m.iter().position(|&v| v.is_nan() || v <= 0.0) {
             return Err(SchemeError::Setup(format!("particle {bad} has no neighbour inside its support")));
         }
         self.cn = m.iter().map(|&v| 3.0 / v).collect();
+        Ok(())
+    }
+
+    /// Before a diffusion step: the normalisation on the current arrangement and the
+    /// interface's depths, as the options ask, in one pair pass where both are asked.
+    fn follow_arrangement(&mut self) -> Result<(), SchemeError> {
+        let current = self.opts.normalisation == Normalisation::Current;
+        if current && self.op.series_interface() {
+            let ones = vec![1.0; self.p.len()];
+            let v = view(&self.p, &self.h, &ones, &[]);
+            let (m, depth) = crate::interface::second_moment_and_depths(&self.op, &mut self.ws, &v, &self.plane);
+            self.depth = depth;
+            return self.normalise_by(&m);
+        }
+        if current {
+            self.renormalise()?;
+        }
+        self.locate_interface();
         Ok(())
     }
 
@@ -379,10 +402,7 @@ impl Transport for Elpmp {
                 self.work = Work::default();
                 return Ok(());
             }
-            if self.opts.normalisation == Normalisation::Current {
-                self.renormalise()?;
-            }
-            self.locate_interface();
+            self.follow_arrangement()?;
             let v = view(&self.p, &self.h, &self.cn, &self.depth);
             let (sums, limit) = bounded_pass(&self.op, &mut self.ws, &v, &self.p.heat_capacity, dt, "elpmp")?;
             self.dt_limit = limit;

@@ -36,7 +36,7 @@
 //! a sharp corner) is given the least depth `MIN_DEPTH h`; one with no other phase in its
 //! support keeps the kernel's reach `2h`.
 
-use crate::cleary_monaghan::{ParticleView, Workspace};
+use crate::cleary_monaghan::{Operator, ParticleView, Workspace};
 use crate::kernel::{pair_h, ThermalKernel};
 
 /// The least depth a particle is given, in smoothing lengths (the pair conductivity then tends
@@ -139,27 +139,54 @@ fn plane_integral(s: f64) -> f64 {
 /// Every particle's own-phase fraction `chi_i` (see the module doc), textbook M4 kernel at the
 /// pair smoothing length, the particle itself included.
 pub fn own_phase_fraction(ws: &mut Workspace, p: &ParticleView) -> Vec<f64> {
-    let k = ThermalKernel::TEXTBOOK;
     let (sums, _) = ws.gather::<2, false, _>(p, |s, a, b, _d, r2| {
         let h = pair_h(s.h[a], s.h[b]);
         if r2 >= 4.0 * h * h {
             return None;
         }
-        let w = s.volume[b] * k.w(r2.sqrt(), h);
-        Some([w, if s.phase[a] == s.phase[b] { w } else { 0.0 }])
+        Some(fraction_terms(s, a, b, r2, h))
     });
-    sums.iter()
-        .enumerate()
-        .map(|(i, s)| {
-            let own = p.volume[i] * k.w(0.0, p.h[i]);
-            (s[1] + own) / (s[0] + own)
-        })
-        .collect()
+    sums.iter().enumerate().map(|(i, s)| fraction(p, i, s[0], s[1])).collect()
+}
+
+/// Pair `(a, b)`'s terms of the kernel sums of [`own_phase_fraction`] (all phases, own phase),
+/// inside the support of `h`.
+#[inline(always)]
+fn fraction_terms(s: &ParticleView, a: usize, b: usize, r2: f64, h: f64) -> [f64; 2] {
+    let w = s.volume[b] * ThermalKernel::TEXTBOOK.w(r2.sqrt(), h);
+    [w, if s.phase[a] == s.phase[b] { w } else { 0.0 }]
+}
+
+/// Particle `i`'s own-phase fraction from its two kernel sums, itself included.
+fn fraction(p: &ParticleView, i: usize, all: f64, own_phase: f64) -> f64 {
+    let own = p.volume[i] * ThermalKernel::TEXTBOOK.w(0.0, p.h[i]);
+    (own_phase + own) / (all + own)
 }
 
 /// Every particle's depth inside its own phase [m] ([`PlaneFraction::depth`] times `h_i`).
 pub fn depths(ws: &mut Workspace, p: &ParticleView, plane: &PlaneFraction) -> Vec<f64> {
     own_phase_fraction(ws, p).iter().zip(p.h).map(|(&chi, &h)| plane.depth(chi) * h).collect()
+}
+
+/// [`Operator::second_moment`] and [`depths`] in one pass over the pairs, each the same bits as
+/// on its own (every sum over the same pairs in the same order).
+pub fn second_moment_and_depths(
+    op: &Operator,
+    ws: &mut Workspace,
+    p: &ParticleView,
+    plane: &PlaneFraction,
+) -> (Vec<f64>, Vec<f64>) {
+    let (sums, _) = ws.gather::<3, false, _>(p, |s, a, b, _d, r2| {
+        let h = pair_h(s.h[a], s.h[b]);
+        if r2 >= 4.0 * h * h {
+            return None;
+        }
+        let [all, own] = fraction_terms(s, a, b, r2, h);
+        Some([op.moment_term(s, a, b, r2, h), all, own])
+    });
+    let moment = sums.iter().map(|s| s[0]).collect();
+    let depth = sums.iter().enumerate().map(|(i, s)| plane.depth(fraction(p, i, s[1], s[2])) * p.h[i]).collect();
+    (moment, depth)
 }
 
 /// The series pair conductivity `2 (d_i + d_j) / (d_i / k_i + d_j / k_j)` [W/(m K)] (module
@@ -175,7 +202,7 @@ pub fn series_conductivity(ki: f64, kj: f64, di: f64, dj: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cleary_monaghan::{CloseRange, ConductivityMean, Operator};
+    use crate::cleary_monaghan::{CloseRange, ConductivityMean};
     use crate::mesh::Boundary;
 
     /// A cubic lattice of spacing 1 in `[0, nx) x [0, 6) x [0, 6)`, phase 0 (air) below
@@ -242,6 +269,39 @@ mod tests {
         assert!((d_hi - (below + 1.0 - x_i)).abs() < 0.1, "x_i = {x_i}: depth above {d_hi}");
         assert!(series < 4e-3, "x_i = {x_i}: series leaves {series}");
         assert!(harmonic > 1e-2, "x_i = {x_i}: harmonic leaves only {harmonic}");
+    }
+
+    /// The fused pass returns the second moments and the depths of the two passes it replaces,
+    /// bit for bit, on a disordered two-phase cloud with unequal smoothing lengths.
+    #[test]
+    fn fused_pass_equals_the_two_passes() {
+        let (len, n) = ([1.0, 0.6, 0.3], 900);
+        let mut seed = 12345u64;
+        let mut r = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut x, mut y, mut z, mut h, mut ph) = (vec![], vec![], vec![], vec![], vec![]);
+        for _ in 0..n {
+            x.push(r() * len[0]);
+            y.push(r() * len[1]);
+            z.push(r() * len[2]);
+            h.push(0.06 * (1.0 + 0.2 * r()));
+            ph.push(u8::from(x[x.len() - 1] > 0.5));
+        }
+        let (t, vol, ones) = (vec![300.0; n], vec![1e-3; n], vec![1.0; n]);
+        let hmax = h.iter().cloned().fold(0.0, f64::max);
+        let mut ws = Workspace::new(len, [Boundary::Wall, Boundary::Periodic, Boundary::Periodic], 2.0 * hmax).unwrap();
+        let v = ParticleView { x: &x, y: &y, z: &z, t: &t, volume: &vol, h: &h, cn: &ones, phase: &ph, depth: &[] };
+        let op = Operator::new(ThermalKernel::PAPER, CloseRange::Cut, &[0.02587, 0.598], ConductivityMean::Harmonic);
+        let plane = PlaneFraction::new();
+        let (m, d) = second_moment_and_depths(&op, &mut ws, &v, &plane);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&m), bits(&op.second_moment(&mut ws, &v)));
+        let separate = depths(&mut ws, &v, &plane);
+        assert_eq!(bits(&d), bits(&separate));
+        // the cloud has particles near the interface (a depth under the kernel's reach)
+        assert!(separate.iter().zip(&h).filter(|(d, h)| **d < 1.9 * **h).count() > 50);
     }
 
     /// `Phi` runs from 1/2 at the plane to 1 at the kernel's reach, and its slope at the plane

@@ -297,9 +297,10 @@ pub struct Entry {
     /// estimate; plain SPH runs two pair passes.
     pub ns_per_sample_step: u64,
     /// Pair passes a step of this scheme makes beyond its own with these parameters (ELPMP's
-    /// `normalisation = "current"` and `interface = "series"` each add one; measured at
-    /// Nx = 120 on one thread: 10.6, 25.3 and 39.1 ms a step for the paper's, the current
-    /// and the series variant), each costing [`EXTRA_PASS_NS`] per sample.
+    /// `normalisation = "current"` or `interface = "series"` add one, the two together share
+    /// it; measured at Nx = 120 on one thread, medians of five alternated runs: 12.4, 21.8 and
+    /// 24.2 ms a step for the paper's, the current and the series variant), each costing
+    /// [`EXTRA_PASS_NS`] per sample.
     pub extra_passes: fn(&Params) -> u64,
     pub build: Builder,
 }
@@ -323,19 +324,19 @@ const PARTICLE_BYTES: u64 = 300;
 const CELL_BYTES: u64 = 230;
 const PARTICLE_NS: u64 = 600;
 const CELL_NS: u64 = 150;
-/// Cost of one more particle pair pass per sample [ns]: 1.3 times a step's (the extra passes
-/// take the general gather, not the step's lane exchange).
+/// Cost of one more particle pair pass per sample [ns], about 1.3 times a step's (the extra
+/// pass takes the general gather, not the step's lane exchange: 650 and 820 ns measured).
 pub const EXTRA_PASS_NS: u64 = 800;
 
 fn no_extra_pass(_: &Params) -> u64 {
     0
 }
 
-/// ELPMP's extra passes: one to renormalise on the current arrangement, one to locate the
-/// interface.
+/// ELPMP's extra pass: to renormalise on the current arrangement, to locate the interface, or
+/// both at once.
 fn elpmp_extra_passes(params: &Params) -> u64 {
     let is = |key: &str, value: &str| matches!(params.get(key), Some(Param::Text(v)) if v == value);
-    u64::from(is("normalisation", "current")) + u64::from(is("interface", "series"))
+    u64::from(is("normalisation", "current") || is("interface", "series"))
 }
 
 /// The one registry of schemes.
@@ -513,7 +514,8 @@ mod tests {
         assert_eq!(e.ns_per_sample_step_with(&text(&[("normalisation", "computed")])), PARTICLE_NS);
         assert_eq!(e.ns_per_sample_step_with(&text(&[("normalisation", "current")])), PARTICLE_NS + EXTRA_PASS_NS);
         let series = text(&[("normalisation", "current"), ("interface", "series")]);
-        assert_eq!(e.ns_per_sample_step_with(&series), PARTICLE_NS + 2 * EXTRA_PASS_NS);
+        assert_eq!(e.ns_per_sample_step_with(&series), PARTICLE_NS + EXTRA_PASS_NS);
+        assert_eq!(e.ns_per_sample_step_with(&text(&[("interface", "series")])), PARTICLE_NS + EXTRA_PASS_NS);
         assert_eq!(entry("bquick").unwrap().ns_per_sample_step_with(&series), CELL_NS);
     }
 
