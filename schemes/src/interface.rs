@@ -12,8 +12,9 @@
 //!
 //! in the Cleary–Monaghan scaling (`K = 2 k` inside one phase). At the midpoint
 //! (`d_i = d_j`) it is the harmonic form `4 k_i k_j / (k_i + k_j)`; off it, the harmonic form
-//! is wrong by a factor of order one (two to three for air against water), in a layer one
-//! support wide. Written this way the two sides compute the same bits (sums and products of
+//! is wrong by a factor of order one, in a layer one support wide: for air against water it is
+//! 0.54 of the series value for a pair cut a quarter of the way from its air particle, and
+//! 1.46 times it for one cut three quarters of the way. Written this way the two sides compute the same bits (sums and products of
 //! the same operands in the same order), so pair exchanges stay exactly antisymmetric.
 //!
 //! **The distances come from the particles alone**, never from a case's geometry, so any
