@@ -314,13 +314,13 @@ impl Elpmp {
     /// Second moment `M_i` of the operator's kernel (including any normalisation) at every
     /// particle; 3 is exact.
     pub fn second_moment(&mut self) -> Vec<f64> {
-        let view = view(&self.p, &self.h, &self.cn, &self.depth);
+        let view = view(&self.p, &self.h, &self.cn, &[]);
         self.op.second_moment(&mut self.ws, &view)
     }
 
     /// `phi_i = sum_j V_j W_ij` at the current positions (1 when consistent with Eq. 2).
     pub fn volume_sum(&mut self) -> Vec<f64> {
-        let v = view(&self.p, &self.h, &self.cn, &self.depth);
+        let v = view(&self.p, &self.h, &self.cn, &[]);
         Operator::volume_sum(&mut self.ws, &v)
     }
 
@@ -356,7 +356,7 @@ impl Elpmp {
             if pressure.iter().all(|p| p.abs() <= tolerance) {
                 break;
             }
-            let v = view(&self.p, &self.h, &self.cn, &self.depth);
+            let v = view(&self.p, &self.h, &self.cn, &[]);
             let g = Operator::consistency_push(&mut self.ws, &v, &pressure);
             let p = &mut self.p;
             for (i, (gi, res)) in g.iter().zip(self.residual.iter_mut()).enumerate() {
