@@ -219,14 +219,11 @@ impl ViscousSolver {
         stats
     }
 
-    /// `out = A v` on the flat unknowns.
-    fn apply_a(&mut self, which: Which) {
+    /// `q = A x` on the flat unknowns.
+    fn apply_a_x(&mut self) {
         let n = self.zero.len();
         let d = self.st.grid.dims();
-        let (v, out) = match which {
-            Which::X => (&self.x, &mut self.q),
-            Which::P => (&self.p, &mut self.q),
-        };
+        let (v, out) = (&self.x, &mut self.q);
         {
             let (o01, o2) = out.split_at_mut(2 * n);
             let (o0, o1) = o01.split_at_mut(n);
@@ -242,7 +239,7 @@ impl ViscousSolver {
         let mut iterations = 0;
         loop {
             // true residual r = b - A x
-            self.apply_a(Which::X);
+            self.apply_a_x();
             self.r.par_iter_mut().zip(self.b.par_iter()).zip(self.q.par_iter()).for_each(|((r, &b), &q)| *r = b - q);
             let res = max_scaled(&self.r, &self.scale);
             if res <= tol {
@@ -253,42 +250,96 @@ impl ViscousSolver {
                     "viscous solve: no convergence in {max_iter} iterations, residual {res:.3e} m/s > tol {tol:.3e} m/s"
                 )));
             }
-            precondition(&mut self.z, &self.r, &self.inv_diag);
+            let mut rz = precondition_dot(&mut self.z, &self.r, &self.inv_diag);
             self.p.copy_from_slice(&self.z);
-            let mut rz = dot(&self.r, &self.z);
             while iterations < max_iter {
                 iterations += 1;
-                self.apply_a(Which::P);
-                let pq = dot(&self.p, &self.q);
+                let pq = self.apply_a_dot_p();
                 if pq.is_nan() || pq <= 0.0 {
                     break;
                 }
                 let alpha = rz / pq;
-                self.x.par_iter_mut().zip(self.p.par_iter()).for_each(|(x, &p)| *x += alpha * p);
-                self.r.par_iter_mut().zip(self.q.par_iter()).for_each(|(r, &q)| *r -= alpha * q);
-                if max_scaled(&self.r, &self.scale) <= tol {
+                if self.step_x_r(alpha) <= tol {
                     break;
                 }
-                precondition(&mut self.z, &self.r, &self.inv_diag);
-                let rz_new = dot(&self.r, &self.z);
+                let rz_new = precondition_dot(&mut self.z, &self.r, &self.inv_diag);
                 let beta = rz_new / rz;
                 rz = rz_new;
                 self.p.par_iter_mut().zip(self.z.par_iter()).for_each(|(p, &z)| *p = z + beta * *p);
             }
         }
     }
+
+    /// `q = A p` and the inner product `p . q` in one pass after the stress (the same bits as
+    /// [`ViscousSolver::apply_a_x`] followed by a chunked inner product).
+    fn apply_a_dot_p(&mut self) -> f64 {
+        let n = self.zero.len();
+        let d = self.st.grid.dims();
+        {
+            let (o01, o2) = self.q.split_at_mut(2 * n);
+            let (o0, o1) = o01.split_at_mut(n);
+            let v = &self.p;
+            let v2: &[f64] = if d == 3 { &v[2 * n..] } else { &self.zero };
+            self.st.apply([&v[..n], &v[n..2 * n], v2], [o0, o1, o2]);
+        }
+        let parts: Vec<f64> = self
+            .q
+            .par_chunks_mut(CHUNK)
+            .zip(self.p.par_chunks(CHUNK))
+            .zip(self.mass.par_chunks(CHUNK))
+            .map(|((q, p), m)| {
+                q.iter_mut()
+                    .zip(p)
+                    .zip(m)
+                    .map(|((q, &p), &m)| {
+                        *q = m * p - *q;
+                        p * *q
+                    })
+                    .sum::<f64>()
+            })
+            .collect();
+        parts.iter().sum()
+    }
+
+    /// `x += alpha p`, `r -= alpha q` in one pass; returns `max |r| dt / rho` after it.
+    fn step_x_r(&mut self, alpha: f64) -> f64 {
+        self.x
+            .par_chunks_mut(CHUNK)
+            .zip(self.r.par_chunks_mut(CHUNK))
+            .zip(self.p.par_chunks(CHUNK))
+            .zip(self.q.par_chunks(CHUNK))
+            .zip(self.scale.par_chunks(CHUNK))
+            .map(|((((x, r), p), q), s)| {
+                let mut m = 0.0f64;
+                for i in 0..x.len() {
+                    x[i] += alpha * p[i];
+                    r[i] -= alpha * q[i];
+                    m = m.max((r[i] * s[i]).abs());
+                }
+                m
+            })
+            .reduce(|| 0.0, f64::max)
+    }
 }
 
-/// Which vector [`ViscousSolver::apply_a`] reads.
-#[derive(Clone, Copy)]
-enum Which {
-    X,
-    P,
-}
-
-/// `z = r / diag(A)`.
-fn precondition(z: &mut [f64], r: &[f64], inv_diag: &[f64]) {
-    z.par_iter_mut().zip(r.par_iter()).zip(inv_diag.par_iter()).for_each(|((z, &r), &d)| *z = r * d);
+/// `z = r / diag(A)` and the inner product `r . z` in one pass (chunked as [`CHUNK`] says).
+fn precondition_dot(z: &mut [f64], r: &[f64], inv_diag: &[f64]) -> f64 {
+    let parts: Vec<f64> = z
+        .par_chunks_mut(CHUNK)
+        .zip(r.par_chunks(CHUNK))
+        .zip(inv_diag.par_chunks(CHUNK))
+        .map(|((z, r), d)| {
+            z.iter_mut()
+                .zip(r)
+                .zip(d)
+                .map(|((z, &r), &d)| {
+                    *z = r * d;
+                    r * *z
+                })
+                .sum::<f64>()
+        })
+        .collect();
+    parts.iter().sum()
 }
 
 /// `max |r_i| s_i` (max is exact in any order).
@@ -306,16 +357,6 @@ fn wrap(x: isize, m: isize) -> usize {
     } else {
         x
     }) as usize
-}
-
-/// Inner product summed over fixed chunks in order: the same bits for any thread count.
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let parts: Vec<f64> = a
-        .par_chunks(CHUNK)
-        .zip(b.par_chunks(CHUNK))
-        .map(|(x, y)| x.iter().zip(y).map(|(&p, &q)| p * q).sum::<f64>())
-        .collect();
-    parts.iter().sum()
 }
 
 /// Refuses a cell array of the wrong length or with non-finite (or, if `positive`, non-positive) values.
@@ -488,26 +529,50 @@ impl Stress {
         sign * u[g.idx(c[0], c[1], c[2])]
     }
 
+    /// Whether the row of cells (or edges) with indices `j`, `k` along axes 1 and 2 lies at
+    /// least one cell inside the grid on both axes that move (axis 2 only in 3D). On such a
+    /// row every stencil of [`Stress::apply`] at `1 <= i <= n0 - 2` reads stored values only
+    /// (no wrap, ghost or wall face), so the passes index the arrays directly there, with the
+    /// same operands in the same order as [`Stress::face`] gives.
+    #[inline]
+    fn interior_row(&self, j: usize, k: usize) -> bool {
+        let n = self.grid.n;
+        n[0] >= 3 && j >= 1 && j + 2 <= n[1] && (self.grid.dims() == 2 || (k >= 1 && k + 2 <= n[2]))
+    }
+
     /// `out = V(u)`; wall faces and the z field of a 2D grid get zero.
     fn apply(&mut self, u: [&[f64]; 3], out: [&mut [f64]; 3]) {
         let g = self.grid.clone();
         let d = g.dims();
         let h = g.h;
         let [n0, n1, _] = g.n;
-        // normal stresses at cell centres
         let mut tn = std::mem::take(&mut self.tn);
         let mut ts = std::mem::take(&mut self.ts);
         let this = &*self;
+        // normal stresses at cell centres
         for (a, t) in tn.iter_mut().enumerate().take(d) {
+            let ua = u[a];
+            let sa = g.stride(a);
             t.par_chunks_mut(n0).enumerate().for_each(|(row, o)| {
-                let j = (row % n1) as isize;
-                let k = (row / n1) as isize;
-                for (i, v) in o.iter_mut().enumerate() {
-                    let c = [i as isize, j, k];
+                let j = row % n1;
+                let k = row / n1;
+                let generic = |i: usize| {
+                    let c = [i as isize, j as isize, k as isize];
                     let mut hi = c;
                     hi[a] += 1;
-                    let ci = i + n0 * row;
-                    *v = 2.0 * this.mu[ci] * (this.face(u[a], a, hi) - this.face(u[a], a, c)) / h;
+                    2.0 * this.mu[i + n0 * row] * (this.face(ua, a, hi) - this.face(ua, a, c)) / h
+                };
+                if this.interior_row(j, k) {
+                    o[0] = generic(0);
+                    for i in 1..n0 - 1 {
+                        let ci = i + n0 * row;
+                        o[i] = 2.0 * this.mu[ci] * (ua[ci + sa] - ua[ci]) / h;
+                    }
+                    o[n0 - 1] = generic(n0 - 1);
+                } else {
+                    for (i, v) in o.iter_mut().enumerate() {
+                        *v = generic(i);
+                    }
                 }
             });
         }
@@ -518,19 +583,36 @@ impl Stress {
             }
             let e = this.ext[p];
             let mu_e = &this.mu_e[p];
+            let (ua, ub) = (u[a], u[b]);
+            let (sa, sb) = (g.stride(a), g.stride(b));
             ts[p].par_chunks_mut(e[0]).enumerate().for_each(|(row, o)| {
-                let q1 = (row % e[1]) as isize;
-                let q2 = (row / e[1]) as isize;
-                for (q0, v) in o.iter_mut().enumerate() {
-                    let q = [q0 as isize, q1, q2];
+                let q1 = row % e[1];
+                let q2 = row / e[1];
+                let generic = |q0: usize| {
+                    let q = [q0 as isize, q1 as isize, q2 as isize];
                     let mut qb = q;
                     qb[b] -= 1;
                     let mut qa = q;
                     qa[a] -= 1;
-                    let gamma = (this.face(u[a], a, q) - this.face(u[a], a, qb) + this.face(u[b], b, q)
-                        - this.face(u[b], b, qa))
-                        / h;
-                    *v = mu_e[q0 + e[0] * row] * gamma;
+                    let gamma =
+                        (this.face(ua, a, q) - this.face(ua, a, qb) + this.face(ub, b, q) - this.face(ub, b, qa)) / h;
+                    mu_e[q0 + e[0] * row] * gamma
+                };
+                if this.interior_row(q1, q2) {
+                    o[0] = generic(0);
+                    let cell_row = n0 * (q1 + n1 * q2);
+                    for q0 in 1..n0 - 1 {
+                        let cq = q0 + cell_row;
+                        let gamma = (ua[cq] - ua[cq - sb] + ub[cq] - ub[cq - sa]) / h;
+                        o[q0] = mu_e[q0 + e[0] * row] * gamma;
+                    }
+                    for (q0, v) in o.iter_mut().enumerate().skip(n0 - 1) {
+                        *v = generic(q0);
+                    }
+                } else {
+                    for (q0, v) in o.iter_mut().enumerate() {
+                        *v = generic(q0);
+                    }
                 }
             });
         }
@@ -542,18 +624,18 @@ impl Stress {
             }
             let tn_a = &tn[a];
             let ts = &ts;
+            let sa = g.stride(a);
             o.par_chunks_mut(n0).enumerate().for_each(|(row, o)| {
                 let j = row % n1;
                 let k = row / n1;
-                for (i, v) in o.iter_mut().enumerate() {
+                let generic = |i: usize| {
                     let c = [i, j, k];
                     if g.is_wall_face(c, a) {
-                        *v = 0.0;
-                        continue;
+                        return 0.0;
                     }
                     let ci = i + n0 * row;
                     // a non-wall face has a low cell: wrapped only on a periodic axis
-                    let lo = if c[a] == 0 { ci + (g.n[a] - 1) * g.stride(a) } else { ci - g.stride(a) };
+                    let lo = if c[a] == 0 { ci + (g.n[a] - 1) * sa } else { ci - sa };
                     let mut s = tn_a[ci] - tn_a[lo];
                     for (p, &(pa, pb)) in PAIRS.iter().enumerate() {
                         if pb >= d || (pa != a && pb != a) {
@@ -569,7 +651,39 @@ impl Stress {
                         }
                         s += ts[p][at(hi)] - ts[p][at(c)];
                     }
-                    *v = s / h;
+                    s / h
+                };
+                if this.interior_row(j, k) {
+                    // per pair holding `a`, in the order of PAIRS: (shear array, edge stride
+                    // along the other axis, edge index of (0, j, k))
+                    let mut pairs: [(&[f64], usize, usize); 2] = [(&[], 0, 0); 2];
+                    let mut m = 0;
+                    for (p, &(pa, pb)) in PAIRS.iter().enumerate() {
+                        if pb >= d || (pa != a && pb != a) {
+                            continue;
+                        }
+                        let b = if pa == a { pb } else { pa };
+                        let e = this.ext[p];
+                        let es = [1, e[0], e[0] * e[1]][b];
+                        pairs[m] = (&ts[p][..], es, e[0] * (j + e[1] * k));
+                        m += 1;
+                    }
+                    let pairs = &pairs[..m];
+                    o[0] = generic(0);
+                    for i in 1..n0 - 1 {
+                        let ci = i + n0 * row;
+                        let mut s = tn_a[ci] - tn_a[ci - sa];
+                        for &(t, es, base) in pairs {
+                            let at = base + i;
+                            s += t[at + es] - t[at];
+                        }
+                        o[i] = s / h;
+                    }
+                    o[n0 - 1] = generic(n0 - 1);
+                } else {
+                    for (i, v) in o.iter_mut().enumerate() {
+                        *v = generic(i);
+                    }
                 }
             });
         }
