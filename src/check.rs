@@ -206,41 +206,68 @@ fn xml_escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;").replace('\'', "&apos;")
 }
 
-/// The verdicts as JUnit XML, for CI dashboards: one `testsuite` per case, one `testcase` per
-/// bound (`scheme N=resolution metric`), a `failure` with the measured value, the bound and
-/// where the bound comes from for each that does not hold.
-pub fn junit(suites: &[(String, &[Verdict])]) -> String {
+/// One bound as a JUnit test case: its class (`case.scheme`), its name, and for a bound that
+/// does not hold the failure message and text.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JunitCase {
+    pub class: String,
+    pub name: String,
+    pub failure: Option<(String, String)>,
+}
+
+/// A scheme case's verdicts as JUnit test cases: one per bound (`scheme N=resolution metric`),
+/// with the measured value, the bound and where the bound comes from for each that fails.
+pub fn junit_cases(case: &str, verdicts: &[Verdict]) -> Vec<JunitCase> {
+    verdicts
+        .iter()
+        .map(|v| {
+            let b = &v.bound;
+            let failure = (!v.pass).then(|| {
+                let bound = match (b.min, b.max) {
+                    (Some(lo), Some(hi)) => format!("in [{lo:e}, {hi:e}]"),
+                    (None, Some(m)) => format!("<= {m:e}"),
+                    (Some(m), None) => format!(">= {m:e}"),
+                    (None, None) => "none".into(),
+                };
+                let value = v.value.map_or("missing".to_string(), |x| format!("{x:e}"));
+                (format!("measured {value}, bound {bound}"), format!("{}: {}", b.metric.doc(), b.why))
+            });
+            JunitCase {
+                class: format!("{case}.{}", b.scheme),
+                name: format!("{} N={} {}", b.scheme, b.resolution, b.metric.name()),
+                failure,
+            }
+        })
+        .collect()
+}
+
+/// Test cases as JUnit XML, for CI dashboards: one `testsuite` per case, one `testcase` per
+/// bound, a `failure` for each bound that does not hold.
+pub fn junit(suites: &[(String, Vec<JunitCase>)]) -> String {
     let total: usize = suites.iter().map(|(_, v)| v.len()).sum();
-    let failed: usize = suites.iter().map(|(_, v)| counts(v).1).sum();
+    let failures = |v: &[JunitCase]| v.iter().filter(|c| c.failure.is_some()).count();
+    let failed: usize = suites.iter().map(|(_, v)| failures(v)).sum();
     let mut x = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     x += &format!("<testsuites name=\"elpmp-bench check\" tests=\"{total}\" failures=\"{failed}\">\n");
-    for (case, verdicts) in suites {
+    for (case, cases) in suites {
         x += &format!(
             "  <testsuite name=\"{}\" tests=\"{}\" failures=\"{}\">\n",
             xml_escape(case),
-            verdicts.len(),
-            counts(verdicts).1
+            cases.len(),
+            failures(cases)
         );
-        for v in verdicts.iter() {
-            let b = &v.bound;
-            let name = xml_escape(&format!("{} N={} {}", b.scheme, b.resolution, b.metric.name()));
-            let class = xml_escape(&format!("{case}.{}", b.scheme));
-            if v.pass {
-                x += &format!("    <testcase classname=\"{class}\" name=\"{name}\"/>\n");
-                continue;
+        for c in cases {
+            let (class, name) = (xml_escape(&c.class), xml_escape(&c.name));
+            match &c.failure {
+                None => x += &format!("    <testcase classname=\"{class}\" name=\"{name}\"/>\n"),
+                Some((message, text)) => {
+                    x += &format!(
+                        "    <testcase classname=\"{class}\" name=\"{name}\">\n      <failure type=\"threshold\" message=\"{}\">{}</failure>\n    </testcase>\n",
+                        xml_escape(message),
+                        xml_escape(text)
+                    )
+                }
             }
-            let bound = match (b.min, b.max) {
-                (Some(lo), Some(hi)) => format!("in [{lo:e}, {hi:e}]"),
-                (None, Some(m)) => format!("<= {m:e}"),
-                (Some(m), None) => format!(">= {m:e}"),
-                (None, None) => "none".into(),
-            };
-            let value = v.value.map_or("missing".to_string(), |x| format!("{x:e}"));
-            let message = xml_escape(&format!("measured {value}, bound {bound}"));
-            x += &format!(
-                "    <testcase classname=\"{class}\" name=\"{name}\">\n      <failure type=\"threshold\" message=\"{message}\">{}</failure>\n    </testcase>\n",
-                xml_escape(&format!("{}: {}", b.metric.doc(), b.why))
-            );
         }
         x += "  </testsuite>\n";
     }
@@ -335,7 +362,7 @@ mod tests {
             }
         };
         let v = evaluate(&bounds, &lookup);
-        let x = junit(&[("slab<&>".to_string(), &v[..])]);
+        let x = junit(&[("slab<&>".to_string(), junit_cases("slab<&>", &v))]);
         assert!(x.contains(r#"<testsuites name="elpmp-bench check" tests="3" failures="2">"#), "{x}");
         assert!(x.contains(r#"<testsuite name="slab&lt;&amp;&gt;" tests="3" failures="2">"#), "{x}");
         assert!(x.contains(r#"<testcase classname="slab&lt;&amp;&gt;.a" name="a N=30 linf_final_pct"/>"#), "{x}");

@@ -826,6 +826,8 @@ pub struct FlowVerdict {
     pub value: Option<f64>,
     pub bound: String,
     pub pass: bool,
+    /// Where the bound comes from (the threshold's `why`).
+    pub why: String,
 }
 
 /// Judge the thresholds against a summary (`lookup(resolution, metric)`).
@@ -846,7 +848,7 @@ pub fn evaluate(b: &Benchmark, lookup: &dyn Fn(usize, &str) -> Option<f64>) -> V
                 (Some(m), None) => format!(">= {m:.4e}"),
                 (None, None) => "none".into(),
             };
-            out.push(FlowVerdict { metric: t.metric.clone(), resolution: n, value, bound, pass });
+            out.push(FlowVerdict { metric: t.metric.clone(), resolution: n, value, bound, pass, why: t.why.clone() });
         }
     }
     out
@@ -860,6 +862,22 @@ pub fn lookup_json(v: &serde_json::Value, resolution: usize, metric: &str) -> Op
         .find(|r| r.get("resolution").and_then(|n| n.as_u64()) == Some(resolution as u64))?
         .get(metric)?
         .as_f64()
+}
+
+/// A benchmark's verdicts as JUnit test cases (class `spec.two-phase`, name `two-phase
+/// N=resolution metric`), with the measured value and the bound for each that fails.
+pub fn junit_cases(spec: &str, verdicts: &[FlowVerdict]) -> Vec<crate::check::JunitCase> {
+    verdicts
+        .iter()
+        .map(|v| crate::check::JunitCase {
+            class: format!("{spec}.two-phase"),
+            name: format!("two-phase N={} {}", v.resolution, v.metric),
+            failure: (!v.pass).then(|| {
+                let value = v.value.map_or("missing".to_string(), |x| format!("{x:e}"));
+                (format!("measured {value}, bound {}", v.bound), v.why.clone())
+            }),
+        })
+        .collect()
 }
 
 /// The table `check` prints for a benchmark.
@@ -969,6 +987,31 @@ mod tests {
         let shifted =
             evaluate(&b, &|r, m| lookup_json(&json, r, m).map(|x| if m == "centroid_final" { x * 1.01 } else { x }));
         assert!(shifted.iter().any(|v| !v.pass && v.metric == "centroid_final"));
+    }
+
+    /// `--junit` carries a flow benchmark's verdicts: one test case per bound, a failure (with
+    /// the measured value, or `missing`) for each that does not hold.
+    #[test]
+    fn junit_lists_every_flow_bound_and_each_failure() {
+        let (p, v) = find("hysing").unwrap();
+        let b = Benchmark::load(&p, v.as_deref()).unwrap();
+        let none_pass = evaluate(&b, &|_, m| if m == "centroid_final" { None } else { Some(f64::NAN) });
+        let x = crate::check::junit(&[("hysing".into(), junit_cases("hysing", &none_pass))]);
+        let n = none_pass.len();
+        assert!(x.contains(&format!(r#"<testsuite name="hysing" tests="{n}" failures="{n}">"#)), "{x}");
+        assert!(x.contains(r#"name="two-phase N=160 centroid_final">"#), "{x}");
+        assert!(x.contains("measured missing, bound"), "{x}");
+        assert!(x.contains("measured NaN, bound"), "{x}");
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/hysing/summary.json"))
+                .unwrap(),
+        )
+        .unwrap();
+        let ok = evaluate(&b, &|r, m| lookup_json(&json, r, m));
+        let x = crate::check::junit(&[("hysing".into(), junit_cases("hysing", &ok))]);
+        assert!(x.contains(&format!(r#"tests="{n}" failures="0""#)), "{x}");
+        assert_eq!(x.matches("<testcase ").count(), n);
+        assert!(x.contains(r#"<testcase classname="hysing.two-phase" name="two-phase N=40 centroid_final"/>"#), "{x}");
     }
 
     /// The parabola through the extreme sample and its neighbours finds the vertex of a

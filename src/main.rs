@@ -327,11 +327,17 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
     }
     let spec = a.case.as_deref().expect("clap requires a case without --all");
     if flow_bench::find(spec).is_some() {
-        if !a.params.is_empty() || a.out.is_some() || a.junit.is_some() {
-            return Err(anyhow!("check {spec}: a flow benchmark takes --from only (not --param, --out or --junit)"));
+        if !a.params.is_empty() || a.out.is_some() {
+            return Err(anyhow!("check {spec}: a flow benchmark takes --from and --junit only (not --param or --out)"));
         }
         let (_, verdicts, source) = flow_bench::check(spec, a.from.as_deref(), a.from.is_none())?;
         print!("{}", flow_bench::table(&format!("{spec} ({source})"), &verdicts));
+        if let Some(f) = &a.junit {
+            report::write_atomic(
+                f,
+                check::junit(&[(spec.to_string(), flow_bench::junit_cases(spec, &verdicts))]).as_bytes(),
+            )?;
+        }
         return Ok(if verdicts.iter().all(|v| v.pass) { Outcome::Ok } else { Outcome::ThresholdsFailed });
     }
     let mut case = case::load(spec)?;
@@ -364,7 +370,7 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
     };
     print!("{}", check::table(&format!("{} ({})", case.name, case.path.display()), &verdicts));
     if let Some(f) = &a.junit {
-        report::write_atomic(f, check::junit(&[(spec.to_string(), &verdicts[..])]).as_bytes())?;
+        report::write_atomic(f, check::junit(&[(spec.to_string(), check::junit_cases(spec, &verdicts))]).as_bytes())?;
     }
     Ok(if verdicts.iter().all(|v| v.pass) { Outcome::Ok } else { Outcome::ThresholdsFailed })
 }
@@ -434,7 +440,7 @@ fn check_all(a: &CheckArgs) -> Result<Outcome> {
     }
     let root = a.from.clone().unwrap_or_else(|| PathBuf::from("reports"));
     let (mut checked, mut failed, mut cases) = (0, 0, 0);
-    let mut suites: Vec<(String, Vec<check::Verdict>)> = Vec::new();
+    let mut suites: Vec<(String, Vec<check::JunitCase>)> = Vec::new();
     let specs = case_specs()?;
     let flow_specs = flow_bench::specs()?;
     if let Some(k) = a.skip.iter().find(|k| !specs.iter().any(|(shown, _)| shown == *k) && !flow_specs.contains(k)) {
@@ -464,7 +470,7 @@ fn check_all(a: &CheckArgs) -> Result<Outcome> {
         checked += verdicts.len();
         failed += f;
         cases += 1;
-        suites.push((shown, verdicts));
+        suites.push((shown.clone(), check::junit_cases(&shown, &verdicts)));
     }
     for spec in &flow_specs {
         if a.live && a.skip.contains(spec) {
@@ -482,10 +488,10 @@ fn check_all(a: &CheckArgs) -> Result<Outcome> {
         checked += verdicts.len();
         failed += verdicts.iter().filter(|v| !v.pass).count();
         cases += 1;
+        suites.push((spec.clone(), flow_bench::junit_cases(spec, &verdicts)));
     }
     if let Some(f) = &a.junit {
-        let views: Vec<(String, &[check::Verdict])> = suites.iter().map(|(n, v)| (n.clone(), &v[..])).collect();
-        report::write_atomic(f, check::junit(&views).as_bytes())?;
+        report::write_atomic(f, check::junit(&suites).as_bytes())?;
     }
     let how = if a.live { "run now" } else { "from their studies" };
     println!("all cases ({how}): {checked} thresholds of {cases} cases checked, {failed} exceeded or missing");
