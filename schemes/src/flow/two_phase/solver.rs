@@ -458,6 +458,18 @@ mod tests {
         }
     }
 
+    /// The same in 3D at 8 cells per radius over one capillary time, density ratio 1: the jump
+    /// 2 sigma / R within 1 % (measured +0.31 %) and max|u| mu / sigma at the end below 1e-4
+    /// (measured 1.8e-5). This is the test of the curvature's 3D fallback order (neighbours'
+    /// mean before the facet fit): with the fit first the same run gave -1.37 % and 6.6e-3.
+    #[test]
+    fn static_drop_3d_keeps_the_laplace_jump() {
+        let (ca, jump, steps) = static_drop(3, 1.0, 8, 1.0);
+        println!("3D static drop, 8 cells per radius, 1 capillary time: Ca {ca:.3e}, jump {jump:.5}, {steps} steps");
+        assert!((jump - 1.0).abs() < 0.01, "jump {jump} of 2 sigma / R");
+        assert!(ca < 1e-4, "capillary number {ca:e}");
+    }
+
     /// A drop of density ratio 1000 carried by a uniform flow through a periodic box without
     /// surface tension keeps the flow uniform: the momentum is advected with the mass fluxes
     /// of the density it belongs to (measured deviation 0 m/s after 40 steps).
