@@ -51,11 +51,12 @@
 //! A cell without heights along the largest normal component tries, in order:
 //!
 //! 1. heights in the other directions, by decreasing `|n_d|` (`n_d != 0`);
-//! 2. in 2D, a least-squares fit, weighted by the facet areas (lengths in 2D), through the
-//!    centroids `p_i` of the PLIC facets (Youngs' normal, the plane constant of `f`) of the cell
-//!    and its 8 (2D) or 26 (3D) neighbours with `0 < f < 1`, in the frame of the cell's normal
-//!    `n` with tangents `t_1, t_2` and its origin at the cell's own centroid (the cell centre if
-//!    the cell is not cut): `(x, y, z) = ((p - o) . t_1, (p - o) . t_2, (p - o) . n)`,
+//! 2. in 2D and only for a cut cell (`0 < f < 1`), a least-squares fit, weighted by the facet
+//!    areas (lengths in 2D), through the centroids `p_i` of the PLIC facets (Youngs' normal, the
+//!    plane constant of `f`) of the cell and its 8 (2D) or 26 (3D) neighbours with `0 < f < 1`,
+//!    in the frame of the cell's normal `n` with tangents `t_1, t_2` and its origin at the
+//!    cell's own centroid (the cell centre if the cell is not cut): `(x, y, z) = ((p - o) .
+//!    t_1, (p - o) . t_2, (p - o) . n)`,
 //!
 //!    ```text
 //!    2D: z = a_0 + a_1 x + a_2 x^2,                       kappa = -2 a_2 / (1 + a_1^2)^(3/2),
@@ -66,20 +67,25 @@
 //!    which needs at least 3 (6) facets and a non-singular normal matrix (Popinet 2009, Sec. 4,
 //!    falls back on a least-squares parabola through interface points of the neighbourhood);
 //! 3. the mean of the values that the neighbours (the same 3x3 or 3x3x3 block, clamped at walls
-//!    like every stencil) got from the stages before: heights (and in 2D the fit);
-//! 4. in 3D, the facet fit of stage 2;
+//!    like every stencil) got from the stages before;
+//! 4. the facet fit of stage 2 (every cell it was not tried on);
 //! 5. the mean of every value the neighbours got.
 //!
-//! Each stage reads only the values of the stages before it. The order differs between 2D and
-//! 3D by measurement. In 3D, with the fit before the neighbours' mean, a static drop (La =
-//! 12000, density ratio 1, one capillary time) at 16 cells per radius had currents max|u| mu /
-//! sigma growing to 1.5e-2 and a Laplace jump 3.3 % low; with exact curvature the same run
-//! keeps 1e-11, so the currents came from the curvature; with the mean first they stay below
-//! 6.1e-5 and the jump is 0.05 % high (the cells without heights are mostly the empty or full
-//! neighbours of cut cells: 383 of 447 on a sphere of R = 16 h; the fit alone has an L2 error
-//! of 1.8e-2 on a sphere of R = 10 h, heights 2.6e-3 at R = 16 h). In 2D the mean first gave the
-//! Hysing case-1 bubble at h = 1/40 a least circularity of 0.68 (0.90 with the fit first, TP2D
-//! 0.90), so 2D keeps the fit first.
+//! Each stage reads only the values of the stages before it. Which cells try the fit before the
+//! neighbours' mean is a measured choice; with exact curvature every static drop below keeps its
+//! currents at 1e-11, so the curvature is what drives them:
+//!
+//! - 3D, the fit first for every cell: a static drop (La = 12000, density ratio 1, one
+//!   capillary time) at 16 cells per radius had currents max|u| mu / sigma growing to 1.5e-2
+//!   and a Laplace jump 3.3 % low; the fit first only for cut cells: at 8 cells per radius
+//!   2.8e-3 and growing; the mean first for every cell: 6.1e-5 and +0.05 %. (The cells without
+//!   heights are mostly the empty or full neighbours of cut cells: 383 of 447 on a sphere of
+//!   R = 16 h; the fit alone has an L2 error of 1.8e-2 on a sphere of R = 10 h, heights 2.6e-3
+//!   at R = 16 h.)
+//! - 2D, 8 cells per radius, 100 capillary times, density ratio 1000: the fit first for every
+//!   cell gave currents up to 0.11 and a jump 56 % off; the mean first for uncut cells 1.1e-2
+//!   and 0.80 %. The mean first for cut cells too gave the Hysing case-1 bubble at h = 1/40 a
+//!   least circularity of 0.68 (0.90 with the fit first for cut cells, TP2D 0.90).
 //!
 //! A cell none of them reaches is left undefined (`kappa = 0`). `|kappa|` is clipped to `1/h`,
 //! the largest curvature the grid resolves. On a wall axis every stencil is extended by clamping
@@ -558,13 +564,14 @@ pub fn curvature(grid: &Grid, f: &[f64], out: &mut CurvatureField) -> Result<Cur
         })
         .collect();
     let cells: Vec<usize> = rows.into_iter().flatten().collect();
-    // 2D: the fit in the first stage, with the heights; 3D: after the neighbours' mean (module docs)
-    let fit_first = grid.dims() == 2;
+    // a cut cell in 2D takes the fit in the first stage, with the heights; every other cell
+    // after the neighbours' mean (module docs)
+    let fit_first = |c: usize| grid.dims() == 2 && f[c] > 0.0 && f[c] < 1.0;
     let first: Vec<Option<(f64, Method)>> = cells
         .par_iter()
         .map(|&c| {
             heights_of_cell(grid, f, c).or_else(|| {
-                if fit_first {
+                if fit_first(c) {
                     fit_of_cell(grid, f, c).map(|k| (k, Method::Fitted))
                 } else {
                     None
@@ -1042,7 +1049,7 @@ mod tests {
     }
 
     /// A cell whose Youngs normal vanishes (a symmetric blob centred on it, 2D) takes the mean of
-    /// the values its neighbours got from heights or the fit.
+    /// the values its neighbours got in the first stage: from heights, or, if cut, from the fit.
     #[test]
     fn symmetric_centre_takes_the_neighbour_mean() {
         let grid = periodic([12, 12, 1], 1.0);
@@ -1057,7 +1064,8 @@ mod tests {
         for dj in -1..=1isize {
             for di in -1..=1isize {
                 let m = grid.idx((5 + di) as usize, (5 + dj) as usize, 0);
-                if heights_of_cell(&grid, &f, m).is_some() || fit_of_cell(&grid, &f, m).is_some() {
+                let cut = f[m] > 0.0 && f[m] < 1.0;
+                if heights_of_cell(&grid, &f, m).is_some() || (cut && fit_of_cell(&grid, &f, m).is_some()) {
                     sum += out.kappa[m];
                     count += 1;
                 }

@@ -396,12 +396,23 @@ mod tests {
     use crate::flow::two_phase::shapes::ball_fraction;
 
     /// Static drop: (max |u| mu / sigma, pressure jump / (sigma (d - 1) / R), steps).
-    fn static_drop(dims: usize, ratio: f64, per_radius: usize, capillary_times: f64) -> (f64, f64, usize) {
+    /// In a periodic box of 5 R, or with `walled` in a box of 4 R with free-slip walls (the
+    /// `static_drop` benchmark's).
+    fn static_drop(
+        dims: usize,
+        ratio: f64,
+        per_radius: usize,
+        capillary_times: f64,
+        walled: bool,
+    ) -> (f64, f64, usize) {
         let r = 0.2;
         let h = r / per_radius as f64;
-        let n = (1.0 / h).round() as usize;
+        let side = if walled { 4.0 * r } else { 1.0 };
+        let n = (side / h).round() as usize;
         let shape = if dims == 2 { [n, n, 1] } else { [n, n, n] };
-        let g = Grid::new(shape, h, [Boundary::Periodic; 3]).unwrap();
+        let wall_z = if dims == 2 { Boundary::Periodic } else { Boundary::FreeSlip };
+        let bc = if walled { [Boundary::FreeSlip, Boundary::FreeSlip, wall_z] } else { [Boundary::Periodic; 3] };
+        let g = Grid::new(shape, h, bc).unwrap();
         let (rho, sigma) = (1.0, 1.0);
         // Laplace number La = sigma rho D / mu^2 = 12000
         let mu = (sigma * rho * 2.0 * r / 12000.0f64).sqrt();
@@ -415,7 +426,11 @@ mod tests {
             divergence_tol: 1e-10,
             viscous_tol: 1e-10,
         };
-        let c = [0.5 + 0.013, 0.5 - 0.007, if dims == 2 { 0.0 } else { 0.5 + 0.003 }];
+        let c = if walled {
+            [0.4131, 0.3887, if dims == 2 { 0.0 } else { 0.4053 }]
+        } else {
+            [0.5 + 0.013, 0.5 - 0.007, if dims == 2 { 0.0 } else { 0.5 + 0.003 }]
+        };
         let f = ball_fraction(&g, c, r, true);
         let mut s = TwoPhase::new(&g, params, f).unwrap();
         let t_sigma = (rho * (2.0 * r).powi(3) / sigma).sqrt();
@@ -452,7 +467,7 @@ mod tests {
     #[test]
     fn static_drop_keeps_the_laplace_jump() {
         for ratio in [1.0, 1000.0] {
-            let (ca, jump, _) = static_drop(2, ratio, 16, 0.1);
+            let (ca, jump, _) = static_drop(2, ratio, 16, 0.1, false);
             assert!((jump - 1.0).abs() < 0.01, "ratio {ratio}: jump {jump} of sigma / R");
             assert!(ca < 2e-5, "ratio {ratio}: capillary number {ca:e}");
         }
@@ -464,10 +479,23 @@ mod tests {
     /// mean before the facet fit): with the fit first the same run gave -1.37 % and 6.6e-3.
     #[test]
     fn static_drop_3d_keeps_the_laplace_jump() {
-        let (ca, jump, steps) = static_drop(3, 1.0, 8, 1.0);
+        let (ca, jump, steps) = static_drop(3, 1.0, 8, 1.0, false);
         println!("3D static drop, 8 cells per radius, 1 capillary time: Ca {ca:.3e}, jump {jump:.5}, {steps} steps");
         assert!((jump - 1.0).abs() < 0.01, "jump {jump} of 2 sigma / R");
         assert!(ca < 1e-4, "capillary number {ca:e}");
+    }
+
+    /// 2D at 8 cells per radius and density ratio 1000 in the benchmark's walled 4R box over 20
+    /// capillary times: max|u| mu / sigma at the end below 5e-4 (measured 1.0e-4) and the jump
+    /// within 1.2 % (measured +0.80 %). This is the test of the curvature's 2D fallback order
+    /// (an uncut cell takes its neighbours' mean before the facet fit): with the fit first the
+    /// same run gave 5.4e-3 and +1.19 %.
+    #[test]
+    fn static_drop_2d_coarse_keeps_the_currents_small() {
+        let (ca, jump, steps) = static_drop(2, 1000.0, 8, 20.0, true);
+        println!("2D static drop, 8 cells per radius, ratio 1000, 20 capillary times: Ca {ca:.3e}, jump {jump:.5}, {steps} steps");
+        assert!((jump - 1.0).abs() < 0.012, "jump {jump} of sigma / R");
+        assert!(ca < 5e-4, "capillary number {ca:e}");
     }
 
     /// A drop of density ratio 1000 carried by a uniform flow through a periodic box without
