@@ -514,6 +514,24 @@ fn neighbour_mean(grid: &Grid, out: &CurvatureField, c: usize) -> Option<f64> {
     (count > 0).then(|| sum / count as f64)
 }
 
+/// One fallback stage: `value` of every cell of `pending` (in parallel, from `out` as the
+/// stages before left it), split into the cells that got one and those still without.
+fn stage(
+    out: &CurvatureField,
+    pending: &[usize],
+    value: impl Fn(&CurvatureField, usize) -> Option<f64> + Sync,
+) -> (Vec<(usize, f64)>, Vec<usize>) {
+    let values: Vec<Option<f64>> = pending.par_iter().map(|&c| value(out, c)).collect();
+    let (mut got, mut rest) = (Vec::new(), Vec::new());
+    for (&c, v) in pending.iter().zip(values) {
+        match v {
+            Some(k) => got.push((c, k)),
+            None => rest.push(c),
+        }
+    }
+    (got, rest)
+}
+
 /// The curvature of the interface of the fraction `f` (one value per cell, in `[0, 1]` up to
 /// 1e-9) into `out` (module docs), with the number of cells per method. Refuses arrays whose
 /// length is not `grid.len()`, non-finite fractions and fractions outside `[-1e-9, 1 + 1e-9]`.
@@ -608,41 +626,22 @@ pub fn curvature(grid: &Grid, f: &[f64], out: &mut CurvatureField) -> Result<Cur
         }
     }
     // each later stage reads only the values of the stages before it
-    let means: Vec<Option<f64>> = pending.par_iter().map(|&c| neighbour_mean(grid, out, c)).collect();
-    let mut rest = Vec::new();
-    for (&c, m) in pending.iter().zip(means) {
-        match m {
-            Some(k) => {
-                stats.averaged += 1;
-                out.kappa[c] = k;
-                out.defined[c] = true;
-            }
-            None => rest.push(c),
-        }
+    let (means, rest) = stage(out, &pending, |o, c| neighbour_mean(grid, o, c));
+    for (c, k) in means {
+        stats.averaged += 1;
+        (out.kappa[c], out.defined[c]) = (k, true);
     }
-    let fits: Vec<Option<f64>> = rest.par_iter().map(|&c| fit_of_cell(grid, f, c)).collect();
-    let mut last = Vec::new();
-    for (&c, k) in rest.iter().zip(fits) {
-        match k {
-            Some(k) => {
-                stats.fitted += 1;
-                out.kappa[c] = clip(k / grid.h, &mut stats);
-                out.defined[c] = true;
-            }
-            None => last.push(c),
-        }
+    let (fits, last) = stage(out, &rest, |_, c| fit_of_cell(grid, f, c));
+    for (c, k) in fits {
+        stats.fitted += 1;
+        (out.kappa[c], out.defined[c]) = (clip(k / grid.h, &mut stats), true);
     }
-    let means: Vec<Option<f64>> = last.par_iter().map(|&c| neighbour_mean(grid, out, c)).collect();
-    for (&c, m) in last.iter().zip(means) {
-        match m {
-            Some(k) => {
-                stats.averaged += 1;
-                out.kappa[c] = k;
-                out.defined[c] = true;
-            }
-            None => stats.undefined += 1,
-        }
+    let (means, undefined) = stage(out, &last, |o, c| neighbour_mean(grid, o, c));
+    for (c, k) in means {
+        stats.averaged += 1;
+        (out.kappa[c], out.defined[c]) = (k, true);
     }
+    stats.undefined = undefined.len();
     Ok(stats)
 }
 
