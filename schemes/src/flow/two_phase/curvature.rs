@@ -72,8 +72,9 @@
 //! 5. the mean of every value the neighbours got.
 //!
 //! Each stage reads only the values of the stages before it. Which cells try the fit before the
-//! neighbours' mean is a measured choice; with exact curvature every static drop below keeps its
-//! currents at 1e-11, so the curvature is what drives them:
+//! neighbours' mean is a measured choice. With exact curvature the static drops at 8 cells per
+//! radius (3D at density ratio 1, 2D at 1000) keep max|u| mu / sigma below 3e-11, so the
+//! curvature is what drives their currents:
 //!
 //! - 3D, the fit first for every cell: a static drop (La = 12000, density ratio 1, one
 //!   capillary time) at 16 cells per radius had currents max|u| mu / sigma growing to 1.5e-2
