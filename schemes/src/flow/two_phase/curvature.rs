@@ -80,7 +80,7 @@
 //!   capillary time) at 16 cells per radius had currents max|u| mu / sigma growing to 1.5e-2
 //!   and a Laplace jump 3.3 % low; the fit first only for cut cells: at 8 cells per radius
 //!   2.8e-3 and growing; the mean first for every cell: 6.1e-5 and +0.05 %. (The cells without
-//!   heights are mostly the empty or full neighbours of cut cells: 383 of 447 on a sphere of
+//!   heights are mostly empty (f = 0) neighbours of cut cells: 383 of 447 on a sphere of
 //!   R = 16 h; the fit alone has an L2 error of 1.8e-2 on a sphere of R = 10 h, heights 2.6e-3
 //!   at R = 16 h.)
 //! - 2D, 8 cells per radius, 100 capillary times, density ratio 1000: the fit first for every
