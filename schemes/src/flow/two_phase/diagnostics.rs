@@ -148,7 +148,8 @@ fn segment(block: &[[f64; 3]; 3], f: f64) -> Option<([f64; 2], [f64; 2])> {
             }
         }
     }
-    best.1
+    // counter-clockwise about fluid 1: along `(-m_y, m_x)`, `m` pointing out of it
+    best.1.map(|(p, q)| if (q[0] - p[0]) * -m[1] + (q[1] - p[1]) * m[0] >= 0.0 { (p, q) } else { (q, p) })
 }
 
 /// Segments shorter than this (in cells) are left out of the perimeter polygon. Measured on a
@@ -157,10 +158,26 @@ fn segment(block: &[[f64; 3]; 3], f: f64) -> Option<([f64; 2], [f64; 2])> {
 /// order.
 const MIN_FACET: f64 = 0.2;
 
-/// Midpoints of the PLIC segments of a 2D field [m], one per cut cell whose segment is at
-/// least [`MIN_FACET`] long.
-fn facet_midpoints(g: &Grid, f: &[f64]) -> Vec<[f64; 2]> {
+/// A PLIC segment of a 2D cell, oriented counter-clockwise about fluid 1, in cell units of
+/// the whole grid.
+#[derive(Clone, Copy, Debug)]
+struct Facet {
+    cell: [usize; 3],
+    start: [f64; 2],
+    end: [f64; 2],
+}
+
+impl Facet {
+    fn mid(&self) -> [f64; 2] {
+        [0.5 * (self.start[0] + self.end[0]), 0.5 * (self.start[1] + self.end[1])]
+    }
+}
+
+/// The oriented PLIC segments of a 2D field at least [`MIN_FACET`] long, one per cut cell,
+/// with the flat index of each cell's facet (`usize::MAX` for none).
+fn facets(g: &Grid, f: &[f64]) -> (Vec<Facet>, Vec<usize>) {
     let mut out = Vec::new();
+    let mut of_cell = vec![usize::MAX; g.len()];
     for c in 0..g.len() {
         if f[c] <= 0.0 || f[c] >= 1.0 {
             continue;
@@ -174,31 +191,117 @@ fn facet_midpoints(g: &Grid, f: &[f64]) -> Vec<[f64; 2]> {
             }
         }
         if let Some((p, q)) = segment(&block, f[c]).filter(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1]) >= MIN_FACET) {
-            out.push([(cc[0] as f64 + 0.5 * (p[0] + q[0])) * g.h, (cc[1] as f64 + 0.5 * (p[1] + q[1])) * g.h]);
+            let at = |v: [f64; 2]| [cc[0] as f64 + v[0], cc[1] as f64 + v[1]];
+            of_cell[c] = out.len();
+            out.push(Facet { cell: cc, start: at(p), end: at(q) });
         }
+    }
+    (out, of_cell)
+}
+
+/// How far (in cells) the next facet of a loop is looked for: the cells within this many of
+/// the current one along each axis.
+const CHAIN_REACH: isize = 2;
+
+/// The loops of the interface: each a list of facets in order, counter-clockwise about fluid
+/// 1, and whether it closes. From a facet, the next is the unused facet among the cells within
+/// [`CHAIN_REACH`] whose start is nearest its end and whose direction turns by less than a
+/// right angle; a loop closes when its first facet is the nearest, and stays open when no
+/// candidate is left (a filament thinner than the facets resolve, or one broken into pieces):
+/// an open one is not closed by a segment from its end back to its start, which could cross
+/// the bubble. The order follows the interface, so a shape of any form (a skirt, a ring,
+/// several pieces) gets its perimeter; for the discs of the tests it gives the perimeter the
+/// order of angle about the centroid gave, to the last digit printed.
+fn loops(g: &Grid, f: &[f64]) -> Vec<(Vec<Facet>, bool)> {
+    let (all, of_cell) = facets(g, f);
+    // a displacement between two points in cell units, the nearest image on a periodic axis
+    let gap = |p: [f64; 2], q: [f64; 2]| -> [f64; 2] {
+        let mut d = [q[0] - p[0], q[1] - p[1]];
+        for (a, v) in d.iter_mut().enumerate() {
+            if g.bc[a] == super::grid::Boundary::Periodic {
+                let n = g.n[a] as f64;
+                *v -= n * (*v / n).round();
+            }
+        }
+        d
+    };
+    let dir = |x: &Facet| gap(x.start, x.end);
+    let mut used = vec![false; all.len()];
+    let mut out = Vec::new();
+    for first in 0..all.len() {
+        if used[first] {
+            continue;
+        }
+        used[first] = true;
+        let mut chain = vec![all[first]];
+        let (mut at, mut closed) = (first, false);
+        loop {
+            let cur = all[at];
+            let (dc, mut best) = (dir(&cur), None::<(f64, usize)>);
+            for di in -CHAIN_REACH..=CHAIN_REACH {
+                for dj in -CHAIN_REACH..=CHAIN_REACH {
+                    let nb = g.clamped(g.clamped(cur.cell, 0, di), 1, dj);
+                    let cand = of_cell[g.idx_of(nb)];
+                    if cand == usize::MAX || cand == at || (used[cand] && cand != first) {
+                        continue;
+                    }
+                    let dn = dir(&all[cand]);
+                    if dc[0] * dn[0] + dc[1] * dn[1] <= 0.0 {
+                        continue;
+                    }
+                    let d = gap(cur.end, all[cand].start);
+                    let d2 = d[0] * d[0] + d[1] * d[1];
+                    if best.is_none_or(|(b, i)| d2 < b || (d2 == b && cand < i)) {
+                        best = Some((d2, cand));
+                    }
+                }
+            }
+            match best {
+                Some((_, next)) if next != first => {
+                    used[next] = true;
+                    chain.push(all[next]);
+                    at = next;
+                }
+                Some(_) => {
+                    closed = true;
+                    break;
+                }
+                None => break,
+            }
+        }
+        out.push((chain, closed));
     }
     out
 }
 
-/// Perimeter of fluid 1 on a 2D grid [m]: the closed polygon through the midpoints of its
-/// PLIC segments taken in the order of their angle about the centroid. The sum of the
+/// Perimeter of fluid 1 on a 2D grid [m]: the sum over the interface's loops ([`loops`]) of
+/// the polygon (closed or open) through the midpoints of their PLIC segments. The sum of the
 /// segments' own lengths is not used: where the interface is tangent to a cell edge one line
 /// cannot hold the cell's fraction and follow the curve (at R = 10 h with the centre on a grid
 /// node it misses 3 % of the perimeter); the midpoints lie within `O(h^2)` of the interface
-/// wherever the normal is second order. For a bubble that is star-shaped about its centroid
-/// (a single rising bubble before break-up), which the benchmarks' circularity assumes.
+/// wherever the normal is second order.
 pub fn perimeter_2d(g: &Grid, f: &[f64]) -> f64 {
-    let x = centroid(g, f);
-    let mut pts: Vec<(f64, [f64; 2])> =
-        facet_midpoints(g, f).into_iter().map(|p| ((p[1] - x[1]).atan2(p[0] - x[0]), p)).collect();
-    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let n = pts.len();
-    (0..n)
-        .map(|i| {
-            let (p, q) = (pts[i].1, pts[(i + 1) % n].1);
-            ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt()
+    let gap = |p: [f64; 2], q: [f64; 2]| -> f64 {
+        let mut s = 0.0;
+        for a in 0..2 {
+            let mut d = q[a] - p[a];
+            if g.bc[a] == super::grid::Boundary::Periodic {
+                let n = g.n[a] as f64;
+                d -= n * (d / n).round();
+            }
+            s += d * d;
+        }
+        s.sqrt()
+    };
+    loops(g, f)
+        .iter()
+        .map(|(l, closed)| {
+            let n = l.len();
+            let links = if *closed { n } else { n - 1 };
+            (0..links).map(|i| gap(l[i].mid(), l[(i + 1) % n].mid())).sum::<f64>()
         })
-        .sum()
+        .sum::<f64>()
+        * g.h
 }
 
 /// Circularity `2 sqrt(pi A) / P` of fluid 1 on a 2D grid (1 for a circle).
@@ -264,5 +367,66 @@ mod tests {
                 assert!((hgt - 2.0 * r).abs() < 0.05 && (wid - 2.0 * r).abs() < 0.05, "extents {hgt} {wid}");
             }
         }
+    }
+
+    /// Shapes that are not star-shaped about their centroid: a ring (an angle about the
+    /// centroid meets the interface twice) and two discs apart. The perimeter follows each
+    /// loop of the interface; with the same points taken in order of angle about the
+    /// centroid instead, the ring's perimeter came out 6.4 times too long at n = 40 and 12.7
+    /// times at n = 80.
+    #[test]
+    fn perimeter_of_a_ring_and_of_two_discs() {
+        use std::f64::consts::PI;
+        for (n, tol, tol_two) in [(40usize, 2e-3, 3e-3), (80, 5e-4, 8e-4)] {
+            let g = Grid::new([n, n, 1], 1.0 / n as f64, [Boundary::FreeSlip, Boundary::NoSlip, Boundary::Periodic])
+                .unwrap();
+            let (c, r_out, r_in) = ([0.51, 0.47, 0.0], 0.4, 0.2);
+            let ring: Vec<f64> = ball_fraction(&g, c, r_out, true)
+                .iter()
+                .zip(ball_fraction(&g, c, r_in, true))
+                .map(|(a, b)| a - b)
+                .collect();
+            let exact = 2.0 * PI * (r_out + r_in);
+            let p = perimeter_2d(&g, &ring);
+            eprintln!("n = {n}: ring perimeter error {:e}", (p - exact) / exact);
+            assert!(((p - exact) / exact).abs() < tol, "ring perimeter {p} against {exact}");
+            let r = 0.15;
+            let two: Vec<f64> = ball_fraction(&g, [0.27, 0.3, 0.0], r, true)
+                .iter()
+                .zip(ball_fraction(&g, [0.71, 0.68, 0.0], r, true))
+                .map(|(a, b)| a + b)
+                .collect();
+            let exact = 2.0 * 2.0 * PI * r;
+            let p = perimeter_2d(&g, &two);
+            eprintln!("n = {n}: two discs' perimeter error {:e}", (p - exact) / exact);
+            assert!(((p - exact) / exact).abs() < tol_two, "two discs' perimeter {p} against {exact}");
+            for shape in [&two, &ring] {
+                let l = loops(&g, shape);
+                assert!(l.len() == 2 && l.iter().all(|(_, closed)| *closed), "{} loops", l.len());
+            }
+        }
+    }
+
+    /// A disc on a periodic axis, cut by the box's edge: the loop crosses the edge.
+    #[test]
+    fn perimeter_across_a_periodic_edge() {
+        let n = 80;
+        let g =
+            Grid::new([n, n, 1], 1.0 / n as f64, [Boundary::Periodic, Boundary::Periodic, Boundary::Periodic]).unwrap();
+        let r = 0.2;
+        let f: Vec<f64> = (0..g.len())
+            .map(|c| {
+                let p = g.centre(g.cell(c));
+                // the disc at (0.03, 0.5) and its image at (1.03, 0.5)
+                let d = (((p[0] - 0.03 + 0.5).rem_euclid(1.0) - 0.5).hypot(p[1] - 0.5) - r) / g.h;
+                (0.5 - d).clamp(0.0, 1.0)
+            })
+            .collect();
+        let exact = 2.0 * std::f64::consts::PI * r;
+        let p = perimeter_2d(&g, &f);
+        eprintln!("periodic disc perimeter error {:e}", (p - exact) / exact);
+        assert!(((p - exact) / exact).abs() < 5e-3, "perimeter {p} against {exact}");
+        let l = loops(&g, &f);
+        assert!(l.len() == 1 && l[0].1, "{} loops", l.len());
     }
 }
