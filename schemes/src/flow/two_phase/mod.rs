@@ -6,7 +6,7 @@
 //! advection), [`curvature`] (height functions), [`momentum`] (mass-consistent momentum
 //! advection), [`viscosity`] (the implicit stress operator), [`multigrid`] (the pressure
 //! Poisson solver), [`solver`] (the step that joins them), [`shapes`] (initial fractions),
-//! [`diagnostics`] (volume, centroid, velocity, perimeter). The flow benchmarks that verify it
+//! [`diagnostics`] (volume, centroid, velocity, perimeter), [`heat`] (temperature carried by the VOF fluxes). The flow benchmarks that verify it
 //! (Hysing's bubble, the static drop, the 3D rising bubble) are `studies/flow/*.toml`.
 
 // stencil code indexes several arrays by the same axis and cell: the index loops say it plainly
@@ -15,6 +15,7 @@
 pub mod curvature;
 pub mod diagnostics;
 pub mod grid;
+pub mod heat;
 pub mod momentum;
 pub mod multigrid;
 pub mod shapes;

@@ -355,6 +355,20 @@ fn update(grid: &Grid, f: &mut [f64], ua: &[f64], flux: &[f64], full: &[bool], a
     compensated_sum(parts.into_iter())
 }
 
+/// The cell-centred indicator `c_i = f_i > 1/2` of the fraction at the start of a step (module
+/// docs), fixed for all its sweeps.
+pub fn indicator(f: &[f64]) -> Vec<bool> {
+    f.par_iter().map(|&x| x > 0.5).collect()
+}
+
+/// Applies one recorded sweep to `f` as [`advect`] did: the same update, bit for bit, given the
+/// fractions before the sweep, the step's [`indicator`] `full`, the face velocities `ua` of the
+/// sweep's axis [m/s] and `dt / h` [s/m]; returns the round-off clipped. For a scheme
+/// that moves with the interface and needs the fractions between the sweeps.
+pub fn replay(grid: &Grid, f: &mut [f64], ua: &[f64], sweep: &Sweep, full: &[bool], dt_h: f64) -> f64 {
+    update(grid, f, ua, &sweep.flux, full, sweep.axis, dt_h)
+}
+
 /// Advances `f` by one step `dt` [s] in the face velocities `u` [m/s] ([`super::grid`]
 /// layout, discretely divergence-free, zero on wall faces; `u[2] = 0` on a 2D grid), sweeping
 /// in the order [`sweep_order`]`(grid.dims(), step)` (module docs). With `sweeps`, every
@@ -374,7 +388,7 @@ pub fn advect(
     let max_cfl = validate(grid, f, u, dt)?;
     let dt_h = dt / grid.h;
     let before = total_volume(grid, f);
-    let full: Vec<bool> = f.par_iter().map(|&x| x > 0.5).collect();
+    let full = indicator(f);
     let mut flux = vec![0.0; grid.len()];
     let mut clipped = Vec::with_capacity(3);
     for &axis in sweep_order(grid.dims(), step) {

@@ -1,0 +1,189 @@
+//! The heat transport against what it must keep: the total heat, the bounds of the initial
+//! temperatures, the temperature of each phase away from the interface, and the equilibrium of
+//! a closed box. Properties are the hot-bubble case's: gas `rho c` = 1014 J/(m^3 K) at 500 K
+//! inside, liquid 875.5 x 1900 J/(m^3 K) at 300 K outside.
+
+use super::*;
+use crate::flow::two_phase::grid::Boundary;
+use crate::flow::two_phase::shapes::ball_fraction;
+use crate::flow::two_phase::vof;
+
+const GAS: Thermal = Thermal { rho_c: 1014.0, k: 0.0338 };
+const LIQUID: Thermal = Thermal { rho_c: 875.5 * 1900.0, k: 0.13 };
+const T_GAS: f64 = 500.0;
+const T_LIQUID: f64 = 300.0;
+
+/// Temperatures tied to the phase: `T_GAS` where `f > 1/2`, else `T_LIQUID`, and the cells'
+/// capacity-weighted mix in between (the heat content of the two phases in the cell).
+fn tied(f: &[f64]) -> Vec<f64> {
+    f.iter()
+        .map(|&x| {
+            let (a, b) = (GAS.rho_c * x, LIQUID.rho_c * (1.0 - x));
+            (a * T_GAS + b * T_LIQUID) / (a + b)
+        })
+        .collect()
+}
+
+/// Runs `steps` steps of the VOF and the heat together in the fixed face velocities `u`;
+/// returns the largest excursion past `[T_LIQUID, T_GAS]` [K] and the largest relative heat
+/// change over the run.
+fn run(g: &Grid, f: &mut [f64], heat: &mut Heat, u: &[Vec<f64>; 3], dt: f64, steps: usize) -> (f64, f64) {
+    let e0 = heat.energy(g, f);
+    let (mut excursion, mut drift) = (0.0f64, 0.0f64);
+    for s in 0..steps {
+        let start = f.to_vec();
+        let mut sweeps = Vec::new();
+        vof::advect(g, f, u, dt, s, Some(&mut sweeps)).unwrap();
+        heat.advance(g, &start, f, u, &sweeps, dt).unwrap();
+        for &t in heat.temperature() {
+            excursion = excursion.max(T_LIQUID - t).max(t - T_GAS);
+        }
+        drift = drift.max(((heat.energy(g, f) - e0) / e0).abs());
+    }
+    (excursion, drift)
+}
+
+/// Face velocities of the stream function `psi` sampled at the cell corners: `u = d psi/dy`,
+/// `v = -d psi/dx` by differences, so the discrete divergence is zero to round-off.
+fn from_stream(g: &Grid, psi: impl Fn(f64, f64) -> f64) -> [Vec<f64>; 3] {
+    let h = g.h;
+    let mut u = [vec![0.0; g.len()], vec![0.0; g.len()], vec![0.0; g.len()]];
+    for c in 0..g.len() {
+        let [i, j, _] = g.cell(c);
+        let (x, y) = (i as f64 * h, j as f64 * h);
+        u[0][c] = (psi(x, y + h) - psi(x, y)) / h;
+        u[1][c] = -(psi(x + h, y) - psi(x, y)) / h;
+    }
+    u
+}
+
+/// A hot gas disc carried diagonally across a periodic box for one period, without
+/// conduction. Invariants: the total heat to round-off (the fluxes telescope and the flow is
+/// uniform); the temperature inside `[300, 500]` K (a uniform flow makes every sweep
+/// divergence free, so each update is a convex combination). Measured besides (not a property
+/// the scheme claims): one temperature per cell carries the gas that leaves a cut cell at that
+/// cell's temperature, nearly the liquid's at this capacity ratio (1640), so the gas cools by
+/// mixing alone: its coolest full cell ends at 303 K (R = 12.8 cells, Courant number 0.4),
+/// the warmest full liquid cell at 300.087 K.
+#[test]
+fn a_translated_hot_disc_keeps_its_heat_and_bounds() {
+    let n = 64;
+    let g =
+        Grid::new([n, n, 1], 0.02 / n as f64, [Boundary::Periodic, Boundary::Periodic, Boundary::Periodic]).unwrap();
+    let mut f = ball_fraction(&g, [0.0071, 0.0093, 0.0], 0.004, true);
+    let mut heat = Heat::new(&g, Thermal { k: 0.0, ..GAS }, Thermal { k: 0.0, ..LIQUID }, tied(&f)).unwrap();
+    let (vx, vy) = (0.2, 0.1);
+    let u = [vec![vx; g.len()], vec![vy; g.len()], vec![0.0; g.len()]];
+    let steps = 160;
+    let dt = 0.02 / vx / steps as f64; // Courant number 0.4 in x
+    let (excursion, drift) = run(&g, &mut f, &mut heat, &u, dt, steps);
+    let t = heat.temperature();
+    let gas = (0..g.len()).filter(|&c| f[c] == 1.0).map(|c| t[c]).fold(f64::INFINITY, f64::min);
+    let liquid = (0..g.len()).filter(|&c| f[c] == 0.0).map(|c| t[c]).fold(0.0, f64::max);
+    eprintln!(
+        "translation: excursion {excursion:e} K, heat drift {drift:e}, coolest gas {gas} K, warmest liquid {liquid} K"
+    );
+    assert!(excursion < 1e-9, "outside [300, 500] K by {excursion} K");
+    assert!(drift < 1e-13, "heat changed by {drift}");
+}
+
+/// One temperature everywhere stays that temperature to round-off while the interface moves
+/// and the cells' capacities change (LeVeque's vortex, whose sweeps compress and expand):
+/// the heat fluxes are the capacity fluxes times the temperature, so the heat and the capacity
+/// of every cell move together. A flux that gave the gas's volume the donor cell's mixed
+/// capacity would fail this.
+#[test]
+fn a_uniform_temperature_stays_uniform_while_the_interface_moves() {
+    use std::f64::consts::PI;
+    let n = 64;
+    let g = Grid::new([n, n, 1], 1.0 / n as f64, [Boundary::FreeSlip, Boundary::FreeSlip, Boundary::Periodic]).unwrap();
+    let mut f = ball_fraction(&g, [0.5, 0.75, 0.0], 0.15, true);
+    let mut heat =
+        Heat::new(&g, Thermal { k: 0.0, ..GAS }, Thermal { k: 0.0, ..LIQUID }, vec![400.0; g.len()]).unwrap();
+    let u = from_stream(&g, |x, y| (PI * x).sin().powi(2) * (PI * y).sin().powi(2) / PI);
+    run(&g, &mut f, &mut heat, &u, 0.4 * g.h, 64);
+    let worst = heat.temperature().iter().map(|t| (t - 400.0).abs()).fold(0.0, f64::max);
+    eprintln!("uniform temperature: largest departure {worst:e} K");
+    assert!(worst < 1e-9, "a uniform 400 K departed by {worst} K");
+}
+
+/// LeVeque's single vortex, out for half a period and back: the split sweeps compress and
+/// expand the cells, so the dilatation term works. Invariants: the total heat to the
+/// divergence's round-off; the bounds (the one weight that can go negative, module docs, was
+/// measured not to: the excursion is 2.3e-13 K, round-off).
+#[test]
+fn the_single_vortex_keeps_the_heat_and_the_bounds() {
+    use std::f64::consts::PI;
+    let n = 64;
+    let g = Grid::new([n, n, 1], 1.0 / n as f64, [Boundary::FreeSlip, Boundary::FreeSlip, Boundary::Periodic]).unwrap();
+    let mut f = ball_fraction(&g, [0.5, 0.75, 0.0], 0.15, true);
+    let mut heat = Heat::new(&g, Thermal { k: 0.0, ..GAS }, Thermal { k: 0.0, ..LIQUID }, tied(&f)).unwrap();
+    let out = from_stream(&g, |x, y| (PI * x).sin().powi(2) * (PI * y).sin().powi(2) / PI);
+    let back = out.clone().map(|c| c.into_iter().map(|v| -v).collect::<Vec<f64>>());
+    let dt = 0.4 * g.h; // Courant number 0.4 at the largest speed, 1
+    let steps = 128;
+    let (e1, d1) = run(&g, &mut f, &mut heat, &out, dt, steps);
+    let (e2, d2) = run(&g, &mut f, &mut heat, &back, dt, steps);
+    eprintln!("single vortex: excursion {:e} K, heat drift {:e}", e1.max(e2), d1.max(d2));
+    assert!(d1.max(d2) < 1e-12, "heat changed by {}", d1.max(d2));
+    assert!(e1.max(e2) < 1e-9, "outside [300, 500] K by {} K", e1.max(e2));
+}
+
+/// A closed box, fluids at rest, gas in the left half at 500 K and liquid in the right at
+/// 300 K: conduction alone keeps the total heat and tends to the one temperature that holds
+/// it, `sum C T / sum C` (300.12 K: the gas holds 1/1640 of the liquid's capacity). The liquid is
+/// made a hundred times more conductive than the case's, so that the box settles within the
+/// run (about four of the liquid's diffusion times across it).
+#[test]
+fn a_closed_box_relaxes_to_the_equilibrium_temperature() {
+    let n = 16;
+    let g =
+        Grid::new([n, 4, 1], 0.01 / n as f64, [Boundary::FreeSlip, Boundary::FreeSlip, Boundary::Periodic]).unwrap();
+    let f: Vec<f64> = (0..g.len()).map(|c| if g.cell(c)[0] < n / 2 { 1.0 } else { 0.0 }).collect();
+    let mut heat = Heat::new(&g, GAS, Thermal { k: 13.0, ..LIQUID }, tied(&f)).unwrap();
+    let e0 = heat.energy(&g, &f);
+    let total_c: f64 = f.iter().map(|&x| heat.capacity(x)).sum::<f64>() * g.cell_volume();
+    let t_eq = e0 / total_c;
+    let u = [vec![0.0; g.len()], vec![0.0; g.len()], vec![0.0; g.len()]];
+    let dt = 0.9 * heat.stable_dt(&g, &f);
+    let mut ff = f.clone();
+    let steps = 20000;
+    let (excursion, drift) = run(&g, &mut ff, &mut heat, &u, dt, steps);
+    let spread = heat.temperature().iter().map(|t| (t - t_eq).abs()).fold(0.0, f64::max);
+    eprintln!("closed box: T_eq {t_eq} K, spread {spread:e} K, drift {drift:e}, excursion {excursion:e}");
+    assert!(drift < 1e-13 && excursion < 1e-9);
+    assert!(spread < 1e-3 * (T_GAS - T_LIQUID), "{spread} K from the equilibrium {t_eq} K");
+}
+
+/// A step is refused when its sweeps are another step's, and when the conduction step is
+/// above the stable limit; the temperature is unchanged.
+#[test]
+fn foreign_sweeps_and_unstable_steps_are_refused() {
+    let n = 32;
+    let g =
+        Grid::new([n, n, 1], 0.01 / n as f64, [Boundary::Periodic, Boundary::Periodic, Boundary::Periodic]).unwrap();
+    let f0 = ball_fraction(&g, [0.005, 0.005, 0.0], 0.002, true);
+    let mut heat = Heat::new(&g, GAS, LIQUID, tied(&f0)).unwrap();
+    let u = [vec![0.1; g.len()], vec![0.0; g.len()], vec![0.0; g.len()]];
+    let dt = 0.3 * g.h / 0.1;
+    let mut f1 = f0.clone();
+    let mut sweeps = Vec::new();
+    vof::advect(&g, &mut f1, &u, dt, 0, Some(&mut sweeps)).unwrap();
+    let mut f2 = f1.clone();
+    let mut other = Vec::new();
+    vof::advect(&g, &mut f2, &u, dt, 1, Some(&mut other)).unwrap();
+    let before = heat.temperature().to_vec();
+    let e = heat.advance(&g, &f0, &f1, &u, &other, dt).unwrap_err();
+    assert!(e.to_string().contains("do not reproduce"), "{e}");
+    assert_eq!(heat.temperature(), &before[..]);
+    let big = 2.0 * heat.stable_dt(&g, &f1);
+    let ur = [vec![0.0; g.len()], vec![0.0; g.len()], vec![0.0; g.len()]];
+    let mut fr = f0.clone();
+    let mut rest = Vec::new();
+    vof::advect(&g, &mut fr, &ur, big, 0, Some(&mut rest)).unwrap();
+    let e = heat.advance(&g, &f0, &fr, &ur, &rest, big).unwrap_err();
+    assert!(matches!(e, SchemeError::Unstable { .. }), "{e}");
+    assert_eq!(heat.temperature(), &before[..]);
+    assert!(Heat::new(&g, Thermal { rho_c: 0.0, k: 1.0 }, LIQUID, before.clone()).is_err());
+    assert!(Heat::new(&g, GAS, LIQUID, vec![f64::NAN; g.len()]).is_err());
+}
