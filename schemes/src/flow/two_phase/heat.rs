@@ -13,7 +13,7 @@
 //! fluid 2, the face carries the heat
 //!
 //! ```text
-//! Q_i = ((rho c)_1 Phi_i + (rho c)_2 Psi_i) T_donor(i)          donor: upwind of the face
+//! Q_i = ((rho c)_1 Phi_i + (rho c)_2 Psi_i) T_f(i)
 //! ```
 //!
 //! and the sweep updates
@@ -33,9 +33,28 @@
 //! VOF computed between its sweeps (replayed with [`vof::replay`], bit for bit; a step whose
 //! replayed fractions differ from the flow's `f^{n+1}` is refused as not the flow's step).
 //!
-//! The donor temperature is first order (as the donor-cell fluxes of NGA2's two-phase scalars);
-//! the phase split of the flux is geometric, so a hot gas bubble gives the liquid the heat of
+//! The phase split of the flux is geometric, so a hot gas bubble gives the liquid the heat of
 //! the gas volume that crosses, not the heat of a liquid volume at the gas temperature.
+//!
+//! # Face temperatures
+//!
+//! `T_f` is the mean temperature of the volume that crosses the face in the sweep, from the
+//! cells upstream (`U`), donor (`C`, upwind of the face) and downstream (`D`) along the axis,
+//! `C_w = |w|` the face's Courant number (mirror images at walls, as the VOF's stencils):
+//!
+//! - `upwind`: `T_C` (first order; the donor-cell fluxes of NGA2's two-phase scalars);
+//! - `quick`: the mean over the swept part of the donor cell of QUICK's parabola (the one
+//!   whose averages over `U`, `C`, `D` are theirs), `T_C + (1 - C_w)(T_D - T_U)/4 +
+//!   ((T_D + T_U)/2 - T_C)(1/6 - C_w/2 + C_w^2/3)`: the finite volumes' QUICK face
+//!   (`5/6 T_C + 1/3 T_D - 1/6 T_U`) at `C_w -> 0`, and with the time integral of the swept
+//!   volume, which a one-step sweep needs (Leonard's QUICKEST in the cell-average form; the
+//!   sweeps' forward-Euler steps with the instantaneous face value would be unstable);
+//! - `bquick`: `quick`, with both faces (along the sweep's axis) of every cell that the sweep
+//!   leaves outside the bounds switched to `upwind` and the sweep redone, until no cell is
+//!   outside or no face is left to switch (Herrmann, Blanquart & Raman 2006); the bounds are
+//!   the initial temperatures' range;
+//! - `vanleer`: `T_C + psi(r) (1 - C_w)(T_D - T_C) / 2`, `r = (T_C - T_U)/(T_D - T_C)`,
+//!   `psi = (r + |r|)/(1 + |r|)` (van Leer 1974), the TVD limited Lax–Wendroff face.
 //!
 //! Conduction follows the advection, explicit:
 //!
@@ -55,6 +74,17 @@
 //! measured rather than proved: 0 K outside `[300, 500]` K in uniform translation, 2.3e-13 K
 //! in LeVeque's vortex (tests).
 //!
+//! Only the donor face keeps the bounds where the capacity jumps: a face temperature other
+//! than the donor's takes out of a cut cell a volume of one fluid at a temperature that is not
+//! the cell's, and with capacities 1640 apart what is left of the cell's heat then sits in a
+//! capacity that can be much smaller. On a hot disc carried across a periodic box (tests,
+//! 160 steps) `vanleer` went 29.8 K outside `[300, 500]` K and `quick` diverged (4.5e93 K),
+//! while on one fluid they converge at their orders 2 and 3. The capacity ratio is what does
+//! it: with the liquid's `rho c` set to 1, 10, 100 times the gas's, `quick` left the bounds
+//! by 20.4 K (its usual overshoot at a step), 1.8e4 K and 1.5e28 K, `vanleer` by 0 K at all
+//! three. `bquick`, whose switch falls back to the donor face where a cell leaves the bounds,
+//! stays inside them.
+//!
 //! # What one temperature per cell does
 //!
 //! A cut cell holds both fluids at one temperature, the capacity-weighted mix, and the gas that
@@ -67,6 +97,7 @@
 
 use super::grid::Grid;
 use super::vof::{self, Sweep};
+use crate::finite_volume::Variant;
 use crate::{compensated_sum, SchemeError};
 use rayon::prelude::*;
 
@@ -82,16 +113,28 @@ pub struct Thermal {
 /// The temperature of a two-phase grid.
 #[derive(Clone, Debug)]
 pub struct Heat {
+    variant: Variant,
     /// Fluid 1 (`f = 1`), fluid 2.
     fluids: [Thermal; 2],
     /// Cell temperatures [K].
     t: Vec<f64>,
+    /// The initial temperatures' range widened by a few ulps [K]: BQUICK's bounds.
+    bounds: (f64, f64),
+    /// Faces BQUICK switched to donor cells in the last step.
+    switched: u64,
 }
 
 impl Heat {
-    /// Temperature `t` [K] per cell of `grid` ([`super::grid`] layout). Refuses wrong lengths,
-    /// non-finite temperatures and non-positive properties.
-    pub fn new(grid: &Grid, inner: Thermal, outer: Thermal, t: Vec<f64>) -> Result<Self, SchemeError> {
+    /// Temperature `t` [K] per cell of `grid` ([`super::grid`] layout), carried with the face
+    /// temperatures of `variant` (module docs). Refuses wrong lengths, non-finite
+    /// temperatures and non-positive properties.
+    pub fn new(
+        variant: Variant,
+        grid: &Grid,
+        inner: Thermal,
+        outer: Thermal,
+        t: Vec<f64>,
+    ) -> Result<Self, SchemeError> {
         for (name, th) in [("inner", inner), ("outer", outer)] {
             if !(th.rho_c.is_finite() && th.rho_c > 0.0 && th.k.is_finite() && th.k >= 0.0) {
                 return Err(SchemeError::Setup(format!(
@@ -110,7 +153,44 @@ impl Heat {
         if let Some(c) = t.iter().position(|v| !v.is_finite()) {
             return Err(SchemeError::Setup(format!("two-phase heat: temperature of cell {c} is {}", t[c])));
         }
-        Ok(Self { fluids: [inner, outer], t })
+        let (lo, hi) = t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        // a few ulps, as the finite volumes' BQUICK allows
+        let tol = 4.0 * f64::EPSILON * lo.abs().max(hi.abs()).max(hi - lo);
+        Ok(Self { variant, fluids: [inner, outer], t, bounds: (lo - tol, hi + tol), switched: 0 })
+    }
+
+    /// Faces BQUICK switched to donor cells in the last step (0 for the other variants).
+    pub fn switched_faces(&self) -> u64 {
+        self.switched
+    }
+
+    /// The temperature of the volume crossing the low face of cell `c` along axis `a`, `w` its
+    /// Courant number (signed, nonzero), as the variant gives it (module docs); the donor's with
+    /// `donor`.
+    fn face_temperature(&self, grid: &Grid, t: &[f64], c: usize, a: usize, w: f64, donor: bool) -> f64 {
+        let cc = grid.cell(c);
+        let at = |d: isize| t[grid.idx_of(grid.clamped(cc, a, d))];
+        // upstream, donor and downstream cells of the face
+        let (up, don, down) = if w > 0.0 { (at(-2), at(-1), at(0)) } else { (at(1), at(0), at(-1)) };
+        if donor {
+            return don;
+        }
+        let cw = w.abs();
+        match self.variant {
+            Variant::VanLeer => {
+                let (dd, du) = (down - don, don - up);
+                if dd * du <= 0.0 {
+                    return don;
+                }
+                let r = du / dd;
+                don + 0.5 * (r + r.abs()) / (1.0 + r.abs()) * (1.0 - cw) * dd
+            }
+            // QUICK's parabola (averages `up`, `don`, `down`) averaged over the swept volume
+            _ => {
+                don + 0.25 * (1.0 - cw) * (down - up)
+                    + (0.5 * (down + up) - don) * (1.0 / 6.0 - 0.5 * cw + cw * cw / 3.0)
+            }
+        }
     }
 
     /// Cell temperatures [K].
@@ -191,39 +271,58 @@ impl Heat {
         let [r1, r2] = self.fluids.map(|x| x.rho_c);
         let mut f = f_start.to_vec();
         let mut t = self.t.clone();
+        let mut switched = 0u64;
         for sw in sweeps {
             let (a, ua) = (sw.axis, &u[sw.axis]);
-            // heat through the low face of every cell [J/m^3, cell units]
-            let q: Vec<f64> = (0..n)
-                .into_par_iter()
-                .map(|c| {
-                    let w = ua[c] * dt_h;
-                    if w == 0.0 {
-                        return 0.0;
-                    }
-                    let donor = if w > 0.0 {
-                        match grid.neighbour(c, a, -1) {
-                            Some(l) => l,
-                            None => return 0.0,
+            let mut f_next = f.clone();
+            vof::replay(grid, &mut f_next, ua, sw, &full, dt_h);
+            // faces (by the cell above them) taken as donor cells: BQUICK's switch
+            let mut donor_face = vec![self.variant == Variant::Upwind; n];
+            let mut out = vec![0.0; n];
+            loop {
+                // heat through the low face of every cell [J/m^3, cell units]
+                let q: Vec<f64> = (0..n)
+                    .into_par_iter()
+                    .map(|c| {
+                        let w = ua[c] * dt_h;
+                        if w == 0.0 || (w > 0.0 && grid.neighbour(c, a, -1).is_none()) {
+                            return 0.0;
                         }
-                    } else {
-                        c
-                    };
-                    let phi = sw.flux[c];
-                    (r1 * phi + r2 * (w - phi)) * t[donor]
-                })
-                .collect();
-            let e: Vec<f64> = (0..n)
-                .into_par_iter()
-                .map(|c| {
+                        let phi = sw.flux[c];
+                        (r1 * phi + r2 * (w - phi)) * self.face_temperature(grid, &t, c, a, w, donor_face[c])
+                    })
+                    .collect();
+                out.par_iter_mut().enumerate().for_each(|(c, o)| {
                     let (q_hi, w_hi) = grid.neighbour(c, a, 1).map_or((0.0, 0.0), |h| (q[h], ua[h] * dt_h));
                     let k = if full[c] { r1 } else { r2 };
-                    self.capacity(f[c]) * t[c] + (q[c] - q_hi) + k * tn[c] * (w_hi - ua[c] * dt_h)
-                })
-                .collect();
-            vof::replay(grid, &mut f, ua, sw, &full, dt_h);
-            t.par_iter_mut().zip(&e).zip(&f).for_each(|((tc, &ec), &fc)| *tc = ec / self.capacity(fc));
+                    let e = self.capacity(f[c]) * t[c] + (q[c] - q_hi) + k * tn[c] * (w_hi - ua[c] * dt_h);
+                    *o = e / self.capacity(f_next[c]);
+                });
+                if self.variant != Variant::Bquick {
+                    break;
+                }
+                // switch both faces of every cell out of bounds to donor cells, once
+                let mut fresh = 0u64;
+                for c in 0..n {
+                    if out[c] >= self.bounds.0 && out[c] <= self.bounds.1 {
+                        continue;
+                    }
+                    for face in [Some(c), grid.neighbour(c, a, 1)].into_iter().flatten() {
+                        if !donor_face[face] {
+                            donor_face[face] = true;
+                            fresh += 1;
+                        }
+                    }
+                }
+                if fresh == 0 {
+                    break;
+                }
+                switched += fresh;
+            }
+            t = out;
+            f = f_next;
         }
+        self.switched = switched;
         if f.iter().zip(f_end).any(|(a, b)| a.to_bits() != b.to_bits()) {
             return Err(SchemeError::Setup(
                 "two-phase heat: the sweeps given do not reproduce the flow's new fractions (not the same step)".into(),

@@ -557,9 +557,14 @@ mod tests {
         };
         let f = ball_fraction(&g, [0.5, 0.5, 0.0], 0.25, true);
         let t0: Vec<f64> = f.iter().map(|&x| if x > 0.5 { 500.0 } else { 300.0 }).collect();
-        let mut heat =
-            Heat::new(&g, Thermal { rho_c: 1014.0, k: 0.0338 }, Thermal { rho_c: 875.5 * 1900.0, k: 0.13 }, t0)
-                .unwrap();
+        let mut heat = Heat::new(
+            crate::finite_volume::Variant::Upwind,
+            &g,
+            Thermal { rho_c: 1014.0, k: 0.0338 },
+            Thermal { rho_c: 875.5 * 1900.0, k: 0.13 },
+            t0,
+        )
+        .unwrap();
         let mut s = TwoPhase::new(&g, params, f).unwrap();
         let e0 = heat.energy(&g, s.fraction());
         let (mut drift, mut excursion) = (0.0f64, 0.0f64);

@@ -4,6 +4,7 @@
 //! inside, liquid 875.5 x 1900 J/(m^3 K) at 300 K outside.
 
 use super::*;
+use crate::finite_volume::Variant;
 use crate::flow::two_phase::grid::Boundary;
 use crate::flow::two_phase::shapes::ball_fraction;
 use crate::flow::two_phase::vof;
@@ -58,33 +59,42 @@ fn from_stream(g: &Grid, psi: impl Fn(f64, f64) -> f64) -> [Vec<f64>; 3] {
 }
 
 /// A hot gas disc carried diagonally across a periodic box for one period, without
-/// conduction. Invariants: the total heat to round-off (the fluxes telescope and the flow is
-/// uniform); the temperature inside `[300, 500]` K (a uniform flow makes every sweep
-/// divergence free, so each update is a convex combination). Measured besides (not a property
-/// the scheme claims): one temperature per cell carries the gas that leaves a cut cell at that
-/// cell's temperature, nearly the liquid's at this capacity ratio (1640), so the gas cools by
-/// mixing alone: its coolest full cell ends at 303 K (R = 12.8 cells, Courant number 0.4),
-/// the warmest full liquid cell at 300.087 K.
+/// conduction, with each face rule. Invariants: the total heat to round-off (the fluxes
+/// telescope and the flow is uniform); for `upwind` and `bquick` the temperature inside
+/// `[300, 500]` K (a uniform flow makes every sweep divergence free, so each donor-cell update
+/// is a convex combination). Measured besides, not claimed: `vanleer` leaves the bounds by
+/// 29.8 K, `quick` diverges (4.5e93 K outside them after the 160 steps: module docs, so it is
+/// not run here), and every rule cools the gas by mixing alone (module docs):
+/// its coolest full cell ends at 303.0 (upwind), 307.8 (bquick), 303.9 (vanleer) K from 500 K
+/// (R = 12.8 cells, Courant number 0.4).
 #[test]
 fn a_translated_hot_disc_keeps_its_heat_and_bounds() {
-    let n = 64;
-    let g =
-        Grid::new([n, n, 1], 0.02 / n as f64, [Boundary::Periodic, Boundary::Periodic, Boundary::Periodic]).unwrap();
-    let mut f = ball_fraction(&g, [0.0071, 0.0093, 0.0], 0.004, true);
-    let mut heat = Heat::new(&g, Thermal { k: 0.0, ..GAS }, Thermal { k: 0.0, ..LIQUID }, tied(&f)).unwrap();
-    let (vx, vy) = (0.2, 0.1);
-    let u = [vec![vx; g.len()], vec![vy; g.len()], vec![0.0; g.len()]];
-    let steps = 160;
-    let dt = 0.02 / vx / steps as f64; // Courant number 0.4 in x
-    let (excursion, drift) = run(&g, &mut f, &mut heat, &u, dt, steps);
-    let t = heat.temperature();
-    let gas = (0..g.len()).filter(|&c| f[c] == 1.0).map(|c| t[c]).fold(f64::INFINITY, f64::min);
-    let liquid = (0..g.len()).filter(|&c| f[c] == 0.0).map(|c| t[c]).fold(0.0, f64::max);
-    eprintln!(
-        "translation: excursion {excursion:e} K, heat drift {drift:e}, coolest gas {gas} K, warmest liquid {liquid} K"
-    );
-    assert!(excursion < 1e-9, "outside [300, 500] K by {excursion} K");
-    assert!(drift < 1e-13, "heat changed by {drift}");
+    for variant in [Variant::Upwind, Variant::Bquick, Variant::VanLeer] {
+        let n = 64;
+        let g = Grid::new([n, n, 1], 0.02 / n as f64, [Boundary::Periodic; 3]).unwrap();
+        let mut f = ball_fraction(&g, [0.0071, 0.0093, 0.0], 0.004, true);
+        let mut heat =
+            Heat::new(variant, &g, Thermal { k: 0.0, ..GAS }, Thermal { k: 0.0, ..LIQUID }, tied(&f)).unwrap();
+        let (vx, vy) = (0.2, 0.1);
+        let u = [vec![vx; g.len()], vec![vy; g.len()], vec![0.0; g.len()]];
+        let steps = 160;
+        let dt = 0.02 / vx / steps as f64; // Courant number 0.4 in x
+        let (excursion, drift) = run(&g, &mut f, &mut heat, &u, dt, steps);
+        let t = heat.temperature();
+        let gas = (0..g.len()).filter(|&c| f[c] == 1.0).map(|c| t[c]).fold(f64::INFINITY, f64::min);
+        let liquid = (0..g.len()).filter(|&c| f[c] == 0.0).map(|c| t[c]).fold(0.0, f64::max);
+        eprintln!(
+            "translation, {}: excursion {excursion:e} K, heat drift {drift:e}, coolest gas {gas} K, warmest liquid {liquid} K",
+            variant.name()
+        );
+        assert!(drift < 1e-13, "{}: heat changed by {drift}", variant.name());
+        if variant == Variant::VanLeer {
+            // no bounds claimed with a capacity that jumps (module docs): measured
+            eprintln!("{}: {excursion:e} K outside [300, 500] K", variant.name());
+        } else {
+            assert!(excursion < 1e-9, "{}: outside [300, 500] K by {excursion} K", variant.name());
+        }
+    }
 }
 
 /// One temperature everywhere stays that temperature to round-off while the interface moves
@@ -99,7 +109,8 @@ fn a_uniform_temperature_stays_uniform_while_the_interface_moves() {
     let g = Grid::new([n, n, 1], 1.0 / n as f64, [Boundary::FreeSlip, Boundary::FreeSlip, Boundary::Periodic]).unwrap();
     let mut f = ball_fraction(&g, [0.5, 0.75, 0.0], 0.15, true);
     let mut heat =
-        Heat::new(&g, Thermal { k: 0.0, ..GAS }, Thermal { k: 0.0, ..LIQUID }, vec![400.0; g.len()]).unwrap();
+        Heat::new(Variant::Upwind, &g, Thermal { k: 0.0, ..GAS }, Thermal { k: 0.0, ..LIQUID }, vec![400.0; g.len()])
+            .unwrap();
     let u = from_stream(&g, |x, y| (PI * x).sin().powi(2) * (PI * y).sin().powi(2) / PI);
     run(&g, &mut f, &mut heat, &u, 0.4 * g.h, 64);
     let worst = heat.temperature().iter().map(|t| (t - 400.0).abs()).fold(0.0, f64::max);
@@ -117,7 +128,8 @@ fn the_single_vortex_keeps_the_heat_and_the_bounds() {
     let n = 64;
     let g = Grid::new([n, n, 1], 1.0 / n as f64, [Boundary::FreeSlip, Boundary::FreeSlip, Boundary::Periodic]).unwrap();
     let mut f = ball_fraction(&g, [0.5, 0.75, 0.0], 0.15, true);
-    let mut heat = Heat::new(&g, Thermal { k: 0.0, ..GAS }, Thermal { k: 0.0, ..LIQUID }, tied(&f)).unwrap();
+    let mut heat =
+        Heat::new(Variant::Upwind, &g, Thermal { k: 0.0, ..GAS }, Thermal { k: 0.0, ..LIQUID }, tied(&f)).unwrap();
     let out = from_stream(&g, |x, y| (PI * x).sin().powi(2) * (PI * y).sin().powi(2) / PI);
     let back = out.clone().map(|c| c.into_iter().map(|v| -v).collect::<Vec<f64>>());
     let dt = 0.4 * g.h; // Courant number 0.4 at the largest speed, 1
@@ -140,7 +152,7 @@ fn a_closed_box_relaxes_to_the_equilibrium_temperature() {
     let g =
         Grid::new([n, 4, 1], 0.01 / n as f64, [Boundary::FreeSlip, Boundary::FreeSlip, Boundary::Periodic]).unwrap();
     let f: Vec<f64> = (0..g.len()).map(|c| if g.cell(c)[0] < n / 2 { 1.0 } else { 0.0 }).collect();
-    let mut heat = Heat::new(&g, GAS, Thermal { k: 13.0, ..LIQUID }, tied(&f)).unwrap();
+    let mut heat = Heat::new(Variant::Upwind, &g, GAS, Thermal { k: 13.0, ..LIQUID }, tied(&f)).unwrap();
     let e0 = heat.energy(&g, &f);
     let total_c: f64 = f.iter().map(|&x| heat.capacity(x)).sum::<f64>() * g.cell_volume();
     let t_eq = e0 / total_c;
@@ -163,7 +175,7 @@ fn foreign_sweeps_and_unstable_steps_are_refused() {
     let g =
         Grid::new([n, n, 1], 0.01 / n as f64, [Boundary::Periodic, Boundary::Periodic, Boundary::Periodic]).unwrap();
     let f0 = ball_fraction(&g, [0.005, 0.005, 0.0], 0.002, true);
-    let mut heat = Heat::new(&g, GAS, LIQUID, tied(&f0)).unwrap();
+    let mut heat = Heat::new(Variant::Upwind, &g, GAS, LIQUID, tied(&f0)).unwrap();
     let u = [vec![0.1; g.len()], vec![0.0; g.len()], vec![0.0; g.len()]];
     let dt = 0.3 * g.h / 0.1;
     let mut f1 = f0.clone();
@@ -184,6 +196,53 @@ fn foreign_sweeps_and_unstable_steps_are_refused() {
     let e = heat.advance(&g, &f0, &fr, &ur, &rest, big).unwrap_err();
     assert!(matches!(e, SchemeError::Unstable { .. }), "{e}");
     assert_eq!(heat.temperature(), &before[..]);
-    assert!(Heat::new(&g, Thermal { rho_c: 0.0, k: 1.0 }, LIQUID, before.clone()).is_err());
-    assert!(Heat::new(&g, GAS, LIQUID, vec![f64::NAN; g.len()]).is_err());
+    assert!(Heat::new(Variant::Upwind, &g, Thermal { rho_c: 0.0, k: 1.0 }, LIQUID, before.clone()).is_err());
+    assert!(Heat::new(Variant::Upwind, &g, GAS, LIQUID, vec![f64::NAN; g.len()]).is_err());
+}
+
+/// L1 error [K] of a sine wave (cell averages, 400 +- 100 K, one fluid) carried once across
+/// a periodic box of `n` cells at Courant number 0.5 with the face temperatures of `variant`.
+fn sine_error(variant: Variant, n: usize) -> f64 {
+    use std::f64::consts::TAU;
+    let g = Grid::new([n, 2, 1], 1.0 / n as f64, [Boundary::Periodic; 3]).unwrap();
+    let avg = |c: usize| {
+        let x = g.cell(c)[0] as f64 * g.h;
+        400.0 + 100.0 * ((TAU * x).cos() - (TAU * (x + g.h)).cos()) / (TAU * g.h)
+    };
+    let exact: Vec<f64> = (0..g.len()).map(avg).collect();
+    let mut f = vec![0.0; g.len()];
+    let mut heat =
+        Heat::new(variant, &g, Thermal { k: 0.0, ..GAS }, Thermal { k: 0.0, ..LIQUID }, exact.clone()).unwrap();
+    let u = [vec![1.0; g.len()], vec![0.0; g.len()], vec![0.0; g.len()]];
+    let mut switched = 0;
+    for _ in 0..2 * n {
+        run(&g, &mut f, &mut heat, &u, 0.5 * g.h, 1);
+        switched += heat.switched_faces();
+    }
+    if variant == Variant::Bquick {
+        eprintln!("bquick at n = {n}: {switched} faces switched");
+    }
+    heat.temperature().iter().zip(&exact).map(|(a, b)| (a - b).abs()).sum::<f64>() / g.len() as f64
+}
+
+/// The observed order of each face rule on a smooth wave, n = 32 -> 64 -> 128 (one fluid, so
+/// this is the face rule alone). Measured L1 errors [K] and the order of the last doubling:
+/// upwind 16.9 / 9.10 / 4.72 (0.95), quick 1.41e-1 / 1.77e-2 / 2.22e-3 (3.00), vanleer
+/// 1.59 / 3.66e-1 / 8.62e-2 (2.09). Each formal order (1, 3, 2) is checked to 0.15. BQUICK
+/// switches faces at the wave's crests and troughs (96 / 176 / 304 over the runs), where the
+/// averages over cells shifted by part of a cell exceed the initial cells' range, its bounds:
+/// 1.41e-1 / 2.07e-2 / 3.48e-3 (2.57), checked above 2.4 and not above QUICK's 3.15.
+#[test]
+fn face_rules_converge_at_their_orders() {
+    for (variant, lo, hi) in [
+        (Variant::Upwind, 0.85, 1.15),
+        (Variant::Quick, 2.85, 3.15),
+        (Variant::VanLeer, 1.85, 2.15),
+        (Variant::Bquick, 2.4, 3.15),
+    ] {
+        let e: Vec<f64> = [32, 64, 128].iter().map(|&n| sine_error(variant, n)).collect();
+        let observed = (e[1] / e[2]).log2();
+        eprintln!("{}: errors {e:?}, order {observed:.2}", variant.name());
+        assert!((lo..=hi).contains(&observed), "{}: order {observed} outside [{lo}, {hi}]", variant.name());
+    }
 }
