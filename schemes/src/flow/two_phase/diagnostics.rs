@@ -203,15 +203,25 @@ fn facets(g: &Grid, f: &[f64]) -> (Vec<Facet>, Vec<usize>) {
 /// the current one along each axis.
 const CHAIN_REACH: isize = 2;
 
+/// How near a cell edge (in cells) a facet's end is taken to lie on it.
+const EDGE: f64 = 1e-9;
+
 /// The loops of the interface: each a list of facets in order, counter-clockwise about fluid
-/// 1, and whether it closes. From a facet, the next is the unused facet among the cells within
-/// [`CHAIN_REACH`] whose start is nearest its end and whose direction turns by less than a
-/// right angle; a loop closes when its first facet is the nearest, and stays open when no
-/// candidate is left (a filament thinner than the facets resolve, or one broken into pieces):
-/// an open one is not closed by a segment from its end back to its start, which could cross
-/// the bubble. The order follows the interface, so a shape of any form (a skirt, a ring,
-/// several pieces) gets its perimeter; for the discs of the tests it gives the perimeter the
-/// order of angle about the centroid gave, to the last digit printed.
+/// 1, and whether it closes. From a facet, the next is the facet of the cell across the edge
+/// it ends on, if that cell has one not yet used (the nearer start of the two cells at a
+/// corner); failing that, the unused facet among the cells within [`CHAIN_REACH`] whose start
+/// is nearest its end (PLIC lines do not meet across edges: at the bottom of a coarse bubble
+/// the nearest start alone skipped a cell and left it a loop of its own). Either way the
+/// direction must turn by less than a right angle. A loop closes when its first facet is the
+/// one found, and stays open when no candidate is left (a filament thinner than the facets
+/// resolve, or one broken into pieces); an open one is not closed by a segment from its end
+/// back to its start, which could cross the bubble. An open chain whose two ends lie within
+/// [`CHAIN_REACH`] of consecutive facets of a closed loop is a piece the walk stepped past (a
+/// cell whose facet the walk's choice skipped, measured on Hysing's bubble at h = 1/40): it is
+/// put back between the two, where it lengthens the loop least. The order follows the
+/// interface, so a shape of any form (a skirt, a ring, several pieces) gets its perimeter;
+/// for the discs of the tests it gives the perimeter the order of angle about the centroid
+/// gave, to the last digit printed.
 fn loops(g: &Grid, f: &[f64]) -> Vec<(Vec<Facet>, bool)> {
     let (all, of_cell) = facets(g, f);
     // a displacement between two points in cell units, the nearest image on a periodic axis
@@ -237,22 +247,42 @@ fn loops(g: &Grid, f: &[f64]) -> Vec<(Vec<Facet>, bool)> {
         let (mut at, mut closed) = (first, false);
         loop {
             let cur = all[at];
-            let (dc, mut best) = (dir(&cur), None::<(f64, usize)>);
-            for di in -CHAIN_REACH..=CHAIN_REACH {
-                for dj in -CHAIN_REACH..=CHAIN_REACH {
-                    let nb = g.clamped(g.clamped(cur.cell, 0, di), 1, dj);
-                    let cand = of_cell[g.idx_of(nb)];
-                    if cand == usize::MAX || cand == at || (used[cand] && cand != first) {
-                        continue;
-                    }
-                    let dn = dir(&all[cand]);
-                    if dc[0] * dn[0] + dc[1] * dn[1] <= 0.0 {
-                        continue;
-                    }
-                    let d = gap(cur.end, all[cand].start);
-                    let d2 = d[0] * d[0] + d[1] * d[1];
-                    if best.is_none_or(|(b, i)| d2 < b || (d2 == b && cand < i)) {
-                        best = Some((d2, cand));
+            let dc = dir(&cur);
+            // the cells across the edge (or the two edges, at a corner) the facet ends on
+            let mut across = Vec::with_capacity(2);
+            for a in 0..2 {
+                let x = cur.end[a] - cur.cell[a] as f64;
+                if x.abs() < EDGE {
+                    across.push((a, -1));
+                } else if (x - 1.0).abs() < EDGE {
+                    across.push((a, 1));
+                }
+            }
+            let mut best = None::<(f64, usize)>;
+            let consider = |nb: [usize; 3], best: &mut Option<(f64, usize)>| {
+                let cand = of_cell[g.idx_of(nb)];
+                if cand == usize::MAX || cand == at || (used[cand] && cand != first) {
+                    return;
+                }
+                let dn = dir(&all[cand]);
+                if dc[0] * dn[0] + dc[1] * dn[1] <= 0.0 {
+                    return;
+                }
+                let d = gap(cur.end, all[cand].start);
+                let d2 = d[0] * d[0] + d[1] * d[1];
+                if best.is_none_or(|(b, i)| d2 < b || (d2 == b && cand < i)) {
+                    *best = Some((d2, cand));
+                }
+            };
+            for &(a, d) in &across {
+                if g.offset(cur.cell, a, d).is_some() {
+                    consider(g.clamped(cur.cell, a, d), &mut best);
+                }
+            }
+            if best.is_none() {
+                for di in -CHAIN_REACH..=CHAIN_REACH {
+                    for dj in -CHAIN_REACH..=CHAIN_REACH {
+                        consider(g.clamped(g.clamped(cur.cell, 0, di), 1, dj), &mut best);
                     }
                 }
             }
@@ -271,7 +301,103 @@ fn loops(g: &Grid, f: &[f64]) -> Vec<(Vec<Facet>, bool)> {
         }
         out.push((chain, closed));
     }
+    // an open chain whose ends lie within reach of a closed loop is a piece of it the walk
+    // stepped past: it goes in where it lengthens the loop least
+    let near = |p: &Facet, q: &Facet| {
+        (0..2).all(|a| {
+            let d = (p.cell[a] as isize - q.cell[a] as isize).abs();
+            let d = if g.bc[a] == super::grid::Boundary::Periodic { d.min(g.n[a] as isize - d) } else { d };
+            d <= CHAIN_REACH
+        })
+    };
+    let len = |p: &Facet, q: &Facet| {
+        let d = gap(p.mid(), q.mid());
+        (d[0] * d[0] + d[1] * d[1]).sqrt()
+    };
+    let mut k = 0;
+    while k < out.len() {
+        if out[k].1 {
+            k += 1;
+            continue;
+        }
+        let (head, tail) = (out[k].0[0], *out[k].0.last().unwrap());
+        let mut best = None::<(f64, usize, usize)>;
+        for (l, (lp, closed)) in out.iter().enumerate() {
+            if !closed {
+                continue;
+            }
+            for i in 0..lp.len() {
+                let (a, b) = (&lp[i], &lp[(i + 1) % lp.len()]);
+                if near(a, &head) && near(&tail, b) {
+                    let cost = len(a, &head) + len(&tail, b) - len(a, b);
+                    if best.is_none_or(|(c, _, _)| cost < c) {
+                        best = Some((cost, l, i + 1));
+                    }
+                }
+            }
+        }
+        match best {
+            Some((_, l, at)) => {
+                let piece = out.remove(k).0;
+                let l = if l > k { l - 1 } else { l };
+                out[l].0.splice(at..at, piece);
+                k = 0;
+            }
+            None => k += 1,
+        }
+    }
+    for (l, closed) in out.iter_mut() {
+        if *closed {
+            tighten(l, &len);
+        }
+    }
     out
+}
+
+/// How many places back or forth [`tighten`] tries to move a facet.
+const TIGHTEN_REACH: usize = 3;
+
+/// Moves single facets of a closed loop to where they shorten it, within [`TIGHTEN_REACH`]
+/// places of where they are, until no move shortens it by more than round-off (at most a pass
+/// per facet). Where PLIC lines cross or overlap at a corner of the interface, the walk can
+/// take three short facets in an order that doubles back (Hysing's bubble at h = 1/40, step
+/// 227: 0.43 % on the perimeter); the order along the interface is the shortest one nearby.
+fn tighten(l: &mut Vec<Facet>, len: &impl Fn(&Facet, &Facet) -> f64) {
+    let n = l.len();
+    if n < 2 * TIGHTEN_REACH + 2 {
+        return;
+    }
+    for _ in 0..n {
+        let mut moved = false;
+        for i in 0..n {
+            let (prev, next) = ((i + n - 1) % n, (i + 1) % n);
+            // length saved by taking facet i out
+            let gain = len(&l[prev], &l[i]) + len(&l[i], &l[next]) - len(&l[prev], &l[next]);
+            let mut best = (1e-12, None);
+            for off in 1..=TIGHTEN_REACH {
+                for j in [(i + off) % n, (i + n - off - 1) % n] {
+                    // between j and j + 1, neither of them i
+                    let k = (j + 1) % n;
+                    if j == i || k == i {
+                        continue;
+                    }
+                    let cost = len(&l[j], &l[i]) + len(&l[i], &l[k]) - len(&l[j], &l[k]);
+                    if gain - cost > best.0 {
+                        best = (gain - cost, Some(j));
+                    }
+                }
+            }
+            if let Some(j) = best.1 {
+                let x = l.remove(i);
+                let j = if j > i { j - 1 } else { j };
+                l.insert(j + 1, x);
+                moved = true;
+            }
+        }
+        if !moved {
+            break;
+        }
+    }
 }
 
 /// Perimeter of fluid 1 on a 2D grid [m]: the sum over the interface's loops ([`loops`]) of

@@ -122,6 +122,9 @@ pub struct Heat {
     bounds: (f64, f64),
     /// Faces BQUICK switched to donor cells in the last step.
     switched: u64,
+    /// Cells BQUICK left outside the bounds in the last step, with every face switched, summed
+    /// over the sweeps.
+    unresolved: u64,
 }
 
 impl Heat {
@@ -156,12 +159,19 @@ impl Heat {
         let (lo, hi) = t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
         // a few ulps, as the finite volumes' BQUICK allows
         let tol = 4.0 * f64::EPSILON * lo.abs().max(hi.abs()).max(hi - lo);
-        Ok(Self { variant, fluids: [inner, outer], t, bounds: (lo - tol, hi + tol), switched: 0 })
+        Ok(Self { variant, fluids: [inner, outer], t, bounds: (lo - tol, hi + tol), switched: 0, unresolved: 0 })
     }
 
     /// Faces BQUICK switched to donor cells in the last step (0 for the other variants).
     pub fn switched_faces(&self) -> u64 {
         self.switched
+    }
+
+    /// Cells BQUICK left outside its bounds in the last step with both faces of the sweep
+    /// switched, summed over the sweeps (0 for the other variants): the donor face's own
+    /// excursion, module docs.
+    pub fn unresolved_cells(&self) -> u64 {
+        self.unresolved
     }
 
     /// The temperature of the volume crossing the low face of cell `c` along axis `a`, `w` its
@@ -271,7 +281,7 @@ impl Heat {
         let [r1, r2] = self.fluids.map(|x| x.rho_c);
         let mut f = f_start.to_vec();
         let mut t = self.t.clone();
-        let mut switched = 0u64;
+        let (mut switched, mut unresolved) = (0u64, 0u64);
         for sw in sweeps {
             let (a, ua) = (sw.axis, &u[sw.axis]);
             let mut f_next = f.clone();
@@ -315,6 +325,7 @@ impl Heat {
                     }
                 }
                 if fresh == 0 {
+                    unresolved += out.iter().filter(|&&v| v < self.bounds.0 || v > self.bounds.1).count() as u64;
                     break;
                 }
                 switched += fresh;
@@ -323,6 +334,7 @@ impl Heat {
             f = f_next;
         }
         self.switched = switched;
+        self.unresolved = unresolved;
         if f.iter().zip(f_end).any(|(a, b)| a.to_bits() != b.to_bits()) {
             return Err(SchemeError::Setup(
                 "two-phase heat: the sweeps given do not reproduce the flow's new fractions (not the same step)".into(),
