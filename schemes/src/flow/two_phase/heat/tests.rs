@@ -246,3 +246,30 @@ fn face_rules_converge_at_their_orders() {
         assert!((lo..=hi).contains(&observed), "{}: order {observed} outside [{lo}, {hi}]", variant.name());
     }
 }
+
+/// The same invariants on a 3D grid, whose step sweeps z as well: a hot gas ball carried
+/// along a diagonal of a periodic 16^3 box for 40 steps with conduction, and a uniform
+/// temperature carried the same way. Measured: heat drift 1.3e-16 and 0, excursion 0 and
+/// 4.5e-13 K (upwind, bquick); the uniform 400 K kept to 5.9e-11 K.
+#[test]
+fn a_hot_ball_in_3d_keeps_its_heat_and_bounds() {
+    let n = 16;
+    let g = Grid::new([n, n, n], 0.01 / n as f64, [Boundary::Periodic; 3]).unwrap();
+    let u = [vec![0.2; g.len()], vec![0.1; g.len()], vec![-0.16; g.len()]];
+    let dt = 0.4 * g.h / 0.2;
+    for variant in [Variant::Upwind, Variant::Bquick] {
+        let mut f = ball_fraction(&g, [0.0051, 0.0047, 0.0049], 0.003, true);
+        let mut heat = Heat::new(variant, &g, GAS, LIQUID, tied(&f)).unwrap();
+        assert!(dt < heat.stable_dt(&g, &f));
+        let (excursion, drift) = run(&g, &mut f, &mut heat, &u, dt, 40);
+        eprintln!("3D ball, {}: excursion {excursion:e} K, heat drift {drift:e}", variant.name());
+        assert!(drift < 1e-13, "{}: heat changed by {drift}", variant.name());
+        assert!(excursion < 1e-9, "{}: outside [300, 500] K by {excursion} K", variant.name());
+    }
+    let mut f = ball_fraction(&g, [0.0051, 0.0047, 0.0049], 0.003, true);
+    let mut heat = Heat::new(Variant::Bquick, &g, GAS, LIQUID, vec![400.0; g.len()]).unwrap();
+    run(&g, &mut f, &mut heat, &u, dt, 40);
+    let worst = heat.temperature().iter().map(|t| (t - 400.0).abs()).fold(0.0, f64::max);
+    eprintln!("3D uniform temperature: largest departure {worst:e} K");
+    assert!(worst < 1e-9, "a uniform 400 K departed by {worst} K");
+}
