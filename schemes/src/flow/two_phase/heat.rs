@@ -92,8 +92,9 @@
 //! mix is nearly the liquid's temperature, so a hot gas bubble cools by this mixing alone,
 //! without conduction: a disc of R = 12.8 cells carried once across a periodic box (Courant
 //! number 0.4, `k = 0`) keeps its heat to 1.7e-16 but its coolest full gas cell ends at
-//! 303 K from 500 K (test). That is the numerical dissipation of the finite volumes on this
-//! kind, which the hot-bubble comparison is to measure against the particle schemes.
+//! 303 K from 500 K (test). That is the finite volumes' numerical dissipation at an interface
+//! of this capacity ratio, which the hot-bubble comparison is to measure against the particle
+//! schemes.
 
 use super::grid::Grid;
 use super::vof::{self, Sweep};

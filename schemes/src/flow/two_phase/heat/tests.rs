@@ -1,6 +1,6 @@
 //! The heat transport against what it must keep: the total heat, the bounds of the initial
-//! temperatures, the temperature of each phase away from the interface, and the equilibrium of
-//! a closed box. Properties are the hot-bubble case's: gas `rho c` = 1014 J/(m^3 K) at 500 K
+//! temperatures, a uniform temperature while the interface moves, the face rules' orders, the
+//! equilibrium of a closed box, and its refusals. Properties are the hot-bubble case's: gas `rho c` = 1014 J/(m^3 K) at 500 K
 //! inside, liquid 875.5 x 1900 J/(m^3 K) at 300 K outside.
 
 use super::*;
