@@ -83,7 +83,9 @@
 //! it: with the liquid's `rho c` set to 1, 10, 100 times the gas's, `quick` left the bounds
 //! by 20.4 K (its usual overshoot at a step), 1.8e4 K and 1.5e28 K, `vanleer` by 0 K at all
 //! three. `bquick`, whose switch falls back to the donor face where a cell leaves the bounds,
-//! stays inside them.
+//! stays inside them in the tests; on the 3D bubble flow a few cells stayed up to 1.3e-5 K
+//! outside with both faces switched (the donor update's one weight above;
+//! [`Heat::unresolved_cells`] counts them).
 //!
 //! # What one temperature per cell does
 //!
