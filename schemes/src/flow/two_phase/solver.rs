@@ -535,15 +535,8 @@ mod tests {
         assert!(dev < 1e-9, "uniform flow changed by {dev:e} m/s");
     }
 
-    /// The heat of a hot bubble rising on the solver (Hysing's case 1 at h = 1/20, with the
-    /// hot-bubble case's capacities and conductivities), advanced with the sweeps each step
-    /// records: the sweeps reproduce the solver's new fractions bit for bit (or `advance`
-    /// refuses), the total heat changes only by what the projection leaves of the divergence
-    /// (measured 9.8e-13 relative over 40 steps, tolerance `|D u| dt` <= 1e-10), and the
-    /// temperature stays in `[300, 500]` K.
-    #[test]
-    fn a_hot_bubble_rising_keeps_its_heat() {
-        use crate::flow::two_phase::heat::{Heat, Thermal};
+    /// Hysing's case 1 at h = 1/20: its grid and the solver at rest.
+    fn hysing_coarse() -> (Grid, TwoPhase) {
         let g = Grid::new([20, 40, 1], 1.0 / 20.0, [Boundary::FreeSlip, Boundary::NoSlip, Boundary::Periodic]).unwrap();
         let params = TwoPhaseParams {
             inner: Fluid { rho: 100.0, mu: 1.0 },
@@ -556,6 +549,21 @@ mod tests {
             viscous_tol: 1e-10,
         };
         let f = ball_fraction(&g, [0.5, 0.5, 0.0], 0.25, true);
+        let s = TwoPhase::new(&g, params, f).unwrap();
+        (g, s)
+    }
+
+    /// The heat of a hot bubble rising on the solver (Hysing's case 1 at h = 1/20, with the
+    /// hot-bubble case's capacities and conductivities), advanced with the sweeps each step
+    /// records: the sweeps reproduce the solver's new fractions bit for bit (or `advance`
+    /// refuses), the total heat changes only by what the projection leaves of the divergence
+    /// (measured 9.8e-13 relative over 40 steps, tolerance `|D u| dt` <= 1e-10), and the
+    /// temperature stays in `[300, 500]` K.
+    #[test]
+    fn a_hot_bubble_rising_keeps_its_heat() {
+        use crate::flow::two_phase::heat::{Heat, Thermal};
+        let (g, mut s) = hysing_coarse();
+        let f = s.fraction();
         let t0: Vec<f64> = f.iter().map(|&x| if x > 0.5 { 500.0 } else { 300.0 }).collect();
         let mut heat = Heat::new(
             crate::finite_volume::Variant::Upwind,
@@ -565,7 +573,6 @@ mod tests {
             t0,
         )
         .unwrap();
-        let mut s = TwoPhase::new(&g, params, f).unwrap();
         let e0 = heat.energy(&g, s.fraction());
         let (mut drift, mut excursion) = (0.0f64, 0.0f64);
         for _ in 0..40 {
@@ -590,20 +597,7 @@ mod tests {
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             pool.install(|| {
-                let g = Grid::new([20, 40, 1], 1.0 / 20.0, [Boundary::FreeSlip, Boundary::NoSlip, Boundary::Periodic])
-                    .unwrap();
-                let params = TwoPhaseParams {
-                    inner: Fluid { rho: 100.0, mu: 1.0 },
-                    outer: Fluid { rho: 1000.0, mu: 10.0 },
-                    sigma: 24.5,
-                    gravity: [0.0, -0.98, 0.0],
-                    cfl: 0.25,
-                    dt_max: 0.01,
-                    divergence_tol: 1e-10,
-                    viscous_tol: 1e-10,
-                };
-                let f = ball_fraction(&g, [0.5, 0.5, 0.0], 0.25, true);
-                let mut s = TwoPhase::new(&g, params, f).unwrap();
+                let (_, mut s) = hysing_coarse();
                 for _ in 0..10 {
                     let dt = s.stable_dt();
                     s.step(dt).unwrap();

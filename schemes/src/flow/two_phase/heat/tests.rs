@@ -97,6 +97,17 @@ fn a_translated_hot_disc_keeps_its_heat_and_bounds() {
     }
 }
 
+/// LeVeque's single vortex on the unit square (free-slip walls, 64^2): the grid, a disc of
+/// R = 0.15 at (0.5, 0.75) and the face velocities (largest speed 1).
+fn vortex() -> (Grid, Vec<f64>, [Vec<f64>; 3]) {
+    use std::f64::consts::PI;
+    let n = 64;
+    let g = Grid::new([n, n, 1], 1.0 / n as f64, [Boundary::FreeSlip, Boundary::FreeSlip, Boundary::Periodic]).unwrap();
+    let f = ball_fraction(&g, [0.5, 0.75, 0.0], 0.15, true);
+    let u = from_stream(&g, |x, y| (PI * x).sin().powi(2) * (PI * y).sin().powi(2) / PI);
+    (g, f, u)
+}
+
 /// One temperature everywhere stays that temperature to round-off while the interface moves
 /// and the cells' capacities change (LeVeque's vortex, whose sweeps compress and expand):
 /// the heat fluxes are the capacity fluxes times the temperature, so the heat and the capacity
@@ -104,14 +115,10 @@ fn a_translated_hot_disc_keeps_its_heat_and_bounds() {
 /// capacity would fail this.
 #[test]
 fn a_uniform_temperature_stays_uniform_while_the_interface_moves() {
-    use std::f64::consts::PI;
-    let n = 64;
-    let g = Grid::new([n, n, 1], 1.0 / n as f64, [Boundary::FreeSlip, Boundary::FreeSlip, Boundary::Periodic]).unwrap();
-    let mut f = ball_fraction(&g, [0.5, 0.75, 0.0], 0.15, true);
+    let (g, mut f, u) = vortex();
     let mut heat =
         Heat::new(Variant::Upwind, &g, Thermal { k: 0.0, ..GAS }, Thermal { k: 0.0, ..LIQUID }, vec![400.0; g.len()])
             .unwrap();
-    let u = from_stream(&g, |x, y| (PI * x).sin().powi(2) * (PI * y).sin().powi(2) / PI);
     run(&g, &mut f, &mut heat, &u, 0.4 * g.h, 64);
     let worst = heat.temperature().iter().map(|t| (t - 400.0).abs()).fold(0.0, f64::max);
     eprintln!("uniform temperature: largest departure {worst:e} K");
@@ -124,13 +131,9 @@ fn a_uniform_temperature_stays_uniform_while_the_interface_moves() {
 /// measured not to: the excursion is 2.3e-13 K, round-off).
 #[test]
 fn the_single_vortex_keeps_the_heat_and_the_bounds() {
-    use std::f64::consts::PI;
-    let n = 64;
-    let g = Grid::new([n, n, 1], 1.0 / n as f64, [Boundary::FreeSlip, Boundary::FreeSlip, Boundary::Periodic]).unwrap();
-    let mut f = ball_fraction(&g, [0.5, 0.75, 0.0], 0.15, true);
+    let (g, mut f, out) = vortex();
     let mut heat =
         Heat::new(Variant::Upwind, &g, Thermal { k: 0.0, ..GAS }, Thermal { k: 0.0, ..LIQUID }, tied(&f)).unwrap();
-    let out = from_stream(&g, |x, y| (PI * x).sin().powi(2) * (PI * y).sin().powi(2) / PI);
     let back = out.clone().map(|c| c.into_iter().map(|v| -v).collect::<Vec<f64>>());
     let dt = 0.4 * g.h; // Courant number 0.4 at the largest speed, 1
     let steps = 128;
