@@ -257,8 +257,9 @@ impl Heat {
 
     /// One step `dt` [s] with the flow's VOF step: `f_start` and `f_end` its fractions before
     /// and after, `u` the face velocities that moved them [m/s], `sweeps` its recorded sweeps in
-    /// order (module docs). Refuses a step whose sweeps do not reproduce `f_end`, and a
-    /// conduction step above [`Self::stable_dt`]; the temperature is then unchanged.
+    /// order (module docs). Refuses a step whose sweeps do not reproduce `f_end`, a negative or
+    /// non-finite `dt` and a conduction step above [`Self::stable_dt`]; the temperature is then
+    /// unchanged.
     pub fn advance(
         &mut self,
         grid: &Grid,
@@ -277,6 +278,13 @@ impl Heat {
                 sweeps.len(),
                 grid.dims()
             )));
+        }
+        if !(dt.is_finite() && dt >= 0.0) {
+            return Err(SchemeError::Setup(format!("two-phase heat: step {dt} s must be finite and not negative")));
+        }
+        let limit = self.stable_dt(grid, f_end);
+        if dt > limit {
+            return Err(SchemeError::Unstable { scheme: "two-phase heat (conduction)".into(), dt, limit });
         }
         let dt_h = dt / grid.h;
         let full = vof::indicator(f_start);
@@ -336,17 +344,12 @@ impl Heat {
             t = out;
             f = f_next;
         }
-        self.switched = switched;
-        self.unresolved = unresolved;
         if f.iter().zip(f_end).any(|(a, b)| a.to_bits() != b.to_bits()) {
             return Err(SchemeError::Setup(
                 "two-phase heat: the sweeps given do not reproduce the flow's new fractions (not the same step)".into(),
             ));
         }
-        let limit = self.stable_dt(grid, f_end);
-        if dt > limit {
-            return Err(SchemeError::Unstable { scheme: "two-phase heat (conduction)".into(), dt, limit });
-        }
+        (self.switched, self.unresolved) = (switched, unresolved);
         let k: Vec<f64> = f_end.iter().map(|&x| self.conductivity(x)).collect();
         let s = dt / (grid.h * grid.h);
         let out: Vec<f64> = (0..n)

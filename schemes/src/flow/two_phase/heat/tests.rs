@@ -170,8 +170,8 @@ fn a_closed_box_relaxes_to_the_equilibrium_temperature() {
     assert!(spread < 1e-3 * (T_GAS - T_LIQUID), "{spread} K from the equilibrium {t_eq} K");
 }
 
-/// A step is refused when its sweeps are another step's, and when the conduction step is
-/// above the stable limit; the temperature is unchanged.
+/// A step is refused when its sweeps are another step's, when the conduction step is above
+/// the stable limit and when it is not a number; the temperature is unchanged.
 #[test]
 fn foreign_sweeps_and_unstable_steps_are_refused() {
     let n = 32;
@@ -179,8 +179,9 @@ fn foreign_sweeps_and_unstable_steps_are_refused() {
         Grid::new([n, n, 1], 0.01 / n as f64, [Boundary::Periodic, Boundary::Periodic, Boundary::Periodic]).unwrap();
     let f0 = ball_fraction(&g, [0.005, 0.005, 0.0], 0.002, true);
     let mut heat = Heat::new(Variant::Upwind, &g, GAS, LIQUID, tied(&f0)).unwrap();
-    let u = [vec![0.1; g.len()], vec![0.0; g.len()], vec![0.0; g.len()]];
-    let dt = 0.3 * g.h / 0.1;
+    let u = [vec![0.2; g.len()], vec![0.0; g.len()], vec![0.0; g.len()]];
+    let dt = 0.3 * g.h / 0.2;
+    assert!(dt < heat.stable_dt(&g, &f0));
     let mut f1 = f0.clone();
     let mut sweeps = Vec::new();
     vof::advect(&g, &mut f1, &u, dt, 0, Some(&mut sweeps)).unwrap();
@@ -198,6 +199,9 @@ fn foreign_sweeps_and_unstable_steps_are_refused() {
     vof::advect(&g, &mut fr, &ur, big, 0, Some(&mut rest)).unwrap();
     let e = heat.advance(&g, &f0, &fr, &ur, &rest, big).unwrap_err();
     assert!(matches!(e, SchemeError::Unstable { .. }), "{e}");
+    assert_eq!(heat.temperature(), &before[..]);
+    let e = heat.advance(&g, &f0, &f1, &u, &sweeps, f64::NAN).unwrap_err();
+    assert!(e.to_string().contains("must be finite"), "{e}");
     assert_eq!(heat.temperature(), &before[..]);
     assert!(Heat::new(Variant::Upwind, &g, Thermal { rho_c: 0.0, k: 1.0 }, LIQUID, before.clone()).is_err());
     assert!(Heat::new(Variant::Upwind, &g, GAS, LIQUID, vec![f64::NAN; g.len()]).is_err());
