@@ -6,8 +6,9 @@
 //! advection), [`curvature`] (height functions), [`momentum`] (mass-consistent momentum
 //! advection), [`viscosity`] (the implicit stress operator), [`multigrid`] (the pressure
 //! Poisson solver), [`solver`] (the step that joins them), [`shapes`] (initial fractions),
-//! [`diagnostics`] (volume, centroid, velocity, perimeter), [`heat`] (temperature carried by the VOF fluxes). The flow benchmarks that verify it
-//! (Hysing's bubble, the static drop, the 3D rising bubble) are `studies/flow/*.toml`.
+//! [`diagnostics`] (volume, centroid, velocity, perimeter), [`heat`] (a temperature carried
+//! by the VOF's fluxes). The flow benchmarks that verify it (Hysing's bubble, the static
+//! drop, the 3D rising bubble) are `studies/flow/*.toml`.
 
 // stencil code indexes several arrays by the same axis and cell: the index loops say it plainly
 #![allow(clippy::needless_range_loop)]
