@@ -174,8 +174,11 @@ enum Outcome {
     ThresholdsFailed,
 }
 
+/// The command line as a user would type it: the program as installed, `elpmp-bench`,
+/// whatever path it was started from.
 fn command_line() -> String {
-    std::env::args().collect::<Vec<_>>().join(" ")
+    let argv: Vec<String> = std::iter::once("elpmp-bench".to_string()).chain(std::env::args().skip(1)).collect();
+    plan::shell_join(&argv)
 }
 
 fn run_study(a: StudyArgs) -> Result<Outcome> {
