@@ -16,6 +16,7 @@
 //! reference values of the benchmark's TP2D code. Resolutions are cells per unit length
 //! (`h = 1 / N`).
 
+use crate::hot_bubble::{HeatTable, Lockstep};
 use crate::report::{self, plot};
 use anyhow::{anyhow, bail, Context, Result};
 use schemes::flow::two_phase::diagnostics::{cell_velocity, centroid, circularity_2d, extents, mean_velocity, volume};
@@ -47,7 +48,21 @@ pub fn find(spec: &str) -> Option<(PathBuf, Option<String>)> {
         return kind.filter(|k| KINDS.contains(&k.as_str())).map(|_| (direct.to_path_buf(), variant));
     }
     let p = dir().join(format!("{name}.toml"));
-    p.is_file().then_some((p, variant))
+    if p.is_file() {
+        return Some((p, variant));
+    }
+    // a case beside the scalar cases that rides on the two-phase solver (the hot bubble)
+    let q = crate::case::studies_dir().join(format!("{}.toml", name.replace('-', "_")));
+    is_flow_file(&q).then_some((q, variant))
+}
+
+/// Whether `p` is a TOML file whose `case.kind` is a flow benchmark's.
+fn is_flow_file(p: &Path) -> bool {
+    std::fs::read_to_string(p)
+        .ok()
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .and_then(|t| t.get("case").and_then(|c| c.get("kind")).and_then(|k| k.as_str()).map(str::to_string))
+        .is_some_and(|k| KINDS.contains(&k.as_str()))
 }
 
 /// Every benchmark and variant: (shown name, spec).
@@ -61,7 +76,14 @@ pub fn specs() -> Result<Vec<String>> {
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().and_then(|x| x.to_str()) == Some("toml"))
         .collect();
-    files.sort();
+    let beside = crate::case::studies_dir();
+    if let Ok(rd) = std::fs::read_dir(&beside) {
+        files.extend(
+            rd.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().and_then(|x| x.to_str()) == Some("toml") && is_flow_file(p)),
+        );
+    }
+    files.sort_by_key(|p| p.file_stem().map(|s| s.to_os_string()));
     let mut out = Vec::new();
     for p in files {
         let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
@@ -150,6 +172,8 @@ struct File {
     threshold: Vec<FlowThreshold>,
     #[serde(default)]
     variants: toml::Table,
+    /// The temperature every scheme carries (`kind = "hot-bubble"` only).
+    heat: Option<HeatTable>,
 }
 
 /// A loaded benchmark.
@@ -163,11 +187,14 @@ pub struct Benchmark {
     pub thresholds: Vec<FlowThreshold>,
     description: String,
     kind: String,
+    /// The hot bubble's temperature problem.
+    pub heat: Option<HeatTable>,
 }
 
 /// The benchmark kinds: a bubble rising between walls (Hysing), one rising in a periodic box,
-/// and a drop at rest (no gravity).
-pub const KINDS: &[&str] = &["hysing", "bubble-rise", "static-drop"];
+/// a drop at rest (no gravity),
+/// and the hot bubble that every scheme's temperature rides on ([`crate::hot_bubble`]).
+pub const KINDS: &[&str] = &["hysing", "bubble-rise", "static-drop", "hot-bubble"];
 
 /// Metrics every run reports, with what they mean.
 pub const METRICS: &[(&str, &str)] = &[
@@ -294,6 +321,17 @@ impl Benchmark {
                 }
             }
         }
+        match (&file.heat, file.case.kind == "hot-bubble") {
+            (Some(h), true) => {
+                crate::hot_bubble::validate(h, &path.display().to_string())?;
+                if d != 3 {
+                    bail!("{}: the hot bubble is three-dimensional: `flow.size` needs 3 entries", path.display());
+                }
+            }
+            (None, true) => bail!("{}: `kind = \"hot-bubble\"` needs a `[heat]` table", path.display()),
+            (Some(_), false) => bail!("{}: a `[heat]` table belongs to `kind = \"hot-bubble\"` only", path.display()),
+            (None, false) => {}
+        }
         for k in file.reference.keys() {
             if !METRICS.iter().any(|(m, _)| m == k) {
                 bail!("{}: key `reference.{k}` is not a metric ({})", path.display(), metric_names());
@@ -301,10 +339,12 @@ impl Benchmark {
         }
         for (i, t) in file.threshold.iter().enumerate() {
             let at = format!("{}: threshold {} ({})", path.display(), i + 1, t.metric);
-            if metric_value_name(&t.metric).is_none() {
+            let heat_metric = file.heat.as_ref().is_some_and(|h| crate::hot_bubble::is_metric(h, &t.metric));
+            if metric_value_name(&t.metric).is_none() && !heat_metric {
                 bail!(
-                    "{at}: key `metric`: unknown; known: {} and each with `_err_pct` where [reference] has it",
-                    metric_names()
+                    "{at}: key `metric`: unknown; known: {} and each with `_err_pct` where [reference] has it{}",
+                    metric_names(),
+                    if file.heat.is_some() { ", and LABEL.METRIC[@T*] of a scheme in `heat.run`" } else { "" }
                 );
             }
             if let Some(base) = t.metric.strip_suffix("_err_pct") {
@@ -333,6 +373,7 @@ impl Benchmark {
             thresholds: file.threshold,
             description: file.case.description,
             kind: file.case.kind,
+            heat: file.heat,
         })
     }
 }
@@ -384,6 +425,8 @@ struct RunOut {
     times: StepTimes,
     wall: f64,
     metrics: BTreeMap<String, f64>,
+    /// The schemes' temperatures (the hot bubble).
+    heat: Option<Lockstep>,
 }
 
 /// The maximum (or minimum) of `y(t)` over rows in `[t0, t1]`, refined by the parabola through
@@ -414,7 +457,7 @@ fn extremum(rows: &[Row], y: impl Fn(&Row) -> f64, window: [f64; 2], max: bool) 
     (yv, tv)
 }
 
-fn run_one(b: &Benchmark, n: usize) -> Result<RunOut> {
+fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
     let f = &b.flow;
     let h = f.length / n as f64;
     let d = f.size.len();
@@ -474,8 +517,27 @@ fn run_one(b: &Benchmark, n: usize) -> Result<RunOut> {
         viscous_iterations: 0,
     }];
     let mut times = StepTimes::default();
+    let mut heat = match &b.heat {
+        Some(h) => Some(Lockstep::new(
+            h,
+            &grid,
+            solver.fraction(),
+            (c3, f.radius),
+            (f.rho_inner, f.rho_outer),
+            vtk,
+            &format!("{}: resolution {n}", b.path.display()),
+        )?),
+        None => None,
+    };
     let mut snap_at: Vec<f64> = f.snapshot_times.clone().unwrap_or_else(|| vec![f.t_end]);
+    if let Some(h) = &heat {
+        if let Some(late) = h.output_times().iter().find(|&&t| t > f.t_end) {
+            bail!("{}: key `heat.outputs`: t = {late:.6} s lies after `flow.t_end` = {} s", b.path.display(), f.t_end);
+        }
+        snap_at.extend(h.output_times());
+    }
     snap_at.sort_by(f64::total_cmp);
+    snap_at.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs().max(1e-300));
     let mut snapshots = Vec::new();
     if snap_at.first() == Some(&0.0) {
         snapshots.push((0.0, solver.fraction().to_vec()));
@@ -501,10 +563,16 @@ fn run_one(b: &Benchmark, n: usize) -> Result<RunOut> {
         } else if dt > 0.5 * remaining {
             dt = 0.5 * remaining; // two even steps rather than a sliver at the end
         }
+        let before = heat.as_ref().map(|_| (solver.fraction().to_vec(), solver.velocity().clone()));
+        let mut sweeps = Vec::new();
         let rep = solver
-            .step(dt)
+            .step_recording(dt, heat.is_some().then_some(&mut sweeps))
             .map_err(|e| anyhow!("{}: resolution {n}: step {}: {e}", b.path.display(), solver.steps() + 1))?;
         times.add(&rep.times);
+        if let (Some(h), Some((f0, u0))) = (heat.as_mut(), before) {
+            h.step(solver.steps(), solver.time(), &f0, solver.fraction(), &u0, &sweeps, dt)
+                .map_err(|e| anyhow!("{}: resolution {n}: step {}: {e}", b.path.display(), solver.steps()))?;
+        }
         let fr = solver.fraction();
         rows.push(Row {
             step: solver.steps(),
@@ -607,7 +675,10 @@ fn run_one(b: &Benchmark, n: usize) -> Result<RunOut> {
         let v = m.get(&k).copied().unwrap_or(f64::NAN);
         m.insert(format!("{k}_err_pct"), 100.0 * (v - r).abs() / r.abs());
     }
-    Ok(RunOut { n, rows, grid, snapshots, times, wall, metrics: m })
+    if let Some(h) = &heat {
+        m.extend(h.metrics(steps));
+    }
+    Ok(RunOut { n, rows, grid, snapshots, times, wall, metrics: m, heat })
 }
 
 /// Outline of fluid 1 for a figure: the `f = 1/2` contour by marching squares on the cell
@@ -648,22 +719,43 @@ pub fn study(
     resolutions: &[usize],
     out: &Path,
     command: &str,
+    vtk: bool,
 ) -> Result<Vec<(usize, BTreeMap<String, f64>)>> {
     for n in resolutions {
         let cells = b.flow.size.iter().map(|l| l / b.flow.length * *n as f64).product::<f64>() as usize;
-        // about 40 f64 arrays per cell (fields, solver work, multigrid levels)
-        if cells.saturating_mul(40 * 8) > (16usize << 30) {
-            bail!("{}: resolution {n}: {cells} cells would need more than 16 GiB: refused", b.path.display());
+        // about 40 f64 arrays per cell (fields, solver work, multigrid levels); each scheme of
+        // the hot bubble about 6 more per cell, and its particles' own memory
+        let mut bytes = cells.saturating_mul(40 * 8);
+        if let Some(h) = &b.heat {
+            for label in &h.run {
+                let name = h.schemes[label]["scheme"].as_str().unwrap_or_default();
+                let per = schemes::entry(name).map_or(6 * 8, |e| e.bytes_per_sample as usize * h.particles_per_cell);
+                bytes = bytes.saturating_add(cells.saturating_mul(per.max(6 * 8)));
+            }
+        }
+        if bytes > (16usize << 30) {
+            bail!(
+                "{}: resolution {n}: {cells} cells would need about {:.1} GiB, more than 16 GiB: refused",
+                b.path.display(),
+                bytes as f64 / (1u64 << 30) as f64
+            );
         }
     }
     let mut runs = Vec::new();
     for &n in resolutions {
         eprintln!("{}: resolution {n} ...", b.name);
-        let r = run_one(b, n)?;
+        let r = run_one(b, n, vtk)?;
         eprintln!(
             "{}: resolution {n}: {} steps in {:.1} s (vof {:.1}, curvature {:.1}, momentum {:.1}, viscous {:.1}, pressure {:.1})",
             b.name, r.rows.len() - 1, r.wall, r.times.vof, r.times.curvature, r.times.momentum, r.times.viscous, r.times.pressure
         );
+        for m in r.heat.iter().flat_map(|h| &h.members) {
+            let how = m
+                .diverged
+                .as_ref()
+                .map_or(String::new(), |(k, ts, e)| format!(", diverged at step {k} (t* = {ts:.3}): {e}"));
+            eprintln!("{}: resolution {n}: scheme {}: {:.1} s{how}", b.name, m.label, m.wall);
+        }
         runs.push(r);
     }
     write(b, &runs, out, command)?;
@@ -709,6 +801,11 @@ fn write_files(b: &Benchmark, runs: &[RunOut], dir: &Path, command: &str) -> Res
         let p = dir.join(format!("series_{}.csv", r.n));
         report::write_atomic(&p, &w.into_inner()?)?;
         files.push(p);
+    }
+    for r in runs {
+        if let Some(h) = &r.heat {
+            files.extend(h.write(dir, r.n, &b.name, &|fr| outline(&r.grid, fr))?);
+        }
     }
     // summary
     let mut w = csv::Writer::from_writer(Vec::new());
@@ -915,7 +1012,7 @@ pub fn check(spec: &str, from: Option<&Path>, live: bool) -> Result<(Benchmark, 
         need.dedup();
         let tmp = tempfile::tempdir()?;
         let out = tmp.path().join(&b.name);
-        let summary = study(&b, &need, &out, "check --live")?;
+        let summary = study(&b, &need, &out, "check --live", false)?;
         let v = evaluate(&b, &|n, m| summary.iter().find(|(r, _)| *r == n).and_then(|(_, s)| s.get(m).copied()));
         return Ok((b, v, "run now".into()));
     }
@@ -966,6 +1063,48 @@ mod tests {
         let p = d.path().join("hysing.toml");
         std::fs::write(&p, &base).unwrap();
         assert!(Benchmark::load(&p, Some("no-such")).err().is_some_and(|e| e.to_string().contains("no-such")));
+    }
+
+    /// The hot bubble's `[heat]` table: a bad key or value is refused naming it.
+    #[test]
+    fn bad_heat_tables_are_refused_naming_the_key() {
+        let (p, _) = find("bubble").expect("studies/bubble.toml is found as `bubble`");
+        let base = std::fs::read_to_string(&p).unwrap();
+        let d = tempfile::tempdir().unwrap();
+        for (from, to, says) in [
+            ("cool = 0.95", "cool = 1.5", "heat.cool"),
+            ("t_inner = 500.0", "t_inner = 300.0", "heat.t_inner"),
+            ("k_outer = 0.13", "k_outer = -0.13", "heat.k_outer"),
+            ("particles_per_cell = 1", "particles_per_cell = 0", "heat.particles_per_cell"),
+            ("outputs = [0.0, 2.4, 6.0, 8.4]", "outputs = [0.0, 6.0, 2.4]", "heat.outputs"),
+            ("run = [\"elpmp\",", "run = [\"nosuch\", \"elpmp\",", "heat.schemes.nosuch"),
+            (
+                "[heat.schemes.bquick]\nscheme = \"bquick\"",
+                "[heat.schemes.bquick]\nscheme = \"bquick\"\nform = \"advective\"",
+                "heat.schemes.bquick.form",
+            ),
+            (
+                "[heat.schemes.sph]\nscheme = \"sph\"",
+                "[heat.schemes.sph]\nscheme = \"nosuch\"",
+                "heat.schemes.sph.scheme",
+            ),
+            ("kind = \"hot-bubble\"", "kind = \"bubble-rise\"", "[heat]"),
+            ("cool = 0.95", "cool = 0.95\nspeed_of_light = 1", "speed_of_light"),
+        ] {
+            assert!(base.contains(from), "{from}");
+            let q = d.path().join("bubble.toml");
+            std::fs::write(&q, base.replace(from, to)).unwrap();
+            let e = Benchmark::load(&q, None).err().unwrap_or_else(|| panic!("{to}: accepted")).to_string();
+            assert!(e.contains(says), "{to}: {e}");
+        }
+        // a threshold on a scheme's metric names a scheme of `heat.run` and one of its metrics
+        let q = d.path().join("bubble.toml");
+        for (metric, ok) in [("elpmp.gas_t_star@2.4", true), ("elpmp.gas_t_star@3", false), ("nosuch.wall_s", false)] {
+            let t =
+                format!("{base}\n[[threshold]]\nmetric = \"{metric}\"\nresolution = 8\nmax = 1.0\nwhy = \"test\"\n");
+            std::fs::write(&q, t).unwrap();
+            assert_eq!(Benchmark::load(&q, None).is_ok(), ok, "{metric}");
+        }
     }
 
     /// A missing value or a NaN fails its threshold; a value inside passes, one outside fails.

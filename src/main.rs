@@ -9,6 +9,7 @@ mod cases;
 mod check;
 mod consistency;
 mod flow_bench;
+mod hot_bubble;
 mod merge;
 mod metrics;
 mod part;
@@ -380,13 +381,19 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
 
 /// `study` of a flow benchmark (`studies/flow/`): the solver alone, no schemes.
 fn run_flow_study(a: &StudyArgs, path: &std::path::Path, variant: Option<&str>) -> Result<Outcome> {
-    if a.schemes.is_some() || !a.params.is_empty() || a.plan || a.only.is_some() || a.parts.is_some() || a.vtk {
+    if a.schemes.is_some() || !a.params.is_empty() || a.plan || a.only.is_some() || a.parts.is_some() {
         return Err(anyhow!(
-            "{}: a flow benchmark runs the two-phase solver alone: --schemes, --param, --plan, --only, --parts and --vtk do not apply",
+            "{}: a flow benchmark runs the two-phase solver with the schemes of its file: --schemes, --param, --plan, --only and --parts do not apply",
             path.display()
         ));
     }
     let b = flow_bench::Benchmark::load(path, variant)?;
+    if a.vtk && b.heat.is_none() {
+        return Err(anyhow!(
+            "{}: --vtk writes the schemes' temperatures: this flow benchmark has none",
+            path.display()
+        ));
+    }
     let resolutions = a.resolutions.clone().unwrap_or_else(|| b.resolutions.clone());
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports").join(&b.name));
     let mut command = format!("elpmp-bench study {}", a.case);
@@ -394,7 +401,7 @@ fn run_flow_study(a: &StudyArgs, path: &std::path::Path, variant: Option<&str>) 
         command +=
             &format!(" --resolutions {}", resolutions.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(","));
     }
-    let summary = flow_bench::study(&b, &resolutions, &out, &command)?;
+    let summary = flow_bench::study(&b, &resolutions, &out, &command, a.vtk)?;
     for (n, m) in &summary {
         let show: Vec<String> = m.iter().map(|(k, v)| format!("{k} = {v:.5e}")).collect();
         println!("h = 1/{n}: {}", show.join(", "));
@@ -515,6 +522,10 @@ fn case_specs() -> Result<Vec<(String, String)>> {
     for p in entries {
         let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         let table = std::fs::read_to_string(&p).ok().and_then(|t| t.parse::<toml::Table>().ok());
+        let kind = table.as_ref().and_then(|t| t.get("case").and_then(|c| c.get("kind")).and_then(|k| k.as_str()));
+        if kind.is_some_and(|k| flow_bench::KINDS.contains(&k)) {
+            continue; // a flow benchmark (the hot bubble): `flow_bench::specs` lists it
+        }
         let variants: Vec<String> = table
             .as_ref()
             .and_then(|t| t.get("variants").and_then(|v| v.as_table()).map(|v| v.keys().cloned().collect()))

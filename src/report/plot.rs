@@ -234,6 +234,8 @@ struct Fields<'a> {
     t_range: (f64, f64),
     /// What the vertical axis shows (`y [m]`, or `z [m]` for a mid-plane).
     vertical: &'static str,
+    /// A contour drawn over every panel (segments separated by a non-finite point) [m].
+    outline: Vec<(f64, f64)>,
 }
 
 impl Figure for Fields<'_> {
@@ -259,6 +261,12 @@ impl Figure for Fields<'_> {
                 Rectangle::new([(x, y), (x + dx, y + dy)], col.filled())
             }))
             .map_err(err)?;
+            for seg in self.outline.split(|p| !(p.0.is_finite() && p.1.is_finite())) {
+                if seg.len() > 1 {
+                    ch.draw_series(std::iter::once(PathElement::new(seg.to_vec(), WHITE.stroke_width(2))))
+                        .map_err(err)?;
+                }
+            }
         }
         colour_bar(&bar, lo, hi)
     }
@@ -805,6 +813,7 @@ fn section_figures(
             extent,
             t_range: problem.bounds,
             vertical: "z [m]",
+            outline: Vec::new(),
         };
         written.extend(save_png(&fig, out, &format!("fig13_midplane_{k}"))?);
     }
@@ -1029,6 +1038,7 @@ fn field_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Vec<Pat
             extent,
             t_range,
             vertical: "y [m]",
+            outline: Vec::new(),
         };
         written.extend(save_png(&fig, out, &format!("fig9_field_{}", r.label))?);
     }
@@ -1060,6 +1070,7 @@ fn field_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Vec<Pat
             extent,
             t_range,
             vertical: "y [m]",
+            outline: Vec::new(),
         };
         written.extend(save_png(&fig, out, "fig10_field_compare")?);
     }
@@ -1125,6 +1136,102 @@ fn field_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Vec<Pat
     };
     written.extend(save(&fig, out, "fig12_pdf")?);
     Ok(written)
+}
+
+/// Maps of T [K] on a plane, PNG only: one panel per `(caption, [n_horizontal, n_vertical]
+/// field)` over `extent` [m], colours over `t_range` [K] (a non-finite cell grey), with the
+/// contour `outline` [m] (segments separated by a non-finite point) drawn over each panel.
+#[allow(clippy::too_many_arguments)]
+pub fn maps_figure(
+    out: &Path,
+    stem: &str,
+    title: &str,
+    panels: Vec<(String, &Array2<f64>)>,
+    extent: (f64, f64),
+    t_range: (f64, f64),
+    vertical: &'static str,
+    outline: Vec<(f64, f64)>,
+) -> Result<Vec<PathBuf>> {
+    save_png(&Fields { title: title.into(), panels, extent, t_range, vertical, outline }, out, stem)
+}
+
+/// Line panels sharing the x axis `x_desc`, each `(y label, series)`, `<stem>.png` and `.svg`.
+pub fn panels_figure(
+    out: &Path,
+    stem: &str,
+    title: &str,
+    x_desc: &str,
+    panels: Vec<(String, Vec<Series>)>,
+) -> Result<Vec<PathBuf>> {
+    save(&Panels { title: title.into(), x_desc: x_desc.into(), panels }, out, stem)
+}
+
+/// Points `(x, y, T)` [m, m, K] coloured by T over `t_range`, one panel per `(caption,
+/// points)`, PNG only (a 3D surface seen from one side: its facets projected).
+pub fn points_figure(
+    out: &Path,
+    stem: &str,
+    title: &str,
+    panels: Vec<PointsPanel>,
+    extent: ((f64, f64), (f64, f64)),
+    t_range: (f64, f64),
+    vertical: &'static str,
+) -> Result<Vec<PathBuf>> {
+    save_png(&Points { title: title.into(), panels, extent, t_range, vertical }, out, stem)
+}
+
+/// A panel of coloured points: (caption, `(x, y, T)` [m, m, K]).
+pub type PointsPanel = (String, Vec<(f64, f64, f64)>);
+
+struct Points {
+    title: String,
+    panels: Vec<PointsPanel>,
+    extent: ((f64, f64), (f64, f64)),
+    t_range: (f64, f64),
+    vertical: &'static str,
+}
+
+impl Figure for Points {
+    fn size(&self) -> (u32, u32) {
+        let (r, c) = grid(self.panels.len());
+        (520 * c as u32 + 150, 520 * r as u32 + 60)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let root = root.titled(&self.title, (FONT, 28)).map_err(err)?;
+        let (main, bar) = root.split_horizontally(self.size().0 - 150);
+        let (lo, hi) = self.t_range;
+        let ((x0, x1), (y0, y1)) = self.extent;
+        for (area, (caption, pts)) in main.split_evenly(grid(self.panels.len())).iter().zip(&self.panels) {
+            let (xa, ya) = (Axis::linear(x0, x1, 5), Axis::linear(y0, y1, 5));
+            let mut ch = ChartBuilder::on(area)
+                .caption(caption, (FONT, 22))
+                .margin(12)
+                .x_label_area_size(45)
+                .y_label_area_size(60)
+                .build_cartesian_2d(lin(&xa), lin(&ya))
+                .map_err(err)?;
+            ch.configure_mesh()
+                .disable_mesh()
+                .x_desc("x [m]")
+                .y_desc(self.vertical)
+                .label_style((FONT, 16))
+                .axis_desc_style((FONT, 18))
+                .x_label_formatter(&|v| xa.label(*v))
+                .y_label_formatter(&|v| ya.label(*v))
+                .draw()
+                .map_err(err)?;
+            ch.draw_series(pts.iter().map(|&(x, y, t)| {
+                let col =
+                    if t.is_finite() { ViridisRGB::get_color_normalized(t, lo, hi) } else { RGBColor(160, 160, 160) };
+                Circle::new((x, y), 4, col.filled())
+            }))
+            .map_err(err)?;
+        }
+        colour_bar(&bar, lo, hi)
+    }
 }
 
 /// Cost per sample-step against the number of samples, log-log (`bench --sweep`): one series

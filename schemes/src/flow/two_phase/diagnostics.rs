@@ -435,6 +435,50 @@ pub fn circularity_2d(g: &Grid, f: &[f64]) -> f64 {
     2.0 * (std::f64::consts::PI * volume(g, f)).sqrt() / perimeter_2d(g, f)
 }
 
+/// Fractions at or within this of 0 or 1 hold no facet (the VOF's round-off; [`interface_facets`]).
+const FACET_CUT: f64 = 1e-9;
+
+/// One PLIC facet of a 3D field: its cell and its area [m^2].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Facet3 {
+    pub cell: usize,
+    pub area: f64,
+}
+
+/// The PLIC facets of a 3D field, one per cut cell (`FACET_CUT < f < 1 - FACET_CUT`): Youngs'
+/// normal `m` of the 3x3x3 block ([`plic::youngs_normal`], the VOF's own), the plane
+/// `m . x = alpha` holding the cell's volume ([`plic::alpha`]) and its area inside the cell,
+/// `h^2 dV/d alpha` for the unit normal (the volume under a plane grows by its area per unit of
+/// displacement), by a central difference of [`plic::volume`] over `alpha +- 1e-7` (cell
+/// units). A cut cell whose block has no gradient gets no facet.
+pub fn interface_facets(g: &Grid, f: &[f64]) -> Vec<Facet3> {
+    const D: f64 = 1e-7;
+    let mut out = Vec::new();
+    for (c, &fc) in f.iter().enumerate() {
+        if !(fc > FACET_CUT && fc < 1.0 - FACET_CUT) {
+            continue;
+        }
+        let d = g.cell(c);
+        let near: [[usize; 3]; 3] = [0, 1, 2].map(|a| [-1, 0, 1].map(|o| g.clamped(d, a, o)[a]));
+        let mut block = [[[0.0; 3]; 3]; 3];
+        for (i, plane) in block.iter_mut().enumerate() {
+            for (j, row) in plane.iter_mut().enumerate() {
+                for (k, x) in row.iter_mut().enumerate() {
+                    *x = f[g.idx(near[0][i], near[1][j], near[2][k])];
+                }
+            }
+        }
+        let m = plic::youngs_normal(&block);
+        if m == [0.0; 3] {
+            continue;
+        }
+        let a = plic::alpha(m, fc);
+        let area = (plic::volume(m, a + D) - plic::volume(m, a - D)) / (2.0 * D);
+        out.push(Facet3 { cell: c, area: area * g.h * g.h });
+    }
+    out
+}
+
 /// Height and width of fluid 1 [m]: its extent `sum f h` along the column of cells through its
 /// centroid parallel to axis `up`, and the largest such extent along an axis across `up`
 /// through the centroid's column, over the rows of that column.
@@ -469,6 +513,27 @@ mod tests {
     use super::*;
     use crate::flow::two_phase::grid::Boundary;
     use crate::flow::two_phase::shapes::ball_fraction;
+
+    /// A sphere's facets add up to its area within 1 %: measured relative errors 2.3e-3,
+    /// 6.1e-3 and 6.3e-3 at R = 4, 8 and 16 cells. The sum does not converge with Youngs'
+    /// normals (where the error sits was not located); the hot bubble uses the areas as weights
+    /// of the facets' temperatures, not as a measured area. A field with no cut cell has no facet.
+    #[test]
+    fn sphere_facets_add_up_to_its_area() {
+        for cells in [4usize, 8, 16] {
+            let n = 4 * cells;
+            let g = Grid::new([n; 3], 1.0 / n as f64, [Boundary::Periodic; 3]).unwrap();
+            let r = 0.25;
+            let f = ball_fraction(&g, [0.51, 0.48, 0.503], r, true);
+            let a: f64 = interface_facets(&g, &f).iter().map(|x| x.area).sum();
+            let exact = 4.0 * std::f64::consts::PI * r * r;
+            let e = (a - exact) / exact;
+            eprintln!("R = {cells} h: facet area error {e:e}");
+            assert!(e.abs() < 1e-2, "R = {cells} h: facet area {a} against {exact}");
+        }
+        let g = Grid::new([8; 3], 0.125, [Boundary::Periodic; 3]).unwrap();
+        assert!(interface_facets(&g, &vec![1.0; g.len()]).is_empty());
+    }
 
     /// A disc's centroid, perimeter and extents, centred off the grid and on a grid node.
     /// Measured perimeter errors (both centrings): -7.1e-4 / -8.1e-4 at R = 10 h, -1.8e-4 at

@@ -1,0 +1,1031 @@
+//! # The hot rising bubble (paper Sec. 3.3, Figs. 6–7)
+//!
+//! A gas bubble at `t_inner` rises through liquid at `t_outer` on the two-phase solver (the
+//! flow benchmark `bubble_rise`'s set-up, [`crate::flow_bench`]); every scheme carries the
+//! temperature on the same flow, step for step. The case file is `studies/bubble.toml`: the
+//! flow benchmark's tables plus `[heat]` (this module's [`HeatTable`]).
+//!
+//! ## How each kind of scheme is carried
+//! - **Finite volumes** (`upwind`, `quick`, `bquick`, `vanleer`): the two-phase heat of
+//!   [`schemes::flow::two_phase::heat`]: one temperature per cell, the heat capacity from the
+//!   VOF fraction, `rho c T` carried with the VOF's own phase-volume fluxes of the step
+//!   (recorded by the solver and replayed bit for bit), conduction explicit. They take no
+//!   parameters.
+//! - **Particles** (`elpmp`, `sph`, with their parameters): seeded once, each with the phase of
+//!   its position in the initial sphere and that phase's material, moved by the face
+//!   velocities that moved the VOF in the step (the solver's velocities at the start of the
+//!   step), in as many equal substeps as their stable step needs.
+//!
+//! ## What is measured (every step, every scheme)
+//! With `T* = (T - t_inner) / (t_outer - t_inner)` (paper Eq. 19: 0 in the hot gas at the start,
+//! 1 at the liquid's temperature) and `t* = speed t / length`:
+//! - `gas`: the gas's mean `T*`, weighted by heat capacity (by mass: one specific heat per
+//!   fluid). Finite volumes: every cell weighted by its gas fraction `f`; particles: the gas
+//!   particles;
+//! - `bottom`, `top`: the same over the gas below and above the bubble's centroid (nearest
+//!   periodic image);
+//! - `interface`: the gas-side temperature of the bubble's surface: the mean `T*` of the cut
+//!   cells weighted by their PLIC facets' areas
+//!   ([`schemes::flow::two_phase::diagnostics::interface_facets`]), and `interface_min` the
+//!   least of them. A cut cell's `T` is the finite volume's (its one temperature, which is
+//!   nearly the liquid's: the cell's heat capacity is mostly the liquid's), or the
+//!   heat-capacity-weighted mean of the gas particles in it (a cut cell without one is left
+//!   out). The interface is **uniformly cool** from the first step at which
+//!   `interface_min > cool`;
+//! - the bounds: `T` of every sample inside `[min, max]` of the initial temperatures, the
+//!   excursion in K;
+//! - the heat: `(E - E_0) / (E_0 - t_outer C)`, the change of the total heat content over the
+//!   bubble's initial excess heat (`C` the total heat capacity, constant);
+//! - particles only: the fraction of particles whose own phase disagrees with the VOF at their
+//!   cell, per gas particle at the start: `phase_wrong` where the cell is wholly of the other
+//!   fluid (`f` within 1e-6 of 0 or 1), `phase_mixed` where only `f < 1/2` or `f > 1/2` says so.
+//!
+//! A scheme whose temperature stops being finite, or leaves the bounds by more than their range
+//! a thousand times over, is recorded as diverged at that step and carried no further; its
+//! later metrics are missing (a threshold on them fails).
+
+use crate::report::{self, plot, vtk};
+use anyhow::{anyhow, bail, Result};
+use ndarray::Array2;
+use schemes::finite_volume::Variant;
+use schemes::flow::two_phase::diagnostics::{centroid, interface_facets, Facet3};
+use schemes::flow::two_phase::heat::{Heat, Thermal};
+use schemes::flow::two_phase::vof::Sweep;
+use schemes::flow::two_phase::Grid;
+use schemes::mesh::{Boundary as MeshBoundary, Flow, Mesh};
+use schemes::{compensated_sum, Material, Param, Params, Problem, Transport};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// `[heat]`: the temperature problem on the flow, SI units.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HeatTable {
+    /// Initial temperature of the bubble (fluid 1) and of the liquid [K].
+    pub t_inner: f64,
+    pub t_outer: f64,
+    /// Conductivity [W/(m K)] and specific heat [J/(kg K)] of the bubble's gas and of the
+    /// liquid; their densities are the flow's.
+    pub k_inner: f64,
+    pub c_inner: f64,
+    pub k_outer: f64,
+    pub c_outer: f64,
+    /// `t* = speed t / length`: speed [m/s] and length [m].
+    pub speed: f64,
+    pub length: f64,
+    /// Output times in `t*` (sections, facets, VTK, the metrics at a time).
+    pub outputs: Vec<f64>,
+    /// The interface is uniformly cool once every facet's `T*` exceeds this.
+    pub cool: f64,
+    /// Particles per cell of the particle schemes.
+    pub particles_per_cell: usize,
+    /// The schemes to run, by label, in this order.
+    pub run: Vec<String>,
+    /// Each label's scheme (`scheme = NAME`) and its parameters.
+    pub schemes: BTreeMap<String, toml::Table>,
+}
+
+/// The metrics of one scheme (with `@t*` for those taken at each output time), what they mean.
+pub const METRICS: &[(&str, &str)] = &[
+    ("gas_t_star", "mass-weighted mean T* of the gas at an output time (@t*)"),
+    ("bottom_t_star", "the same over the gas below the bubble's centroid (@t*)"),
+    ("top_t_star", "the same over the gas above it (@t*)"),
+    ("interface_t_star", "facet-area-weighted mean gas-side T* of the cut cells (@t*)"),
+    ("interface_min_t_star", "least gas-side T* of a cut cell (@t*)"),
+    ("cool_t_star", "t* from which every cut cell's T* exceeds `heat.cool` (missing if never)"),
+    ("excursion_max", "largest distance of a sample's T outside the initial range over the run [K]"),
+    ("energy_drift_max", "largest |E - E_0| over the bubble's initial excess heat"),
+    ("phase_wrong_max", "largest fraction (per gas particle) of particles in a cell wholly of the other fluid"),
+    ("phase_mixed_max", "the same where f < 1/2 or f > 1/2 disagrees with the particle's phase"),
+    ("diverged_t_star", "t* at which the temperature diverged (missing if it did not)"),
+    ("wall_s", "wall time of the scheme's steps over the run [s]"),
+    ("seconds_per_step", "its mean per flow step [s]"),
+];
+
+/// Whether `name` (`LABEL.METRIC` or `LABEL.METRIC@T`) names a metric of `heat`.
+pub fn is_metric(heat: &HeatTable, name: &str) -> bool {
+    let Some((label, rest)) = name.split_once('.') else { return false };
+    let base = match rest.split_once('@') {
+        Some((b, t)) => {
+            if !t.parse::<f64>().is_ok_and(|t| heat.outputs.contains(&t)) {
+                return false;
+            }
+            b
+        }
+        None => rest,
+    };
+    heat.run.iter().any(|l| l == label) && METRICS.iter().any(|(m, _)| *m == base)
+}
+
+/// The `f = 1/2` contour of a fraction field on the section of the figures [m] (segments
+/// separated by a non-finite point).
+pub type Outline<'a> = &'a dyn Fn(&[f64]) -> Vec<(f64, f64)>;
+
+/// How a scheme is carried.
+enum Carrier {
+    Volume(Heat),
+    Particles(Box<dyn Transport>),
+}
+
+/// The finite volumes the two-phase heat provides.
+fn variant(name: &str) -> Option<Variant> {
+    match name {
+        "upwind" => Some(Variant::Upwind),
+        "quick" => Some(Variant::Quick),
+        "bquick" => Some(Variant::Bquick),
+        "vanleer" => Some(Variant::VanLeer),
+        _ => None,
+    }
+}
+
+/// Check `[heat]` against the flow's fluids; `at` names the file.
+pub fn validate(h: &HeatTable, at: &str) -> Result<()> {
+    for (key, v) in [
+        ("t_inner", h.t_inner),
+        ("t_outer", h.t_outer),
+        ("c_inner", h.c_inner),
+        ("c_outer", h.c_outer),
+        ("speed", h.speed),
+        ("length", h.length),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            bail!("{at}: key `heat.{key}` must be a positive number, got {v}");
+        }
+    }
+    for (key, v) in [("k_inner", h.k_inner), ("k_outer", h.k_outer)] {
+        if !(v.is_finite() && v >= 0.0) {
+            bail!("{at}: key `heat.{key}` must be a number >= 0, got {v}");
+        }
+    }
+    if h.t_inner == h.t_outer {
+        bail!("{at}: keys `heat.t_inner` and `heat.t_outer` must differ (T* divides by their difference)");
+    }
+    if !(h.cool.is_finite() && h.cool > 0.0 && h.cool < 1.0) {
+        bail!("{at}: key `heat.cool` must lie in (0, 1), got {}", h.cool);
+    }
+    if h.particles_per_cell == 0 {
+        bail!("{at}: key `heat.particles_per_cell` must be at least 1");
+    }
+    if h.outputs.iter().any(|t| !(t.is_finite() && *t >= 0.0)) || h.outputs.windows(2).any(|w| w[1] <= w[0]) {
+        bail!("{at}: key `heat.outputs` must be increasing times t* >= 0");
+    }
+    if h.run.is_empty() {
+        bail!("{at}: key `heat.run` names no scheme");
+    }
+    for l in &h.run {
+        if l.contains('.') || l.contains('@') {
+            bail!("{at}: key `heat.run`: label `{l}` may not hold `.` or `@` (metric names use them)");
+        }
+        let spec =
+            h.schemes.get(l).ok_or_else(|| anyhow!("{at}: key `heat.run`: `{l}` has no `[heat.schemes.{l}]`"))?;
+        let name = spec
+            .get("scheme")
+            .and_then(|v| v.as_str())
+            .ok_or_else(|| anyhow!("{at}: key `heat.schemes.{l}.scheme` must name a scheme"))?;
+        if variant(name).is_some() {
+            if let Some(k) = spec.keys().find(|k| *k != "scheme") {
+                bail!("{at}: key `heat.schemes.{l}.{k}`: the two-phase finite volume `{name}` takes no parameters");
+            }
+        } else if schemes::entry(name).is_err() {
+            bail!("{at}: key `heat.schemes.{l}.scheme` = `{name}`: not a scheme (upwind, quick, bquick, vanleer, or a particle scheme of `list`)");
+        }
+    }
+    Ok(())
+}
+
+fn params_of(spec: &toml::Table, at: &str) -> Result<Params> {
+    let mut p = Params::new();
+    for (k, v) in spec.iter().filter(|(k, _)| *k != "scheme") {
+        let val = match v {
+            toml::Value::Float(f) if f.is_finite() => Param::Num(*f),
+            toml::Value::Integer(i) => Param::Num(*i as f64),
+            toml::Value::Boolean(b) => Param::Bool(*b),
+            toml::Value::String(s) => Param::Text(s.clone()),
+            other => bail!("{at}.{k}: {other} is not a number, a boolean or a text"),
+        };
+        p.insert(k.clone(), val);
+    }
+    Ok(p)
+}
+
+/// The scheme mesh of a 3D grid: the same cells, periodic where the grid is.
+fn mesh_of(grid: &Grid) -> Result<Mesh> {
+    let bc = grid.bc.map(|b| if b.is_wall() { MeshBoundary::Wall } else { MeshBoundary::Periodic });
+    let len = grid.extent();
+    Mesh::new(grid.n, len, bc).map_err(|e| anyhow!("{e}"))
+}
+
+/// The grid's face velocities (low face per cell, [`schemes::flow::two_phase::grid`]) as a
+/// scheme [`Flow`] (every face, the last periodic face a copy of the first).
+fn flow_of(grid: &Grid, mesh: &Mesh, u: &[Vec<f64>; 3], time: f64) -> Flow {
+    let mut flow = Flow::at_rest(mesh);
+    flow.time = time;
+    let [nx, ny, nz] = grid.n;
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                let c = grid.idx(i, j, k);
+                flow.u[[i, j, k]] = u[0][c];
+                flow.v[[i, j, k]] = u[1][c];
+                flow.w[[i, j, k]] = u[2][c];
+            }
+        }
+    }
+    // a wall's high face is zero (at rest); a periodic axis copies its first face
+    flow.enforce_periodic_faces();
+    flow
+}
+
+/// One step's measures of one scheme.
+#[derive(Clone, Copy, Debug)]
+pub struct HeatRow {
+    pub step: usize,
+    /// [s]
+    pub time: f64,
+    pub t_star: f64,
+    pub gas: f64,
+    pub bottom: f64,
+    pub top: f64,
+    pub interface: f64,
+    pub interface_min: f64,
+    /// [K]
+    pub t_min: f64,
+    pub t_max: f64,
+    pub energy_drift: f64,
+    /// Particles only (NaN for the finite volumes).
+    pub phase_wrong: f64,
+    pub phase_mixed: f64,
+}
+
+/// What a scheme looked like at one output time.
+pub struct Snapshot {
+    pub t_star: f64,
+    /// `T` [K] on the section through the grid's middle across y, `[nx, nz]`.
+    pub section: Array2<f64>,
+    /// The cut cells: centre and `T` [m, m, m, K].
+    pub facets: Vec<([f64; 3], f64)>,
+}
+
+/// One scheme on the flow.
+pub struct Member {
+    pub label: String,
+    carrier: Carrier,
+    pub rows: Vec<HeatRow>,
+    pub snapshots: Vec<Snapshot>,
+    /// Step and message where it diverged.
+    pub diverged: Option<(usize, f64, String)>,
+    e0: f64,
+    excess0: f64,
+    bounds: (f64, f64),
+    gas0: f64,
+    pub wall: f64,
+    pub substeps_max: usize,
+}
+
+/// Every scheme of a resolution, carried in lockstep by the flow.
+pub struct Lockstep {
+    pub heat: HeatTable,
+    pub grid: Grid,
+    mesh: Mesh,
+    pub members: Vec<Member>,
+    up: usize,
+    /// Output times [s], the next first.
+    pending: Vec<f64>,
+    /// VTK files (name, contents) when asked for.
+    pub vtk: Option<Vec<(String, String)>>,
+    /// (time, fraction) at the outputs, for the sections' outline.
+    pub fractions: Vec<(f64, Vec<f64>)>,
+}
+
+/// A scheme's `T` per cell: the finite volume's, or the heat-capacity-weighted mean of the
+/// particles in each cell (of its gas particles only with `gas_only`), NaN in a cell without one.
+fn cell_temperatures(grid: &Grid, carrier: &Carrier, gas_only: bool) -> Vec<f64> {
+    match carrier {
+        Carrier::Volume(h) => h.temperature().to_vec(),
+        Carrier::Particles(s) => {
+            let p = s.samples();
+            let (mut num, mut den) = (vec![0.0; grid.len()], vec![0.0; grid.len()]);
+            for i in (0..p.len()).filter(|&i| !gas_only || p.phase[i] == 0) {
+                let c = cell_at(grid, [p.x[i], p.y[i], p.z[i]]);
+                num[c] += p.w[i] * p.t[i];
+                den[c] += p.w[i];
+            }
+            num.iter().zip(&den).map(|(a, b)| if *b > 0.0 { a / b } else { f64::NAN }).collect()
+        }
+    }
+}
+
+fn cell_at(grid: &Grid, x: [f64; 3]) -> usize {
+    let mut c = [0usize; 3];
+    for a in 0..3 {
+        c[a] = ((x[a] / grid.h).floor().max(0.0) as usize).min(grid.n[a] - 1);
+    }
+    grid.idx_of(c)
+}
+
+impl Lockstep {
+    /// Build every scheme of `heat` on `grid` with the bubble fraction `f` (fluid 1 inside)
+    /// of the sphere (`centre`, `radius`) [m] and the fluids' densities `rho` (inner, outer)
+    /// [kg/m^3]; `vtk` keeps VTK files of every output.
+    pub fn new(
+        heat: &HeatTable,
+        grid: &Grid,
+        f: &[f64],
+        (centre, radius): ([f64; 3], f64),
+        rho: (f64, f64),
+        vtk: bool,
+        at: &str,
+    ) -> Result<Self> {
+        if grid.dims() != 3 {
+            bail!("{at}: the hot bubble is three-dimensional");
+        }
+        let mesh = mesh_of(grid)?;
+        let inner = Thermal { rho_c: rho.0 * heat.c_inner, k: heat.k_inner };
+        let outer = Thermal { rho_c: rho.1 * heat.c_outer, k: heat.k_outer };
+        let (ti, to) = (heat.t_inner, heat.t_outer);
+        let bounds = (ti.min(to), ti.max(to));
+        let materials = vec![
+            Material { name: "gas".into(), rho: rho.0, k: heat.k_inner, c: heat.c_inner },
+            Material { name: "liquid".into(), rho: rho.1, k: heat.k_outer, c: heat.c_outer },
+        ];
+        let inside = move |p: [f64; 3]| (0..3).map(|a| (p[a] - centre[a]).powi(2)).sum::<f64>() < radius * radius;
+        let problem = Problem {
+            mesh: mesh.clone(),
+            materials,
+            phase: Arc::new(move |p| usize::from(!inside(p))),
+            initial_t: Arc::new(move |p| if inside(p) { ti } else { to }),
+            n_pc: heat.particles_per_cell,
+            bounds,
+        };
+        let mut members = Vec::new();
+        for label in &heat.run {
+            let spec = &heat.schemes[label];
+            let name = spec["scheme"].as_str().expect("validated").to_string();
+            let carrier = if let Some(v) = variant(&name) {
+                let t0: Vec<f64> = f
+                    .iter()
+                    .map(|&x| to + (ti - to) * (x * inner.rho_c) / (x * inner.rho_c + (1.0 - x) * outer.rho_c))
+                    .collect();
+                Carrier::Volume(
+                    Heat::new(v, grid, inner, outer, t0).map_err(|e| anyhow!("{at}: scheme `{label}`: {e}"))?,
+                )
+            } else {
+                let params = params_of(spec, &format!("{at}: key `heat.schemes.{label}`"))?;
+                Carrier::Particles(
+                    schemes::build(&name, &problem, &params).map_err(|e| anyhow!("{at}: scheme `{label}`: {e}"))?,
+                )
+            };
+            members.push(Member {
+                label: label.clone(),
+                carrier,
+                rows: Vec::new(),
+                snapshots: Vec::new(),
+                diverged: None,
+                e0: 0.0,
+                excess0: 0.0,
+                bounds,
+                gas0: 0.0,
+                wall: 0.0,
+                substeps_max: 0,
+            });
+        }
+        let pending = heat.outputs.iter().map(|t| t * heat.length / heat.speed).collect();
+        let mut l = Lockstep {
+            heat: heat.clone(),
+            grid: grid.clone(),
+            mesh,
+            members,
+            up: 2,
+            pending,
+            vtk: vtk.then(Vec::new),
+            fractions: Vec::new(),
+        };
+        let facets = interface_facets(grid, f);
+        for k in 0..l.members.len() {
+            let (e, cap) = l.energy_and_capacity(k, f);
+            let m = &mut l.members[k];
+            m.e0 = e;
+            m.excess0 = e - to * cap;
+            if let Carrier::Particles(s) = &m.carrier {
+                m.gas0 = s.samples().phase.iter().filter(|&&p| p == 0).count() as f64;
+            }
+            let row = l.measure(k, 0, 0.0, f, &facets);
+            l.members[k].rows.push(row);
+        }
+        l.output_if_due(0.0, f, &facets)?;
+        Ok(l)
+    }
+
+    /// Output times [s] not yet reached, the next first (the flow lands its steps on them).
+    pub fn output_times(&self) -> &[f64] {
+        &self.pending
+    }
+
+    /// `T*` of `t` [K].
+    fn star(&self, t: f64) -> f64 {
+        (t - self.heat.t_inner) / (self.heat.t_outer - self.heat.t_inner)
+    }
+
+    fn energy_and_capacity(&self, k: usize, f: &[f64]) -> (f64, f64) {
+        match &self.members[k].carrier {
+            Carrier::Volume(h) => {
+                let v = self.grid.cell_volume();
+                (h.energy(&self.grid, f), compensated_sum(f.iter().map(|&x| h.capacity(x) * v)))
+            }
+            Carrier::Particles(s) => {
+                let p = s.samples();
+                (compensated_sum((0..p.len()).map(|i| p.w[i] * p.t[i])), compensated_sum(p.w.iter().copied()))
+            }
+        }
+    }
+
+    /// Signed distance along `up` from the centroid height `zc`, nearest periodic image [m].
+    fn above(&self, z: f64, zc: f64) -> f64 {
+        let l = self.grid.extent()[self.up];
+        let d = z - zc;
+        if self.grid.bc[self.up].is_wall() {
+            d
+        } else {
+            d - l * (d / l).round()
+        }
+    }
+
+    fn measure(&self, k: usize, step: usize, time: f64, f: &[f64], facets: &[Facet3]) -> HeatRow {
+        let m = &self.members[k];
+        let g = &self.grid;
+        let zc = centroid(g, f)[self.up];
+        let (mut gas, mut bottom, mut top) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+        let (mut t_min, mut t_max) = (f64::INFINITY, f64::NEG_INFINITY);
+        let (mut wrong, mut mixed) = (f64::NAN, f64::NAN);
+        let mut add = |w: f64, t: f64, z: f64| {
+            gas[0] += w * t;
+            gas[1] += w;
+            let half = if self.above(z, zc) < 0.0 { &mut bottom } else { &mut top };
+            half[0] += w * t;
+            half[1] += w;
+        };
+        match &m.carrier {
+            Carrier::Volume(h) => {
+                for (c, (&t, &x)) in h.temperature().iter().zip(f).enumerate() {
+                    if x > 0.0 {
+                        add(x, t, g.centre(g.cell(c))[self.up]);
+                    }
+                    t_min = t_min.min(t);
+                    t_max = t_max.max(t);
+                    if !t.is_finite() {
+                        t_min = f64::NAN;
+                    }
+                }
+            }
+            Carrier::Particles(s) => {
+                let p = s.samples();
+                let (mut nw, mut nm) = (0usize, 0usize);
+                for i in 0..p.len() {
+                    let t = p.t[i];
+                    t_min = t_min.min(t);
+                    t_max = t_max.max(t);
+                    if !t.is_finite() {
+                        t_min = f64::NAN;
+                    }
+                    let x = f[cell_at(g, [p.x[i], p.y[i], p.z[i]])];
+                    let is_gas = p.phase[i] == 0;
+                    if is_gas {
+                        add(p.w[i], t, p.z[i]);
+                    }
+                    if (is_gas && x < 1e-6) || (!is_gas && x > 1.0 - 1e-6) {
+                        nw += 1;
+                    }
+                    if (is_gas && x < 0.5) || (!is_gas && x > 0.5) {
+                        nm += 1;
+                    }
+                }
+                wrong = nw as f64 / m.gas0.max(1.0);
+                mixed = nm as f64 / m.gas0.max(1.0);
+            }
+        }
+        let cells = cell_temperatures(g, &m.carrier, true);
+        let (mut ia, mut iw, mut imin) = (0.0, 0.0, f64::INFINITY);
+        for fc in facets {
+            // a cut cell without a gas particle has no gas-side temperature: left out
+            let t = self.star(cells[fc.cell]);
+            if t.is_finite() {
+                ia += fc.area * t;
+                iw += fc.area;
+                imin = imin.min(t);
+            }
+        }
+        let (e, _) = self.energy_and_capacity(k, f);
+        let mean = |a: [f64; 2]| if a[1] > 0.0 { self.star(a[0] / a[1]) } else { f64::NAN };
+        HeatRow {
+            step,
+            time,
+            t_star: time * self.heat.speed / self.heat.length,
+            gas: mean(gas),
+            bottom: mean(bottom),
+            top: mean(top),
+            interface: if iw > 0.0 { ia / iw } else { f64::NAN },
+            interface_min: if imin.is_finite() { imin } else { f64::NAN },
+            t_min,
+            t_max,
+            energy_drift: if m.excess0 != 0.0 { (e - m.e0) / m.excess0 } else { f64::NAN },
+            phase_wrong: wrong,
+            phase_mixed: mixed,
+        }
+    }
+
+    /// Carry every scheme through the flow's step `dt` [s] that moved `f_start` to `f_end`
+    /// with the face velocities `u` [m/s] and the recorded `sweeps`; `step` and `time` [s] are
+    /// the flow's after it.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step(
+        &mut self,
+        step: usize,
+        time: f64,
+        f_start: &[f64],
+        f_end: &[f64],
+        u: &[Vec<f64>; 3],
+        sweeps: &[Sweep],
+        dt: f64,
+    ) -> Result<()> {
+        let facets = interface_facets(&self.grid, f_end);
+        let flow = self
+            .members
+            .iter()
+            .any(|m| matches!(m.carrier, Carrier::Particles(_)))
+            .then(|| flow_of(&self.grid, &self.mesh, u, time - 0.5 * dt));
+        for k in 0..self.members.len() {
+            if self.members[k].diverged.is_some() {
+                continue;
+            }
+            let clock = Instant::now();
+            let grid = &self.grid;
+            let m = &mut self.members[k];
+            let done = match &mut m.carrier {
+                Carrier::Volume(h) => h.advance(grid, f_start, f_end, u, sweeps, dt).map_err(|e| e.to_string()),
+                Carrier::Particles(s) => {
+                    let flow = flow.as_ref().expect("built for particles");
+                    let limit = s.stable_dt(flow);
+                    let n = if limit.is_finite() && limit > 0.0 { (dt / limit).ceil().max(1.0) as usize } else { 1 };
+                    m.substeps_max = m.substeps_max.max(n);
+                    (0..n).try_for_each(|_| s.advance(flow, dt / n as f64)).map_err(|e| e.to_string())
+                }
+            };
+            m.wall += clock.elapsed().as_secs_f64();
+            match done {
+                Ok(()) => {
+                    let row = self.measure(k, step, time, f_end, &facets);
+                    let m = &mut self.members[k];
+                    let range = m.bounds.1 - m.bounds.0;
+                    let far = !(row.t_min.is_finite() && row.t_max.is_finite())
+                        || row.t_max - m.bounds.1 > 1e3 * range
+                        || m.bounds.0 - row.t_min > 1e3 * range;
+                    m.rows.push(row);
+                    if far {
+                        m.diverged = Some((step, row.t_star, format!("T in [{:e}, {:e}] K", row.t_min, row.t_max)));
+                    }
+                }
+                Err(e) => {
+                    let t_star = time * self.heat.speed / self.heat.length;
+                    self.members[k].diverged = Some((step, t_star, e));
+                }
+            }
+        }
+        self.output_if_due(time, f_end, &facets)
+    }
+
+    fn output_if_due(&mut self, time: f64, f: &[f64], facets: &[Facet3]) -> Result<()> {
+        let Some(&next) = self.pending.first() else { return Ok(()) };
+        if time < next * (1.0 - 1e-9) - 1e-15 {
+            return Ok(());
+        }
+        self.pending.remove(0);
+        let t_star = time * self.heat.speed / self.heat.length;
+        let g = &self.grid;
+        let [nx, ny, nz] = g.n;
+        let (j0, j1) = if ny % 2 == 0 { (ny / 2 - 1, ny / 2) } else { (ny / 2, ny / 2) };
+        self.fractions.push((time, f.to_vec()));
+        let index = self.fractions.len() - 1;
+        let mut vtk_cells: Vec<(String, Vec<f64>)> = Vec::new();
+        for m in &mut self.members {
+            let cells = cell_temperatures(g, &m.carrier, false);
+            let surface = cell_temperatures(g, &m.carrier, true);
+            // the two rows of cells beside the plane; one without a particle gives way to the other
+            let section = Array2::from_shape_fn((nx, nz), |(i, k)| {
+                let (a, b) = (cells[g.idx(i, j0, k)], cells[g.idx(i, j1, k)]);
+                match (a.is_finite(), b.is_finite()) {
+                    (true, true) => 0.5 * (a + b),
+                    (true, false) => a,
+                    _ => b,
+                }
+            });
+            let fac = facets
+                .iter()
+                .filter(|fc| surface[fc.cell].is_finite())
+                .map(|fc| (g.centre(g.cell(fc.cell)), surface[fc.cell]))
+                .collect();
+            m.snapshots.push(Snapshot { t_star, section, facets: fac });
+            if let (Some(files), Carrier::Particles(s)) = (self.vtk.as_mut(), &m.carrier) {
+                let p = s.samples();
+                let xyz: Vec<f64> = (0..p.len()).flat_map(|i| [p.x[i], p.y[i], p.z[i]]).collect();
+                let body = vtk::poly_points(
+                    &xyz,
+                    &[("TIME", time), ("T_STAR_TIME", t_star)],
+                    &[
+                        vtk::Array { name: "T", components: 1, values: vtk::Values::F64(p.t) },
+                        vtk::Array { name: "phase", components: 1, values: vtk::Values::U8(p.phase) },
+                    ],
+                );
+                files.push((format!("particles_{}_{index}.vtp", m.label), body));
+            }
+            vtk_cells.push((format!("T_{}", m.label), cells));
+        }
+        if let Some(files) = self.vtk.as_mut() {
+            let mut arrays = vec![vtk::Array { name: "f", components: 1, values: vtk::Values::F64(f) }];
+            arrays.extend(vtk_cells.iter().map(|(n, v)| vtk::Array {
+                name: n,
+                components: 1,
+                values: vtk::Values::F64(v),
+            }));
+            let body = vtk::image_data(g.n, [g.h; 3], &[("TIME", time), ("T_STAR_TIME", t_star)], &arrays);
+            files.push((format!("mesh_{index}.vti"), body));
+        }
+        Ok(())
+    }
+
+    /// The metrics of every scheme, `LABEL.METRIC[@T]`.
+    pub fn metrics(&self, steps: usize) -> BTreeMap<String, f64> {
+        let mut out = BTreeMap::new();
+        for m in &self.members {
+            let key = |s: &str| format!("{}.{s}", m.label);
+            for &ts in &self.heat.outputs {
+                // the row at the output (the flow lands a step on it); missing if it diverged before
+                let row = m.rows.iter().find(|r| (r.t_star - ts).abs() <= 1e-9 * ts.max(1.0));
+                let v = |g: fn(&HeatRow) -> f64| row.map_or(f64::NAN, g);
+                out.insert(key(&format!("gas_t_star@{ts}")), v(|r| r.gas));
+                out.insert(key(&format!("bottom_t_star@{ts}")), v(|r| r.bottom));
+                out.insert(key(&format!("top_t_star@{ts}")), v(|r| r.top));
+                out.insert(key(&format!("interface_t_star@{ts}")), v(|r| r.interface));
+                out.insert(key(&format!("interface_min_t_star@{ts}")), v(|r| r.interface_min));
+            }
+            let cool = m.rows.iter().find(|r| r.interface_min > self.heat.cool).map_or(f64::NAN, |r| r.t_star);
+            out.insert(key("cool_t_star"), cool);
+            let exc = m
+                .rows
+                .iter()
+                .map(|r| (m.bounds.0 - r.t_min).max(r.t_max - m.bounds.1).max(0.0))
+                .fold(0.0, |a: f64, b| if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) });
+            out.insert(key("excursion_max"), exc);
+            let drift =
+                m.rows
+                    .iter()
+                    .map(|r| r.energy_drift.abs())
+                    .fold(0.0, |a: f64, b| if b.is_nan() { f64::NAN } else { a.max(b) });
+            out.insert(key("energy_drift_max"), drift);
+            if matches!(m.carrier, Carrier::Particles(_)) {
+                out.insert(key("phase_wrong_max"), m.rows.iter().map(|r| r.phase_wrong).fold(0.0, f64::max));
+                out.insert(key("phase_mixed_max"), m.rows.iter().map(|r| r.phase_mixed).fold(0.0, f64::max));
+            }
+            out.insert(key("diverged_t_star"), m.diverged.as_ref().map_or(f64::NAN, |d| d.1));
+            out.insert(key("wall_s"), m.wall);
+            out.insert(key("seconds_per_step"), m.wall / steps.max(1) as f64);
+        }
+        out
+    }
+
+    /// Write the series, figures and (when kept) VTK files of resolution `n` into `dir`;
+    /// `outline` gives the `f = 1/2` contour on the section of a fraction field.
+    pub fn write(&self, dir: &Path, n: usize, name: &str, outline: Outline) -> Result<Vec<PathBuf>> {
+        let mut files = Vec::new();
+        for m in &self.members {
+            let mut w = csv::Writer::from_writer(Vec::new());
+            w.write_record([
+                "step",
+                "time_s",
+                "t_star",
+                "gas_t_star",
+                "bottom_t_star",
+                "top_t_star",
+                "interface_t_star",
+                "interface_min_t_star",
+                "t_min_K",
+                "t_max_K",
+                "energy_drift",
+                "phase_wrong",
+                "phase_mixed",
+            ])?;
+            for r in &m.rows {
+                let e = |v: f64| format!("{v:.8e}");
+                w.write_record([
+                    r.step.to_string(),
+                    e(r.time),
+                    e(r.t_star),
+                    e(r.gas),
+                    e(r.bottom),
+                    e(r.top),
+                    e(r.interface),
+                    e(r.interface_min),
+                    e(r.t_min),
+                    e(r.t_max),
+                    format!("{:.3e}", r.energy_drift),
+                    e(r.phase_wrong),
+                    e(r.phase_mixed),
+                ])?;
+            }
+            let p = dir.join(format!("heat_{}_{n}.csv", m.label));
+            report::write_atomic(&p, &w.into_inner()?)?;
+            files.push(p);
+        }
+        // cooling curves: a scheme that left the bounds by more than 1 % of their range is named, not drawn
+        let slack = 0.01;
+        let (kept, left): (Vec<&Member>, Vec<&Member>) = self.members.iter().partition(|m| {
+            m.diverged.is_none()
+                && m.rows.iter().all(|r| r.gas >= -slack && r.gas <= 1.0 + slack && r.interface.is_finite())
+        });
+        let outside = if left.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " ({}: left T* in [0, 1] by over 1 % or diverged, not drawn)",
+                left.iter().map(|m| m.label.as_str()).collect::<Vec<_>>().join(", ")
+            )
+        };
+        let curves = |g: fn(&HeatRow) -> f64| -> Vec<plot::Series> {
+            kept.iter().map(|m| (m.label.clone(), m.rows.iter().map(|r| (r.t_star, g(r))).collect())).collect()
+        };
+        files.extend(plot::panels_figure(
+            dir,
+            &format!("fig_cooling_{n}"),
+            &format!("{name}: the bubble's cooling, R/h = {n}{outside}"),
+            "t* = v t / L",
+            vec![
+                ("mean T* of the gas".into(), curves(|r| r.gas)),
+                ("interface T* (facet-area mean)".into(), curves(|r| r.interface)),
+                ("least T* of a cut cell".into(), curves(|r| r.interface_min)),
+                ("gas T*: bottom half (dashed legend: top)".into(), {
+                    let mut s = curves(|r| r.bottom);
+                    for x in &mut s {
+                        x.0 = format!("{} bottom", x.0);
+                    }
+                    s.extend(
+                        kept.iter()
+                            .map(|m| (format!("{} top", m.label), m.rows.iter().map(|r| (r.t_star, r.top)).collect())),
+                    );
+                    s
+                }),
+            ],
+        )?);
+        // bounds and heat on a log scale, every scheme (the diverged ones to their last finite step)
+        let lg = |v: f64| if v.is_finite() { v.max(1e-16).log10() } else { f64::NAN };
+        let every = |g: &dyn Fn(&Member, &HeatRow) -> f64| -> Vec<plot::Series> {
+            self.members
+                .iter()
+                .map(|m| (m.label.clone(), m.rows.iter().map(|r| (r.t_star, g(m, r))).collect()))
+                .collect()
+        };
+        files.extend(plot::panels_figure(
+            dir,
+            &format!("fig_bounds_{n}"),
+            &format!("{name}: bounds and heat, every scheme, R/h = {n}"),
+            "t* = v t / L",
+            vec![
+                (
+                    format!(
+                        "log10 of T outside [{}, {}] K (-16: inside)",
+                        self.heat.t_outer.min(self.heat.t_inner),
+                        self.heat.t_outer.max(self.heat.t_inner)
+                    ),
+                    every(&|m, r| lg((m.bounds.0 - r.t_min).max(r.t_max - m.bounds.1))),
+                ),
+                (
+                    "log10 |heat change| / initial excess heat (-16: none)".into(),
+                    every(&|_, r| lg(r.energy_drift.abs())),
+                ),
+            ],
+        )?);
+        let particles: Vec<&Member> =
+            self.members.iter().filter(|m| matches!(m.carrier, Carrier::Particles(_))).collect();
+        if !particles.is_empty() {
+            let s = |g: fn(&HeatRow) -> f64| -> Vec<plot::Series> {
+                particles.iter().map(|m| (m.label.clone(), m.rows.iter().map(|r| (r.t_star, g(r))).collect())).collect()
+            };
+            files.extend(plot::panels_figure(
+                dir,
+                &format!("fig_phase_{n}"),
+                &format!("{name}: particles whose phase disagrees with the VOF, R/h = {n}"),
+                "t* = v t / L",
+                vec![
+                    ("in a cell wholly of the other fluid, per gas particle".into(), s(|r| r.phase_wrong)),
+                    ("where f on the other side of 1/2, per gas particle".into(), s(|r| r.phase_mixed)),
+                ],
+            )?);
+        }
+        let g = &self.grid;
+        let ext = g.extent();
+        let range = (self.heat.t_inner.min(self.heat.t_outer), self.heat.t_inner.max(self.heat.t_outer));
+        for (k, (_, fr)) in self.fractions.iter().enumerate() {
+            let t_star = self.members.first().and_then(|m| m.snapshots.get(k)).map_or(f64::NAN, |s| s.t_star);
+            let panels: Vec<(String, &Array2<f64>)> = self
+                .members
+                .iter()
+                .filter(|m| m.diverged.as_ref().is_none_or(|d| d.1 > t_star))
+                .filter_map(|m| m.snapshots.get(k).map(|s| (m.label.clone(), &s.section)))
+                .collect();
+            files.extend(plot::maps_figure(
+                dir,
+                &format!("fig_midplane_{n}_{k}"),
+                &format!("{name}: T on the section y = Ly/2 at t* = {t_star}, R/h = {n} (white: f = 1/2)"),
+                panels,
+                (ext[0], ext[2]),
+                range,
+                "z [m]",
+                outline(fr),
+            )?);
+            // the surface seen from -y: the cut cells of the near half, coloured by T
+            let yc = centroid(g, fr)[1];
+            let zc = centroid(g, fr)[2];
+            let surf: Vec<plot::PointsPanel> = self
+                .members
+                .iter()
+                .filter(|m| m.diverged.as_ref().is_none_or(|d| d.1 > t_star))
+                .filter_map(|m| {
+                    m.snapshots.get(k).map(|s| {
+                        let mut pts: Vec<([f64; 3], f64)> =
+                            s.facets.iter().filter(|(x, _)| x[1] <= yc).copied().collect();
+                        // far ones first, so the near ones are drawn over them
+                        pts.sort_by(|a, b| b.0[1].total_cmp(&a.0[1]));
+                        (m.label.clone(), pts.into_iter().map(|(x, t)| (x[0], x[2], t)).collect())
+                    })
+                })
+                .collect();
+            let w = 1.6 * self.heat.length.max(g.h) * 2.0;
+            let cx = centroid(g, fr)[0];
+            files.extend(plot::points_figure(
+                dir,
+                &format!("fig_surface_{n}_{k}"),
+                &format!("{name}: T of the cut cells, near half seen from -y, t* = {t_star}, R/h = {n}"),
+                surf,
+                ((cx - w, cx + w), (zc - w, zc + w)),
+                range,
+                "z [m]",
+            )?);
+        }
+        if let Some(v) = &self.vtk {
+            let sub = dir.join(format!("vtk_{n}"));
+            std::fs::create_dir_all(&sub)?;
+            let mut entries = Vec::new();
+            for (file, body) in v {
+                let p = sub.join(file);
+                report::write_atomic(&p, body.as_bytes())?;
+                files.push(p);
+                if let Some(k) = file
+                    .strip_prefix("mesh_")
+                    .and_then(|r| r.strip_suffix(".vti"))
+                    .and_then(|k| k.parse::<usize>().ok())
+                {
+                    entries.push((self.fractions[k].0, 0usize, file.clone()));
+                }
+            }
+            let p = sub.join("mesh.pvd");
+            report::write_atomic(&p, vtk::collection(&entries).as_bytes())?;
+            files.push(p);
+        }
+        Ok(files)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use schemes::flow::two_phase::shapes::ball_fraction;
+    use schemes::flow::two_phase::solver::{Fluid, TwoPhase, TwoPhaseParams};
+    use schemes::flow::two_phase::Boundary;
+
+    /// The `[heat]` table of the committed case.
+    fn committed() -> HeatTable {
+        let p = crate::case::studies_dir().join("bubble.toml");
+        let t: toml::Table = std::fs::read_to_string(&p).unwrap().parse().unwrap();
+        t["heat"].clone().try_into().unwrap()
+    }
+
+    /// The grid's low-face velocities become the scheme flow's faces one for one, the last
+    /// periodic face a copy of the first, so a divergence-free grid field stays so.
+    #[test]
+    #[allow(clippy::needless_range_loop)]
+    fn grid_faces_become_the_scheme_flow() {
+        let g = Grid::new([4, 5, 6], 0.1, [Boundary::Periodic; 3]).unwrap();
+        let mesh = mesh_of(&g).unwrap();
+        // a divergence-free periodic field: u = sin(2 pi y / Ly) on x faces, w = cos(2 pi x / Lx)
+        let ext = g.extent();
+        let mut u = [vec![0.0; g.len()], vec![0.0; g.len()], vec![0.0; g.len()]];
+        for c in 0..g.len() {
+            let x = g.centre(g.cell(c));
+            u[0][c] = (2.0 * std::f64::consts::PI * x[1] / ext[1]).sin() + 0.3;
+            u[2][c] = (2.0 * std::f64::consts::PI * (x[0] - 0.5 * g.h) / ext[0]).cos();
+        }
+        let flow = flow_of(&g, &mesh, &u, 0.0);
+        for c in 0..g.len() {
+            let [i, j, k] = g.cell(c);
+            assert_eq!(flow.u[[i, j, k]], u[0][c]);
+            assert_eq!(flow.w[[i, j, k]], u[2][c]);
+        }
+        assert_eq!(flow.u[[4, 2, 3]], flow.u[[0, 2, 3]]);
+        assert_eq!(flow.w[[1, 2, 6]], flow.w[[1, 2, 0]]);
+        assert!(flow.max_divergence() < 1e-12, "{}", flow.max_divergence());
+    }
+
+    /// Six steps of a small hot bubble (R = 4 cells, box 4R x 4R x 8R) with every scheme of the
+    /// committed case: the particle schemes keep the heat to round-off, the finite volumes to
+    /// the projection's tolerance; upwind and the particles stay inside [300, 500] K, BQUICK
+    /// within 1e-4 K of them (its unresolved cells, schemes/src/flow/two_phase/heat.rs); the
+    /// particles start with the gas at T* = 0 and every particle in a cell of its own phase or
+    /// a cut cell. Measured: |heat change| 0 (particles) and 2.7e-10 (finite volumes) of the
+    /// bubble's excess heat.
+    #[test]
+    fn a_small_hot_bubble_keeps_heat_and_bounds_in_every_scheme() {
+        let heat = committed();
+        let r = heat.length;
+        let h = r / 4.0;
+        let g = Grid::new([16, 16, 32], h, [Boundary::Periodic; 3]).unwrap();
+        let centre = [8.0 * h, 8.0 * h, 8.0 * h];
+        let params = TwoPhaseParams {
+            inner: Fluid { rho: 1.0, mu: 0.001 },
+            outer: Fluid { rho: 875.5, mu: 0.118 },
+            sigma: 0.0322,
+            gravity: [0.0, 0.0, -9.81],
+            cfl: 0.3,
+            dt_max: 0.002,
+            divergence_tol: 1e-10,
+            viscous_tol: 1e-8,
+        };
+        let f = ball_fraction(&g, centre, r, true);
+        let mut solver = TwoPhase::new(&g, params, f).unwrap();
+        let mut l = Lockstep::new(&heat, &g, solver.fraction(), (centre, r), (1.0, 875.5), true, "test").unwrap();
+        for m in l.members.iter().filter(|m| matches!(m.carrier, Carrier::Particles(_))) {
+            let r0 = m.rows[0];
+            assert!(r0.gas.abs() < 1e-12 && r0.phase_wrong == 0.0, "{}: {r0:?}", m.label);
+        }
+        for _ in 0..6 {
+            let (f0, u0) = (solver.fraction().to_vec(), solver.velocity().clone());
+            let mut sweeps = Vec::new();
+            let dt = solver.stable_dt();
+            solver.step_recording(dt, Some(&mut sweeps)).unwrap();
+            l.step(solver.steps(), solver.time(), &f0, solver.fraction(), &u0, &sweeps, dt).unwrap();
+        }
+        let metrics = l.metrics(6);
+        for m in &l.members {
+            let particles = matches!(m.carrier, Carrier::Particles(_));
+            let drift = metrics[&format!("{}.energy_drift_max", m.label)];
+            let exc = metrics[&format!("{}.excursion_max", m.label)];
+            eprintln!("{}: heat change {drift:e}, excursion {exc:e} K", m.label);
+            assert!(m.diverged.is_none() && m.rows.len() == 7, "{}: {:?}", m.label, m.diverged);
+            assert!(drift < if particles { 1e-13 } else { 1e-9 }, "{}: heat change {drift:e}", m.label);
+            let bound = match m.label.as_str() {
+                "bquick" => 1e-4,
+                "quick" | "vanleer" => f64::INFINITY,
+                _ => 1e-12,
+            };
+            assert!(exc <= bound, "{}: {exc:e} K outside", m.label);
+        }
+        // the files: a series per scheme, the figures, and VTK of the output at t* = 0 (the
+        // mesh with f and every scheme's T, each particle scheme's particles)
+        let d = tempfile::tempdir().unwrap();
+        let files = l.write(d.path(), 4, "test", &|_| Vec::new()).unwrap();
+        let names: Vec<String> =
+            files.iter().map(|p| p.strip_prefix(d.path()).unwrap().display().to_string()).collect();
+        for want in [
+            "heat_elpmp_4.csv",
+            "heat_bquick_4.csv",
+            "fig_cooling_4.png",
+            "fig_bounds_4.png",
+            "fig_midplane_4_0.png",
+            "vtk_4/mesh_0.vti",
+            "vtk_4/particles_sph_0.vtp",
+            "vtk_4/mesh.pvd",
+        ] {
+            assert!(names.iter().any(|n| n == want), "{want} not in {names:?}");
+        }
+        let vti = std::fs::read_to_string(d.path().join("vtk_4/mesh_0.vti")).unwrap();
+        assert!(
+            vti.contains("Name=\"f\"") && vti.contains("Name=\"T_bquick\"") && vti.contains("Name=\"T_elpmp\""),
+            "{}",
+            &vti[..400]
+        );
+        let csv = std::fs::read_to_string(d.path().join("heat_upwind_4.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 8, "a header and a row per step");
+    }
+
+    /// Metric names: a label of `heat.run`, a metric of [`METRICS`], `@` an output time.
+    #[test]
+    fn metric_names_name_a_scheme_and_an_output() {
+        let h = committed();
+        assert!(is_metric(&h, "elpmp.gas_t_star@2.4"));
+        assert!(is_metric(&h, "bquick.excursion_max"));
+        assert!(!is_metric(&h, "elpmp.gas_t_star@2.5"), "not an output time");
+        assert!(!is_metric(&h, "nosuch.excursion_max"));
+        assert!(!is_metric(&h, "elpmp.nosuch"));
+        assert!(!is_metric(&h, "excursion_max"));
+    }
+}
