@@ -458,7 +458,8 @@ impl Lockstep {
         let g = &self.grid;
         let zc = centroid(g, f)[self.up];
         let (mut gas, mut bottom, mut top) = ([0.0; 2], [0.0; 2], [0.0; 2]);
-        let (mut t_min, mut t_max) = (f64::INFINITY, f64::NEG_INFINITY);
+        // `f64::min` drops a NaN: a non-finite sample makes both bounds NaN below
+        let (mut t_min, mut t_max, mut finite) = (f64::INFINITY, f64::NEG_INFINITY, true);
         let (mut wrong, mut mixed) = (f64::NAN, f64::NAN);
         let mut add = |w: f64, t: f64, z: f64| {
             gas[0] += w * t;
@@ -475,9 +476,7 @@ impl Lockstep {
                     }
                     t_min = t_min.min(t);
                     t_max = t_max.max(t);
-                    if !t.is_finite() {
-                        t_min = f64::NAN;
-                    }
+                    finite &= t.is_finite();
                 }
             }
             Carrier::Particles(s) => {
@@ -487,9 +486,7 @@ impl Lockstep {
                     let t = p.t[i];
                     t_min = t_min.min(t);
                     t_max = t_max.max(t);
-                    if !t.is_finite() {
-                        t_min = f64::NAN;
-                    }
+                    finite &= t.is_finite();
                     let x = f[cell_at(g, [p.x[i], p.y[i], p.z[i]])];
                     let is_gas = p.phase[i] == 0;
                     if is_gas {
@@ -505,6 +502,9 @@ impl Lockstep {
                 wrong = nw as f64 / m.gas0.max(1.0);
                 mixed = nm as f64 / m.gas0.max(1.0);
             }
+        }
+        if !finite {
+            (t_min, t_max) = (f64::NAN, f64::NAN);
         }
         let cells = cell_temperatures(g, &m.carrier, true);
         let (mut ia, mut iw, mut imin) = (0.0, 0.0, f64::INFINITY);

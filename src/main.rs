@@ -550,7 +550,11 @@ fn list() -> Result<Outcome> {
             Err(e) => println!("  {shown:<22} (does not load: {e})"),
         }
     }
-    println!("flow benchmarks in {} (the two-phase solver alone):", flow_bench::dir().display());
+    println!(
+        "flow benchmarks in {} (the two-phase solver), and beside the cases in {} the ones whose schemes ride on it:",
+        flow_bench::dir().display(),
+        case::studies_dir().display()
+    );
     for spec in flow_bench::specs()? {
         println!("  {spec}");
     }

@@ -9,7 +9,8 @@ pub fn committed(rel: &str) -> String {
     std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
-/// The committed case files: name and text, sorted by name.
+/// The committed case files of the scalar cases (not the flow benchmarks beside them, whose
+/// `case.kind` is one of [`crate::flow_bench::KINDS`]): name and text, sorted by name.
 pub fn case_files() -> Vec<(String, String)> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies");
     let mut v: Vec<(String, String)> = std::fs::read_dir(&dir)
@@ -17,6 +18,13 @@ pub fn case_files() -> Vec<(String, String)> {
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().and_then(|x| x.to_str()) == Some("toml"))
         .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read_to_string(&p).unwrap()))
+        .filter(|(_, text)| {
+            let kind = text
+                .parse::<toml::Table>()
+                .ok()
+                .and_then(|t| t.get("case").and_then(|c| c.get("kind")).and_then(|k| k.as_str()).map(str::to_string));
+            !kind.is_some_and(|k| crate::flow_bench::KINDS.contains(&k.as_str()))
+        })
         .collect();
     v.sort();
     v

@@ -574,7 +574,9 @@ where
         let segments: Vec<&[(f64, f64)]> = pts.split(|p| !p.1.is_finite()).filter(|seg| !seg.is_empty()).collect();
         for (k, seg) in segments.iter().enumerate() {
             let drawn = match dash {
-                None => ch.draw_series(LineSeries::new(seg.iter().cloned(), style)),
+                // a solid line as separate two-point pieces: the bitmap backend's joins of a thick
+                // polyline spike far past a sharp turn (seen on a jagged series of the hot bubble)
+                None => ch.draw_series(seg.windows(2).map(|w| PathElement::new(vec![w[0], w[1]], style))),
                 Some((d, g)) => ch.draw_series(DashedLineSeries::new(seg.iter().cloned(), d, g, style)),
             }
             .map_err(err)?;
