@@ -53,7 +53,7 @@ use schemes::flow::two_phase::heat::{Heat, Thermal};
 use schemes::flow::two_phase::vof::Sweep;
 use schemes::flow::two_phase::Grid;
 use schemes::mesh::{Boundary as MeshBoundary, Flow, Mesh};
-use schemes::{compensated_sum, Material, Param, Params, Problem, Transport};
+use schemes::{compensated_sum, Material, Params, Problem, Transport};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -197,18 +197,10 @@ pub fn validate(h: &HeatTable, at: &str) -> Result<()> {
 }
 
 fn params_of(spec: &toml::Table, at: &str) -> Result<Params> {
-    let mut p = Params::new();
-    for (k, v) in spec.iter().filter(|(k, _)| *k != "scheme") {
-        let val = match v {
-            toml::Value::Float(f) if f.is_finite() => Param::Num(*f),
-            toml::Value::Integer(i) => Param::Num(*i as f64),
-            toml::Value::Boolean(b) => Param::Bool(*b),
-            toml::Value::String(s) => Param::Text(s.clone()),
-            other => bail!("{at}.{k}: {other} is not a number, a boolean or a text"),
-        };
-        p.insert(k.clone(), val);
-    }
-    Ok(p)
+    spec.iter()
+        .filter(|(k, _)| *k != "scheme")
+        .map(|(k, v)| crate::cases::parse::to_param(v).map(|p| (k.clone(), p)).map_err(|e| anyhow!("{at}.{k}: {e}")))
+        .collect()
 }
 
 /// The scheme mesh of a 3D grid: the same cells, periodic where the grid is.

@@ -377,7 +377,8 @@ pub fn validate_resolutions(r: &[usize]) -> std::result::Result<(), String> {
     Ok(())
 }
 
-fn to_param(v: &toml::Value) -> std::result::Result<Param, String> {
+/// A scheme parameter from its TOML value: a finite number, a boolean or a text.
+pub fn to_param(v: &toml::Value) -> std::result::Result<Param, String> {
     match v {
         toml::Value::Float(f) if f.is_finite() => Ok(Param::Num(*f)),
         toml::Value::Float(f) => Err(format!("parameter value {f} must be finite")),

@@ -163,7 +163,7 @@ impl Figure for Particles<'_> {
     }
 }
 
-/// An x-y panel of a map over the domain `extent` [m], axes drawn.
+/// An x-y panel of a map over `[0, extent.0] x [0, extent.1]` [m], axes drawn.
 fn map_panel<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
     caption: &str,
@@ -173,7 +173,21 @@ fn map_panel<'a, DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let (xa, ya) = (Axis::linear(0.0, extent.0, 6), Axis::linear(0.0, extent.1, 6));
+    window_panel(area, caption, ((0.0, extent.0), (0.0, extent.1)), vertical, 6)
+}
+
+/// An x-y panel over the window `((x0, x1), (y0, y1))` [m] with about `ticks` ticks per axis.
+fn window_panel<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    caption: &str,
+    ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
+    vertical: &str,
+    ticks: usize,
+) -> Result<LinChart<'a, DB>>
+where
+    DB::ErrorType: 'static,
+{
+    let (xa, ya) = (Axis::linear(x0, x1, ticks), Axis::linear(y0, y1, ticks));
     let mut ch = ChartBuilder::on(area)
         .caption(caption, (FONT, 22))
         .margin(12)
@@ -1205,26 +1219,8 @@ impl Figure for Points {
         let root = root.titled(&self.title, (FONT, 28)).map_err(err)?;
         let (main, bar) = root.split_horizontally(self.size().0 - 150);
         let (lo, hi) = self.t_range;
-        let ((x0, x1), (y0, y1)) = self.extent;
         for (area, (caption, pts)) in main.split_evenly(grid(self.panels.len())).iter().zip(&self.panels) {
-            let (xa, ya) = (Axis::linear(x0, x1, 5), Axis::linear(y0, y1, 5));
-            let mut ch = ChartBuilder::on(area)
-                .caption(caption, (FONT, 22))
-                .margin(12)
-                .x_label_area_size(45)
-                .y_label_area_size(60)
-                .build_cartesian_2d(lin(&xa), lin(&ya))
-                .map_err(err)?;
-            ch.configure_mesh()
-                .disable_mesh()
-                .x_desc("x [m]")
-                .y_desc(self.vertical)
-                .label_style((FONT, 16))
-                .axis_desc_style((FONT, 18))
-                .x_label_formatter(&|v| xa.label(*v))
-                .y_label_formatter(&|v| ya.label(*v))
-                .draw()
-                .map_err(err)?;
+            let mut ch = window_panel(area, caption, self.extent, self.vertical, 5)?;
             ch.draw_series(pts.iter().map(|&(x, y, t)| {
                 let col =
                     if t.is_finite() { ViridisRGB::get_color_normalized(t, lo, hi) } else { RGBColor(160, 160, 160) };

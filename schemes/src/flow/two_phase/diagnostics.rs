@@ -458,17 +458,7 @@ pub fn interface_facets(g: &Grid, f: &[f64]) -> Vec<Facet3> {
         if !(fc > FACET_CUT && fc < 1.0 - FACET_CUT) {
             continue;
         }
-        let d = g.cell(c);
-        let near: [[usize; 3]; 3] = [0, 1, 2].map(|a| [-1, 0, 1].map(|o| g.clamped(d, a, o)[a]));
-        let mut block = [[[0.0; 3]; 3]; 3];
-        for (i, plane) in block.iter_mut().enumerate() {
-            for (j, row) in plane.iter_mut().enumerate() {
-                for (k, x) in row.iter_mut().enumerate() {
-                    *x = f[g.idx(near[0][i], near[1][j], near[2][k])];
-                }
-            }
-        }
-        let m = plic::youngs_normal(&block);
+        let m = plic::youngs_normal(&g.block(f, g.cell(c)));
         if m == [0.0; 3] {
             continue;
         }

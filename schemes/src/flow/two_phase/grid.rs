@@ -155,6 +155,21 @@ impl Grid {
         out
     }
 
+    /// The 3x3x3 block of the cell field `f` around cell `d`: `b[i][j][k]` is the cell at offset
+    /// `(i - 1, j - 1, k - 1)`, each axis wrapped or clamped at a wall as [`Self::clamped`].
+    pub fn block(&self, f: &[f64], d: [usize; 3]) -> [[[f64; 3]; 3]; 3] {
+        let near: [[usize; 3]; 3] = [0, 1, 2].map(|a| [-1, 0, 1].map(|o| self.clamped(d, a, o)[a]));
+        let mut b = [[[0.0; 3]; 3]; 3];
+        for (i, plane) in b.iter_mut().enumerate() {
+            for (j, row) in plane.iter_mut().enumerate() {
+                for (k, x) in row.iter_mut().enumerate() {
+                    *x = f[self.idx(near[0][i], near[1][j], near[2][k])];
+                }
+            }
+        }
+        b
+    }
+
     /// Whether the low face of cell `c` along axis `a` is a wall face (normal velocity zero).
     #[inline]
     pub fn is_wall_face(&self, c: [usize; 3], a: usize) -> bool {

@@ -226,15 +226,14 @@ fn validate(grid: &Grid, f: &[f64], u: &[Vec<f64>; 3], dt: f64) -> Result<f64, S
 /// high (`high`) or low face along `axis`, from its PLIC interface (module docs).
 fn plic_flux(grid: &Grid, f: &[f64], d: [usize; 3], axis: usize, w: f64, high: bool) -> f64 {
     let fd = f[grid.idx(d[0], d[1], d[2])];
-    // the clamped coordinates -1, 0, +1 along each axis, then the flat index of each block cell
-    let near: [[usize; 3]; 3] = [0, 1, 2].map(|a| [-1, 0, 1].map(|o| grid.clamped(d, a, o)[a]));
-    let at = |di: usize, dj: usize, dk: usize| f[grid.idx(near[0][di], near[1][dj], near[2][dk])];
     let (lo_a, hi_a) = if high { (1.0 - w, 1.0) } else { (0.0, w) };
     if grid.dims() == 2 {
+        // the clamped coordinates -1, 0, +1 along x and y, then the flat index of each block cell
+        let near: [[usize; 3]; 2] = [0, 1].map(|a| [-1, 0, 1].map(|o| grid.clamped(d, a, o)[a]));
         let mut block = [[0.0; 3]; 3];
         for (i, row) in block.iter_mut().enumerate() {
             for (j, x) in row.iter_mut().enumerate() {
-                *x = at(i, j, 1);
+                *x = f[grid.idx(near[0][i], near[1][j], d[2])];
             }
         }
         let m = plic::youngs_normal_2d(&block);
@@ -246,15 +245,7 @@ fn plic_flux(grid: &Grid, f: &[f64], d: [usize; 3], axis: usize, w: f64, high: b
         hi[axis] = hi_a;
         plic::volume_in_box_2d(m, plic::alpha_2d(m, fd), lo, hi)
     } else {
-        let mut block = [[[0.0; 3]; 3]; 3];
-        for (i, plane) in block.iter_mut().enumerate() {
-            for (j, row) in plane.iter_mut().enumerate() {
-                for (k, x) in row.iter_mut().enumerate() {
-                    *x = at(i, j, k);
-                }
-            }
-        }
-        let m = plic::youngs_normal(&block);
+        let m = plic::youngs_normal(&grid.block(f, d));
         if m == [0.0; 3] {
             return fd * w;
         }
