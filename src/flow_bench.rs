@@ -754,7 +754,9 @@ pub fn study(
                 .diverged
                 .as_ref()
                 .map_or(String::new(), |(k, ts, e)| format!(", diverged at step {k} (t* = {ts:.3}): {e}"));
-            eprintln!("{}: resolution {n}: scheme {}: {:.1} s{how}", b.name, m.label, m.wall);
+            let sub =
+                if m.substeps_max > 1 { format!(", up to {} substeps a step", m.substeps_max) } else { String::new() };
+            eprintln!("{}: resolution {n}: scheme {}: {:.1} s{sub}{how}", b.name, m.label, m.wall);
         }
         runs.push(r);
     }

@@ -274,6 +274,7 @@ pub struct Member {
     bounds: (f64, f64),
     gas0: f64,
     pub wall: f64,
+    /// The most substeps a particle scheme took in one flow step (its stable step).
     pub substeps_max: usize,
 }
 
