@@ -124,6 +124,14 @@ pub fn is_metric(heat: &HeatTable, name: &str) -> bool {
 /// separated by a non-finite point).
 pub type Outline<'a> = &'a dyn Fn(&[f64]) -> Vec<(f64, f64)>;
 
+/// One curve per scheme of `g` against `t*`, each named by its label and `suffix`.
+fn series(members: &[&Member], suffix: &str, g: &dyn Fn(&Member, &HeatRow) -> f64) -> Vec<plot::Series> {
+    members
+        .iter()
+        .map(|m| (format!("{}{suffix}", m.label), m.rows.iter().map(|r| (r.t_star, g(m, r))).collect()))
+        .collect()
+}
+
 /// How a scheme is carried.
 enum Carrier {
     Volume(Heat),
@@ -229,6 +237,14 @@ fn flow_of(grid: &Grid, mesh: &Mesh, u: &[Vec<f64>; 3], time: f64) -> Flow {
     // a wall's high face is zero (at rest); a periodic axis copies its first face
     flow.enforce_periodic_faces();
     flow
+}
+
+/// The flow's state a step's measures share.
+struct Frame<'a> {
+    f: &'a [f64],
+    facets: Vec<Facet3>,
+    /// Centroid height of fluid 1 [m].
+    zc: f64,
 }
 
 /// One step's measures of one scheme.
@@ -396,19 +412,19 @@ impl Lockstep {
             vtk: vtk.then(Vec::new),
             fractions: Vec::new(),
         };
-        let facets = interface_facets(grid, f);
+        let frame = l.frame(f);
         for k in 0..l.members.len() {
-            let (e, cap) = l.energy_and_capacity(k, f);
+            let (e, cap) = (l.energy(k, f), l.capacity(k, f));
             let m = &mut l.members[k];
             m.e0 = e;
             m.excess0 = e - to * cap;
             if let Carrier::Particles(s) = &m.carrier {
                 m.gas0 = s.samples().phase.iter().filter(|&&p| p == 0).count() as f64;
             }
-            let row = l.measure(k, 0, 0.0, f, &facets);
+            let row = l.measure(k, 0, 0.0, &frame);
             l.members[k].rows.push(row);
         }
-        l.output_if_due(0.0, f, &facets)?;
+        l.output_if_due(0.0, f, &frame.facets)?;
         Ok(l)
     }
 
@@ -422,17 +438,32 @@ impl Lockstep {
         (t - self.heat.t_inner) / (self.heat.t_outer - self.heat.t_inner)
     }
 
-    fn energy_and_capacity(&self, k: usize, f: &[f64]) -> (f64, f64) {
+    /// Scheme `k`'s heat content [J] with the fraction `f`.
+    fn energy(&self, k: usize, f: &[f64]) -> f64 {
+        match &self.members[k].carrier {
+            Carrier::Volume(h) => h.energy(&self.grid, f),
+            Carrier::Particles(s) => {
+                let p = s.samples();
+                compensated_sum((0..p.len()).map(|i| p.w[i] * p.t[i]))
+            }
+        }
+    }
+
+    /// Scheme `k`'s total heat capacity [J/K] (constant: the volumes and masses are kept).
+    fn capacity(&self, k: usize, f: &[f64]) -> f64 {
         match &self.members[k].carrier {
             Carrier::Volume(h) => {
                 let v = self.grid.cell_volume();
-                (h.energy(&self.grid, f), compensated_sum(f.iter().map(|&x| h.capacity(x) * v)))
+                compensated_sum(f.iter().map(|&x| h.capacity(x) * v))
             }
-            Carrier::Particles(s) => {
-                let p = s.samples();
-                (compensated_sum((0..p.len()).map(|i| p.w[i] * p.t[i])), compensated_sum(p.w.iter().copied()))
-            }
+            Carrier::Particles(s) => compensated_sum(s.samples().w.iter().copied()),
         }
+    }
+
+    /// What every scheme's measures of one step share: the fraction, its facets, its centroid
+    /// height.
+    fn frame<'a>(&self, f: &'a [f64]) -> Frame<'a> {
+        Frame { f, facets: interface_facets(&self.grid, f), zc: centroid(&self.grid, f)[self.up] }
     }
 
     /// Signed distance along `up` from the centroid height `zc`, nearest periodic image [m].
@@ -446,10 +477,10 @@ impl Lockstep {
         }
     }
 
-    fn measure(&self, k: usize, step: usize, time: f64, f: &[f64], facets: &[Facet3]) -> HeatRow {
+    fn measure(&self, k: usize, step: usize, time: f64, frame: &Frame) -> HeatRow {
+        let (f, facets, zc) = (frame.f, &frame.facets, frame.zc);
         let m = &self.members[k];
         let g = &self.grid;
-        let zc = centroid(g, f)[self.up];
         let (mut gas, mut bottom, mut top) = ([0.0; 2], [0.0; 2], [0.0; 2]);
         // `f64::min` drops a NaN: a non-finite sample makes both bounds NaN below
         let (mut t_min, mut t_max, mut finite) = (f64::INFINITY, f64::NEG_INFINITY, true);
@@ -510,7 +541,7 @@ impl Lockstep {
                 imin = imin.min(t);
             }
         }
-        let (e, _) = self.energy_and_capacity(k, f);
+        let e = self.energy(k, f);
         let mean = |a: [f64; 2]| if a[1] > 0.0 { self.star(a[0] / a[1]) } else { f64::NAN };
         HeatRow {
             step,
@@ -543,7 +574,7 @@ impl Lockstep {
         sweeps: &[Sweep],
         dt: f64,
     ) -> Result<()> {
-        let facets = interface_facets(&self.grid, f_end);
+        let frame = self.frame(f_end);
         let flow = self
             .members
             .iter()
@@ -569,7 +600,7 @@ impl Lockstep {
             m.wall += clock.elapsed().as_secs_f64();
             match done {
                 Ok(()) => {
-                    let row = self.measure(k, step, time, f_end, &facets);
+                    let row = self.measure(k, step, time, &frame);
                     let m = &mut self.members[k];
                     let range = m.bounds.1 - m.bounds.0;
                     let far = !(row.t_min.is_finite() && row.t_max.is_finite())
@@ -586,7 +617,7 @@ impl Lockstep {
                 }
             }
         }
-        self.output_if_due(time, f_end, &facets)
+        self.output_if_due(time, f_end, &frame.facets)
     }
 
     fn output_if_due(&mut self, time: f64, f: &[f64], facets: &[Facet3]) -> Result<()> {
@@ -745,9 +776,7 @@ impl Lockstep {
                 left.iter().map(|m| m.label.as_str()).collect::<Vec<_>>().join(", ")
             )
         };
-        let curves = |g: fn(&HeatRow) -> f64| -> Vec<plot::Series> {
-            kept.iter().map(|m| (m.label.clone(), m.rows.iter().map(|r| (r.t_star, g(r))).collect())).collect()
-        };
+        let curves = |g: fn(&HeatRow) -> f64| series(&kept, "", &|_, r| g(r));
         files.extend(plot::panels_figure(
             dir,
             &format!("fig_cooling_{n}"),
@@ -758,26 +787,16 @@ impl Lockstep {
                 ("interface T* (facet-area mean)".into(), curves(|r| r.interface)),
                 ("least T* of a cut cell".into(), curves(|r| r.interface_min)),
                 ("gas T*: bottom half (dashed legend: top)".into(), {
-                    let mut s = curves(|r| r.bottom);
-                    for x in &mut s {
-                        x.0 = format!("{} bottom", x.0);
-                    }
-                    s.extend(
-                        kept.iter()
-                            .map(|m| (format!("{} top", m.label), m.rows.iter().map(|r| (r.t_star, r.top)).collect())),
-                    );
+                    let mut s = series(&kept, " bottom", &|_, r| r.bottom);
+                    s.extend(series(&kept, " top", &|_, r| r.top));
                     s
                 }),
             ],
         )?);
         // bounds and heat on a log scale, every scheme (the diverged ones to their last finite step)
         let lg = |v: f64| if v.is_finite() { v.max(1e-16).log10() } else { f64::NAN };
-        let every = |g: &dyn Fn(&Member, &HeatRow) -> f64| -> Vec<plot::Series> {
-            self.members
-                .iter()
-                .map(|m| (m.label.clone(), m.rows.iter().map(|r| (r.t_star, g(m, r))).collect()))
-                .collect()
-        };
+        let all: Vec<&Member> = self.members.iter().collect();
+        let every = |g: &dyn Fn(&Member, &HeatRow) -> f64| series(&all, "", g);
         files.extend(plot::panels_figure(
             dir,
             &format!("fig_bounds_{n}"),
@@ -801,9 +820,7 @@ impl Lockstep {
         let particles: Vec<&Member> =
             self.members.iter().filter(|m| matches!(m.carrier, Carrier::Particles(_))).collect();
         if !particles.is_empty() {
-            let s = |g: fn(&HeatRow) -> f64| -> Vec<plot::Series> {
-                particles.iter().map(|m| (m.label.clone(), m.rows.iter().map(|r| (r.t_star, g(r))).collect())).collect()
-            };
+            let s = |g: fn(&HeatRow) -> f64| series(&particles, "", &|_, r| g(r));
             files.extend(plot::panels_figure(
                 dir,
                 &format!("fig_phase_{n}"),

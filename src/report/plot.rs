@@ -261,18 +261,13 @@ impl Figure for Fields<'_> {
     where
         DB::ErrorType: 'static,
     {
-        let root = root.titled(&self.title, (FONT, 28)).map_err(err)?;
-        let (main, bar) = root.split_horizontally(self.size().0 - 150);
-        let (lo, hi) = self.t_range;
-        for (area, (caption, field)) in main.split_evenly(grid(self.panels.len())).iter().zip(&self.panels) {
+        coloured_panels(root, &self.title, &self.panels, self.t_range, |area, (caption, field)| {
             let mut ch = map_panel(area, caption, self.extent, self.vertical)?;
             let (nx, ny) = field.dim();
             let (dx, dy) = (self.extent.0 / nx as f64, self.extent.1 / ny as f64);
             ch.draw_series(field.indexed_iter().map(|((i, j), &t)| {
-                let col =
-                    if t.is_finite() { ViridisRGB::get_color_normalized(t, lo, hi) } else { RGBColor(160, 160, 160) };
                 let (x, y) = (i as f64 * dx, j as f64 * dy);
-                Rectangle::new([(x, y), (x + dx, y + dy)], col.filled())
+                Rectangle::new([(x, y), (x + dx, y + dy)], t_colour(t, self.t_range).filled())
             }))
             .map_err(err)?;
             for seg in self.outline.split(|p| !(p.0.is_finite() && p.1.is_finite())) {
@@ -281,9 +276,38 @@ impl Figure for Fields<'_> {
                         .map_err(err)?;
                 }
             }
-        }
-        colour_bar(&bar, lo, hi)
+            Ok(())
+        })
     }
+}
+
+/// The colour of `T` [K] over `range` (viridis), grey where it is not a number.
+fn t_colour(t: f64, (lo, hi): (f64, f64)) -> RGBColor {
+    if t.is_finite() {
+        ViridisRGB::get_color_normalized(t, lo, hi)
+    } else {
+        RGBColor(160, 160, 160)
+    }
+}
+
+/// A titled grid of panels, one drawn by `draw` per item of `panels`, with the T colour bar
+/// over `t_range` on the right (150 pixels).
+fn coloured_panels<DB: DrawingBackend, P>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    panels: &[P],
+    t_range: (f64, f64),
+    draw: impl Fn(&DrawingArea<DB, Shift>, &P) -> Result<()>,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let root = root.titled(title, (FONT, 28)).map_err(err)?;
+    let (main, bar) = root.split_horizontally(root.dim_in_pixel().0 - 150);
+    for (area, p) in main.split_evenly(grid(panels.len())).iter().zip(panels) {
+        draw(area, p)?;
+    }
+    colour_bar(&bar, t_range.0, t_range.1)
 }
 
 /// Linear-axis line panels sharing an x axis, each with its own series and legend.
@@ -1216,19 +1240,12 @@ impl Figure for Points {
     where
         DB::ErrorType: 'static,
     {
-        let root = root.titled(&self.title, (FONT, 28)).map_err(err)?;
-        let (main, bar) = root.split_horizontally(self.size().0 - 150);
-        let (lo, hi) = self.t_range;
-        for (area, (caption, pts)) in main.split_evenly(grid(self.panels.len())).iter().zip(&self.panels) {
+        coloured_panels(root, &self.title, &self.panels, self.t_range, |area, (caption, pts)| {
             let mut ch = window_panel(area, caption, self.extent, self.vertical, 5)?;
-            ch.draw_series(pts.iter().map(|&(x, y, t)| {
-                let col =
-                    if t.is_finite() { ViridisRGB::get_color_normalized(t, lo, hi) } else { RGBColor(160, 160, 160) };
-                Circle::new((x, y), 4, col.filled())
-            }))
-            .map_err(err)?;
-        }
-        colour_bar(&bar, lo, hi)
+            ch.draw_series(pts.iter().map(|&(x, y, t)| Circle::new((x, y), 4, t_colour(t, self.t_range).filled())))
+                .map_err(err)?;
+            Ok(())
+        })
     }
 }
 
