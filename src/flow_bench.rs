@@ -141,6 +141,11 @@ struct FlowTable {
     divergence_tol: Option<f64>,
     /// Viscous solve: largest velocity residual accepted [m/s] (default 1e-10).
     viscous_tol: Option<f64>,
+    /// Grid sequencing [s]: each resolution `N` (even) runs on the grid of `N / 2` from rest to
+    /// this time, is refined by 2 (`two_phase::refine`) and runs on to `t_end` on its own grid.
+    /// The series then holds both parts; the wall time per step, its breakdown and the
+    /// cell-updates per second are the fine grid's.
+    refine_at: Option<f64>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -219,6 +224,7 @@ pub const METRICS: &[(&str, &str)] = &[
     ("pressure_iterations_mean", "mean CG iterations of the pressure solve"),
     ("viscous_iterations_mean", "mean CG iterations of the viscous solve"),
     ("steps", "time steps"),
+    ("refined_at_step", "with `flow.refine_at`: the last step on the grid of N / 2"),
     ("wall_s", "wall time of the run [s]"),
     ("cells_per_s", "cell-updates per second of wall time"),
 ];
@@ -321,6 +327,32 @@ impl Benchmark {
                 }
             }
         }
+        if let Some(tr) = f.refine_at {
+            if !(tr.is_finite() && tr > 0.0 && tr < f.t_end) {
+                bail!("{}: key `flow.refine_at` = {tr}: needs 0 < refine_at < flow.t_end = {}", path.display(), f.t_end);
+            }
+            if file.heat.is_some() {
+                bail!("{}: key `flow.refine_at`: the hot bubble's schemes cannot be refined; remove it", path.display());
+            }
+            if let Some(n) = file.study.resolutions.iter().find(|&&n| n % 2 != 0 || n < 8) {
+                bail!(
+                    "{}: key `flow.refine_at`: resolution {n} must be even and at least 8 (it starts on N / 2)",
+                    path.display()
+                );
+            }
+            for n in &file.study.resolutions {
+                for (a, l) in f.size.iter().enumerate() {
+                    let cells = l / f.length * (*n / 2) as f64;
+                    if (cells - cells.round()).abs() > 1e-9 {
+                        bail!(
+                            "{}: key `flow.refine_at`: resolution {}: flow.size[{a}] = {l} is not a whole number of cells",
+                            path.display(),
+                            n / 2
+                        );
+                    }
+                }
+            }
+        }
         match (&file.heat, file.case.kind == "hot-bubble") {
             (Some(h), true) => {
                 crate::hot_bubble::validate(h, &path.display().to_string())?;
@@ -420,8 +452,8 @@ struct RunOut {
     n: usize,
     rows: Vec<Row>,
     grid: Grid,
-    /// The fraction field at the snapshot times: (time, f).
-    snapshots: Vec<(f64, Vec<f64>)>,
+    /// The fraction field at the snapshot times: (time, its grid, f).
+    snapshots: Vec<(f64, Grid, Vec<f64>)>,
     times: StepTimes,
     wall: f64,
     metrics: BTreeMap<String, f64>,
@@ -459,32 +491,39 @@ fn extremum(rows: &[Row], y: impl Fn(&Row) -> f64, window: [f64; 2], max: bool) 
 
 fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
     let f = &b.flow;
-    let h = f.length / n as f64;
     let d = f.size.len();
     let up = d - 1;
-    let mut cells = [1usize; 3];
     let mut bc = [Boundary::Periodic; 3];
     for a in 0..d {
-        cells[a] = (f.size[a] / h).round() as usize;
         bc[a] = boundary(&f.boundaries[a]).expect("checked by load");
     }
-    let grid = Grid::new(cells, h, bc).map_err(|e| anyhow!("{}: resolution {n}: {e}", b.path.display()))?;
+    let grid_at = |n: usize| {
+        let h = f.length / n as f64;
+        let mut cells = [1usize; 3];
+        for a in 0..d {
+            cells[a] = (f.size[a] / h).round() as usize;
+        }
+        Grid::new(cells, h, bc).map_err(|e| anyhow!("{}: resolution {n}: {e}", b.path.display()))
+    };
+    // grid sequencing: the start on the grid of n / 2, refined at `refine_at`
+    let mut refine_at = f.refine_at;
+    let grid = grid_at(if refine_at.is_some() { n / 2 } else { n })?;
     let mut g3 = [0.0; 3];
     g3[up] = -f.gravity;
     let mut c3 = [0.0; 3];
     c3[..d].copy_from_slice(&f.centre);
-    let shape_of = |fr: &[f64]| {
+    let shape_of = |grid: &Grid, fr: &[f64]| {
         if d == 2 {
-            circularity_2d(&grid, fr)
+            circularity_2d(grid, fr)
         } else {
-            let (hg, w) = extents(&grid, fr, up);
+            let (hg, w) = extents(grid, fr, up);
             w / hg
         }
     };
-    let rise = |fr: &[f64], u: &[Vec<f64>; 3]| {
-        let v = mean_velocity(&grid, fr, u, true)[up];
+    let rise = |grid: &Grid, fr: &[f64], u: &[Vec<f64>; 3]| {
+        let v = mean_velocity(grid, fr, u, true)[up];
         if bc[up] == Boundary::Periodic {
-            v - mean_velocity(&grid, fr, u, false)[up]
+            v - mean_velocity(grid, fr, u, false)[up]
         } else {
             v
         }
@@ -509,7 +548,7 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
         dt: 0.0,
         centroid: centroid(&grid, solver.fraction())[up],
         rise_velocity: 0.0,
-        shape: shape_of(solver.fraction()),
+        shape: shape_of(&grid, solver.fraction()),
         volume_change: 0.0,
         speed_max: 0.0,
         divergence: 0.0,
@@ -540,10 +579,12 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
     snap_at.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs().max(1e-300));
     let mut snapshots = Vec::new();
     if snap_at.first() == Some(&0.0) {
-        snapshots.push((0.0, solver.fraction().to_vec()));
+        snapshots.push((0.0, grid.clone(), solver.fraction().to_vec()));
         snap_at.remove(0);
     }
-    let start = std::time::Instant::now();
+    let mut start = std::time::Instant::now();
+    let run_start = start;
+    let mut refined_at_step = None;
     // without a terminal the bar hides itself: a line at every tenth of the run instead
     let lines = !std::io::IsTerminal::is_terminal(&std::io::stderr());
     let mut next_line = 0.1 * f.t_end;
@@ -555,7 +596,7 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
     );
     bar.set_message(format!("{} h=1/{n}", b.name));
     while solver.time() < f.t_end * (1.0 - 1e-12) {
-        let target = snap_at.first().copied().unwrap_or(f.t_end).min(f.t_end);
+        let target = snap_at.first().copied().unwrap_or(f.t_end).min(f.t_end).min(refine_at.unwrap_or(f64::INFINITY));
         let remaining = target - solver.time();
         let mut dt = solver.stable_dt();
         if dt >= remaining {
@@ -573,17 +614,18 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
             h.step(solver.steps(), solver.time(), &f0, solver.fraction(), &u0, &sweeps, dt)
                 .map_err(|e| anyhow!("{}: resolution {n}: step {}: {e}", b.path.display(), solver.steps()))?;
         }
+        let grid = solver.grid();
         let fr = solver.fraction();
         rows.push(Row {
             step: solver.steps(),
             time: solver.time(),
             dt,
-            centroid: centroid(&grid, fr)[up],
-            rise_velocity: rise(fr, solver.velocity()),
-            shape: shape_of(fr),
-            volume_change: (volume(&grid, fr) - v0) / v0,
+            centroid: centroid(grid, fr)[up],
+            rise_velocity: rise(grid, fr, solver.velocity()),
+            shape: shape_of(grid, fr),
+            volume_change: (volume(grid, fr) - v0) / v0,
             speed_max: (0..grid.len())
-                .map(|c| cell_velocity(&grid, solver.velocity(), c).iter().map(|v| v * v).sum::<f64>().sqrt())
+                .map(|c| cell_velocity(grid, solver.velocity(), c).iter().map(|v| v * v).sum::<f64>().sqrt())
                 .fold(0.0, f64::max),
             divergence: rep.divergence,
             pressure_iterations: rep.pressure_iterations,
@@ -591,8 +633,28 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
         });
         if let Some(&ts) = snap_at.first() {
             if solver.time() >= ts * (1.0 - 1e-12) {
-                snapshots.push((ts, solver.fraction().to_vec()));
+                snapshots.push((ts, solver.grid().clone(), solver.fraction().to_vec()));
                 snap_at.remove(0);
+            }
+        }
+        if let Some(tr) = refine_at {
+            if solver.time() >= tr * (1.0 - 1e-12) {
+                eprintln!(
+                    "{}: resolution {n}: refined from {} at t = {:.4e} s after {} steps, {:.0} s",
+                    b.name,
+                    n / 2,
+                    solver.time(),
+                    solver.steps(),
+                    start.elapsed().as_secs_f64()
+                );
+                solver = solver
+                    .refined()
+                    .map_err(|e| anyhow!("{}: resolution {n}: refining at step {}: {e}", b.path.display(), solver.steps()))?;
+                refine_at = None;
+                refined_at_step = Some(solver.steps());
+                // the cost reported is the fine grid's
+                times = StepTimes::default();
+                start = std::time::Instant::now();
             }
         }
         if lines && solver.time() >= next_line * (1.0 - 1e-12) {
@@ -611,10 +673,16 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
     }
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
+    let grid = solver.grid().clone();
     let last = *rows.last().expect("at least the initial row");
     let mut m = BTreeMap::new();
     let (vmax, tvmax) = extremum(&rows, |r| r.rise_velocity, f.velocity_window, true);
     let steps = rows.len() - 1;
+    // the steps on the run's own grid
+    let fine_steps = steps - refined_at_step.unwrap_or(0);
+    if let Some(k) = refined_at_step {
+        m.insert("refined_at_step".into(), k as f64);
+    }
     if d == 2 {
         let (cmin, tcmin) = extremum(&rows, |r| r.shape, [0.0, f.t_end], false);
         m.insert("circularity_min".into(), cmin);
@@ -636,7 +704,7 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
         m.insert("rise_velocity_terminal".into(), vt);
         m.insert("rise_velocity_terminal_drift".into(), (mean_over(mid, t1) - mean_over(t0, mid)) / vt);
     }
-    m.insert("seconds_per_step".into(), wall / steps.max(1) as f64);
+    m.insert("seconds_per_step".into(), wall / fine_steps.max(1) as f64);
     if b.kind == "static-drop" {
         let ca = f.mu_inner / f.sigma;
         m.insert("capillary_number_max".into(), rows.iter().map(|r| r.speed_max).fold(0.0, f64::max) * ca);
@@ -664,12 +732,14 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
     m.insert("rise_velocity_max_time".into(), tvmax);
     m.insert("volume_drift_max".into(), rows.iter().map(|r| r.volume_change.abs()).fold(0.0, f64::max));
     m.insert("divergence_max".into(), rows.iter().map(|r| r.divergence).fold(0.0, f64::max));
-    let mean = |g: fn(&Row) -> usize| rows[1..].iter().map(|r| g(r) as f64).sum::<f64>() / steps.max(1) as f64;
+    let mean = |g: fn(&Row) -> usize| {
+        rows[rows.len() - fine_steps..].iter().map(|r| g(r) as f64).sum::<f64>() / fine_steps.max(1) as f64
+    };
     m.insert("pressure_iterations_mean".into(), mean(|r| r.pressure_iterations));
     m.insert("viscous_iterations_mean".into(), mean(|r| r.viscous_iterations));
     m.insert("steps".into(), steps as f64);
-    m.insert("wall_s".into(), wall);
-    m.insert("cells_per_s".into(), (grid.len() * steps) as f64 / wall);
+    m.insert("wall_s".into(), run_start.elapsed().as_secs_f64());
+    m.insert("cells_per_s".into(), (grid.len() * fine_steps) as f64 / wall);
     let refs: Vec<(String, f64)> = b.reference.iter().map(|(k, v)| (k.clone(), *v)).collect();
     for (k, r) in refs {
         let v = m.get(&k).copied().unwrap_or(f64::NAN);
@@ -745,9 +815,17 @@ pub fn study(
     for &n in resolutions {
         eprintln!("{}: resolution {n} ...", b.name);
         let r = run_one(b, n, vtk)?;
+        let fine_steps = r.rows.len() - 1 - r.metrics.get("refined_at_step").map_or(0, |k| *k as usize);
         eprintln!(
-            "{}: resolution {n}: {} steps in {:.1} s (vof {:.1}, curvature {:.1}, momentum {:.1}, viscous {:.1}, pressure {:.1})",
-            b.name, r.rows.len() - 1, r.wall, r.times.vof, r.times.curvature, r.times.momentum, r.times.viscous, r.times.pressure
+            "{}: resolution {n}: {fine_steps} steps{} in {:.1} s (vof {:.1}, curvature {:.1}, momentum {:.1}, viscous {:.1}, pressure {:.1})",
+            b.name,
+            if fine_steps + 1 < r.rows.len() { " on its own grid" } else { "" },
+            r.wall,
+            r.times.vof,
+            r.times.curvature,
+            r.times.momentum,
+            r.times.viscous,
+            r.times.pressure
         );
         for m in r.heat.iter().flat_map(|h| &h.members) {
             let how = m
@@ -892,7 +970,7 @@ fn write_files(b: &Benchmark, runs: &[RunOut], dir: &Path, command: &str) -> Res
     let up = if b.flow.size.len() == 2 { "y [m]" } else { "z [m] (section y = Ly/2)" };
     if b.kind == "hysing" {
         let shapes: Vec<plot::Series> =
-            runs.iter().filter_map(|r| r.snapshots.last().map(|(_, fr)| (label(r.n), outline(&r.grid, fr)))).collect();
+            runs.iter().filter_map(|r| r.snapshots.last().map(|(_, g, fr)| (label(r.n), outline(g, fr)))).collect();
         files.extend(plot::curves_figure(
             dir,
             "fig_shapes",
@@ -904,7 +982,7 @@ fn write_files(b: &Benchmark, runs: &[RunOut], dir: &Path, command: &str) -> Res
     } else {
         for r in runs {
             let shapes: Vec<plot::Series> =
-                r.snapshots.iter().map(|(t, fr)| (format!("t = {t} s"), outline(&r.grid, fr))).collect();
+                r.snapshots.iter().map(|(t, g, fr)| (format!("t = {t} s"), outline(g, fr))).collect();
             files.extend(plot::curves_figure(
                 dir,
                 &format!("fig_sections_{}", r.n),

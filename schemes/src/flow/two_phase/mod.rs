@@ -5,7 +5,7 @@
 //! One idea a file: [`grid`] (the MAC grid and its boundaries), [`vof`] (Weymouth–Yue PLIC
 //! advection), [`curvature`] (height functions), [`momentum`] (mass-consistent momentum
 //! advection), [`viscosity`] (the implicit stress operator), [`multigrid`] (the pressure
-//! Poisson solver), [`solver`] (the step that joins them), [`shapes`] (initial fractions),
+//! Poisson solver), [`solver`] (the step that joins them), [`refine`] (a state carried to a grid twice as fine), [`shapes`] (initial fractions),
 //! [`diagnostics`] (volume, centroid, velocity, perimeter), [`heat`] (a temperature carried
 //! by the VOF's fluxes). The flow benchmarks that verify it (Hysing's bubble, the static
 //! drop, the 3D rising bubble) are `studies/flow/*.toml`.
@@ -19,6 +19,7 @@ pub mod grid;
 pub mod heat;
 pub mod momentum;
 pub mod multigrid;
+pub mod refine;
 pub mod shapes;
 pub mod solver;
 pub mod viscosity;

@@ -50,7 +50,7 @@ use super::curvature::{curvature, CurvatureField};
 use super::grid::Grid;
 use super::multigrid::VariablePoisson;
 use super::viscosity::ViscousSolver;
-use super::{momentum, vof};
+use super::{momentum, refine, vof};
 use crate::SchemeError;
 use std::time::Instant;
 
@@ -194,6 +194,20 @@ impl TwoPhase {
             viscous: ViscousSolver::new(grid),
             kappa: CurvatureField::new(grid),
         })
+    }
+
+    /// The state refined by 2 in every moving axis ([`super::refine`]): same parameters,
+    /// time and step count, the fractions split by their PLIC planes, the face velocities
+    /// carried so that each fine cell keeps its parent's divergence.
+    pub fn refined(&self) -> Result<Self, SchemeError> {
+        let grid = refine::refined_grid(&self.grid)?;
+        let f = refine::refine_fraction(&self.grid, &self.f)?;
+        let mut next = TwoPhase::new(&grid, self.params.clone(), f)?;
+        next.u = refine::refine_velocity(&self.grid, &self.u)?;
+        next.p = refine::inject(&self.grid, &self.p)?;
+        next.time = self.time;
+        next.steps = self.steps;
+        Ok(next)
     }
 
     pub fn grid(&self) -> &Grid {
