@@ -1133,6 +1133,8 @@ mod tests {
             ("kind = \"hysing\"", "kind = \"nope\"", "case.kind"),
             ("circularity_min = 0.9013", "circularity_mean = 0.9013", "reference.circularity_mean"),
             ("t_end = 3.0", "t_end = 3.0\nspeed = 2", "speed"),
+            ("t_end = 3.0", "t_end = 3.0\nrefine_at = 3.5", "flow.refine_at"),
+            ("t_end = 3.0", "t_end = 3.0\nrefine_at = -1.0", "flow.refine_at"),
         ] {
             assert!(base.contains(from), "{from}");
             let p = d.path().join("hysing.toml");
@@ -1185,6 +1187,62 @@ mod tests {
             std::fs::write(&q, t).unwrap();
             assert_eq!(Benchmark::load(&q, None).is_ok(), ok, "{metric}");
         }
+    }
+
+    /// `flow.refine_at` needs even resolutions of at least 8 (the run starts on N / 2).
+    #[test]
+    fn refining_needs_an_even_resolution() {
+        let base = std::fs::read_to_string(dir().join("hysing.toml")).unwrap();
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("hysing.toml");
+        for (res, ok) in [
+            ("[40, 80, 160]", true),
+            ("[40, 80, 160, 42]", true),
+            ("[40, 80, 160, 81]", false),
+            ("[6, 40, 80, 160]", false),
+        ] {
+            let text = base
+                .replace("t_end = 3.0", "t_end = 3.0\nrefine_at = 1.0")
+                .replace("resolutions = [40, 80, 160]", &format!("resolutions = {res}"))
+                .replace("study.resolutions = [20, 40]", "study.resolutions = [40]");
+            std::fs::write(&p, text).unwrap();
+            let r = Benchmark::load(&p, None);
+            assert_eq!(r.is_ok(), ok, "{res}: {:?}", r.err());
+            if !ok {
+                assert!(r.err().unwrap().to_string().contains("flow.refine_at"));
+            }
+        }
+    }
+
+    /// A run refined on the way (`flow.refine_at`) carries the volume across the refinement
+    /// as a step does, ends on its own grid, and comes back to the run from rest's rise velocity:
+    /// Hysing's case 1 at h = 1/40 refined from 1/20 at t = 0.5 against 1/40 from rest, at t = 1
+    /// (measured: 0.24356 against 0.24215, 0.58 %; the volume changed by 1.5e-13 across the
+    /// refinement, where a step from rest changes it by up to 8.7e-13).
+    #[test]
+    fn a_refined_run_continues_on_the_fine_grid() {
+        let b = Benchmark::load(&dir().join("hysing.toml"), None).unwrap();
+        let mut short = Benchmark { flow: b.flow.clone(), ..b };
+        short.flow.t_end = 1.0;
+        short.flow.velocity_window = [0.0, 1.0];
+        short.flow.snapshot_times = Some(vec![0.25, 1.0]);
+        let direct = run_one(&short, 40, false).unwrap();
+        short.flow.refine_at = Some(0.5);
+        let seq = run_one(&short, 40, false).unwrap();
+        assert_eq!(seq.grid.n, direct.grid.n);
+        let k = seq.metrics["refined_at_step"] as usize;
+        assert!(seq.rows[k].time == 0.5 && k > 0 && k + 1 < seq.rows.len());
+        // the first snapshot is on the coarse grid, the last on the fine one
+        assert_eq!(seq.snapshots[0].1.n[0], 20);
+        assert_eq!(seq.snapshots[1].1.n[0], 40);
+        // across the refinement (one fine step) to round-off; over the run as the VOF keeps it
+        let change = |r: &RunOut, i: usize| (r.rows[i + 1].volume_change - r.rows[i].volume_change).abs();
+        let jump = change(&seq, k);
+        let step_max = (0..direct.rows.len() - 1).map(|i| change(&direct, i)).fold(0.0, f64::max);
+        assert!(jump <= step_max, "{jump} against {step_max}");
+        assert!(seq.metrics["volume_drift_max"] < 1e-10, "{}", seq.metrics["volume_drift_max"]);
+        let (vs, vd) = (seq.rows.last().unwrap().rise_velocity, direct.rows.last().unwrap().rise_velocity);
+        assert!((vs - vd).abs() < 0.01 * vd, "refined {vs} against from rest {vd}");
     }
 
     /// A missing value or a NaN fails its threshold; a value inside passes, one outside fails.

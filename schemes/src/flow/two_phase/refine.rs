@@ -162,8 +162,8 @@ mod tests {
     }
 
     /// Refinement keeps the fluid's volume to round-off, every fraction in [0, 1], and makes a
-    /// ball's fractions close to those of the ball set up on the fine grid directly: the
-    /// children's error is the PLIC planes' (second order in h), far below a cell's volume.
+    /// ball's fractions close to those of the ball set up on the fine grid directly (the
+    /// children's error is the PLIC planes').
     #[test]
     fn refined_ball_keeps_its_volume_and_shape() {
         for (n, dims) in [([16, 16, 16], 3), ([24, 20, 1], 2)] {
@@ -179,13 +179,11 @@ mod tests {
             assert!(((v1 - v0) / v0).abs() < 1e-13, "{dims}D: volume {v0} -> {v1}");
             let direct = ball_fraction(&fine, c, 0.52, true);
             let worst = ff.iter().zip(&direct).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-            eprintln!("{dims}D worst {worst}");
-            // measured 0.094 (3D) and 0.073 (2D): the planes' error in the children of cut cells
-            assert!(worst < 0.15, "{dims}D: largest fraction error against the direct ball {worst}");
-            // injection instead of the planes gives an error of up to a whole cut cell's fraction
+            // measured 0.031 (3D) and 0.017 (2D): the planes' error in the children of cut cells
+            assert!(worst < 0.05, "{dims}D: largest fraction error against the direct ball {worst}");
+            // injection instead of the planes: 0.70 (3D) and 0.58 (2D)
             let injected = inject(&g, &f).unwrap();
             let inj = injected.iter().zip(&direct).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-            eprintln!("{dims}D inj {inj}");
             assert!(inj > 2.0 * worst, "{dims}D: injection {inj} against the planes {worst}");
         }
     }
