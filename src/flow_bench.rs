@@ -329,10 +329,17 @@ impl Benchmark {
         }
         if let Some(tr) = f.refine_at {
             if !(tr.is_finite() && tr > 0.0 && tr < f.t_end) {
-                bail!("{}: key `flow.refine_at` = {tr}: needs 0 < refine_at < flow.t_end = {}", path.display(), f.t_end);
+                bail!(
+                    "{}: key `flow.refine_at` = {tr}: needs 0 < refine_at < flow.t_end = {}",
+                    path.display(),
+                    f.t_end
+                );
             }
             if file.heat.is_some() {
-                bail!("{}: key `flow.refine_at`: the hot bubble's schemes cannot be refined; remove it", path.display());
+                bail!(
+                    "{}: key `flow.refine_at`: the hot bubble's schemes cannot be refined; remove it",
+                    path.display()
+                );
             }
             if let Some(n) = file.study.resolutions.iter().find(|&&n| n % 2 != 0 || n < 8) {
                 bail!(
@@ -494,14 +501,14 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
     let d = f.size.len();
     let up = d - 1;
     let mut bc = [Boundary::Periodic; 3];
-    for a in 0..d {
-        bc[a] = boundary(&f.boundaries[a]).expect("checked by load");
+    for (kind, name) in bc.iter_mut().zip(&f.boundaries) {
+        *kind = boundary(name).expect("checked by load");
     }
     let grid_at = |n: usize| {
         let h = f.length / n as f64;
         let mut cells = [1usize; 3];
-        for a in 0..d {
-            cells[a] = (f.size[a] / h).round() as usize;
+        for (c, l) in cells.iter_mut().zip(&f.size) {
+            *c = (l / h).round() as usize;
         }
         Grid::new(cells, h, bc).map_err(|e| anyhow!("{}: resolution {n}: {e}", b.path.display()))
     };
@@ -647,9 +654,9 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
                     solver.steps(),
                     start.elapsed().as_secs_f64()
                 );
-                solver = solver
-                    .refined()
-                    .map_err(|e| anyhow!("{}: resolution {n}: refining at step {}: {e}", b.path.display(), solver.steps()))?;
+                solver = solver.refined().map_err(|e| {
+                    anyhow!("{}: resolution {n}: refining at step {}: {e}", b.path.display(), solver.steps())
+                })?;
                 refine_at = None;
                 refined_at_step = Some(solver.steps());
                 // the cost reported is the fine grid's
