@@ -201,6 +201,17 @@ pub enum Param {
     Bool(bool),
 }
 
+/// A parameter as a user reads it in a message: "the number 1.5", "the text `abc`".
+impl std::fmt::Display for Param {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Param::Num(v) => write!(f, "the number {v}"),
+            Param::Text(s) => write!(f, "the text `{s}`"),
+            Param::Bool(b) => write!(f, "the boolean {b}"),
+        }
+    }
+}
+
 /// Scheme parameters by name.
 pub type Params = BTreeMap<String, Param>;
 
@@ -233,7 +244,7 @@ impl<'a> ParamReader<'a> {
             None => Ok(default),
             Some(Param::Num(v)) if v.is_finite() && ok(*v) => Ok(*v),
             Some(Param::Num(v)) => Err(self.bad(key, format!("must be {what}, got {v}"))),
-            Some(other) => Err(self.bad(key, format!("must be a number ({what}), got {other:?}"))),
+            Some(other) => Err(self.bad(key, format!("must be a number ({what}), got {other}"))),
         }
     }
 
@@ -250,7 +261,7 @@ impl<'a> ParamReader<'a> {
                 .iter()
                 .position(|c| c == s)
                 .ok_or_else(|| self.bad(key, format!("`{s}` is not one of {}", choices.join(", ")))),
-            Some(other) => Err(self.bad(key, format!("must be one of {}, got {other:?}", choices.join(", ")))),
+            Some(other) => Err(self.bad(key, format!("must be one of {}, got {other}", choices.join(", ")))),
         }
     }
 
@@ -438,37 +449,31 @@ pub(crate) fn cpu() -> Cpu {
     Cpu { avx2: false, avx512: false }
 }
 
-/// The wide builds a bit-identity test compares with the portable one, read from the CPU's
-/// own feature flags (not [`cpu`], so `ELPMP_PORTABLE=1` cannot hide them): on x86_64 AVX2
-/// with FMA and AVX-512 F with VL, elsewhere none (none is compiled there). A wide build the
-/// CPU cannot run fails the asking test, unless `ELPMP_TEST_SKIP_WIDE` names it (`avx2`,
-/// `avx512`, comma-separated), and then the skip is printed: a comparison is never skipped in
-/// silence.
+/// The wide builds a bit-identity test compares with the portable one: of the test's own
+/// `builds` (`avx2`, `avx512`), every one this CPU can run, read from its feature flags at run
+/// time (not [`cpu`], so `ELPMP_PORTABLE=1` cannot hide one): on x86_64 AVX2 with FMA and
+/// AVX-512 F with VL, elsewhere none (none is compiled there). A build the CPU lacks cannot be run, so it is not compared, and the test
+/// says so: it prints one line, `simd: TEST compared portable with [..]; not on this CPU:
+/// [..]`, which `.ci/run` reads to check that every build the CPU has was compared.
 #[cfg(test)]
-pub(crate) fn wide_builds_to_compare(test: &str) -> Cpu {
+pub(crate) fn wide_builds_to_compare(test: &str, builds: &[&str]) -> Cpu {
     #[cfg(target_arch = "x86_64")]
-    {
+    let found = {
         use std::arch::is_x86_feature_detected as has;
-        let found = Cpu { avx2: has!("avx2") && has!("fma"), avx512: has!("avx512f") && has!("avx512vl") };
-        let skip = std::env::var("ELPMP_TEST_SKIP_WIDE").unwrap_or_default();
-        for (name, present) in [("avx2", found.avx2), ("avx512", found.avx512)] {
-            if !present {
-                assert!(
-                    skip.split(',').any(|s| s.trim() == name),
-                    "{test}: this CPU has no {name}, so the {name} build cannot be compared with the portable \
-                     one; set ELPMP_TEST_SKIP_WIDE={name} to run the test without that comparison"
-                );
-                eprintln!("{test}: the {name} build is NOT compared (no {name} here; ELPMP_TEST_SKIP_WIDE)");
-            }
-        }
-        eprintln!("{test}: comparing the portable build with {found:?}");
-        found
-    }
+        Cpu { avx2: has!("avx2") && has!("fma"), avx512: has!("avx512f") && has!("avx512vl") }
+    };
     #[cfg(not(target_arch = "x86_64"))]
-    {
-        eprintln!("{test}: no wide build is compiled for this architecture");
-        Cpu { avx2: false, avx512: false }
+    let found = Cpu { avx2: false, avx512: false };
+    let (mut with, mut without) = (Vec::new(), Vec::new());
+    for (name, present) in [("avx2", found.avx2), ("avx512", found.avx512)].into_iter().filter(|(n, _)| builds.contains(n)) {
+        if present {
+            with.push(name);
+        } else {
+            without.push(name);
+        }
     }
+    eprintln!("simd: {test} compared portable with [{}]; not on this CPU: [{}]", with.join(","), without.join(","));
+    found
 }
 
 /// Run `f` on a worker of rayon's current pool (in place when already on one). A step forks

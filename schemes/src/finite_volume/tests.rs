@@ -650,10 +650,10 @@ fn bit_identical_across_thread_counts() {
 
 /// The sweep compiled for each vector width gives the portable sweep's bits: every variant,
 /// short and long z-lines, walls, the parallel path, BQUICK's switching. A width this CPU
-/// lacks fails the test unless explicitly skipped ([`crate::wide_builds_to_compare`]).
+/// lacks cannot run and is not compared, and the test says so ([`crate::wide_builds_to_compare`]).
 #[test]
 fn vector_widths_agree_bit_for_bit() {
-    let wide = crate::wide_builds_to_compare("vector_widths_agree_bit_for_bit");
+    let wide = crate::wide_builds_to_compare("vector_widths_agree_bit_for_bit", &["avx2", "avx512"]);
     #[allow(unused_mut)]
     let mut isas = vec![Isa::Portable];
     #[cfg(target_arch = "x86_64")]
