@@ -18,7 +18,7 @@ pub fn run(
     out: Option<PathBuf>,
 ) -> Result<()> {
     let case = case::load(&case_name)?;
-    case::validate_resolutions(&resolutions).map_err(|e| anyhow!("--resolutions: {e}"))?;
+    case.check_resolutions("--resolutions", &resolutions)?;
     if steps == 0 {
         return Err(anyhow!("--steps must be at least 1"));
     }
@@ -85,7 +85,7 @@ pub fn run(
             ns
         );
     }
-    let dir = out.unwrap_or_else(|| PathBuf::from("reports/bench"));
+    let dir = out.unwrap_or_else(|| crate::report::destination::default_out("bench"));
     std::fs::create_dir_all(&dir)?;
     write_atomic(&dir.join("bench.csv"), csv.as_bytes())?;
     println!("threads: {threads}; wrote {}", dir.join("bench.csv").display());
@@ -189,7 +189,7 @@ pub fn sweep(out: Option<PathBuf>) -> Result<()> {
             rows.push(row);
         }
     }
-    let dir = out.unwrap_or_else(|| PathBuf::from("reports/bench"));
+    let dir = out.unwrap_or_else(|| crate::report::destination::default_out("bench"));
     std::fs::create_dir_all(&dir)?;
     let mut csv = String::from(
         "scheme,samples,steps,ns_per_sample_step,pairs_per_s,cell_updates_per_s,bytes_per_sample,threads\n",
@@ -221,9 +221,9 @@ fn by_scheme(points: &[(String, f64, f64)]) -> Vec<(String, Vec<(f64, f64)>)> {
 }
 
 /// `bench --sweep --replot`: fig_scaling drawn again from `scaling.csv` in `out` (default
-/// `reports/bench`), with the thread count it records; nothing is measured.
+/// `runs/bench`), with the thread count it records; nothing is measured.
 pub fn replot(out: Option<PathBuf>) -> Result<()> {
-    let dir = out.unwrap_or_else(|| PathBuf::from("reports/bench"));
+    let dir = out.unwrap_or_else(|| crate::report::destination::default_out("bench"));
     let path = dir.join("scaling.csv");
     let mut reader = csv::Reader::from_path(&path).with_context(|| format!("cannot read {}", path.display()))?;
     let headers = reader.headers().with_context(|| format!("{}: no header", path.display()))?.clone();

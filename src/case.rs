@@ -129,7 +129,7 @@ pub fn from_text(path: &Path, text: &str, variant: Option<&str>) -> Result<Case>
     };
     let kind: KindOnly = toml::from_str(&text).map_err(|e| anyhow!("{}: {}", path.display(), e))?;
     let (common, kind) = cases::load(&kind.case.kind, &path, &text)?;
-    Ok(Case {
+    let case = Case {
         path: common.path,
         name,
         meta: common.meta,
@@ -140,7 +140,9 @@ pub fn from_text(path: &Path, text: &str, variant: Option<&str>) -> Result<Case>
         output: common.output,
         schemes: common.schemes,
         thresholds: common.thresholds,
-    })
+    };
+    case.check_resolutions(&format!("{}: key `study.resolutions`", case.path.display()), &case.study.resolutions)?;
+    Ok(case)
 }
 
 /// The file with variant `v`'s dotted keys (`"materials.fluid.k" = 0.002`) set, as TOML text.
@@ -187,6 +189,22 @@ pub fn parse_override(s: &str) -> Result<(String, String, Param)> {
 }
 
 impl Case {
+    /// Refuse resolutions that cannot mean anything for this case: none, zero, one given twice,
+    /// or one below the case's least ([`crate::cases::CaseKind::min_resolution`]); `what` names
+    /// where they came from (`--resolutions`).
+    pub fn check_resolutions(&self, what: &str, r: &[usize]) -> Result<()> {
+        validate_resolutions(r).map_err(|e| anyhow!("{what}: {e}"))?;
+        let (least, why) = self.kind.min_resolution();
+        if let Some(n) = r.iter().find(|&&n| n < least) {
+            bail!(
+                "{what}: {} = {n} is below this case's least, {least} ({why}; {}): a run there would measure nothing",
+                self.kind.resolution_name(),
+                self.path.display()
+            );
+        }
+        Ok(())
+    }
+
     /// Apply `--param` overrides (the label must exist).
     pub fn apply_overrides(&mut self, overrides: &[String]) -> Result<()> {
         for o in overrides {

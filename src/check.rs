@@ -154,6 +154,44 @@ pub fn read_summary(dir: &Path, case: &str) -> Result<serde_json::Value> {
     Ok(v)
 }
 
+/// The folder of the study of case `name` that this build wrote ([`crate::build::identity`]):
+/// `runs/NAME`, else `reports/NAME`, whichever holds one, run with no `--param`. Refused,
+/// naming what each folder holds and what to do, when neither does (`spec`: the case as the
+/// user named it).
+pub fn own_study(name: &str, spec: &str) -> Result<std::path::PathBuf> {
+    let this = crate::build::identity()?;
+    let mut seen = Vec::new();
+    for dir in [crate::report::destination::default_out(name), Path::new("reports").join(name)] {
+        let p = dir.join("summary.json");
+        let Ok(text) = std::fs::read_to_string(&p) else {
+            seen.push(format!("{}: none", p.display()));
+            continue;
+        };
+        let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else {
+            seen.push(format!("{}: not a summary", p.display()));
+            continue;
+        };
+        let case = v.get("case").and_then(|c| c.as_str()).unwrap_or("(none)");
+        let build = v.get("build").and_then(|b| b.as_str());
+        let overrides = v.get("overrides").and_then(|o| o.as_array()).map_or(0, |o| o.len());
+        if case != name {
+            seen.push(format!("{}: a study of `{case}`", p.display()));
+        } else if build != Some(this.as_str()) {
+            seen.push(format!("{}: written by {}", p.display(), build.unwrap_or("a build that did not record itself")));
+        } else if overrides > 0 {
+            seen.push(format!("{}: run with --param", p.display()));
+        } else {
+            eprintln!("check {spec}: reading {} (written by this build)", p.display());
+            return Ok(dir);
+        }
+    }
+    bail!(
+        "check {spec}: no study of `{name}` written by this build ({this}) to read ({}): run `elpmp-bench study {spec}` \
+         first, give --from DIR to read a study written by any build, or --live to run what the thresholds need now",
+        seen.join("; ")
+    )
+}
+
 /// The value of `metric` for (`scheme`, `resolution`) in a summary read by [`read_summary`].
 pub fn lookup_json(v: &serde_json::Value, scheme: &str, resolution: usize, metric: Metric) -> Option<f64> {
     v.get("summary")?

@@ -1,7 +1,7 @@
 //! Flow benchmarks: the two-phase flow solver verified on its own, without a scalar.
 //!
 //! A benchmark file lives in `studies/flow/` (`studies/flow/hysing.toml`); `study NAME` runs it
-//! and writes `reports/NAME/` (a series CSV per resolution, `summary.csv`, `summary.json`,
+//! and writes `runs/NAME/` (or `--out`: a series CSV per resolution, `summary.csv`, `summary.json`,
 //! figures), `check NAME` compares the summary with the file's `[[threshold]]` entries, and
 //! `check --all` includes every benchmark. A metric that is missing or not a number fails its
 //! threshold.
@@ -196,6 +196,40 @@ pub struct Benchmark {
     pub heat: Option<HeatTable>,
 }
 
+/// The least resolution of a benchmark whose resolution counts cells per `length` [m], with a
+/// bubble or drop of `radius` [m]: 4 cells per radius (below it the interface's curvature
+/// cannot be estimated from its neighbourhood).
+fn min_resolution(length: f64, radius: f64) -> usize {
+    crate::cases::cells_for(4.0, length, radius)
+}
+
+impl Benchmark {
+    /// Refuse resolutions that cannot mean anything: none, zero, one given twice, fewer than 4
+    /// cells per radius, or a box that is not a whole number of cells.
+    pub fn check_resolutions(&self, r: &[usize]) -> Result<()> {
+        crate::case::validate_resolutions(r).map_err(|e| anyhow!("--resolutions: {e}"))?;
+        let least = min_resolution(self.flow.length, self.flow.radius);
+        if let Some(n) = r.iter().find(|&&n| n < least) {
+            bail!(
+                "--resolutions: {n} is below this benchmark's least, {least} (4 cells per bubble radius; {})",
+                self.path.display()
+            );
+        }
+        for n in r {
+            for (a, l) in self.flow.size.iter().enumerate() {
+                let cells = l / self.flow.length * *n as f64;
+                if (cells - cells.round()).abs() > 1e-9 {
+                    bail!(
+                        "--resolutions: {n}: flow.size[{a}] = {l} is not a whole number of cells ({})",
+                        self.path.display()
+                    );
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The benchmark kinds: a bubble rising between walls (Hysing), one rising in a periodic box,
 /// a drop at rest (no gravity),
 /// and the hot bubble that every scheme's temperature rides on ([`crate::hot_bubble`]).
@@ -311,8 +345,14 @@ impl Benchmark {
                 bail!("{}: key `{key}` must be a number >= 0, got {v}", path.display());
             }
         }
-        if file.study.resolutions.is_empty() || file.study.resolutions.iter().any(|&n| n < 4) {
-            bail!("{}: key `study.resolutions` needs cells per unit length >= 4", path.display());
+        let least = min_resolution(f.length, f.radius);
+        crate::case::validate_resolutions(&file.study.resolutions)
+            .map_err(|e| anyhow!("{}: key `study.resolutions`: {e}", path.display()))?;
+        if let Some(n) = file.study.resolutions.iter().find(|&&n| n < least) {
+            bail!(
+                "{}: key `study.resolutions`: {n} is below the least, {least} (4 cells per bubble radius)",
+                path.display()
+            );
         }
         for (a, l) in f.size.iter().enumerate() {
             if !(l.is_finite() && *l > 0.0) {
@@ -798,6 +838,7 @@ pub fn study(
     command: &str,
     vtk: bool,
 ) -> Result<Vec<(usize, BTreeMap<String, f64>)>> {
+    b.check_resolutions(resolutions)?;
     for n in resolutions {
         let cells = b.flow.size.iter().map(|l| l / b.flow.length * *n as f64).product::<f64>() as usize;
         // about 40 f64 arrays per cell (fields, solver work, multigrid levels); each scheme of
@@ -912,6 +953,7 @@ fn write_files(b: &Benchmark, runs: &[RunOut], dir: &Path, command: &str) -> Res
         "description": b.description,
         "command": command,
         "overrides": [],
+        "build": crate::build::identity()?,
         "reference": b.reference,
         "summary": runs.iter().map(|r| {
             let mut o = serde_json::Map::new();
@@ -1086,25 +1128,31 @@ pub fn table(title: &str, verdicts: &[FlowVerdict]) -> String {
 }
 
 /// Judge benchmark `spec` from `dir`'s summary, or by running it (`live`): the verdicts.
-pub fn check(spec: &str, from: Option<&Path>, live: bool) -> Result<(Benchmark, Vec<FlowVerdict>, String)> {
+/// Judge benchmark `spec` against the study in folder `from`, or, with none, run what its
+/// thresholds need now.
+pub fn check(spec: &str, from: Option<&Path>) -> Result<(Benchmark, Vec<FlowVerdict>, String)> {
     let (path, variant) = find(spec).ok_or_else(|| anyhow!("no flow benchmark `{spec}` in {}", dir().display()))?;
     let b = Benchmark::load(&path, variant.as_deref())?;
     if b.thresholds.is_empty() {
         bail!("{}: no [[threshold]] entries to check", path.display());
     }
-    if live {
+    let Some(d) = from else {
         let mut need: Vec<usize> =
             b.thresholds.iter().flat_map(|t| t.resolution.map_or(b.resolutions.clone(), |n| vec![n])).collect();
         need.sort_unstable();
         need.dedup();
+        eprintln!(
+            "check {spec}: running the two-phase solver at resolution{} {} (its cost is not estimated beforehand)",
+            if need.len() > 1 { "s" } else { "" },
+            need.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(", ")
+        );
         let tmp = tempfile::tempdir()?;
         let out = tmp.path().join(&b.name);
         let summary = study(&b, &need, &out, "check --live", false)?;
         let v = evaluate(&b, &|n, m| summary.iter().find(|(r, _)| *r == n).and_then(|(_, s)| s.get(m).copied()));
         return Ok((b, v, "run now".into()));
-    }
-    let d = from.map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("reports").join(&b.name));
-    let json = crate::check::read_summary(&d, &b.name)?;
+    };
+    let json = crate::check::read_summary(d, &b.name)?;
     let v = evaluate(&b, &|n, m| lookup_json(&json, n, m));
     Ok((b, v, format!("from {}", d.display())))
 }

@@ -4,6 +4,7 @@
 //! failed run (the message names the file, key or step).
 
 mod bench;
+mod build;
 mod case;
 mod cases;
 mod check;
@@ -15,11 +16,13 @@ mod metrics;
 mod part;
 mod plan;
 mod report;
+mod resume;
 mod study;
 
 use anyhow::{anyhow, Context, Result};
 use clap::{Parser, Subcommand};
 use metrics::Metric;
+use report::destination;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -64,15 +67,20 @@ struct StudyArgs {
     case: String,
     /// Resolutions to run, comma-separated (cells along the case's main axis, e.g. Nx for the
     /// slab) [default: the case file's `study.resolutions`].
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_parser = resolution)]
     resolutions: Option<Vec<usize>>,
     /// Schemes to run, comma-separated: labels of the case file's `[schemes.*]` tables or
     /// registered scheme names [default: the case file's `study.schemes`].
     #[arg(long, value_delimiter = ',')]
     schemes: Option<Vec<String>>,
-    /// Output folder [default: reports/<case>].
+    /// Output folder [default: runs/<case>, which git ignores; the committed results in
+    /// reports/ are written only when --out names them].
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Replace an output folder that holds a study of the same case with other schemes or
+    /// resolutions (a study of another case is never replaced).
+    #[arg(long)]
+    force: bool,
     /// Print the study's independent jobs as JSON, each with its command line and part file,
     /// and the command that merges them into `--out`.
     #[arg(long, conflicts_with = "only")]
@@ -104,9 +112,12 @@ struct MergeArgs {
     /// The part files, one per job of the plan.
     #[arg(required = true)]
     parts: Vec<PathBuf>,
-    /// Output folder [default: reports/<case>].
+    /// Output folder [default: runs/<case>].
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Replace an output folder that holds a study of the same case with other runs.
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(clap::Args)]
@@ -118,9 +129,10 @@ struct CheckArgs {
     /// in the `--from` folder (default: reports/<case>), and print the total.
     #[arg(long)]
     all: bool,
-    /// With `--all`: run each case's study (the schemes and resolutions its thresholds name)
-    /// instead of reading a finished one.
-    #[arg(long, requires = "all", conflicts_with = "from")]
+    /// Run the study the thresholds need (their schemes and resolutions) now, instead of
+    /// reading a finished one; with `--all`, every case's. Without it, `check CASE` reads the
+    /// study this build wrote to runs/<case> or reports/<case>, and refuses when there is none.
+    #[arg(long, conflicts_with = "from")]
     live: bool,
     /// With `--all --live`: a case not to run (repeatable); it is still listed as skipped.
     #[arg(long, requires = "live")]
@@ -133,9 +145,12 @@ struct CheckArgs {
     /// the folder that holds one study folder per case [default with --all: reports].
     #[arg(long)]
     from: Option<PathBuf>,
-    /// Also write the study that `check` runs into this folder.
-    #[arg(long)]
+    /// With `--live`: also write the study that `check` runs into this folder.
+    #[arg(long, requires = "live")]
     out: Option<PathBuf>,
+    /// With `--out`: replace a folder that holds a study of the same case with other runs.
+    #[arg(long, requires = "out")]
+    force: bool,
     /// Override a scheme parameter, LABEL.KEY=VALUE (repeatable).
     #[arg(long = "param")]
     params: Vec<String>,
@@ -150,7 +165,7 @@ struct BenchArgs {
     #[arg(default_value = "slab")]
     case: String,
     /// Resolutions to time, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "30,60,120")]
+    #[arg(long, value_delimiter = ',', default_value = "30,60,120", allow_hyphen_values = true, value_parser = resolution)]
     resolutions: Vec<usize>,
     /// Scheme label or registered name.
     #[arg(long, default_value = "elpmp")]
@@ -158,7 +173,7 @@ struct BenchArgs {
     /// Timed steps per resolution (after one untimed warm-up step).
     #[arg(long, default_value_t = 20)]
     steps: usize,
-    /// Output folder for bench.csv [default: reports/bench].
+    /// Output folder for bench.csv [default: runs/bench; the committed sweep is reports/bench].
     #[arg(long)]
     out: Option<PathBuf>,
     /// Instead: the scaling sweep, 1e3 to 1e6 particles and cells (scaling.csv, fig_scaling).
@@ -167,6 +182,13 @@ struct BenchArgs {
     /// With --sweep: redraw fig_scaling from the folder's scaling.csv, measuring nothing.
     #[arg(long, requires = "sweep")]
     replot: bool,
+}
+
+/// One entry of `--resolutions`, in the user's words when it is not a resolution.
+fn resolution(s: &str) -> std::result::Result<usize, String> {
+    s.trim()
+        .parse::<usize>()
+        .map_err(|_| format!("`{s}` is not a resolution: give positive whole numbers of cells, e.g. 30,60,120"))
 }
 
 /// What `main` maps to an exit code.
@@ -199,10 +221,16 @@ fn run_study(a: StudyArgs) -> Result<Outcome> {
     if a.parts.is_some() {
         return Err(anyhow!("--parts is the folder of the part files of --plan or --only: give one of them"));
     }
-    let results = study::run_all(&case, &runs, &resolutions, a.max_hours)?;
+    case.check_resolutions("--resolutions", &resolutions)?;
+    let out = a.out.unwrap_or_else(|| destination::default_out(&case.name));
+    let planned = destination::runs_named(runs.iter().map(|r| r.label.as_str()), &resolutions);
+    destination::check(&out, &case.name, &planned, a.force)?;
+    let split =
+        plan::Split { case_spec: &a.case, case: &case, runs: &runs, resolutions: &resolutions, params: &a.params };
+    let resume = resume::Resume::beside(&out, split);
+    let results = study::run_all(&case, &runs, &resolutions, a.max_hours, Some(&resume))?;
     let summary = study::summarise(&results, &case.kind.phase_names())?;
     let consistency = if case.study.operator_consistency { Some(consistency::run(&case, &resolutions)?) } else { None };
-    let out = a.out.unwrap_or_else(|| PathBuf::from("reports").join(&case.name));
     let output = report::StudyOutput {
         case: &case,
         command: plan::study_command(&a.case, &runs, &resolutions, &a.params, case.output.vtk),
@@ -211,7 +239,9 @@ fn run_study(a: StudyArgs) -> Result<Outcome> {
         summary,
         consistency,
     };
-    write_and_show(&out, &output)
+    let shown = write_and_show(&out, &output)?;
+    resume.finish();
+    Ok(shown)
 }
 
 fn write_and_show(out: &std::path::Path, output: &report::StudyOutput) -> Result<Outcome> {
@@ -223,7 +253,9 @@ fn write_and_show(out: &std::path::Path, output: &report::StudyOutput) -> Result
 
 fn run_merge(a: MergeArgs) -> Result<Outcome> {
     let m = merge::merge(&a.case, &a.parts)?;
-    let out = a.out.unwrap_or_else(|| PathBuf::from("reports").join(&m.case.name));
+    let out = a.out.unwrap_or_else(|| destination::default_out(&m.case.name));
+    let planned = m.summary.iter().map(|r| format!("{}@{}", r.scheme, r.resolution)).collect();
+    destination::check(&out, &m.case.name, &planned, a.force)?;
     let output = report::StudyOutput {
         case: &m.case,
         command: m.command,
@@ -330,11 +362,20 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
         return check_all(&a);
     }
     let spec = a.case.as_deref().expect("clap requires a case without --all");
-    if flow_bench::find(spec).is_some() {
+    if let Some((path, variant)) = flow_bench::find(spec) {
         if !a.params.is_empty() || a.out.is_some() {
-            return Err(anyhow!("check {spec}: a flow benchmark takes --from and --junit only (not --param or --out)"));
+            return Err(anyhow!(
+                "check {spec}: a flow benchmark takes --from, --live and --junit only (not --param or --out)"
+            ));
         }
-        let (_, verdicts, source) = flow_bench::check(spec, a.from.as_deref(), a.from.is_none())?;
+        let from = match (&a.from, a.live) {
+            (Some(d), _) => Some(d.clone()),
+            (None, true) => None,
+            (None, false) => {
+                Some(check::own_study(&flow_bench::Benchmark::load(&path, variant.as_deref())?.name, spec)?)
+            }
+        };
+        let (_, verdicts, source) = flow_bench::check(spec, from.as_deref())?;
         print!("{}", flow_bench::table(&format!("{spec} ({source})"), &verdicts));
         if let Some(f) = &a.junit {
             report::write_atomic(
@@ -349,16 +390,21 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
     if case.thresholds.is_empty() {
         return Err(anyhow!("{}: no [[threshold]] entries to check", case.path.display()));
     }
-    let verdicts = if let Some(dir) = &a.from {
-        if !a.params.is_empty() || a.out.is_some() {
-            return Err(anyhow!(
-                "--param and --out change or write a run; --from reads a finished one: use one or the other"
-            ));
+    let (verdicts, source) = if !a.live {
+        if !a.params.is_empty() {
+            return Err(anyhow!("--param changes a run; without --live check reads a finished one: add --live"));
         }
-        let json = check::read_summary(dir, &case.name)?;
-        check::evaluate(&case.thresholds, &|s, n, m| check::lookup_json(&json, s, n, m))
+        let dir = match &a.from {
+            Some(d) => d.clone(),
+            None => check::own_study(&case.name, spec)?,
+        };
+        let json = check::read_summary(&dir, &case.name)?;
+        (
+            check::evaluate(&case.thresholds, &|s, n, m| check::lookup_json(&json, s, n, m)),
+            format!("from {}", dir.display()),
+        )
     } else {
-        let (verdicts, study) = check_live(&case, a.max_hours)?;
+        let (verdicts, study) = check_live(&case, a.max_hours, a.out.as_deref().map(|o| (o, a.force)))?;
         if let Some(out) = &a.out {
             let output = report::StudyOutput {
                 case: &case,
@@ -370,9 +416,9 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
             };
             report::write_study(out, &output)?;
         }
-        verdicts
+        (verdicts, "run now".to_string())
     };
-    print!("{}", check::table(&format!("{} ({})", case.name, case.path.display()), &verdicts));
+    print!("{}", check::table(&format!("{} ({}, {source})", case.name, case.path.display()), &verdicts));
     if let Some(f) = &a.junit {
         report::write_atomic(f, check::junit(&[(spec.to_string(), check::junit_cases(spec, &verdicts))]).as_bytes())?;
     }
@@ -395,7 +441,9 @@ fn run_flow_study(a: &StudyArgs, path: &std::path::Path, variant: Option<&str>) 
         ));
     }
     let resolutions = a.resolutions.clone().unwrap_or_else(|| b.resolutions.clone());
-    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("reports").join(&b.name));
+    let out = a.out.clone().unwrap_or_else(|| destination::default_out(&b.name));
+    let planned = destination::runs_named(["flow"], &resolutions);
+    destination::check(&out, &b.name, &planned, a.force)?;
     let mut command = format!("elpmp-bench study {}", a.case);
     if resolutions != b.resolutions {
         command +=
@@ -415,7 +463,11 @@ type Finished = (Vec<study::Run>, Vec<study::SummaryRow>);
 
 /// Run what a case's thresholds need (their schemes, their resolutions and the next coarser
 /// one of an order) and judge it; returns the verdicts and the runs with their summary.
-fn check_live(case: &case::Case, max_hours: f64) -> Result<(Vec<check::Verdict>, Finished)> {
+fn check_live(
+    case: &case::Case,
+    max_hours: f64,
+    out: Option<(&std::path::Path, bool)>,
+) -> Result<(Vec<check::Verdict>, Finished)> {
     let mut labels: Vec<String> = Vec::new();
     let mut resolutions: Vec<usize> = Vec::new();
     for t in &case.thresholds {
@@ -434,7 +486,11 @@ fn check_live(case: &case::Case, max_hours: f64) -> Result<(Vec<check::Verdict>,
     }
     resolutions.sort();
     let runs = case.select_schemes(Some(&labels))?;
-    let results = study::run_all(case, &runs, &resolutions, max_hours)?;
+    if let Some((out, force)) = out {
+        let planned = destination::runs_named(runs.iter().map(|r| r.label.as_str()), &resolutions);
+        destination::check(out, &case.name, &planned, force)?;
+    }
+    let results = study::run_all(case, &runs, &resolutions, max_hours, None)?;
     let summary = study::summarise(&results, &case.kind.phase_names())?;
     let verdicts = check::evaluate(&case.thresholds, &|s, n, m| {
         summary.iter().find(|r| r.scheme == s && r.resolution == n).and_then(|r| r.get(m))
@@ -466,7 +522,7 @@ fn check_all(a: &CheckArgs) -> Result<Outcome> {
                 println!("check {shown}: skipped (--skip): {} thresholds not run", case.thresholds.len());
                 continue;
             }
-            (check_live(&case, a.max_hours)?.0, "run now".to_string())
+            (check_live(&case, a.max_hours, None)?.0, "run now".to_string())
         } else {
             let dir = root.join(&case.name);
             let json = check::read_summary(&dir, &case.name)?;
@@ -493,7 +549,7 @@ fn check_all(a: &CheckArgs) -> Result<Outcome> {
             continue;
         }
         let from = root.join(&b.name);
-        let (_, verdicts, source) = flow_bench::check(spec, (!a.live).then_some(from.as_path()), a.live)?;
+        let (_, verdicts, source) = flow_bench::check(spec, (!a.live).then_some(from.as_path()))?;
         print!("{}", flow_bench::table(&format!("{spec} ({source})"), &verdicts));
         checked += verdicts.len();
         failed += verdicts.iter().filter(|v| !v.pass).count();

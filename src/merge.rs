@@ -36,7 +36,7 @@ pub fn merge(case_spec: &str, files: &[PathBuf]) -> Result<Merged> {
     let first_file = parts[0].0;
     // the first part's study, without its runs
     let first = parts[0].1.clone_header();
-    let binary = part::binary_identity()?;
+    let binary = crate::build::identity()?;
     for (file, p) in &parts {
         let file = file.display();
         if p.binary != binary {
@@ -149,7 +149,7 @@ mod tests {
         let case = case::load("slab").unwrap();
         let labels: Vec<String> = schemes.iter().map(|s| s.to_string()).collect();
         let runs = case.select_schemes(Some(&labels)).unwrap();
-        let all = study::run_all(&case, &runs, resolutions, 24.0).unwrap();
+        let all = study::run_all(&case, &runs, resolutions, 24.0, None).unwrap();
         let split = plan::Split { case_spec: "slab", case: &case, runs: &runs, resolutions, params: &[] };
         let mut files = Vec::new();
         for (group, n) in plan::jobs(&case, &runs, resolutions) {

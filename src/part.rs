@@ -17,7 +17,7 @@ pub const FORMAT: &str = "elpmp-bench part 1";
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Part {
     pub format: String,
-    /// The build that ran the job ([`binary_identity`]).
+    /// The build that ran the job ([`crate::build::identity`]).
     pub binary: String,
     /// The case's name (`slab`, `mixing_layer-coarse`).
     pub case: String,
@@ -32,18 +32,6 @@ pub struct Part {
     /// This part's job ([`crate::plan::job_id`]).
     pub job: String,
     pub runs: Vec<Run>,
-}
-
-/// The running build of elpmp-bench: its size and a hash of its bytes. Another build (other
-/// scheme code, another compiler) may give other bits, so `merge` takes parts of its own build
-/// only.
-pub fn binary_identity() -> Result<String> {
-    use std::hash::{Hash, Hasher};
-    let exe = std::env::current_exe().context("cannot find the running binary")?;
-    let bytes = std::fs::read(&exe).with_context(|| format!("cannot read {}", exe.display()))?;
-    let mut h = std::hash::DefaultHasher::new();
-    bytes.hash(&mut h);
-    Ok(format!("{} bytes, hash {:016x}", bytes.len(), h.finish()))
 }
 
 /// Write a part file atomically (creating its folder).
@@ -65,11 +53,23 @@ pub fn read(path: &Path) -> Result<Part> {
         format: String,
     }
     let tag: Tag = ciborium::from_reader(&bytes[..])
-        .map_err(|e| anyhow!("{}: not a part file of `study --only` ({e})", path.display()))?;
+        .map_err(|e| anyhow!("{}: not a part file of `study --only` ({})", path.display(), cbor_error(e)))?;
     if tag.format != FORMAT {
         bail!("{}: a part file of format `{}`; this binary reads `{FORMAT}`", path.display(), tag.format);
     }
-    ciborium::from_reader(&bytes[..]).map_err(|e| anyhow!("{}: damaged part file ({e})", path.display()))
+    ciborium::from_reader(&bytes[..]).map_err(|e| anyhow!("{}: damaged part file ({})", path.display(), cbor_error(e)))
+}
+
+/// A decoding error in words (the decoder's own text is its debug form).
+fn cbor_error(e: ciborium::de::Error<std::io::Error>) -> String {
+    use ciborium::de::Error;
+    let at = |o: Option<usize>| o.map_or(String::new(), |o| format!(" at byte {o}"));
+    match e {
+        Error::Io(e) => format!("cannot be read: {e}"),
+        Error::Syntax(o) => format!("not CBOR{}", at(Some(o))),
+        Error::Semantic(o, msg) => format!("{msg}{}", at(o)),
+        Error::RecursionLimitExceeded => "nested too deeply".into(),
+    }
 }
 
 /// Serde for `Vec<(step, time, schemes::Consistency)>` (the scheme crate's type has no serde).
@@ -114,7 +114,7 @@ mod tests {
     fn a_part_round_trips_every_float_bit_for_bit() {
         let case = crate::case::load("slab").unwrap();
         let runs = case.select_schemes(Some(&["sph".to_string()])).unwrap();
-        let mut run = crate::study::run_all(&case, &runs, &[30], 24.0).unwrap().remove(0);
+        let mut run = crate::study::run_all(&case, &runs, &[30], 24.0, None).unwrap().remove(0);
         let planted = [f64::from_bits(0x7ff8_0000_dead_beef), -0.0, 5e-324, 0.1 + 0.2, 1.0 / 3.0];
         run.rows[1].linf_pct = planted[0];
         run.rows[1].l2_pct = planted[1];
@@ -144,7 +144,7 @@ mod tests {
     fn a_mesh_field_round_trips() {
         let case = crate::case::load("slab").unwrap();
         let runs = case.select_schemes(Some(&["upwind".to_string()])).unwrap();
-        let mut run = crate::study::run_all(&case, &runs, &[30], 24.0).unwrap().remove(0);
+        let mut run = crate::study::run_all(&case, &runs, &[30], 24.0, None).unwrap().remove(0);
         let field =
             ndarray::Array2::from_shape_fn((3, 2), |(i, j)| if i == 1 { f64::NAN } else { (i * 2 + j) as f64 / 7.0 });
         run.outputs[0].field = Some(field.clone());

@@ -8,7 +8,7 @@
 
 use crate::case::{Case, SchemeRun};
 use crate::part::Part;
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 
 /// The independent jobs of a study, in a fixed order: one per scheme and resolution
@@ -105,12 +105,12 @@ impl Split<'_> {
     /// `study --plan` (print the plan: parts into `parts`, merged into `out`) or `study --only
     /// ID` (run the job, its part file into `parts`).
     pub fn cli(&self, only: Option<&str>, parts: Option<PathBuf>, out: Option<PathBuf>, max_hours: f64) -> Result<()> {
-        crate::case::validate_resolutions(self.resolutions).map_err(|e| anyhow!("--resolutions: {e}"))?;
+        self.case.check_resolutions("--resolutions", self.resolutions)?;
         let parts = parts.unwrap_or_else(|| PathBuf::from("parts").join(&self.case.name));
         match only {
             None => {
                 let program = std::env::args().next().unwrap_or_else(|| "elpmp-bench".into());
-                let out = out.unwrap_or_else(|| PathBuf::from("reports").join(&self.case.name));
+                let out = out.unwrap_or_else(|| crate::report::destination::default_out(&self.case.name));
                 println!("{}", serde_json::to_string_pretty(&self.plan_json(&program, &parts, &out))?);
             }
             Some(id) => {
@@ -125,7 +125,7 @@ impl Split<'_> {
     /// Run job `id` and write its part file.
     pub fn run_job(&self, id: &str, path: &Path, max_hours: f64) -> Result<()> {
         let (group, n) = find_job(self.case, self.runs, self.resolutions, id)?;
-        let runs = crate::study::run_all(self.case, &group, &[n], max_hours)?;
+        let runs = crate::study::run_all(self.case, &group, &[n], max_hours, None)?;
         crate::part::write(path, &self.part(id, runs)?)
     }
 
@@ -135,7 +135,7 @@ impl Split<'_> {
             .with_context(|| format!("cannot read {}", self.case.path.display()))?;
         Ok(Part {
             format: crate::part::FORMAT.into(),
-            binary: crate::part::binary_identity()?,
+            binary: crate::build::identity()?,
             case: self.case.name.clone(),
             case_spec: self.case_spec.into(),
             case_text,

@@ -538,7 +538,40 @@ impl<'a> Runner<'a> {
 /// Several schemes at one resolution, in lockstep on one flow: each step the flow advances
 /// once and every scheme is advanced by the same face velocities (the schemes side by side).
 /// Results in the order of `runs`; the first failure in that order.
-pub fn run_group(case: &Case, runs: &[&SchemeRun], n: usize, progress: &ProgressBar) -> Result<Vec<Run>> {
+/// Where a study stands, for its progress: the bar (scheme-steps), when it started, and which
+/// job of how many a [`run_group`] is.
+pub struct Progress<'a> {
+    pub bar: &'a ProgressBar,
+    pub started: Instant,
+    pub job: usize,
+    pub jobs: usize,
+}
+
+impl Progress<'_> {
+    /// The study's share done and the time left at the rate measured so far.
+    fn study_line(&self) -> String {
+        let (done, total) = (self.bar.position(), self.bar.length().unwrap_or(0).max(1));
+        let elapsed = self.started.elapsed().as_secs_f64();
+        let left = if done == 0 { f64::NAN } else { elapsed * (total - done.min(total)) as f64 / done as f64 };
+        let fmt = |s: f64| {
+            if s.is_nan() {
+                "?".into()
+            } else if s < 120.0 {
+                format!("{s:.0} s")
+            } else {
+                format!("{:.1} min", s / 60.0)
+            }
+        };
+        format!(
+            "study {:.0} % done, {} elapsed, about {} left",
+            100.0 * done as f64 / total as f64,
+            fmt(elapsed),
+            fmt(left)
+        )
+    }
+}
+
+pub fn run_group(case: &Case, runs: &[&SchemeRun], n: usize, progress: &Progress) -> Result<Vec<Run>> {
     let file = case.path.display().to_string();
     let problem = case.kind.problem(n, case.n_pc).with_context(|| format!("{file}: resolution {n}"))?;
     let mesh = problem.mesh.clone();
@@ -569,17 +602,20 @@ pub fn run_group(case: &Case, runs: &[&SchemeRun], n: usize, progress: &Progress
         };
         done.into_iter().collect::<Result<()>>()?;
         flow_rows.extend(source.diagnostics());
-        progress.inc(runners.len() as u64);
+        progress.bar.inc(runners.len() as u64);
         let elapsed = started.elapsed().as_secs_f64();
         if log_every.is_some_and(|k| step.is_multiple_of(k) || step == last) && elapsed - logged >= 10.0 {
             logged = elapsed;
             let labels: Vec<&str> = runs.iter().map(|r| r.label.as_str()).collect();
             eprintln!(
-                "{}: {} = {n}: step {step}/{last} (t = {:.4e} s), {:.1} s elapsed",
+                "job {}/{}: {} at {} = {n}: step {step}/{last} (t = {:.4e} s), {:.1} s; {}",
+                progress.job,
+                progress.jobs,
                 labels.join(", "),
                 case.kind.resolution_name(),
                 step as f64 * dt,
-                elapsed
+                elapsed,
+                progress.study_line()
             );
         }
     }
@@ -623,6 +659,22 @@ pub fn estimate(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Resul
         }
     }
     Ok((total, core_s))
+}
+
+/// What a study will run and about how long it will take on this machine's threads, from the
+/// schemes' typical cost per sample-step ([`estimate`]), for the line printed before it starts.
+pub fn estimate_line(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Result<String> {
+    let (_, core_s) = estimate(case, runs, resolutions)?;
+    let threads = rayon::current_num_threads();
+    let s = core_s / threads as f64;
+    let time = if s < 120.0 { format!("{s:.0} s") } else { format!("{:.1} min", s / 60.0) };
+    Ok(format!(
+        "{} at {} {}: about {time} on {threads} thread{} (estimated from the schemes' typical cost)",
+        runs.iter().map(|r| r.label.as_str()).collect::<Vec<_>>().join(", "),
+        case.kind.resolution_name(),
+        resolutions.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(", "),
+        if threads == 1 { "" } else { "s" }
+    ))
 }
 
 /// Memory this machine has available now [bytes] (`MemAvailable` of `/proc/meminfo`; None where
@@ -670,10 +722,19 @@ fn refuse_what_cannot_fit(case: &Case, runs: &[SchemeRun], resolutions: &[usize]
 
 /// Every scheme at every resolution, in a fixed order (scheme-major, coarse to fine). The runs
 /// go in parallel; their results do not depend on it (each run's wall time does). For a case
-/// that solves its flow, the schemes of a resolution run in lockstep on one solved flow.
-pub fn run_all(case: &Case, runs: &[SchemeRun], resolutions: &[usize], max_hours: f64) -> Result<Vec<Run>> {
-    crate::case::validate_resolutions(resolutions).map_err(|e| anyhow!("--resolutions: {e}"))?;
+/// that solves its flow, the schemes of a resolution run in lockstep on one solved flow. With
+/// `resume`, a job that an interrupted run of the same study finished is taken from there, and
+/// each job is kept there once it finishes.
+pub fn run_all(
+    case: &Case,
+    runs: &[SchemeRun],
+    resolutions: &[usize],
+    max_hours: f64,
+    resume: Option<&crate::resume::Resume>,
+) -> Result<Vec<Run>> {
+    case.check_resolutions("--resolutions", resolutions)?;
     refuse_what_cannot_fit(case, runs, resolutions, max_hours)?;
+    eprintln!("{}: running {}", case.name, estimate_line(case, runs, resolutions)?);
     let mut total = 0;
     for &n in resolutions {
         total += planned_steps(case, n).with_context(|| format!("{}: resolution {n}", case.path.display()))?
@@ -689,7 +750,24 @@ pub fn run_all(case: &Case, runs: &[SchemeRun], resolutions: &[usize], max_hours
     // scheme and resolution, or one per resolution when the schemes share a solved flow
     let jobs = crate::plan::jobs(case, runs, resolutions);
     pb.set_message(format!("{} runs", runs.len() * resolutions.len()));
-    let out: Vec<Result<Vec<Run>>> = jobs.into_par_iter().map(|(group, n)| run_group(case, &group, n, &pb)).collect();
+    let (count, started) = (jobs.len(), Instant::now());
+    let out: Vec<Result<Vec<Run>>> = jobs
+        .into_par_iter()
+        .enumerate()
+        .map(|(i, (group, n))| {
+            let id = crate::plan::job_id(case, &group, n);
+            if let Some(kept) = resume.and_then(|r| r.take(&id)) {
+                pb.inc(planned_steps(case, n)? * group.len() as u64);
+                eprintln!("job {}/{count} ({id}): taken from an interrupted run of this study", i + 1);
+                return Ok(kept);
+            }
+            let done = run_group(case, &group, n, &Progress { bar: &pb, started, job: i + 1, jobs: count })?;
+            if let Some(r) = resume {
+                r.keep(&id, &done)?;
+            }
+            Ok(done)
+        })
+        .collect();
     pb.finish_and_clear();
     // the first failure in that order, whichever finished first
     let mut all: Vec<Run> = out.into_iter().collect::<Result<Vec<Vec<Run>>>>()?.into_iter().flatten().collect();
@@ -861,6 +939,9 @@ mod tests {
         fn flow(&self) -> FlowKind<'_> {
             self.slab.flow()
         }
+        fn min_resolution(&self) -> (usize, String) {
+            self.slab.min_resolution()
+        }
         fn reference(&self) -> Option<&dyn Reference> {
             Some(self)
         }
@@ -889,7 +970,7 @@ mod tests {
         for (nan_below, from_time, step) in [(10.0, 0.0, "step 0"), (0.03, 40.0, "step 4 ")] {
             let case = broken_slab(nan_below, from_time);
             let runs = case.select_schemes(Some(&["bquick".to_string()])).unwrap();
-            let e = run_all(&case, &runs, &[30], 24.0).map(|_| ()).unwrap_err().to_string();
+            let e = run_all(&case, &runs, &[30], 24.0, None).map(|_| ()).unwrap_err().to_string();
             assert!(e.contains("scheme `bquick` at Nx = 30") && e.contains(step) && e.contains("NaN"), "{e}");
         }
     }
@@ -913,7 +994,7 @@ mod tests {
     fn a_non_finite_metric_ends_the_summary() {
         let case = crate::case::load("slab").unwrap();
         let runs = case.select_schemes(Some(&["bquick".to_string()])).unwrap();
-        let mut r = run_all(&case, &runs, &[30], 24.0).unwrap();
+        let mut r = run_all(&case, &runs, &[30], 24.0, None).unwrap();
         assert!(summarise(&r, &case.kind.phase_names()).is_ok());
         r[0].rows[3].energy_drift = f64::NAN;
         let e = summarise(&r, &case.kind.phase_names()).map(|_| ()).unwrap_err().to_string();

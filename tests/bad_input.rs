@@ -104,6 +104,20 @@ fn cases() -> Vec<(&'static str, Bad, Vec<&'static str>, Vec<&'static str>)> {
             vec!["--resolutions 1500", "--max-hours 24"],
         ),
         ("a time limit that is not positive", Bad::Edit(|_| {}), vec!["--max-hours", "0"], vec!["--max-hours"]),
+        ("resolution given twice", Bad::Edit(|_| {}), vec!["--resolutions", "30,60,30"], vec!["30 is given twice"]),
+        ("negative resolution", Bad::Edit(|_| {}), vec!["--resolutions", "-30"], vec!["`-30` is not a resolution"]),
+        (
+            "resolution below the case's least",
+            Bad::Edit(|_| {}),
+            vec!["--resolutions", "6"],
+            vec!["Nx = 6", "least, 8", "4 cells across the thinner phase layer"],
+        ),
+        (
+            "a parameter that is not a number",
+            Bad::Edit(|_| {}),
+            vec!["--param", "elpmp.c_n=abc", "--schemes", "elpmp"],
+            vec!["c_n", "must be a number", "got the text `abc`"],
+        ),
         (
             "resolution without whole Ny",
             Bad::Edit(|_| {}),
@@ -145,7 +159,8 @@ fn every_bad_input_is_a_clear_error_and_keeps_good_results() {
                 p
             }
         };
-        let mut a = vec!["study", case.to_str().unwrap(), "--out", out.to_str().unwrap()];
+        // --force: not even a study allowed to replace the good results touches them when it fails
+        let mut a = vec!["study", case.to_str().unwrap(), "--out", out.to_str().unwrap(), "--force"];
         if !args.contains(&"--resolutions") {
             a.extend(["--resolutions", "30"]);
         }
@@ -154,6 +169,10 @@ fn every_bad_input_is_a_clear_error_and_keeps_good_results() {
         let e = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{what}: exit {:?}, stderr {e}", o.status.code());
         assert!(!e.contains("panicked"), "{what}: panicked: {e}");
+        // the user's words, not the program's debug output
+        for debug in ["Text(", "Num(", "Some(", "Semantic(", "Syntax("] {
+            assert!(!e.contains(debug), "{what}: debug output `{debug}` in {e}");
+        }
         for w in want {
             assert!(e.contains(w), "{what}: error should mention `{w}`: {e}");
         }
@@ -176,7 +195,48 @@ fn help_explains_flags_with_defaults_and_units() {
     let o = run(&["study", "--help"]);
     assert!(o.status.success());
     let s = stdout(&o);
-    for w in ["--resolutions", "--schemes", "--out", "default", "reports/<case>", "--param"] {
+    for w in ["--resolutions", "--schemes", "--out", "default", "runs/<case>", "--param"] {
         assert!(s.contains(w), "help lacks {w}: {s}");
+    }
+}
+
+/// Resolutions below what a case can mean are refused before any work, naming the case's
+/// least and why, for a scalar case and for the two-phase benchmarks; a geometry that cannot
+/// fit blames the key that is wrong.
+#[test]
+fn meaningless_resolutions_and_geometry_are_refused() {
+    let d = tmp();
+    let out = d.path().join("out");
+    for (case, n, want) in [
+        ("hill_sphere", "1", "4 cells per sphere radius"),
+        ("bubble", "1", "4 cells per bubble radius"),
+        ("hysing", "3", "least, 16 (4 cells per bubble radius"),
+        ("cylinder:water-in-air", "16", "4 cells per cylinder radius"),
+    ] {
+        let o = run(&["study", case, "--resolutions", n, "--out", out.to_str().unwrap()]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{case} at {n}: {e}");
+        assert!(e.contains(want), "{case} at {n}: {e}");
+        assert!(!out.exists(), "{case} at {n}: wrote {}", out.display());
+    }
+    let big = derived_case(d.path(), "hill_sphere", |t| set(t, "setup", "radius", Value::Float(0.04)));
+    let o = run(&["study", &format!("{}:coarse", big.display()), "--out", out.to_str().unwrap()]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("setup.radius") && e.contains("fit in the box") && !e.contains("setup.window"), "{e}");
+}
+
+/// A part file that is not one is refused in words, naming the file.
+#[test]
+fn a_garbage_part_file_is_named_in_words() {
+    let d = tmp();
+    let part = d.path().join("job.part");
+    std::fs::write(&part, b"this is not a part file\n").unwrap();
+    let o = run(&["merge", "slab", part.to_str().unwrap(), "--out", d.path().join("m").to_str().unwrap()]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("job.part") && e.contains("not a part file"), "{e}");
+    for debug in ["Semantic(", "Syntax(", "Some(", "None"] {
+        assert!(!e.contains(debug), "debug output `{debug}` in {e}");
     }
 }

@@ -29,7 +29,7 @@ fn every_case_conserves_energy_and_stays_bounded_at_every_step() {
 /// variance kept >= 0.99 (the paper's dissipation claim), with the closure on.
 #[test]
 fn zero_diffusivity_gaussian_keeps_its_variance() {
-    let o = run(&["check", "gaussian:zero"]);
+    let o = run(&["check", "gaussian:zero", "--live"]);
     assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
     let d = tmp();
     let o = run(&[
@@ -52,7 +52,7 @@ fn zero_diffusivity_gaussian_keeps_its_variance() {
 
 #[test]
 fn high_diffusivity_gaussian_thresholds_hold() {
-    let o = run(&["check", "gaussian:high"]);
+    let o = run(&["check", "gaussian:high", "--live"]);
     assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
 }
 

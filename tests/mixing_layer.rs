@@ -63,7 +63,7 @@ fn coarse_mixing_layer_is_bounded_conservative_and_ordered() {
     swapped[u].1 = ve;
     assert!(dissipation_order(&swapped).is_err());
     // the case's own thresholds pass on the same run
-    let c = run(&["check", "mixing-layer:coarse"]);
+    let c = run(&["check", "mixing-layer:coarse", "--live"]);
     assert_eq!(c.status.code(), Some(0), "{}{}", stdout(&c), stderr(&c));
 }
 

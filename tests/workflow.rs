@@ -178,3 +178,47 @@ fn split_study_misuse_exits_2_naming_what() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--parts"), "{}", stderr(&o));
 }
+
+/// A study killed after some of its jobs finished, started again, takes those jobs from its
+/// resume folder and writes the files of the study never interrupted, but for the [`timed`]
+/// fields; the resume folder is gone once the results are written.
+#[test]
+fn an_interrupted_study_resumed_equals_the_uninterrupted_one() {
+    let dir = tmp();
+    let (whole, resumed) = (dir.path().join("whole"), dir.path().join("resumed"));
+    let args = ["study", "slab", "--resolutions", "30,60", "--schemes", "upwind,bquick,elpmp", "--threads", "1"];
+    fn out<'a>(args: &[&'a str], p: &'a Path) -> Vec<&'a str> {
+        [args, &["--out", p.to_str().unwrap()]].concat()
+    }
+    ok(&out(&args, &whole));
+    let keep = dir.path().join(".resumed.resume");
+    let mut child = common::bin()
+        .args(out(&args, &resumed))
+        .stderr(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // kill it as soon as its first job is kept (a part file written whole: written aside, renamed)
+    let parts = |d: &Path| {
+        std::fs::read_dir(d)
+            .map(|r| r.filter_map(|e| e.ok()).filter(|e| e.path().extension().is_some_and(|x| x == "part")).count())
+            .unwrap_or(0)
+    };
+    let started = std::time::Instant::now();
+    while parts(&keep) == 0 {
+        assert!(child.try_wait().unwrap().is_none(), "the study ended before a job was kept");
+        assert!(started.elapsed().as_secs() < 120, "no job kept in 2 min");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let kept = parts(&keep);
+    assert!(!resumed.exists(), "a killed study wrote results");
+    assert!(kept < 6, "every job was kept before the kill ({kept})");
+    let o = run(&out(&args, &resumed));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let taken = stderr(&o).lines().filter(|l| l.contains("taken from an interrupted run")).count();
+    assert!(taken >= 1 && taken == kept, "{kept} kept, {taken} taken: {}", stderr(&o));
+    assert!(differences(&whole, &resumed).is_empty(), "{:?}", differences(&whole, &resumed));
+    assert!(!keep.exists(), "the resume folder is left after the results were written");
+}

@@ -465,7 +465,9 @@ pub(crate) fn wide_builds_to_compare(test: &str, builds: &[&str]) -> Cpu {
     #[cfg(not(target_arch = "x86_64"))]
     let found = Cpu { avx2: false, avx512: false };
     let (mut with, mut without) = (Vec::new(), Vec::new());
-    for (name, present) in [("avx2", found.avx2), ("avx512", found.avx512)].into_iter().filter(|(n, _)| builds.contains(n)) {
+    for (name, present) in
+        [("avx2", found.avx2), ("avx512", found.avx512)].into_iter().filter(|(n, _)| builds.contains(n))
+    {
         if present {
             with.push(name);
         } else {

@@ -136,6 +136,10 @@ fn blob(b: [f64; 3], l: f64, x: f64, y: f64, lo: f64, hi: f64) -> f64 {
 }
 
 impl super::CaseKind for Cellular {
+    fn min_resolution(&self) -> (usize, String) {
+        (super::cells_for(3.0, self.l, self.blob[2]), "3 cells per blob radius".into())
+    }
+
     fn problem(&self, n: usize, n_pc: usize) -> Result<Problem> {
         let dx = self.l / n as f64;
         let mesh = Mesh::new([n, n, self.nz], [self.l, self.l, self.nz as f64 * dx], [Boundary::Periodic; 3])?;

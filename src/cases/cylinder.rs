@@ -187,6 +187,10 @@ fn interpolate(rows: &[(f64, f64)], x: f64) -> f64 {
 }
 
 impl super::CaseKind for Cylinder {
+    fn min_resolution(&self) -> (usize, String) {
+        (super::cells_for(4.0, self.l, self.r0), "4 cells per cylinder radius".into())
+    }
+
     fn problem(&self, n: usize, n_pc: usize) -> Result<Problem> {
         let dx = self.l / n as f64;
         let mesh = Mesh::new([n, n, self.nz], [self.l, self.l, self.nz as f64 * dx], [Boundary::Periodic; 3])?;

@@ -115,6 +115,10 @@ impl Gaussian {
 }
 
 impl super::CaseKind for Gaussian {
+    fn min_resolution(&self) -> (usize, String) {
+        (super::cells_for(1.0, self.l, self.sigma), "one cell per half-width sigma L of the pulse".into())
+    }
+
     fn problem(&self, n: usize, n_pc: usize) -> Result<Problem> {
         let dx = self.l / n as f64;
         let w = self.n_across as f64 * dx;

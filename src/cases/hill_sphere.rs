@@ -300,6 +300,13 @@ pub fn load(path: &Path, text: &str) -> Result<Loaded> {
             bail!("{file}: key `setup.{key}` = {v}: must be a positive number");
         }
     }
+    if s.radius >= 0.5 * s.length {
+        bail!(
+            "{file}: key `setup.radius` = {} m: the sphere must fit in the box, radius < length / 2 = {} m",
+            s.radius,
+            0.5 * s.length
+        );
+    }
     let [a, b] = s.window;
     if !(a.is_finite() && b.is_finite() && s.radius <= a && a < b && b <= 0.5 * s.length) {
         bail!(
@@ -406,6 +413,10 @@ impl HillSphere {
 }
 
 impl super::CaseKind for HillSphere {
+    fn min_resolution(&self) -> (usize, String) {
+        (super::cells_for(4.0, self.l, self.vortex.r0), "4 cells per sphere radius".into())
+    }
+
     fn problem(&self, n: usize, n_pc: usize) -> Result<Problem> {
         let mesh = Mesh::new([n, n, n], [self.l; 3], [Boundary::Periodic; 3])?;
         let (c, r0, ti, to) = (0.5 * self.l, self.vortex.r0, self.t_in, self.t_out);

@@ -193,6 +193,10 @@ impl FlowSource for Solved {
 }
 
 impl super::CaseKind for MixingLayer {
+    fn min_resolution(&self) -> (usize, String) {
+        (super::cells_for(1.0, self.lx, self.delta_w), "one cell per initial vorticity thickness".into())
+    }
+
     fn problem(&self, n: usize, n_pc: usize) -> Result<Problem> {
         let dx = self.lx / n as f64;
         let ny = (self.aspect * n as f64).round() as usize;

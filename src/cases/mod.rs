@@ -66,6 +66,9 @@ pub trait CaseKind: Send + Sync {
     fn delta_t(&self) -> f64;
     /// Names of the phases, by phase index.
     fn phase_names(&self) -> Vec<String>;
+    /// The least resolution at which the case means anything, and why (e.g. "4 cells per
+    /// sphere radius"): a smaller one is refused before any work.
+    fn min_resolution(&self) -> (usize, String);
     /// What a resolution counts, for axis labels ("Nx").
     fn resolution_name(&self) -> &'static str {
         "Nx"
@@ -81,6 +84,12 @@ impl dyn CaseKind {
     pub fn solves_flow(&self) -> bool {
         matches!(self.flow(), FlowKind::Solved(_))
     }
+}
+
+/// The cells along a box of `length` that put `per` cells across a feature of size `feature`
+/// (rounded up; a ratio within 1e-9 of a whole number is that number).
+pub fn cells_for(per: f64, length: f64, feature: f64) -> usize {
+    (per * length / feature - 1e-9).ceil().max(1.0) as usize
 }
 
 /// How a case gives its velocities.

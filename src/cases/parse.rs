@@ -374,6 +374,13 @@ pub fn validate_resolutions(r: &[usize]) -> std::result::Result<(), String> {
     if let Some(z) = r.iter().find(|n| **n == 0) {
         return Err(format!("a resolution must be a positive number of cells, got {z}"));
     }
+    if let Some((i, n)) = r.iter().enumerate().find(|(i, n)| r[..*i].contains(n)) {
+        return Err(format!(
+            "{n} is given twice (entries {} and {}): each resolution runs once",
+            r.iter().position(|m| m == n).unwrap() + 1,
+            i + 1
+        ));
+    }
     Ok(())
 }
 

@@ -223,6 +223,11 @@ impl Slab {
 }
 
 impl super::CaseKind for Slab {
+    fn min_resolution(&self) -> (usize, String) {
+        let thinnest = self.x_i.min(self.lx - self.x_i);
+        (super::cells_for(4.0, self.lx, thinnest), "4 cells across the thinner phase layer".into())
+    }
+
     fn problem(&self, n: usize, n_pc: usize) -> Result<Problem> {
         let mesh = self.mesh(n)?;
         let x_i = self.x_i;

@@ -1,13 +1,15 @@
 //! What a study writes: CSV with units in the headers, figures (PNG and SVG), `summary.json`.
 //!
 //! Every result is computed before anything is written. A study's files are written into a
-//! staging folder beside the output folder, and only when every file is written does the
-//! staging folder replace the old output folder as a whole (two renames: the old folder is
-//! moved aside, the new one moved in, the old one removed). A failed or interrupted run leaves
-//! the old folder as it was (at worst, after an interruption between the two renames, under
-//! its aside name `.NAME.old-PID`), never new files beside old ones.
+//! staging folder beside the output folder (`.NAME.new-PID`), and only when every file is
+//! written does the staging folder replace the old output folder as a whole (two renames: the
+//! old folder is moved aside as `.NAME.old-PID`, the new one moved in, the old one removed). A
+//! failed or interrupted run leaves the old folder as it was, never new files beside old ones;
+//! what an interruption leaves beside it is named by the next run ([`destination`]). Files are
+//! created with the user's umask, as any other program's.
 
 pub mod csv;
+pub mod destination;
 pub mod page;
 pub mod plot;
 pub mod ticks;
@@ -31,16 +33,24 @@ pub struct StudyOutput<'a> {
     pub consistency: Option<Vec<ConsistencyRow>>,
 }
 
-/// Write `bytes` to `path` atomically (temporary file in the same folder, then rename).
+/// Write `bytes` to `path` atomically (a temporary file in the same folder, then a rename).
+/// The file is created as any other (mode 0666 less the umask), so the results can be read by
+/// whoever may read the folder.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".tmp-")
-        .tempfile_in(dir)
-        .with_context(|| format!("cannot create a temporary file in {}", dir.display()))?;
-    tmp.write_all(bytes).with_context(|| format!("cannot write {}", path.display()))?;
-    tmp.as_file().sync_all().ok();
-    tmp.persist(path).map_err(|e| anyhow::anyhow!("cannot replace {}: {}", path.display(), e.error))?;
+    let n = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = dir.join(format!(".tmp-{}-{n}", std::process::id()));
+    let written = (|| -> std::io::Result<()> {
+        let mut f = std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all().ok();
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = written {
+        std::fs::remove_file(&tmp).ok();
+        anyhow::bail!("cannot write {}: {e}", path.display());
+    }
     Ok(())
 }
 
@@ -55,10 +65,12 @@ pub fn write_study(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
     replace_folder(out, |dir| write_files(dir, s))
 }
 
-/// Write a results folder `out` as a whole: `write` fills an empty staging folder beside it,
-/// which then replaces `out` (what was there is removed only after the new folder is in
-/// place). Refuses to replace a folder that holds files but no `summary.json`. Returns the
-/// paths written.
+/// Write a results folder `out` as a whole: `write` fills an empty staging folder beside it
+/// (`.NAME.new-PID`), which then replaces `out` (what was there is removed only after the new
+/// folder is in place). Refuses to replace a folder that holds files but no `summary.json`
+/// (whether a study may replace a study is [`destination::check`]'s, asked before the work).
+/// When the final rename fails, the complete results stay in the staging folder and the error
+/// names it. Returns the paths written.
 pub fn replace_folder(out: &Path, write: impl FnOnce(&Path) -> Result<Vec<PathBuf>>) -> Result<Vec<PathBuf>> {
     let name = out.file_name().ok_or_else(|| anyhow::anyhow!("--out {}: not a folder name", out.display()))?;
     let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
@@ -73,23 +85,36 @@ pub fn replace_folder(out: &Path, write: impl FnOnce(&Path) -> Result<Vec<PathBu
             );
         }
     }
-    let staging = tempfile::Builder::new()
-        .prefix(&format!(".{}.new-", name.to_string_lossy()))
-        .tempdir_in(parent)
-        .with_context(|| format!("cannot create a staging folder in {}", parent.display()))?;
-    let files = write(staging.path())?;
-    let staged = staging.keep();
+    let staged = parent.join(format!(".{}.new-{}", name.to_string_lossy(), std::process::id()));
+    if staged.exists() {
+        std::fs::remove_dir_all(&staged).with_context(|| format!("cannot clear {}", staged.display()))?;
+    }
+    std::fs::create_dir(&staged).with_context(|| format!("cannot create a staging folder in {}", parent.display()))?;
+    let files = match write(&staged) {
+        Ok(f) => f,
+        Err(e) => {
+            std::fs::remove_dir_all(&staged).ok();
+            return Err(e);
+        }
+    };
     let aside = parent.join(format!(".{}.old-{}", name.to_string_lossy(), std::process::id()));
     let had_old = out.exists();
     if had_old {
-        std::fs::rename(out, &aside).with_context(|| format!("cannot move {} aside", out.display()))?;
+        std::fs::rename(out, &aside).with_context(|| {
+            format!("cannot move {} aside; the new results are complete in {}", out.display(), staged.display())
+        })?;
     }
     if let Err(e) = std::fs::rename(&staged, out) {
-        if had_old {
-            std::fs::rename(&aside, out).ok();
-        }
-        std::fs::remove_dir_all(&staged).ok();
-        return Err(anyhow::anyhow!("cannot move the new results into {}: {e}", out.display()));
+        let old = if had_old && std::fs::rename(&aside, out).is_err() {
+            format!("; the old results are in {}", aside.display())
+        } else {
+            String::new()
+        };
+        return Err(anyhow::anyhow!(
+            "cannot move the new results into {}: {e}; they are complete in {}{old}",
+            out.display(),
+            staged.display()
+        ));
     }
     if had_old {
         std::fs::remove_dir_all(&aside)
@@ -142,6 +167,7 @@ fn write_files(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         "case_file": s.case.path.display().to_string(),
         "command": s.command,
         "overrides": s.overrides,
+        "build": crate::build::identity()?,
         "summary": s.summary.iter().map(SummaryRow::to_json).collect::<Vec<_>>(),
     });
     put("summary.json", serde_json::to_vec_pretty(&json)?)?;
