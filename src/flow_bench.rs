@@ -215,6 +215,15 @@ impl Benchmark {
                 self.path.display()
             );
         }
+        if self.flow.refine_at.is_some() {
+            if let Some(n) = r.iter().find(|&&n| n % 2 != 0 || n / 2 < least) {
+                bail!(
+                    "--resolutions: {n}: `flow.refine_at` starts the run on N / 2, so N must be even and N / 2 at \
+                     least {least} ({})",
+                    self.path.display()
+                );
+            }
+        }
         for n in r {
             for (a, l) in self.flow.size.iter().enumerate() {
                 let cells = l / self.flow.length * *n as f64;
@@ -381,9 +390,10 @@ impl Benchmark {
                     path.display()
                 );
             }
-            if let Some(n) = file.study.resolutions.iter().find(|&&n| n % 2 != 0 || n < 8) {
+            if let Some(n) = file.study.resolutions.iter().find(|&&n| n % 2 != 0 || n / 2 < least) {
                 bail!(
-                    "{}: key `flow.refine_at`: resolution {n} must be even and at least 8 (it starts on N / 2)",
+                    "{}: key `flow.refine_at`: resolution {n} must be even and N / 2 at least the least, {least} \
+                     (the run starts on N / 2)",
                     path.display()
                 );
             }
@@ -1244,17 +1254,19 @@ mod tests {
         }
     }
 
-    /// `flow.refine_at` needs even resolutions of at least 8 (the run starts on N / 2).
+    /// `flow.refine_at` needs even resolutions whose half is at least the least (the run
+    /// starts on N / 2).
     #[test]
     fn refining_needs_an_even_resolution() {
         let base = std::fs::read_to_string(dir().join("hysing.toml")).unwrap();
         let d = tempfile::tempdir().unwrap();
         let p = d.path().join("hysing.toml");
-        for (res, ok) in [
-            ("[40, 80, 160]", true),
-            ("[40, 80, 160, 42]", true),
-            ("[40, 80, 160, 81]", false),
-            ("[6, 40, 80, 160]", false),
+        // 6 is even but below Hysing's least (16: 4 cells per radius), refused for that first
+        for (res, refused_by) in [
+            ("[40, 80, 160]", None),
+            ("[40, 80, 160, 42]", None),
+            ("[40, 80, 160, 81]", Some("flow.refine_at")),
+            ("[6, 40, 80, 160]", Some("below the least, 16")),
         ] {
             let text = base
                 .replace("t_end = 3.0", "t_end = 3.0\nrefine_at = 1.0")
@@ -1262,9 +1274,10 @@ mod tests {
                 .replace("study.resolutions = [20, 40]", "study.resolutions = [40]");
             std::fs::write(&p, text).unwrap();
             let r = Benchmark::load(&p, None);
-            assert_eq!(r.is_ok(), ok, "{res}: {:?}", r.err());
-            if !ok {
-                assert!(r.err().unwrap().to_string().contains("flow.refine_at"));
+            assert_eq!(r.is_ok(), refused_by.is_none(), "{res}: {:?}", r.err());
+            if let Some(why) = refused_by {
+                let e = r.err().unwrap().to_string();
+                assert!(e.contains(why), "{res}: {e}");
             }
         }
     }
