@@ -6,6 +6,7 @@
 //! but the coarsest). A threshold whose value is missing, not measured or not a number fails:
 //! it is never skipped.
 
+use crate::cases::keys::{Key, KeyTable};
 use crate::metrics::Metric;
 use anyhow::{anyhow, bail, Context, Result};
 use serde::Deserialize;
@@ -312,6 +313,27 @@ pub fn junit(suites: &[(String, Vec<JunitCase>)]) -> String {
     x += "</testsuites>\n";
     x
 }
+
+/// `[[threshold]]` of a scalar case file, for the case-file reference ([`crate::cases::keys`]).
+pub fn keys_table() -> KeyTable {
+    KeyTable {
+        table: "[[threshold]]",
+        kinds: "every scalar case",
+        fields: crate::cases::keys::fields::<Threshold>(),
+        keys: THRESHOLD_KEYS,
+    }
+}
+
+// src/check.rs: Threshold (one [[threshold]] entry of a case file); deny_unknown_fields, no renames, no flatten.
+// max/min carry the metric's own unit (% of delta T for *_pct, K for overshoot_max_k, else dimensionless); unit "-" below stands for that.
+const THRESHOLD_KEYS: &[Key] = &[
+    Key { name: "scheme", unit: "", default: "required", meaning: "scheme label the bound applies to; must be a [schemes.LABEL] label" },
+    Key { name: "resolution", unit: "-", default: "every resolution", meaning: "resolution the bound holds at; must be one of study.resolutions; none: every resolution, or every but the coarsest for an order" },
+    Key { name: "metric", unit: "", default: "required", meaning: "summary metric name, e.g. linf_final_pct, order_linf; must be a known metric; an order needs two resolutions and is not defined at the coarsest" },
+    Key { name: "max", unit: "-", default: "none", meaning: "upper bound on the metric; must be finite and not below min; give max, min or both" },
+    Key { name: "min", unit: "-", default: "none", meaning: "lower bound on the metric; must be finite and not above max; give max, min or both" },
+    Key { name: "why", unit: "", default: "required", meaning: "where the bound comes from (measurement, margin); must not be blank" },
+];
 
 #[cfg(test)]
 mod tests {

@@ -16,6 +16,7 @@
 //! reference values of the benchmark's TP2D code. Resolutions are cells per unit length
 //! (`h = 1 / N`).
 
+use crate::cases::keys::{Key, KeyTable};
 use crate::hot_bubble::{HeatTable, Lockstep};
 use crate::report::{self, plot};
 use anyhow::{anyhow, bail, Context, Result};
@@ -1166,6 +1167,87 @@ pub fn check(spec: &str, from: Option<&Path>) -> Result<(Benchmark, Vec<FlowVerd
     let v = evaluate(&b, &|n, m| lookup_json(&json, n, m));
     Ok((b, v, format!("from {}", d.display())))
 }
+
+/// The tables of a flow benchmark file, for the case-file reference ([`crate::cases::keys`]).
+pub fn keys_tables() -> Vec<KeyTable> {
+    use crate::cases::keys::fields;
+    let every = "every flow benchmark";
+    vec![
+        KeyTable { table: "top level (flow benchmark)", kinds: every, fields: fields::<File>(), keys: FILE_KEYS },
+        KeyTable { table: "[case] (flow benchmark)", kinds: every, fields: fields::<CaseTable>(), keys: CASE_KEYS },
+        KeyTable { table: "[flow]", kinds: every, fields: fields::<FlowTable>(), keys: FLOW_KEYS },
+        KeyTable { table: "[study] (flow benchmark)", kinds: every, fields: fields::<StudyTable>(), keys: STUDY_KEYS },
+        KeyTable {
+            table: "[[threshold]] (flow benchmark)",
+            kinds: every,
+            fields: fields::<FlowThreshold>(),
+            keys: THRESHOLD_KEYS,
+        },
+        crate::hot_bubble::keys_table(),
+    ]
+}
+
+// src/flow_bench.rs: File (the top level of a flow benchmark file, studies/flow/*.toml); deny_unknown_fields, no renames, no flatten.
+// Maps with no fixed field list:
+//   reference: BTreeMap<String, f64>, [reference] metric name = value; each key must be a benchmark metric name.
+//   variants: toml::Table, [variants.NAME] tables of free keys merged over the base by Benchmark::load from the
+//     raw table before this parse; the parsed field itself is unused (let _ = &file.variants).
+const FILE_KEYS: &[Key] = &[
+    Key { name: "case", unit: "", default: "required", meaning: "the [case] table: kind and description" },
+    Key { name: "flow", unit: "", default: "required", meaning: "the [flow] table: box, boundaries, bubble, fluids, surface tension, gravity and time stepping" },
+    Key { name: "study", unit: "", default: "required", meaning: "the [study] table: resolutions" },
+    Key { name: "reference", unit: "", default: "required", meaning: "the [reference] table of reference metric values by metric name; each key must be a known metric" },
+    Key { name: "threshold", unit: "", default: "none", meaning: "the [[threshold]] array of bounds on summary metrics that check evaluates" },
+    Key { name: "variants", unit: "", default: "none", meaning: "the [variants.NAME] tables merged over the base when NAME:VARIANT is run; a variant's reference and threshold replace the base's" },
+    Key { name: "heat", unit: "", default: "none", meaning: "the [heat] table of the temperature every scheme carries; required for kind hot-bubble and refused otherwise" },
+];
+
+// src/flow_bench.rs: CaseTable (the [case] table of a flow benchmark file); deny_unknown_fields, no renames, no flatten.
+const CASE_KEYS: &[Key] = &[
+    Key { name: "kind", unit: "", default: "required", meaning: "benchmark kind; one of \"hysing\", \"bubble-rise\", \"static-drop\", \"hot-bubble\"; hot-bubble needs a [heat] table and only it may have one" },
+    Key { name: "description", unit: "", default: "required", meaning: "description of the benchmark, written to summary.json" },
+];
+
+// src/flow_bench.rs: FlowTable (the [flow] table: the two-phase set-up, SI units; gravity down the last axis; the bubble is fluid 1);
+// deny_unknown_fields, no renames, no flatten.
+const FLOW_KEYS: &[Key] = &[
+    Key { name: "size", unit: "m", default: "required", meaning: "box length per axis, 2 or 3 entries; each finite and positive and a whole number of cells at every resolution" },
+    Key { name: "boundaries", unit: "", default: "required", meaning: "boundary per axis, one entry per size entry; each one of \"periodic\", \"free-slip\", \"no-slip\"" },
+    Key { name: "centre", unit: "m", default: "required", meaning: "bubble centre, one entry per size entry" },
+    Key { name: "radius", unit: "m", default: "required", meaning: "bubble radius; must be finite and positive; resolutions need at least 4 cells per radius" },
+    Key { name: "length", unit: "m", default: "required", meaning: "length that N cells resolve, h = length / N; must be finite and positive" },
+    Key { name: "rho_inner", unit: "kg/m^3", default: "required", meaning: "density of the bubble (inner) fluid; must be finite and positive" },
+    Key { name: "rho_outer", unit: "kg/m^3", default: "required", meaning: "density of the surrounding (outer) fluid; must be finite and positive" },
+    Key { name: "mu_inner", unit: "Pa s", default: "required", meaning: "viscosity of the bubble (inner) fluid; must be finite and >= 0" },
+    Key { name: "mu_outer", unit: "Pa s", default: "required", meaning: "viscosity of the surrounding (outer) fluid; must be finite and >= 0" },
+    Key { name: "sigma", unit: "N/m", default: "required", meaning: "surface tension coefficient; must be finite and >= 0" },
+    Key { name: "gravity", unit: "m/s^2", default: "required", meaning: "gravitational acceleration, pointing down the last axis; must be finite and >= 0" },
+    Key { name: "t_end", unit: "s", default: "required", meaning: "end time of the run; must be finite and positive" },
+    Key { name: "cfl", unit: "-", default: "required", meaning: "Courant number of the time step; must be finite and positive" },
+    Key { name: "dt_max", unit: "s", default: "required", meaning: "largest time step; must be finite and positive" },
+    Key { name: "velocity_window", unit: "s", default: "required", meaning: "time window [start, end] in which the rise velocity maximum is searched" },
+    Key { name: "terminal_window", unit: "s", default: "none", meaning: "time window [start, end] over which the terminal rise velocity is the mean; none: no terminal velocity metrics" },
+    Key { name: "snapshot_times", unit: "s", default: "t_end", meaning: "times of the shape figures; for hot-bubble the heat.outputs times are added" },
+    Key { name: "divergence_tol", unit: "-", default: "1e-10", meaning: "pressure solve: largest |D u| dt accepted" },
+    Key { name: "viscous_tol", unit: "m/s", default: "1e-10", meaning: "viscous solve: largest velocity residual accepted" },
+    Key { name: "refine_at", unit: "s", default: "none", meaning: "grid sequencing: run on N / 2 until this time, then refine by 2; needs 0 < refine_at < t_end, even N whose half is at least 4 cells per radius, no [heat]" },
+];
+
+// src/flow_bench.rs: StudyTable (the [study] table of a flow benchmark file); deny_unknown_fields, no renames, no flatten.
+const STUDY_KEYS: &[Key] = &[
+    Key { name: "resolutions", unit: "-", default: "required", meaning: "cells per flow.length, one run each; non-empty, positive, none twice, at least 4 cells per radius, whole cells along every size" },
+];
+
+// src/flow_bench.rs: FlowThreshold (one [[threshold]] of a flow benchmark file); deny_unknown_fields, no renames, no flatten.
+// Unlike check::Threshold it has no scheme key, and max/min are not checked for finiteness or order.
+// max/min carry the metric's own unit; unit "-" below stands for that.
+const THRESHOLD_KEYS: &[Key] = &[
+    Key { name: "metric", unit: "", default: "required", meaning: "a benchmark metric name, or one with `_err_pct` whose base has a [reference] value, or for hot-bubble `LABEL.METRIC[@T*]` of a heat.run scheme" },
+    Key { name: "resolution", unit: "-", default: "every resolution", meaning: "resolution the bound holds at; must be one of study.resolutions" },
+    Key { name: "max", unit: "-", default: "none", meaning: "upper bound on the metric; give max, min or both" },
+    Key { name: "min", unit: "-", default: "none", meaning: "lower bound on the metric; give max, min or both" },
+    Key { name: "why", unit: "", default: "required", meaning: "where the bound comes from; must not be blank" },
+];
 
 #[cfg(test)]
 mod tests {

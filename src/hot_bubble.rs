@@ -44,6 +44,7 @@
 //! a thousand times over, is recorded as diverged at that step and carried no further; its
 //! later metrics are missing (a threshold on them fails).
 
+use crate::cases::keys::{Key, KeyTable};
 use crate::report::{self, plot, vtk};
 use anyhow::{anyhow, bail, Result};
 use ndarray::Array2;
@@ -905,6 +906,38 @@ impl Lockstep {
         Ok(files)
     }
 }
+
+/// `[heat]` of the hot bubble's file, for the case-file reference ([`crate::cases::keys`]).
+pub fn keys_table() -> KeyTable {
+    KeyTable {
+        table: "[heat]",
+        kinds: "hot-bubble",
+        fields: crate::cases::keys::fields::<HeatTable>(),
+        keys: HEAT_KEYS,
+    }
+}
+
+// src/hot_bubble.rs: HeatTable (the [heat] table of a kind = "hot-bubble" flow benchmark file); deny_unknown_fields, no renames, no flatten.
+// No nested Deserialize struct. Map with no fixed field list:
+//   schemes: BTreeMap<String, toml::Table>, [heat.schemes.LABEL] tables of free keys: "scheme" (registry name,
+//     required) plus that scheme's parameters (number, boolean or string); the two-phase finite volumes
+//     upwind, quick, bquick, vanleer take no parameters.
+// The densities are the flow's rho_inner / rho_outer.
+const HEAT_KEYS: &[Key] = &[
+    Key { name: "t_inner", unit: "K", default: "required", meaning: "initial temperature of the bubble (fluid 1); must be finite, positive and differ from t_outer" },
+    Key { name: "t_outer", unit: "K", default: "required", meaning: "initial temperature of the liquid; must be finite, positive and differ from t_inner" },
+    Key { name: "k_inner", unit: "W/(m K)", default: "required", meaning: "conductivity of the bubble's gas; must be finite and >= 0" },
+    Key { name: "c_inner", unit: "J/(kg K)", default: "required", meaning: "specific heat of the bubble's gas; must be finite and positive" },
+    Key { name: "k_outer", unit: "W/(m K)", default: "required", meaning: "conductivity of the liquid; must be finite and >= 0" },
+    Key { name: "c_outer", unit: "J/(kg K)", default: "required", meaning: "specific heat of the liquid; must be finite and positive" },
+    Key { name: "speed", unit: "m/s", default: "required", meaning: "velocity scale of t* = speed t / length; must be finite and positive" },
+    Key { name: "length", unit: "m", default: "required", meaning: "length scale of t* = speed t / length; must be finite and positive" },
+    Key { name: "outputs", unit: "-", default: "required", meaning: "output times in t*, for sections, facets, VTK and metrics @t*; finite, >= 0, strictly increasing, and not after flow.t_end" },
+    Key { name: "cool", unit: "-", default: "required", meaning: "T* that every interface facet must exceed for the interface to count as uniformly cool; must lie in (0, 1)" },
+    Key { name: "particles_per_cell", unit: "-", default: "required", meaning: "particles per cell of the particle schemes; must be at least 1" },
+    Key { name: "run", unit: "", default: "required", meaning: "scheme labels to run, in order; non-empty, no . or @ in a label, each with a [heat.schemes.LABEL] table" },
+    Key { name: "schemes", unit: "", default: "required", meaning: "the [heat.schemes.LABEL] tables: scheme names a two-phase finite volume or a particle scheme, plus its parameters" },
+];
 
 #[cfg(test)]
 mod tests {

@@ -59,6 +59,9 @@ enum Command {
     Merge(MergeArgs),
     /// List the cases in studies/ and the registered schemes.
     List,
+    /// Print every key of every case file with its unit, default and meaning (Markdown, as
+    /// docs/case-files.md), from this build's loader.
+    Keys,
 }
 
 #[derive(clap::Args)]
@@ -418,7 +421,8 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
         }
         (verdicts, "run now".to_string())
     };
-    print!("{}", check::table(&format!("{} ({}, {source})", case.name, case.path.display()), &verdicts));
+    eprintln!("check {spec}: judged {source}");
+    print!("{}", check::table(&format!("{} ({})", case.name, case.path.display()), &verdicts));
     if let Some(f) = &a.junit {
         report::write_atomic(f, check::junit(&[(spec.to_string(), check::junit_cases(spec, &verdicts))]).as_bytes())?;
     }
@@ -648,6 +652,10 @@ fn main() -> ExitCode {
         Command::Bench(a) => bench::run(a.case, a.resolutions, a.scheme, a.steps, a.out).map(|_| Outcome::Ok),
         Command::Merge(a) => run_merge(a),
         Command::List => list(),
+        Command::Keys => {
+            print!("{}", cases::keys::markdown());
+            Ok(Outcome::Ok)
+        }
     };
     match result {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,

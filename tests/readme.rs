@@ -21,7 +21,8 @@ fn the_readme_lists_every_case_by_its_list_name() {
     let section = readme.split("\n## Cases\n").nth(1).expect("a `## Cases` section");
     let section = section.split("\n## ").next().unwrap();
     let mut named = BTreeSet::new();
-    for row in section.lines().filter(|l| l.starts_with("| `")) {
+    // the rows below the header (whose first cell is "`list` name")
+    for row in section.lines().filter(|l| l.starts_with("| `") && !l.starts_with("| `list` name")) {
         let first = row.split('|').nth(1).unwrap();
         named.extend(first.split('`').skip(1).step_by(2).map(String::from));
     }

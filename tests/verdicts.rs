@@ -104,7 +104,9 @@ fn a_study_replaces_its_folder_as_a_whole() {
     let o = run(&["study", "slab", "--resolutions", "30", "--schemes", "elpmp,bquick", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(out.join("fig3_linf_time_bquick.png").is_file());
-    let o = run(&["study", "slab", "--resolutions", "30", "--schemes", "elpmp", "--out", out.to_str().unwrap()]);
+    // fewer schemes than the folder holds: a replacement asked for with --force
+    let o =
+        run(&["study", "slab", "--resolutions", "30", "--schemes", "elpmp", "--out", out.to_str().unwrap(), "--force"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(out.join("fig3_linf_time_elpmp.png").is_file());
     assert!(

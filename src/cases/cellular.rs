@@ -20,6 +20,7 @@
 
 use super::parse::{self, Parsed};
 use super::{FlowKind, GivenFlow, Loaded, Reference};
+use crate::cases::keys::{Key, KeyTable};
 use anyhow::{bail, Result};
 use schemes::mesh::{Boundary, Flow, Mesh};
 use schemes::{Material, Problem};
@@ -137,7 +138,7 @@ fn blob(b: [f64; 3], l: f64, x: f64, y: f64, lo: f64, hi: f64) -> f64 {
 
 impl super::CaseKind for Cellular {
     fn min_resolution(&self) -> (usize, String) {
-        (super::cells_for(3.0, self.l, self.blob[2]), "3 cells per blob radius".into())
+        (super::cells_for(1.0, self.l, self.blob[2]), "one cell per blob radius".into())
     }
 
     fn problem(&self, n: usize, n_pc: usize) -> Result<Problem> {
@@ -206,6 +207,22 @@ impl Reference for Cellular {
         false
     }
 }
+
+/// `[setup]` of a `cellular` case file, for the case-file reference ([`super::keys`]).
+pub fn keys_table() -> KeyTable {
+    KeyTable { table: "[setup]", kinds: "cellular", fields: super::keys::fields::<Setup>(), keys: SETUP_KEYS }
+}
+
+// src/cases/cellular.rs: Setup ([setup] of a case with case.kind = "cellular"); deny_unknown_fields, no renames, no flatten.
+const SETUP_KEYS: &[Key] = &[
+    Key { name: "length", unit: "m", default: "required", meaning: "side of the periodic square box L holding four flow cells; must be finite and positive" },
+    Key { name: "cells_z", unit: "-", default: "required", meaning: "cells along z (periodic, box depth cells_z dx); must be at least 1" },
+    Key { name: "speed", unit: "m/s", default: "required", meaning: "peak speed U of the cellular flow psi = (U L / 2 pi) sin(2 pi x/L) sin(2 pi y/L); must be finite and positive" },
+    Key { name: "t_low", unit: "K", default: "required", meaning: "temperature outside the blob; must be finite and below t_high" },
+    Key { name: "t_high", unit: "K", default: "required", meaning: "temperature inside the blob; must be finite and above t_low" },
+    Key { name: "blob", unit: "m", default: "required", meaning: "blob centre x, y and radius as three numbers; all finite, radius in (0, L/2)" },
+    Key { name: "fluid", unit: "", default: "required", meaning: "name of the [materials.NAME] table of the fluid; must exist" },
+];
 
 #[cfg(test)]
 mod tests {

@@ -16,6 +16,7 @@
 use super::parse::{self, Parsed};
 use super::reference_csv::Table;
 use super::{FlowKind, GivenFlow, Loaded, Reference};
+use crate::cases::keys::{Key, KeyTable};
 use anyhow::{anyhow, bail, Result};
 use schemes::mesh::{Boundary, Flow, Mesh};
 use schemes::{Material, Problem};
@@ -255,6 +256,24 @@ impl Reference for Cylinder {
         false
     }
 }
+
+/// `[setup]` of a `cylinder` case file, for the case-file reference ([`super::keys`]).
+pub fn keys_table() -> KeyTable {
+    KeyTable { table: "[setup]", kinds: "cylinder", fields: super::keys::fields::<Setup>(), keys: SETUP_KEYS }
+}
+
+// src/cases/cylinder.rs: Setup ([setup] of a case with case.kind = "cylinder"); deny_unknown_fields, no renames, no flatten.
+const SETUP_KEYS: &[Key] = &[
+    Key { name: "length", unit: "m", default: "required", meaning: "side of the square box, periodic in x and y; must be finite with 0 < 2 radius < length" },
+    Key { name: "cells_z", unit: "-", default: "required", meaning: "cells along z (periodic, box depth cells_z dx); must be at least 1" },
+    Key { name: "radius", unit: "m", default: "required", meaning: "radius of the cylinder centred in the box; need 0 < 2 radius < length" },
+    Key { name: "inside", unit: "", default: "required", meaning: "name of the [materials.NAME] table of the cylinder phase; must exist" },
+    Key { name: "outside", unit: "", default: "required", meaning: "name of the [materials.NAME] table of the surrounding phase; must exist" },
+    Key { name: "t_inside", unit: "K", default: "required", meaning: "initial temperature inside the cylinder; must be finite and differ from t_outside" },
+    Key { name: "t_outside", unit: "K", default: "required", meaning: "initial temperature outside the cylinder; must be finite and differ from t_inside" },
+    Key { name: "fem_reference", unit: "", default: "required", meaning: "FEM reference CSV (reference/fem_cylinder.py) relative to the case file; params must match, cover r = 0 to the half-diagonal, and hold every output time" },
+    Key { name: "reference_variant", unit: "", default: "required", meaning: "name of this variant's rows in the FEM reference file; it must have rows there" },
+];
 
 #[cfg(test)]
 mod tests {

@@ -21,6 +21,7 @@
 
 use super::parse::{self, Parsed};
 use super::{FlowKind, GivenFlow, Loaded, Reference};
+use crate::cases::keys::{Key, KeyTable};
 use anyhow::{bail, Result};
 use schemes::mesh::{Boundary, Flow, Mesh};
 use schemes::{Material, Problem};
@@ -172,6 +173,59 @@ impl Reference for Gaussian {
         Ok(self.solution(p[0], t))
     }
 }
+
+/// `[setup]` of a `gaussian` case file, for the case-file reference ([`super::keys`]).
+pub fn keys_table() -> KeyTable {
+    KeyTable { table: "[setup]", kinds: "gaussian", fields: super::keys::fields::<Setup>(), keys: SETUP_KEYS }
+}
+
+// src/cases/gaussian.rs: Setup ([setup] of a case with case.kind = "gaussian"); deny_unknown_fields, no renames, no flatten.
+const SETUP_KEYS: &[Key] = &[
+    Key {
+        name: "length",
+        unit: "m",
+        default: "required",
+        meaning: "periodic tube length along x; must be finite and positive",
+    },
+    Key {
+        name: "cells_across",
+        unit: "-",
+        default: "required",
+        meaning: "cells across the tube in y and z; must be at least 1",
+    },
+    Key { name: "u0", unit: "m/s", default: "required", meaning: "uniform advection speed along x; must be finite" },
+    Key {
+        name: "t0",
+        unit: "K",
+        default: "required",
+        meaning: "background temperature T0 of the Gaussian profile; must be finite",
+    },
+    Key {
+        name: "amplitude",
+        unit: "K",
+        default: "required",
+        meaning: "pulse amplitude A above t0; must be finite and positive",
+    },
+    Key { name: "x0", unit: "m", default: "required", meaning: "pulse centre at t = 0; must be finite" },
+    Key {
+        name: "sigma",
+        unit: "-",
+        default: "required",
+        meaning: "pulse width relative to the tube length (Eq. 15); must be finite and positive",
+    },
+    Key {
+        name: "fluid",
+        unit: "",
+        default: "required",
+        meaning: "name of the [materials.NAME] table of the fluid; must exist",
+    },
+    Key {
+        name: "shear",
+        unit: "",
+        default: "required",
+        meaning: "whether the Eq. (13) shear v(x) in y is added to the uniform flow",
+    },
+];
 
 #[cfg(test)]
 mod tests {

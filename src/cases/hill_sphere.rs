@@ -41,6 +41,7 @@
 use super::parse::{self, Parsed};
 use super::reference_csv::Table;
 use super::{FlowKind, GivenFlow, Loaded, Reference};
+use crate::cases::keys::{Key, KeyTable};
 use anyhow::{anyhow, bail, Result};
 use schemes::mesh::{Boundary, Flow, Mesh};
 use schemes::{Material, Problem};
@@ -501,6 +502,25 @@ impl Reference for HillSphere {
         false
     }
 }
+
+/// `[setup]` of a `hill-sphere` case file, for the case-file reference ([`super::keys`]).
+pub fn keys_table() -> KeyTable {
+    KeyTable { table: "[setup]", kinds: "hill-sphere", fields: super::keys::fields::<Setup>(), keys: SETUP_KEYS }
+}
+
+// src/cases/hill_sphere.rs: Setup ([setup] of a case with case.kind = "hill-sphere"); deny_unknown_fields, no renames, no flatten.
+const SETUP_KEYS: &[Key] = &[
+    Key { name: "length", unit: "m", default: "required", meaning: "side of the periodic cube with the sphere at its centre; must be finite and positive" },
+    Key { name: "radius", unit: "m", default: "required", meaning: "sphere radius R; must be finite, positive and below length / 2" },
+    Key { name: "speed", unit: "m/s", default: "required", meaning: "uniform stream U along +z far from the sphere (Hill vortex inside, potential flow outside); must be finite and positive" },
+    Key { name: "window", unit: "m", default: "required", meaning: "two radii where the disturbance window starts to fall from 1 and reaches 0; finite with radius <= window[0] < window[1] <= length / 2" },
+    Key { name: "inside", unit: "", default: "required", meaning: "name of the [materials.NAME] table of the sphere phase; must exist" },
+    Key { name: "outside", unit: "", default: "required", meaning: "name of the [materials.NAME] table of the surrounding phase; must exist" },
+    Key { name: "t_inside", unit: "K", default: "required", meaning: "initial temperature inside the sphere; must be finite and differ from t_outside" },
+    Key { name: "t_outside", unit: "K", default: "required", meaning: "initial temperature outside the sphere; must be finite and differ from t_inside" },
+    Key { name: "fem_reference", unit: "", default: "required", meaning: "FEM polar-grid reference CSV (reference/fem_hill_sphere.py) relative to the case file; params must match, cover both phases, and hold every output time" },
+    Key { name: "fem_cooling", unit: "", default: "required", meaning: "FEM cooling-curve CSV (sphere mean temperature) relative to the case file; params must match, times increasing, holding every output time" },
+];
 
 #[cfg(test)]
 mod tests {

@@ -27,6 +27,7 @@
 
 use super::parse::{self, Parsed};
 use super::{FlowKind, FlowRow, FlowSource, Loaded, Reference, SolvedFlow};
+use crate::cases::keys::{Key, KeyTable};
 use anyhow::{anyhow, bail, Result};
 use schemes::flow::Ns2d;
 use schemes::mesh::{Boundary, Flow, Mesh};
@@ -258,3 +259,24 @@ impl SolvedFlow for MixingLayer {
         Ok(Box::new(Solved { solver, dt, end: start.clone(), flow: start.clone(), start, last }))
     }
 }
+
+/// `[setup]` of a `mixing-layer` case file, for the case-file reference ([`super::keys`]).
+pub fn keys_table() -> KeyTable {
+    KeyTable { table: "[setup]", kinds: "mixing-layer", fields: super::keys::fields::<Setup>(), keys: SETUP_KEYS }
+}
+
+// src/cases/mixing_layer.rs: Setup ([setup] of a case with case.kind = "mixing-layer"); deny_unknown_fields, no renames, no flatten.
+// modes is Vec<(usize, f64)>: a TOML array of [m, eps] pairs (may be empty).
+const SETUP_KEYS: &[Key] = &[
+    Key { name: "delta_w", unit: "m", default: "required", meaning: "initial vorticity thickness of the tanh shear layer; must be finite and positive" },
+    Key { name: "delta_u", unit: "m/s", default: "required", meaning: "free-stream velocity difference dU; must be finite and positive" },
+    Key { name: "reynolds", unit: "-", default: "required", meaning: "Re = dU delta_w / nu of the solved flow; must be finite and positive" },
+    Key { name: "prandtl", unit: "-", default: "required", meaning: "Pr = nu / alpha; must be finite and positive, and the fluid's k / (rho c) must equal nu / Pr to 1e-9" },
+    Key { name: "length_x", unit: "-", default: "required", meaning: "periodic box length in units of delta_w; must be finite and positive" },
+    Key { name: "aspect", unit: "-", default: "required", meaning: "box height over box length; must be finite and positive, giving a whole even number (>= 2) of square cells in y" },
+    Key { name: "cells_z", unit: "-", default: "required", meaning: "cells along z (box depth cells_z dx); must be at least 1" },
+    Key { name: "modes", unit: "-", default: "required", meaning: "perturbations as [m, eps] pairs: x wavenumber index in the box (>= 1) and stream-function amplitude in units of dU delta_w (finite)" },
+    Key { name: "t_top", unit: "K", default: "required", meaning: "initial temperature above y = Ly/2; must be finite and differ from t_bottom" },
+    Key { name: "t_bottom", unit: "K", default: "required", meaning: "initial temperature below y = Ly/2; must be finite and differ from t_top" },
+    Key { name: "fluid", unit: "", default: "required", meaning: "name of the [materials.NAME] table of the fluid; must exist and agree with reynolds and prandtl" },
+];

@@ -11,6 +11,7 @@ pub mod fixture;
 mod fuzz;
 pub mod gaussian;
 pub mod hill_sphere;
+pub mod keys;
 pub mod mixing_layer;
 pub mod parse;
 pub mod reference_csv;

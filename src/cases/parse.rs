@@ -23,6 +23,7 @@
 //! - `[[threshold]]`: `scheme`, `resolution` (absent: every resolution), `metric`, `max`
 //!   and/or `min`, `why` ([`crate::check`]).
 
+use crate::cases::keys::{Key, KeyTable};
 use crate::check::{Bound, Threshold};
 use anyhow::{anyhow, bail, Context, Result};
 use schemes::{Material, Param, Params};
@@ -399,3 +400,95 @@ pub fn to_param(v: &toml::Value) -> std::result::Result<Param, String> {
 fn to_params(m: &BTreeMap<String, toml::Value>) -> std::result::Result<Params, String> {
     m.iter().map(|(k, v)| to_param(v).map(|p| (k.clone(), p)).map_err(|e| format!("key `{k}`: {e}"))).collect()
 }
+
+/// The tables every scalar case file shares, for the case-file reference ([`super::keys`]).
+pub fn keys_tables() -> Vec<KeyTable> {
+    use super::keys::fields;
+    let every = "every scalar case";
+    vec![
+        KeyTable { table: "top level", kinds: every, fields: fields::<CaseFile<toml::Table>>(), keys: FILE_KEYS },
+        KeyTable { table: "[case]", kinds: every, fields: fields::<CaseMeta>(), keys: CASE_KEYS },
+        KeyTable { table: "[materials.NAME]", kinds: every, fields: fields::<MaterialSpec>(), keys: MATERIAL_KEYS },
+        KeyTable { table: "[time]", kinds: every, fields: fields::<TimeSpec>(), keys: TIME_KEYS },
+        KeyTable { table: "[particles]", kinds: every, fields: fields::<ParticleSpec>(), keys: PARTICLE_KEYS },
+        KeyTable { table: "[study]", kinds: every, fields: fields::<StudySpec>(), keys: STUDY_KEYS },
+        KeyTable { table: "[output]", kinds: every, fields: fields::<OutputSpec>(), keys: OUTPUT_KEYS },
+        crate::check::keys_table(),
+    ]
+}
+
+// src/cases/parse.rs: CaseFile<S> (the top level of a case file); deny_unknown_fields, no renames, no flatten.
+// Maps with no fixed field list:
+//   materials: BTreeMap<String, MaterialSpec>, one [materials.NAME] table per material (see parse__MaterialSpec.rs).
+//   schemes: BTreeMap<String, SchemeSpec>, one [schemes.LABEL] table per scheme; SchemeSpec is
+//     { scheme: String (registry name, required), #[serde(flatten)] params: BTreeMap<String, toml::Value> }
+//     (no deny_unknown_fields): every other key is a free scheme parameter (finite number, boolean or string);
+//     "substeps" (whole number >= 1 or "auto", default 1) and "stable_fraction" (in (0, 1], default 1, only
+//     with substeps = "auto") are taken out by parse.rs and not passed to the scheme.
+//   setup: S, the case kind's own Setup struct (see <kind>__Setup.rs).
+// Not a CaseFile field: a top-level [variants.NAME] table is applied or removed by crate::case before this parse.
+const FILE_KEYS: &[Key] = &[
+    Key { name: "case", unit: "", default: "required", meaning: "the [case] table: kind, title, citation, base_runs" },
+    Key { name: "materials_file", unit: "", default: "none", meaning: "TOML materials table, relative to the case file, that [materials.NAME] from = ... reads; must be readable when given" },
+    Key { name: "setup", unit: "", default: "required", meaning: "the [setup] table of the case kind's own parameters, parsed by that kind's Setup struct" },
+    Key { name: "materials", unit: "", default: "none", meaning: "the [materials.NAME] tables, each rho, k, c or from a materials_file table" },
+    Key { name: "time", unit: "", default: "required", meaning: "the [time] table: rule, factor, outputs, exact_outputs" },
+    Key { name: "particles", unit: "", default: "per_cell = 1", meaning: "the [particles] table: per_cell" },
+    Key { name: "study", unit: "", default: "required", meaning: "the [study] table: resolutions, schemes, figure and consistency options" },
+    Key { name: "output", unit: "", default: "vtk = false", meaning: "the [output] table: vtk" },
+    Key { name: "schemes", unit: "", default: "required", meaning: "the [schemes.LABEL] tables: scheme registry name plus free parameters; every study.schemes label must have one" },
+    Key { name: "threshold", unit: "", default: "none", meaning: "the [[threshold]] array of bounds on metrics that check evaluates" },
+];
+
+// src/cases/parse.rs: CaseMeta (the [case] table); deny_unknown_fields, no renames, no flatten.
+// base_runs is #[allow(dead_code)] here: it is read by crate::case from the raw TOML table before the
+// variant is chosen, and is declared only so the key is accepted.
+const CASE_KEYS: &[Key] = &[
+    Key { name: "kind", unit: "", default: "required", meaning: "case module that builds the case; one of \"slab\", \"gaussian\", \"cellular\", \"cylinder\", \"hill-sphere\", \"mixing-layer\"" },
+    Key { name: "title", unit: "", default: "required", meaning: "case title shown in the report page and figure titles" },
+    Key { name: "citation", unit: "", default: "empty", meaning: "source the case follows, shown in the report page when not empty and written to summary.json" },
+    Key { name: "base_runs", unit: "", default: "false", meaning: "whether the base tables of a file with [variants.*] run as a case of their own when no variant is named; otherwise a variant must be named" },
+];
+
+// src/cases/parse.rs: MaterialSpec (one [materials.NAME] table; the name is a free map key of CaseFile.materials);
+// deny_unknown_fields, no renames, no flatten.
+const MATERIAL_KEYS: &[Key] = &[
+    Key { name: "rho", unit: "kg/m^3", default: "none", meaning: "density; give rho, k and c together or use from instead (not both); must be finite and positive" },
+    Key { name: "k", unit: "W/(m K)", default: "none", meaning: "thermal conductivity; give rho, k and c together or use from instead (not both); must be finite and non-negative" },
+    Key { name: "c", unit: "J/(kg K)", default: "none", meaning: "specific heat; give rho, k and c together or use from instead (not both); must be finite and positive" },
+    Key { name: "from", unit: "", default: "none", meaning: "name of a table in the top-level materials_file to read rho, k and c from; needs materials_file and specific_heat, and no numbers" },
+    Key { name: "specific_heat", unit: "", default: "none", meaning: "which table entry gives c when reading from; one of \"c_p\", \"c_v\"; required with from and refused without it" },
+];
+
+// src/cases/parse.rs: TimeSpec (the [time] table); deny_unknown_fields, no renames, no flatten.
+// rule is the enum DtRule with #[serde(rename_all = "lowercase")]: values "diffusive", "advective".
+const TIME_KEYS: &[Key] = &[
+    Key { name: "rule", unit: "", default: "required", meaning: "time-step rule; one of \"diffusive\" (dt = factor dx^2 / alpha_max) or \"advective\" (dt = factor dx / u_max, refused if the flow is at rest)" },
+    Key { name: "factor", unit: "-", default: "required", meaning: "factor of the time-step rule; must be finite and positive, and give a positive finite dt" },
+    Key { name: "outputs", unit: "s", default: "required", meaning: "output times; the run stops at the step nearest each; must be non-empty, finite, positive and strictly increasing" },
+    Key { name: "exact_outputs", unit: "", default: "false", meaning: "shorten dt so every output is reached exactly; outputs must then be whole multiples of the first; the cylinder and hill-sphere cases require true" },
+];
+
+// src/cases/parse.rs: ParticleSpec (the [particles] table); deny_unknown_fields, no renames, no flatten.
+// per_cell default comes from fn one() -> 1 (and the whole table defaults via impl Default, per_cell = 1).
+const PARTICLE_KEYS: &[Key] =
+    &[Key { name: "per_cell", unit: "-", default: "1", meaning: "particles per mesh cell N_pc; must be at least 1" }];
+
+// src/cases/parse.rs: StudySpec (the [study] table); deny_unknown_fields, no renames, no flatten.
+const STUDY_KEYS: &[Key] = &[
+    Key { name: "resolutions", unit: "-", default: "required", meaning: "cells along the case's main axis, one run each; non-empty, positive, none twice, and none below the case kind's least resolution" },
+    Key { name: "schemes", unit: "", default: "required", meaning: "scheme labels to run, each naming a [schemes.LABEL] table; must be non-empty with no label twice" },
+    Key { name: "figure_resolution", unit: "-", default: "the middle resolution", meaning: "resolution the figures show if it was run; otherwise the middle one of those run" },
+    Key { name: "operator_consistency", unit: "", default: "false", meaning: "also run the discrete-Laplacian operator consistency study" },
+    Key { name: "particle_figure_times", unit: "s", default: "all outputs", meaning: "times of the particle-map panels, the output nearest each; must be finite and non-negative" },
+    Key { name: "profile_figure_times", unit: "s", default: "all outputs", meaning: "times of the profile panels, the output nearest each; must be finite and non-negative" },
+    Key { name: "consistency_every", unit: "-", default: "0", meaning: "measure the particles' consistency error every this many steps; 0: at outputs only" },
+    Key { name: "field_figure_times", unit: "s", default: "all outputs", meaning: "times of the mesh-temperature panels, cases with mesh fields; must be finite and non-negative" },
+    Key { name: "compare_schemes", unit: "", default: "none", meaning: "scheme labels drawn side by side on the mesh at compare_time, cases with mesh fields; each must name a [schemes.LABEL] table" },
+    Key { name: "compare_time", unit: "s", default: "the last output", meaning: "time of the compare_schemes comparison, the output nearest it; must be finite and non-negative" },
+];
+
+// src/cases/parse.rs: OutputSpec (the [output] table); deny_unknown_fields, no renames, no flatten.
+const OUTPUT_KEYS: &[Key] = &[
+    Key { name: "vtk", unit: "", default: "false", meaning: "also write particles and mesh fields at every output time as VTK files with a .pvd per run; study --vtk sets it too" },
+];

@@ -27,6 +27,7 @@
 use super::parse::{self, Parsed};
 use super::reference_csv::Table;
 use super::{FlowKind, GivenFlow, Loaded, Reference, SecondReference};
+use crate::cases::keys::{Key, KeyTable};
 use anyhow::{bail, Result};
 use libm::{erf, erfc};
 use schemes::mesh::{Boundary, Flow, Mesh};
@@ -327,6 +328,25 @@ impl SecondReference for Fem {
             .collect()
     }
 }
+
+/// `[setup]` of a `slab` case file, for the case-file reference ([`super::keys`]).
+pub fn keys_table() -> KeyTable {
+    KeyTable { table: "[setup]", kinds: "slab", fields: super::keys::fields::<Setup>(), keys: SETUP_KEYS }
+}
+
+// src/cases/slab.rs: Setup ([setup] of a case with case.kind = "slab"); deny_unknown_fields, no renames, no flatten.
+const SETUP_KEYS: &[Key] = &[
+    Key { name: "length_x", unit: "m", default: "required", meaning: "box length along x; adiabatic walls at x = 0 and x = length_x; must be finite and positive" },
+    Key { name: "length_y", unit: "m", default: "required", meaning: "box length along y (periodic); must be finite and positive; Nx length_y/length_x must be a whole number of cells at each resolution" },
+    Key { name: "cells_z", unit: "-", default: "required", meaning: "cells along z (periodic, box depth cells_z dx); must be at least 1" },
+    Key { name: "interface_x", unit: "m", default: "required", meaning: "x of the gas-liquid interface, gas on the left; must lie inside (0, length_x)" },
+    Key { name: "gas", unit: "", default: "required", meaning: "name of the [materials.NAME] table of the left phase; must exist and have k > 0" },
+    Key { name: "liquid", unit: "", default: "required", meaning: "name of the [materials.NAME] table of the right phase; must exist and have k > 0" },
+    Key { name: "t_gas", unit: "K", default: "required", meaning: "initial temperature of the gas phase; must be finite and differ from t_liquid" },
+    Key { name: "t_liquid", unit: "K", default: "required", meaning: "initial temperature of the liquid phase; must be finite and differ from t_gas" },
+    Key { name: "shear", unit: "", default: "required", meaning: "whether the Eq. (13) shear v(x) in y is on; it does not change the solution" },
+    Key { name: "fem_reference", unit: "", default: "none", meaning: "path of the FEM reference CSV (reference/fem_slab.py) relative to the case file; its param lines must match the case; none: no second reference" },
+];
 
 #[cfg(test)]
 mod tests {
