@@ -17,6 +17,12 @@ pub mod neighbours;
 pub mod particles;
 pub mod sph;
 
+/// The guide to adding a scheme (`docs/adding-a-scheme.md`): its example is run as a doctest,
+/// so the guide cannot fall behind the trait.
+#[cfg(doctest)]
+#[doc = include_str!("../../docs/adding-a-scheme.md")]
+pub struct AddingAScheme;
+
 use mesh::{Flow, Mesh};
 use ndarray::Array3;
 use std::collections::BTreeMap;
