@@ -52,21 +52,24 @@ pub fn locate(name_or_path: &str) -> Result<PathBuf> {
     if underscored.is_file() {
         return Ok(underscored);
     }
-    let known: Vec<String> = std::fs::read_dir(&dir)
-        .map(|rd| {
-            let mut v: Vec<String> = rd
-                .filter_map(|e| e.ok())
-                .filter_map(|e| {
-                    let p = e.path();
-                    (p.extension().and_then(|x| x.to_str()) == Some("toml"))
-                        .then(|| p.file_stem().unwrap().to_string_lossy().into_owned())
-                })
-                .filter(|s| s != "materials")
-                .collect();
-            v.sort();
-            v
-        })
-        .unwrap_or_default();
+    // the case files and the flow benchmarks (`studies/flow/`)
+    let stems = |d: &Path| -> Vec<String> {
+        std::fs::read_dir(d)
+            .map(|rd| {
+                rd.filter_map(|e| e.ok())
+                    .filter_map(|e| {
+                        let p = e.path();
+                        (p.extension().and_then(|x| x.to_str()) == Some("toml"))
+                            .then(|| p.file_stem().unwrap().to_string_lossy().into_owned())
+                    })
+                    .filter(|s| s != "materials")
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let mut known = stems(&dir);
+    known.extend(stems(&dir.join("flow")));
+    known.sort();
     bail!(
         "unknown case `{name_or_path}`: no such file, and no `{}`; cases in {}: {}",
         candidate.display(),

@@ -48,7 +48,8 @@ pub fn find(spec: &str) -> Option<(PathBuf, Option<String>)> {
             .and_then(|t| t.get("case").and_then(|c| c.get("kind")).and_then(|k| k.as_str()).map(str::to_string));
         return kind.filter(|k| KINDS.contains(&k.as_str())).map(|_| (direct.to_path_buf(), variant));
     }
-    let p = dir().join(format!("{name}.toml"));
+    // `-` and `_` alike, as for the scalar cases (`static-drop` is `static_drop`)
+    let p = dir().join(format!("{}.toml", name.replace('-', "_")));
     if p.is_file() {
         return Some((p, variant));
     }

@@ -187,7 +187,7 @@ fn unknown_case_names_the_known_ones() {
     let o = run(&["study", "slabb"]);
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
-    assert!(e.contains("unknown case `slabb`") && e.contains("slab"), "{e}");
+    assert!(e.contains("unknown case `slabb`") && e.contains("slab") && e.contains("hysing"), "{e}");
 }
 
 #[test]
@@ -211,6 +211,8 @@ fn meaningless_resolutions_and_geometry_are_refused() {
         ("hill_sphere", "1", "4 cells per sphere radius"),
         ("bubble", "1", "4 cells per bubble radius"),
         ("hysing", "3", "least, 16 (4 cells per bubble radius"),
+        // a flow benchmark's name with `-` for `_`, as the scalar cases take it
+        ("static-drop", "2", "least, 4 (4 cells per bubble radius"),
         ("cylinder:water-in-air", "16", "4 cells per cylinder radius"),
     ] {
         let o = run(&["study", case, "--resolutions", n, "--out", out.to_str().unwrap()]);
