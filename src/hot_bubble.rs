@@ -782,12 +782,12 @@ impl Lockstep {
             dir,
             &format!("fig_cooling_{n}"),
             &format!("{name}: the bubble's cooling, R/h = {n}{outside}"),
-            "t* = v t / L",
+            "t* = v t / R [-]",
             vec![
-                ("mean T* of the gas".into(), curves(|r| r.gas)),
-                ("interface T* (facet-area mean)".into(), curves(|r| r.interface)),
-                ("least T* of a cut cell".into(), curves(|r| r.interface_min)),
-                ("gas T*: bottom half (dashed legend: top)".into(), {
+                ("mean T* of the gas [-]".into(), curves(|r| r.gas)),
+                ("interface T* (facet-area mean) [-]".into(), curves(|r| r.interface)),
+                ("least T* of a cut cell [-]".into(), curves(|r| r.interface_min)),
+                ("gas T* [-]: bottom half (dashed legend: top)".into(), {
                     let mut s = series(&kept, " bottom", &|_, r| r.bottom);
                     s.extend(series(&kept, " top", &|_, r| r.top));
                     s
@@ -802,7 +802,7 @@ impl Lockstep {
             dir,
             &format!("fig_bounds_{n}"),
             &format!("{name}: bounds and heat, every scheme, R/h = {n}"),
-            "t* = v t / L",
+            "t* = v t / R [-]",
             vec![
                 (
                     format!(
@@ -826,10 +826,10 @@ impl Lockstep {
                 dir,
                 &format!("fig_phase_{n}"),
                 &format!("{name}: particles whose phase disagrees with the VOF, R/h = {n}"),
-                "t* = v t / L",
+                "t* = v t / R [-]",
                 vec![
-                    ("in a cell wholly of the other fluid, per gas particle".into(), s(|r| r.phase_wrong)),
-                    ("where f on the other side of 1/2, per gas particle".into(), s(|r| r.phase_mixed)),
+                    ("in a cell wholly of the other fluid, per gas particle [-]".into(), s(|r| r.phase_wrong)),
+                    ("where f on the other side of 1/2, per gas particle [-]".into(), s(|r| r.phase_mixed)),
                 ],
             )?);
         }
