@@ -981,8 +981,9 @@ mod tests {
 
     /// Six steps of a small hot bubble (R = 4 cells, box 4R x 4R x 8R) with every scheme of the
     /// committed case: the particle schemes keep the heat to round-off, the finite volumes to
-    /// the projection's tolerance; upwind and the particles stay inside [300, 500] K, BQUICK
-    /// within 1e-4 K of them (its unresolved cells, schemes/src/flow/two_phase/heat.rs); the
+    /// the projection's tolerance; upwind, van Leer and the particles stay inside [300, 500] K,
+    /// BQUICK within 1e-4 K of them (its unresolved cells, schemes/src/flow/two_phase/heat.rs),
+    /// and QUICK, which claims no bound, leaves them; the
     /// particles start with the gas at T* = 0 and every particle in a cell of its own phase or
     /// a cut cell. Measured: |heat change| 0 (particles) and 2.7e-10 (finite volumes) of the
     /// bubble's excess heat.
@@ -1025,12 +1026,15 @@ mod tests {
             eprintln!("{}: heat change {drift:e}, excursion {exc:e} K", m.label);
             assert!(m.diverged.is_none() && m.rows.len() == 7, "{}: {:?}", m.label, m.diverged);
             assert!(drift < if particles { 1e-13 } else { 1e-9 }, "{}: heat change {drift:e}", m.label);
-            let bound = match m.label.as_str() {
-                "bquick" => 1e-4,
-                "quick" | "vanleer" => f64::INFINITY,
-                _ => 1e-12,
-            };
-            assert!(exc <= bound, "{}: {exc:e} K outside", m.label);
+            // claims: the particles, upwind and van Leer (TVD under its stable step) stay inside
+            // the initial range to round-off (1e-12 K, about 9 ulps of 500 K; measured 5.7e-14 K
+            // for both finite volumes); BQUICK within 1e-4 K; QUICK claims no bound and leaves
+            // the range (measured 349 K), which shows the check can tell them apart
+            match m.label.as_str() {
+                "quick" => assert!(exc > 1.0, "quick: {exc:e} K outside: QUICK is unbounded here"),
+                "bquick" => assert!(exc <= 1e-4, "bquick: {exc:e} K outside"),
+                _ => assert!(exc <= 1e-12, "{}: {exc:e} K outside", m.label),
+            }
         }
         // the files: a series per scheme, the figures, and VTK of the output at t* = 0 (the
         // mesh with f and every scheme's T, each particle scheme's particles)
