@@ -629,13 +629,15 @@ mod tests {
         let fx = Fixture::new(|_, t| t);
         let case = fx.load("hill_sphere.toml", None).unwrap();
         let r = case.kind.reference().unwrap();
+        // the table's own rows at t = 0.6 s: T = 308.782477 K at r = 0 (phase 0), and the
+        // cooling curve's mean 314.0755591 K (reference/data/hill_sphere_*.csv)
         let centre = r.exact([0.03, 0.03, 0.03], 0.6).unwrap();
-        assert!(centre > 300.0 && centre < 500.0, "{centre}");
+        assert!((centre - 308.782477).abs() < 1e-6, "{centre}");
         assert!((r.exact([0.001, 0.001, 0.001], 0.6).unwrap() - 300.0).abs() < 1e-3);
         let e = r.exact([0.03, 0.03, 0.03], 0.45).expect_err("no t = 0.45 s").to_string();
         assert!(e.contains("hill_sphere_fem.csv") && e.contains("t = 0.45 s"), "{e}");
         let m = case.kind.phase0_mean_reference(0.6).unwrap().unwrap();
-        assert!(m > 300.0 && m < 500.0, "{m}");
+        assert!((m - 314.0755591).abs() < 1e-6, "{m}");
     }
 
     /// A table made with other parameters, or that does not record one, is refused naming the
