@@ -26,7 +26,10 @@ fn every_case_conserves_energy_and_stays_bounded_at_every_step() {
 }
 
 /// Ten flow-through times of the zero-diffusivity Gaussian at Nx = 90: L_inf <= 0.5 K and the
-/// variance kept >= 0.99 (the paper's dissipation claim), with the closure on.
+/// variance kept >= 0.99, with the closure on. On this case the particle lattice maps onto
+/// itself every step (Courant 1) and the closure never pushes, so the particles keep the field
+/// by construction: the test guards that mapping and the closure's rest; it is no evidence
+/// about dissipation where particles move off their lattice (`gaussian:disordered` is).
 #[test]
 fn zero_diffusivity_gaussian_keeps_its_variance() {
     let o = run(&["check", "gaussian:zero", "--live"]);
