@@ -987,6 +987,20 @@ fn write_files(b: &Benchmark, runs: &[RunOut], dir: &Path, command: &str) -> Res
     let series = |g: fn(&Row) -> f64| -> Vec<plot::Series> {
         runs.iter().map(|r| (label(r.n), r.rows.iter().map(|x| (x.time, g(x))).collect())).collect()
     };
+    // a published value beside the curves: the case file's `[reference]` of a metric taken at
+    // a time (a maximum or minimum and its time, or a value at the end)
+    let reference = |metric: &str, at: Option<&str>| -> Option<plot::Series> {
+        let v = *b.reference.get(metric)?;
+        let t = match at {
+            Some(k) => *b.reference.get(k)?,
+            None => b.flow.t_end,
+        };
+        Some(("reference (the case file's [reference])".to_string(), vec![(t, v)]))
+    };
+    let with = |mut s: Vec<plot::Series>, r: Option<plot::Series>| {
+        s.extend(r);
+        s
+    };
     if b.kind == "static-drop" {
         let ca = b.flow.mu_inner / b.flow.sigma;
         let curves: Vec<plot::Series> = runs
@@ -997,59 +1011,58 @@ fn write_files(b: &Benchmark, runs: &[RunOut], dir: &Path, command: &str) -> Res
             dir,
             "fig_spurious_currents",
             &format!("{}: spurious currents", b.name),
-            "t [s]",
-            "max|u| mu / sigma",
+            ("t [s]", "Ca = max|u| mu / sigma [-]"),
             curves,
+            true,
         )?);
     } else {
         files.extend(plot::curves_figure(
             dir,
             "fig_rise_velocity",
             &format!("{}: rise velocity", b.name),
-            "t [s]",
-            "rise velocity [m/s]",
-            series(|r| r.rise_velocity),
+            ("t [s]", "rise velocity [m/s]"),
+            with(series(|r| r.rise_velocity), reference("rise_velocity_max", Some("rise_velocity_max_time"))),
+            false,
         )?);
+        let up = if b.flow.size.len() == 2 { "y_c [m]" } else { "z_c [m]" };
         files.extend(plot::curves_figure(
             dir,
             "fig_centroid",
             &format!("{}: centroid height", b.name),
-            "t [s]",
-            "y_c [m]",
-            series(|r| r.centroid),
+            ("t [s]", up),
+            with(series(|r| r.centroid), reference("centroid_final", None)),
+            false,
         )?);
     }
-    let shape_name = if b.flow.size.len() == 2 { "circularity" } else { "width / height" };
+    let shape_name = if b.flow.size.len() == 2 { "circularity [-]" } else { "width / height [-]" };
     files.extend(plot::curves_figure(
         dir,
         "fig_shape",
-        &format!("{}: {shape_name}", b.name),
-        "t [s]",
-        shape_name,
-        series(|r| r.shape),
+        &format!("{}: {}", b.name, shape_name.trim_end_matches(" [-]")),
+        ("t [s]", shape_name),
+        with(series(|r| r.shape), reference("circularity_min", Some("circularity_min_time"))),
+        false,
     )?);
     let up = if b.flow.size.len() == 2 { "y [m]" } else { "z [m] (section y = Ly/2)" };
     if b.kind == "hysing" {
         let shapes: Vec<plot::Series> =
             runs.iter().filter_map(|r| r.snapshots.last().map(|(_, g, fr)| (label(r.n), outline(g, fr)))).collect();
-        files.extend(plot::curves_figure(
+        files.extend(plot::shapes_figure(
             dir,
             "fig_shapes",
             &format!("{}: bubble at t = {} s (f = 1/2)", b.name, b.flow.t_end),
-            "x [m]",
-            up,
+            ("x [m]", up),
             shapes,
         )?);
     } else {
         for r in runs {
             let shapes: Vec<plot::Series> =
                 r.snapshots.iter().map(|(t, g, fr)| (format!("t = {t} s"), outline(g, fr))).collect();
-            files.extend(plot::curves_figure(
+            files.extend(plot::shapes_figure(
                 dir,
                 &format!("fig_sections_{}", r.n),
                 &format!("{}: {} (f = 1/2)", b.name, label(r.n)),
-                "x [m]",
-                up,
+                ("x [m]", up),
                 shapes,
             )?);
         }

@@ -10,6 +10,7 @@
 
 pub mod csv;
 pub mod destination;
+mod legend;
 pub mod page;
 pub mod plot;
 pub mod ticks;

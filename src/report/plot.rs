@@ -1,6 +1,7 @@
 //! Figures, each written as PNG and SVG with an embedded font (no system font libraries):
 //!
-//! - `fig1_particles_<scheme>`: samples coloured by T at the particle-figure times (paper Fig. 1);
+//! - `fig1_particles_<scheme>` (a particle scheme) or `fig1_cells_<scheme>` (a mesh scheme: its
+//!   cell centres): samples coloured by T at the particle-figure times (paper Fig. 1);
 //! - `fig2_profiles_<scheme>`: T(x) of the samples with the reference line (paper Fig. 2, 4);
 //! - `fig3_linf_time_<scheme>`: L_inf against time for every resolution (paper Fig. 3);
 //! - `fig4_convergence`: L_inf at the last output against dx, every scheme, with slope guides;
@@ -11,6 +12,7 @@
 //!   6–8: `fig9_field_<scheme>`, `fig10_field_compare`, `fig11_history`, `fig12_pdf` (see
 //!   [`field_figures`]).
 
+use super::legend;
 use super::ticks::Axis;
 use super::{temp_path, write_atomic, StudyOutput};
 use crate::metrics::Metric;
@@ -150,51 +152,62 @@ impl Figure for Particles<'_> {
         let (r, c) = grid(self.panels.len());
         let (lo, hi) = self.t_range;
         for (area, o) in main.split_evenly((r, c)).iter().zip(&self.panels) {
-            let mut ch = map_panel(area, &format!("t = {:.4} s (step {})", o.time, o.step), self.extent, "y [m]")?;
             let s = &o.snapshot;
-            ch.draw_series((0..s.t.len()).filter(|&i| s.z[i] < self.dx).map(|i| {
-                let col = ViridisRGB::get_color_normalized(s.t[i], lo, hi);
-                Circle::new((s.x[i], s.y[i]), 3, col.filled())
-            }))
-            .map_err(err)?;
+            map_panel(area, &format!("t = {:.4} s (step {})", o.time, o.step), self.extent, "y [m]", |ch| {
+                ch.draw_series((0..s.t.len()).filter(|&i| s.z[i] < self.dx).map(|i| {
+                    let col = ViridisRGB::get_color_normalized(s.t[i], lo, hi);
+                    Circle::new((s.x[i], s.y[i]), 3, col.filled())
+                }))
+                .map_err(err)?;
+                Ok(())
+            })?;
         }
-        colour_bar(&bar, lo, hi)?;
+        colour_bar(&bar, lo, hi, false)?;
         Ok(())
     }
 }
 
-/// An x-y panel of a map over `[0, extent.0] x [0, extent.1]` [m], axes drawn.
-fn map_panel<'a, DB: DrawingBackend>(
-    area: &'a DrawingArea<DB, Shift>,
+/// An x-y panel of a map over `[0, extent.0] x [0, extent.1]` [m], axes drawn, `draw` drawing
+/// on it ([`window_panel`]).
+fn map_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
     caption: &str,
     extent: (f64, f64),
     vertical: &str,
-) -> Result<LinChart<'a, DB>>
+    draw: impl FnOnce(&mut LinChart<'_, DB>) -> Result<()>,
+) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
-    window_panel(area, caption, ((0.0, extent.0), (0.0, extent.1)), vertical, 6)
+    window_panel(area, caption, ((0.0, extent.0), (0.0, extent.1)), vertical, 6, draw)
 }
 
-/// An x-y panel over the window `((x0, x1), (y0, y1))` [m] with about `ticks` ticks per axis.
-fn window_panel<'a, DB: DrawingBackend>(
-    area: &'a DrawingArea<DB, Shift>,
+/// An x-y panel over the window `((x0, x1), (y0, y1))` [m] with about `ticks` ticks per axis,
+/// drawn to equal aspect (a metre is as long across as up).
+fn window_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
     caption: &str,
     ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
     vertical: &str,
     ticks: usize,
-) -> Result<LinChart<'a, DB>>
+    draw: impl FnOnce(&mut LinChart<'_, DB>) -> Result<()>,
+) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
     let (xa, ya) = (Axis::linear(x0, x1, ticks), Axis::linear(y0, y1, ticks));
-    let mut ch = ChartBuilder::on(area)
-        .caption(caption, (FONT, 22))
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(lin(&xa), lin(&ya))
-        .map_err(err)?;
+    let area = area.titled(caption, (FONT, 22)).map_err(err)?;
+    let build = |a: &DrawingArea<DB, Shift>| {
+        ChartBuilder::on(a)
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(lin(&xa), lin(&ya))
+            .map_err(err)
+    };
+    let plot = build(&area)?.plotting_area().dim_in_pixel();
+    let area = equal_aspect(&area, plot, (xa.hi - xa.lo, ya.hi - ya.lo));
+    let mut ch = build(&area)?;
     ch.configure_mesh()
         .disable_mesh()
         .x_desc("x [m]")
@@ -205,18 +218,26 @@ where
         .y_label_formatter(&|v| ya.label(*v))
         .draw()
         .map_err(err)?;
-    Ok(ch)
+    draw(&mut ch)
 }
 
-/// The vertical T colour bar beside a map.
-fn colour_bar<DB: DrawingBackend>(bar: &DrawingArea<DB, Shift>, lo: f64, hi: f64) -> Result<()>
+/// The vertical T colour bar beside a map; below it, when `missing`, the grey of a cell that
+/// holds no sample (a particle scheme leaves cells without a particle: nothing to average).
+fn colour_bar<DB: DrawingBackend>(bar: &DrawingArea<DB, Shift>, lo: f64, hi: f64, missing: bool) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
+    let (bar, foot) = bar.split_vertically(bar.dim_in_pixel().1.saturating_sub(55));
+    if missing {
+        let grey = t_colour(f64::NAN, (lo, hi));
+        foot.draw(&Rectangle::new([(10, 0), (40, 22)], grey.filled())).map_err(err)?;
+        foot.draw(&Text::new("no sample", (46, 3), (FONT, 16))).map_err(err)?;
+        foot.draw(&Text::new("in the cell", (46, 22), (FONT, 16))).map_err(err)?;
+    }
     let ya = Axis::linear(lo, hi, 8);
-    let mut cb = ChartBuilder::on(bar)
+    let mut cb = ChartBuilder::on(&bar)
         .margin_top(60)
-        .margin_bottom(60)
+        .margin_bottom(5)
         .margin_right(10)
         .y_label_area_size(70)
         .caption("T [K]", (FONT, 20))
@@ -261,22 +282,24 @@ impl Figure for Fields<'_> {
     where
         DB::ErrorType: 'static,
     {
-        coloured_panels(root, &self.title, &self.panels, self.t_range, |area, (caption, field)| {
-            let mut ch = map_panel(area, caption, self.extent, self.vertical)?;
-            let (nx, ny) = field.dim();
-            let (dx, dy) = (self.extent.0 / nx as f64, self.extent.1 / ny as f64);
-            ch.draw_series(field.indexed_iter().map(|((i, j), &t)| {
-                let (x, y) = (i as f64 * dx, j as f64 * dy);
-                Rectangle::new([(x, y), (x + dx, y + dy)], t_colour(t, self.t_range).filled())
-            }))
-            .map_err(err)?;
-            for seg in self.outline.split(|p| !(p.0.is_finite() && p.1.is_finite())) {
-                if seg.len() > 1 {
-                    ch.draw_series(std::iter::once(PathElement::new(seg.to_vec(), WHITE.stroke_width(2))))
-                        .map_err(err)?;
+        let missing = self.panels.iter().any(|(_, f)| f.iter().any(|t| !t.is_finite()));
+        coloured_panels(root, &self.title, &self.panels, (self.t_range, missing), |area, (caption, field)| {
+            map_panel(area, caption, self.extent, self.vertical, |ch| {
+                let (nx, ny) = field.dim();
+                let (dx, dy) = (self.extent.0 / nx as f64, self.extent.1 / ny as f64);
+                ch.draw_series(field.indexed_iter().map(|((i, j), &t)| {
+                    let (x, y) = (i as f64 * dx, j as f64 * dy);
+                    Rectangle::new([(x, y), (x + dx, y + dy)], t_colour(t, self.t_range).filled())
+                }))
+                .map_err(err)?;
+                for seg in self.outline.split(|p| !(p.0.is_finite() && p.1.is_finite())) {
+                    if seg.len() > 1 {
+                        ch.draw_series(std::iter::once(PathElement::new(seg.to_vec(), WHITE.stroke_width(2))))
+                            .map_err(err)?;
+                    }
                 }
-            }
-            Ok(())
+                Ok(())
+            })
         })
     }
 }
@@ -291,12 +314,13 @@ fn t_colour(t: f64, (lo, hi): (f64, f64)) -> RGBColor {
 }
 
 /// A titled grid of panels, one drawn by `draw` per item of `panels`, with the T colour bar
-/// over `t_range` on the right (150 pixels).
+/// over `t_range` on the right (150 pixels), and the grey of a cell without a sample below it
+/// when `missing`.
 fn coloured_panels<DB: DrawingBackend, P>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
     panels: &[P],
-    t_range: (f64, f64),
+    (t_range, missing): ((f64, f64), bool),
     draw: impl Fn(&DrawingArea<DB, Shift>, &P) -> Result<()>,
 ) -> Result<()>
 where
@@ -307,7 +331,7 @@ where
     for (area, p) in main.split_evenly(grid(panels.len())).iter().zip(panels) {
         draw(area, p)?;
     }
-    colour_bar(&bar, t_range.0, t_range.1)
+    colour_bar(&bar, t_range.0, t_range.1, missing)
 }
 
 /// Linear-axis line panels sharing an x axis, each with its own series and legend.
@@ -333,32 +357,23 @@ impl Figure for Panels {
         let root = root.titled(&self.title, (FONT, 28)).map_err(err)?;
         let layout = (self.panels.len().div_ceil(2).max(1), self.panels.len().clamp(1, 2));
         for (area, (y_desc, series)) in root.split_evenly(layout).iter().zip(&self.panels) {
-            let pts = || series.iter().flat_map(|s| s.1.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
-            let (xlo, xhi) = pts().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
-            let (ylo, yhi) = pts().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
-            if !(xlo.is_finite() && ylo.is_finite()) {
+            if !series.iter().flat_map(|s| s.1.iter()).any(|p| p.0.is_finite() && p.1.is_finite()) {
                 return Err(anyhow!("figure `{}`: panel `{y_desc}` has no finite point", self.title));
             }
-            let pad = 0.06 * (yhi - ylo).max(1e-3 * yhi.abs().max(ylo.abs())).max(1e-300);
-            let xhi = if xhi > xlo { xhi } else { xlo + 1.0 };
-            let (xa, ya) = (Axis::linear(xlo, xhi, 6), Axis::linear(ylo - pad, yhi + pad, 6));
-            let mut ch = ChartBuilder::on(area)
-                .margin(15)
-                .x_label_area_size(50)
-                .y_label_area_size(95)
-                .build_cartesian_2d(lin(&xa), lin(&ya))
-                .map_err(err)?;
-            ch.configure_mesh()
-                .x_desc(&self.x_desc)
-                .y_desc(y_desc)
-                .label_style((FONT, 16))
-                .axis_desc_style((FONT, 18))
-                .x_label_formatter(&|v| xa.label(*v))
-                .y_label_formatter(&|v| ya.label(*v))
-                .draw()
-                .map_err(err)?;
-            draw_lines(&mut ch, series, false)?;
-            draw_legend(&mut ch, SeriesLabelPosition::UpperRight)?;
+            let panel = Lines {
+                title: String::new(),
+                x_desc: self.x_desc.clone(),
+                y_desc: y_desc.clone(),
+                series: series.clone(),
+                log_x: false,
+                log_y: false,
+                equal_aspect: false,
+                decades: false,
+                markers: false,
+                guides: vec![],
+                legend: SeriesLabelPosition::UpperRight,
+            };
+            panel.draw_on(area)?;
         }
         Ok(())
     }
@@ -388,42 +403,49 @@ impl Figure for Profiles<'_> {
         let (r, c) = (self.panels.len().div_ceil(3).max(1), self.panels.len().clamp(1, 3));
         let pad = 0.04 * (self.t_range.1 - self.t_range.0);
         let xa = Axis::linear(0.0, self.x_max, 6);
-        let ya = Axis::linear(self.t_range.0 - pad, self.t_range.1 + pad, 6);
         for (area, (caption, o, line)) in root.split_evenly((r, c)).iter().zip(&self.panels) {
-            let mut ch = ChartBuilder::on(area)
-                .caption(caption, (FONT, 22))
-                .margin(12)
-                .x_label_area_size(45)
-                .y_label_area_size(75)
-                .build_cartesian_2d(lin(&xa), lin(&ya))
-                .map_err(err)?;
-            ch.configure_mesh()
-                .x_desc("x [m]")
-                .y_desc("T [K]")
-                .label_style((FONT, 16))
-                .axis_desc_style((FONT, 18))
-                .x_label_formatter(&|v| xa.label(*v))
-                .y_label_formatter(&|v| ya.label(*v))
-                .draw()
-                .map_err(err)?;
+            let area = area.titled(caption, (FONT, 22)).map_err(err)?;
             let s = &o.snapshot;
-            ch.draw_series(
-                (0..s.t.len()).filter(|&i| s.z[i] < self.dx).map(|i| Circle::new((s.x[i], s.t[i]), 3, RED.filled())),
-            )
-            .map_err(err)?
-            .label("samples")
-            .legend(|(x, y)| Circle::new((x + 10, y), 4, RED.filled()));
-            ch.draw_series(LineSeries::new(line.iter().cloned(), BLACK.stroke_width(2)))
-                .map_err(err)?
-                .label("reference")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-            ch.configure_series_labels()
-                .position(SeriesLabelPosition::LowerRight)
-                .label_font((FONT, 16))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(err)?;
+            let samples: Vec<(f64, f64)> =
+                (0..s.t.len()).filter(|&i| s.z[i] < self.dx).map(|i| (s.x[i], s.t[i])).collect();
+            let drawn = [
+                legend::Drawn { pts: &samples, line: false, marker: 3.0 },
+                legend::Drawn { pts: line, line: true, marker: 0.0 },
+            ];
+            let labels = ["samples".to_string(), "reference".to_string()];
+            for (k, &room) in legend::HEADROOM.iter().enumerate() {
+                let span = self.t_range.1 - self.t_range.0 + 2.0 * pad;
+                let ya = Axis::linear(self.t_range.0 - pad, self.t_range.1 + pad + room * span, 6);
+                let mut ch = ChartBuilder::on(&area)
+                    .margin(12)
+                    .x_label_area_size(45)
+                    .y_label_area_size(75)
+                    .build_cartesian_2d(lin(&xa), lin(&ya))
+                    .map_err(err)?;
+                let (at, covers) = legend::place(&ch, (&labels, FONT), &drawn, &SeriesLabelPosition::LowerRight);
+                if covers > 0 && k + 1 < legend::HEADROOM.len() {
+                    continue;
+                }
+                ch.configure_mesh()
+                    .x_desc("x [m]")
+                    .y_desc("T [K]")
+                    .label_style((FONT, 16))
+                    .axis_desc_style((FONT, 18))
+                    .x_label_formatter(&|v| xa.label(*v))
+                    .y_label_formatter(&|v| ya.label(*v))
+                    .draw()
+                    .map_err(err)?;
+                ch.draw_series(samples.iter().map(|&p| Circle::new(p, 3, RED.filled())))
+                    .map_err(err)?
+                    .label(&labels[0])
+                    .legend(|(x, y)| Circle::new((x + 10, y), 4, RED.filled()));
+                ch.draw_series(LineSeries::new(line.iter().cloned(), BLACK.stroke_width(2)))
+                    .map_err(err)?
+                    .label(&labels[1])
+                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+                draw_legend(&mut ch, at)?;
+                break;
+            }
         }
         Ok(())
     }
@@ -436,6 +458,10 @@ struct Lines {
     y_desc: String,
     series: Vec<(String, Vec<(f64, f64)>)>,
     log_x: bool,
+    /// A log y axis (else linear).
+    log_y: bool,
+    /// Both axes at one scale (a shape or section drawn as it is).
+    equal_aspect: bool,
     /// Both log axes widened to whole decades and labelled at the decades only (the
     /// convergence figure); otherwise a log axis is labelled as [`Axis::log`] chooses.
     decades: bool,
@@ -464,6 +490,151 @@ fn positive_range(v: impl Iterator<Item = f64>) -> (f64, f64) {
     }
 }
 
+impl Lines {
+    /// The data's x and y ranges and the axes for them, with `room` of extra span above the
+    /// data ([`legend::HEADROOM`]).
+    fn axes(&self, room: f64) -> (Axis, Axis) {
+        let xs = || self.series.iter().flat_map(|s| s.1.iter().map(|p| p.0)).filter(|x| x.is_finite());
+        let xlo = xs().fold(f64::INFINITY, f64::min);
+        let xhi = xs().fold(f64::NEG_INFINITY, f64::max);
+        let ys = || self.series.iter().flat_map(|s| s.1.iter().map(|p| p.1)).filter(|y| y.is_finite());
+        let xa = if self.log_x {
+            if self.decades {
+                Axis::log_decades(xlo, xhi)
+            } else {
+                Axis::log(xlo / 1.3, xhi * 1.3)
+            }
+        } else {
+            Axis::linear(xlo, xhi, 8)
+        };
+        let ya = if self.log_y {
+            if self.decades {
+                // whole decades around the data itself: no padding that could add a decade
+                let (y0, y1) = positive_extent(ys()).unwrap_or((1e-3, 1.0));
+                Axis::log_decades(y0, y1 * (y1 / y0).max(10.0).powf(room))
+            } else {
+                let (y0, y1) = positive_range(ys());
+                Axis::log(y0, y1 * (y1 / y0).max(1.5).powf(room))
+            }
+        } else {
+            let ylo = ys().fold(f64::INFINITY, f64::min);
+            let yhi = ys().fold(f64::NEG_INFINITY, f64::max);
+            let pad = 0.04 * (yhi - ylo).max(1e-3 * yhi.abs().max(ylo.abs())).max(1e-300);
+            Axis::linear(ylo - pad, yhi + pad + room * (yhi - ylo + 2.0 * pad), 7)
+        };
+        (xa, ya)
+    }
+
+    /// The chart on `area` with the coordinates `x`, `y` (those of the axes `xa`, `ya`), drawn
+    /// if its legend finds a place that covers no data or `last` is set: whether it was drawn.
+    fn chart<DB, X, Y>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        coords: impl Fn() -> (X, Y),
+        (xa, ya): (&Axis, &Axis),
+        last: bool,
+    ) -> Result<bool>
+    where
+        DB: DrawingBackend,
+        DB::ErrorType: 'static,
+        X: Ranged<ValueType = f64, FormatOption = DefaultFormatting>,
+        Y: Ranged<ValueType = f64, FormatOption = DefaultFormatting>,
+    {
+        let build = |a: &DrawingArea<DB, Shift>| {
+            let (x, y) = coords();
+            ChartBuilder::on(a).margin(20).x_label_area_size(55).y_label_area_size(90).build_cartesian_2d(x, y)
+        };
+        let area = if self.equal_aspect {
+            let ch = build(area).map_err(err)?;
+            equal_aspect(area, ch.plotting_area().dim_in_pixel(), (xa.hi - xa.lo, ya.hi - ya.lo))
+        } else {
+            area.clone()
+        };
+        let mut ch = build(&area).map_err(err)?;
+        let mut labels: Vec<String> = (0..self.series.len()).map(|i| legend_name(&self.series, i)).collect();
+        let guides = self.guide_lines();
+        labels.extend(guides.iter().map(|g| g.0.clone()));
+        let marker = if self.markers { 9.0 } else { 0.0 };
+        let drawn: Vec<legend::Drawn> = self
+            .series
+            .iter()
+            .map(|s| &s.1)
+            .chain(guides.iter().map(|g| &g.1))
+            .map(|pts| legend::Drawn { pts, line: true, marker })
+            .collect();
+        let (at, covers) = legend::place(&ch, (&labels, FONT), &drawn, &self.legend);
+        if covers > 0 && !last {
+            return Ok(false);
+        }
+        ch.configure_mesh()
+            .x_desc(&self.x_desc)
+            .y_desc(&self.y_desc)
+            .label_style((FONT, 18))
+            .axis_desc_style((FONT, 20))
+            .x_label_formatter(&|v| xa.label(*v))
+            .y_label_formatter(&|v| ya.label(*v))
+            .light_line_style(BLACK.mix(0.06))
+            .bold_line_style(BLACK.mix(0.25))
+            .draw()
+            .map_err(err)?;
+        draw_lines(&mut ch, &self.series, self.markers)?;
+        for (k, (label, line)) in guides.into_iter().enumerate() {
+            // slope 1 long dashes, slope 2 short ones, grey: guides, not data
+            let (dash, gap) = if k == 0 { (12, 6) } else { (4, 4) };
+            let style = BLACK.mix(0.55).stroke_width(2);
+            ch.draw_series(DashedLineSeries::new(line, dash, gap, style)).map_err(err)?.label(label).legend(
+                move |(x, y)| {
+                    let seg = |a: i32, b: i32| PathElement::new(vec![(a, 0), (b, 0)], style);
+                    let cuts = if k == 0 { [(0, 12), (18, 30), (30, 30)] } else { [(0, 5), (10, 15), (20, 25)] };
+                    EmptyElement::at((x, y))
+                        + seg(cuts[0].0, cuts[0].1)
+                        + seg(cuts[1].0, cuts[1].1)
+                        + seg(cuts[2].0, cuts[2].1)
+                },
+            );
+        }
+        draw_legend(&mut ch, at)?;
+        Ok(true)
+    }
+
+    /// The slope guides: (legend, line from the smallest x to the first series' largest-x
+    /// point, half a step below it).
+    fn guide_lines(&self) -> Vec<(String, Vec<(f64, f64)>)> {
+        let Some(anchor) = self
+            .series
+            .first()
+            .and_then(|s| s.1.iter().cloned().filter(|p| p.1.is_finite()).max_by(|a, b| a.0.total_cmp(&b.0)))
+        else {
+            return Vec::new();
+        };
+        let xlo = self.series.iter().flat_map(|s| s.1.iter().map(|p| p.0)).fold(f64::INFINITY, f64::min);
+        self.guides
+            .iter()
+            .map(|&order| {
+                let f = |x: f64| anchor.1 * 0.5 * (x / anchor.0).powf(order);
+                (format!("slope {order} (guide)"), vec![(xlo, f(xlo)), (anchor.0, f(anchor.0))])
+            })
+            .collect()
+    }
+}
+
+/// `area` shrunk about its centre so that a chart on it whose plotting area is `plot` pixels
+/// shows `extent` (width, height) at one scale on both axes: a map or a shape drawn to equal
+/// aspect. (The label areas keep their size, so the plotting area shrinks by what the area does.)
+fn equal_aspect<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    plot: (u32, u32),
+    extent: (f64, f64),
+) -> DrawingArea<DB, Shift> {
+    let (w, h) = (plot.0 as f64, plot.1 as f64);
+    if !(extent.0 > 0.0 && extent.1 > 0.0 && w > 0.0 && h > 0.0) {
+        return area.clone();
+    }
+    let s = (w / extent.0).min(h / extent.1);
+    let (dw, dh) = ((w - s * extent.0).max(0.0).round() as i32, (h - s * extent.1).max(0.0).round() as i32);
+    area.margin(dh / 2, dh - dh / 2, dw / 2, dw - dw / 2)
+}
+
 impl Figure for Lines {
     fn size(&self) -> (u32, u32) {
         (1100, 750)
@@ -472,75 +643,30 @@ impl Figure for Lines {
     where
         DB::ErrorType: 'static,
     {
-        let (ylo, yhi) = positive_range(self.series.iter().flat_map(|s| s.1.iter().map(|p| p.1)));
-        let xs = || self.series.iter().flat_map(|s| s.1.iter().map(|p| p.0));
-        let xlo = xs().fold(f64::INFINITY, f64::min);
-        let xhi = xs().fold(f64::NEG_INFINITY, f64::max);
-        let mut b = ChartBuilder::on(root);
-        b.caption(&self.title, (FONT, 26)).margin(20).x_label_area_size(55).y_label_area_size(90);
-        if self.log_x {
-            let (xl, xh) = (xlo / 1.3, xhi * 1.3);
-            let (xa, ya) = if self.decades {
-                // whole decades around the data itself: no padding that could add a decade
-                let (y0, y1) =
-                    positive_extent(self.series.iter().flat_map(|s| s.1.iter().map(|p| p.1))).unwrap_or((1e-3, 1.0));
-                (Axis::log_decades(xlo, xhi), Axis::log_decades(y0, y1))
-            } else {
-                (Axis::log(xl, xh), Axis::log(ylo, yhi))
+        self.draw_on(&root.titled(&self.title, (FONT, 26)).map_err(err)?)
+    }
+}
+
+impl Lines {
+    /// The chart without its title on `area`: with as little headroom above the data as lets
+    /// the legend cover none of it.
+    fn draw_on<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        for (k, &room) in legend::HEADROOM.iter().enumerate() {
+            let last = k + 1 == legend::HEADROOM.len();
+            let (xa, ya) = self.axes(room);
+            let axes = (&xa, &ya);
+            let done = match (self.log_x, self.log_y) {
+                (false, false) => self.chart(area, || (lin(&xa), lin(&ya)), axes, last)?,
+                (false, true) => self.chart(area, || (lin(&xa), log(&ya)), axes, last)?,
+                (true, false) => self.chart(area, || (log(&xa), lin(&ya)), axes, last)?,
+                (true, true) => self.chart(area, || (log(&xa), log(&ya)), axes, last)?,
             };
-            let mut ch = b.build_cartesian_2d(log(&xa), log(&ya)).map_err(err)?;
-            ch.configure_mesh()
-                .x_desc(&self.x_desc)
-                .y_desc(&self.y_desc)
-                .label_style((FONT, 18))
-                .axis_desc_style((FONT, 20))
-                .x_label_formatter(&|v| xa.label(*v))
-                .y_label_formatter(&|v| ya.label(*v))
-                .light_line_style(BLACK.mix(0.06))
-                .bold_line_style(BLACK.mix(0.25))
-                .draw()
-                .map_err(err)?;
-            draw_lines(&mut ch, &self.series, self.markers)?;
-            if let Some(anchor) =
-                self.series.first().and_then(|s| s.1.iter().cloned().max_by(|a, b| a.0.partial_cmp(&b.0).unwrap()))
-            {
-                for (k, &order) in self.guides.iter().enumerate() {
-                    let f = |x: f64| anchor.1 * 0.5 * (x / anchor.0).powf(order);
-                    let line = vec![(xlo, f(xlo)), (anchor.0, f(anchor.0))];
-                    // slope 1 long dashes, slope 2 short ones, grey: guides, not data
-                    let (dash, gap) = if k == 0 { (12, 6) } else { (4, 4) };
-                    let style = BLACK.mix(0.55).stroke_width(2);
-                    ch.draw_series(DashedLineSeries::new(line, dash, gap, style))
-                        .map_err(err)?
-                        .label(format!("slope {order} (guide)"))
-                        .legend(move |(x, y)| {
-                            let seg = |a: i32, b: i32| PathElement::new(vec![(a, 0), (b, 0)], style);
-                            let cuts =
-                                if k == 0 { [(0, 12), (18, 30), (30, 30)] } else { [(0, 5), (10, 15), (20, 25)] };
-                            EmptyElement::at((x, y))
-                                + seg(cuts[0].0, cuts[0].1)
-                                + seg(cuts[1].0, cuts[1].1)
-                                + seg(cuts[2].0, cuts[2].1)
-                        });
-                }
+            if done {
+                break;
             }
-            draw_legend(&mut ch, self.legend.clone())?;
-        } else {
-            let (xa, ya) = (Axis::linear(xlo, xhi, 8), Axis::log(ylo, yhi));
-            let mut ch = b.build_cartesian_2d(lin(&xa), log(&ya)).map_err(err)?;
-            ch.configure_mesh()
-                .x_desc(&self.x_desc)
-                .y_desc(&self.y_desc)
-                .label_style((FONT, 18))
-                .axis_desc_style((FONT, 20))
-                .x_label_formatter(&|v| xa.label(*v))
-                .y_label_formatter(&|v| ya.label(*v))
-                .light_line_style(BLACK.mix(0.06))
-                .bold_line_style(BLACK.mix(0.25))
-                .draw()
-                .map_err(err)?;
-            draw_lines(&mut ch, &self.series, self.markers)?;
-            draw_legend(&mut ch, self.legend.clone())?;
         }
         Ok(())
     }
@@ -604,10 +730,13 @@ where
     DB::ErrorType: 'static,
 {
     for (i, (_, pts)) in series.iter().enumerate() {
-        let col = Palette99::pick(i).to_rgba();
+        let col = colour(i);
         let style = col.stroke_width(3);
         let mark = col.stroke_width(2);
         let dash = dash_of(i);
+        // a single point (a published value) is a marker whatever the figure's style
+        let single = pts.iter().filter(|p| p.1.is_finite()).count() == 1;
+        let mark = if single { col.stroke_width(3) } else { mark };
         // segments between non-finite points; the legend entry goes with the first
         let segments: Vec<&[(f64, f64)]> = pts.split(|p| !p.1.is_finite()).filter(|seg| !seg.is_empty()).collect();
         for (k, seg) in segments.iter().enumerate() {
@@ -621,18 +750,19 @@ where
             if k == 0 {
                 // the legend's 36-pixel sample: the pattern in three pieces, the marker mid-way
                 let cuts = match dash {
+                    _ if single => [(18, 18); 3],
                     None => [(0, 36), (36, 36), (36, 36)],
                     Some((d, _)) if d > 8 => [(0, 11), (17, 28), (34, 36)],
                     Some(_) => [(0, 6), (14, 22), (30, 36)],
                 };
                 drawn.label(legend_name(series, i)).legend(move |(x, y)| {
                     let seg = |(a, b): (i32, i32)| PathElement::new(vec![(a, 0), (b, 0)], style);
-                    let m = if markers { marker(i, (18, 0), mark) } else { PathElement::new(vec![], mark) };
+                    let m = if markers || single { marker(i, (18, 0), mark) } else { PathElement::new(vec![], mark) };
                     EmptyElement::at((x, y)) + seg(cuts[0]) + seg(cuts[1]) + seg(cuts[2]) + m
                 });
             }
         }
-        if markers {
+        if markers || single {
             ch.draw_series(
                 pts.iter().filter(|p| p.1.is_finite()).map(|&p| EmptyElement::at(p) + marker(i, (0, 0), mark)),
             )
@@ -642,6 +772,26 @@ where
     Ok(())
 }
 
+/// Colour of series `i`: the ten of matplotlib's `tab10`, strong enough on white for a thin or
+/// dotted line (no pale yellow).
+fn colour(i: usize) -> RGBAColor {
+    const TAB10: [(u8, u8, u8); 10] = [
+        (31, 119, 180),
+        (255, 127, 14),
+        (44, 160, 44),
+        (214, 39, 40),
+        (148, 103, 189),
+        (140, 86, 75),
+        (227, 119, 194),
+        (127, 127, 127),
+        (188, 189, 34),
+        (23, 190, 207),
+    ];
+    let (r, g, b) = TAB10[i % 10];
+    RGBColor(r, g, b).to_rgba()
+}
+
+/// The legend at `at`, as [`legend::place`] measures it.
 fn draw_legend<'a, DB: DrawingBackend + 'a, X: Ranged<ValueType = f64>, Y: Ranged<ValueType = f64>>(
     ch: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
     at: SeriesLabelPosition,
@@ -651,8 +801,8 @@ where
 {
     ch.configure_series_labels()
         .position(at)
-        .legend_area_size(48)
-        .label_font((FONT, 18))
+        .legend_area_size(legend::SAMPLE)
+        .label_font((FONT, legend::FONT_SIZE))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()
@@ -709,15 +859,18 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         let extent = (problem.mesh.len[0], problem.mesh.len[1]);
         // a three-dimensional case shows its mid-plane instead ([`section_figures`])
         let planar = !s.case.kind.mid_plane();
+        // a mesh scheme's samples are its cell centres, not particles
+        let particles = schemes::entry(&run.scheme).is_ok_and(|e| e.samples == schemes::SampleKind::Particles);
+        let (what, stem) = if particles { ("particles", "fig1_particles") } else { ("cell centres", "fig1_cells") };
         let fig = Particles {
-            title: format!("{}: {label}, {res_name} = {}", s.case.meta.title, run.resolution),
+            title: format!("{}: {label}, {what} coloured by T, {res_name} = {}", s.case.meta.title, run.resolution),
             panels: pick(&run.outputs, &s.case.study.particle_figure_times),
             extent,
             t_range,
             dx: run.dx,
         };
         if planar {
-            written.extend(save(&fig, out, &format!("fig1_particles_{label}"))?);
+            written.extend(save(&fig, out, &format!("{stem}_{label}"))?);
         }
         let panels = pick(&run.outputs, &s.case.study.profile_figure_times)
             .into_iter()
@@ -764,6 +917,8 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
             y_desc: "L_inf [% of ΔT]".into(),
             series,
             log_x: false,
+            log_y: true,
+            equal_aspect: false,
             decades: false,
             markers: false,
             guides: vec![],
@@ -796,6 +951,8 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         y_desc: "L_inf [% of ΔT]".into(),
         series,
         log_x: true,
+        log_y: true,
+        equal_aspect: false,
         decades: true,
         markers: true,
         guides: vec![1.0, 2.0],
@@ -910,6 +1067,8 @@ fn consistency_figure(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Ve
             y_desc: "consistency error [-]".into(),
             series,
             log_x: false,
+            log_y: true,
+            equal_aspect: false,
             decades: false,
             markers: false,
             guides: vec![],
@@ -990,6 +1149,8 @@ fn comparison_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Ve
             y_desc: "L_inf [% of ΔT]".into(),
             series,
             log_x: false,
+            log_y: true,
+            equal_aspect: false,
             decades: false,
             markers: false,
             guides: vec![],
@@ -1020,6 +1181,8 @@ fn comparison_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Ve
         y_desc: "variance ratio [-]".into(),
         series,
         log_x: false,
+        log_y: true,
+        equal_aspect: false,
         decades: false,
         markers: false,
         guides: vec![],
@@ -1169,6 +1332,8 @@ fn field_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Vec<Pat
         y_desc: "PDF [1/K]".into(),
         series: pdfs,
         log_x: false,
+        log_y: true,
+        equal_aspect: false,
         decades: false,
         markers: true,
         guides: vec![],
@@ -1240,25 +1405,26 @@ impl Figure for Points {
     where
         DB::ErrorType: 'static,
     {
-        coloured_panels(root, &self.title, &self.panels, self.t_range, |area, (caption, pts)| {
-            let mut ch = window_panel(area, caption, self.extent, self.vertical, 5)?;
-            ch.draw_series(pts.iter().map(|&(x, y, t)| Circle::new((x, y), 4, t_colour(t, self.t_range).filled())))
-                .map_err(err)?;
-            Ok(())
+        coloured_panels(root, &self.title, &self.panels, (self.t_range, false), |area, (caption, pts)| {
+            window_panel(area, caption, self.extent, self.vertical, 5, |ch| {
+                ch.draw_series(pts.iter().map(|&(x, y, t)| Circle::new((x, y), 4, t_colour(t, self.t_range).filled())))
+                    .map_err(err)?;
+                Ok(())
+            })
         })
     }
 }
 
-/// Cost per sample-step against the number of samples, log-log (`bench --sweep`): one series
-/// of (samples, ns per sample-step) per scheme.
-/// A figure of linear curves (a non-finite y breaks a line), `<stem>.png` and `.svg` in `out`.
+/// Curves against a linear x axis, `<stem>.png` and `.svg` in `out`: y on a log axis when
+/// `log_y` (a non-finite y breaks a line); a series of one point is drawn as a marker (a
+/// published value beside the curves).
 pub fn curves_figure(
     out: &Path,
     stem: &str,
     title: &str,
-    x_desc: &str,
-    y_desc: &str,
+    (x_desc, y_desc): (&str, &str),
     series: Vec<Series>,
+    log_y: bool,
 ) -> Result<Vec<PathBuf>> {
     let fig = Lines {
         title: title.into(),
@@ -1266,6 +1432,8 @@ pub fn curves_figure(
         y_desc: y_desc.into(),
         series,
         log_x: false,
+        log_y,
+        equal_aspect: false,
         decades: false,
         markers: false,
         guides: vec![],
@@ -1274,13 +1442,42 @@ pub fn curves_figure(
     save(&fig, out, stem)
 }
 
+/// Outlines in a plane (segments separated by a non-finite point) [m], drawn to equal aspect on
+/// linear axes, `<stem>.png` and `.svg` in `out`.
+pub fn shapes_figure(
+    out: &Path,
+    stem: &str,
+    title: &str,
+    (x_desc, y_desc): (&str, &str),
+    series: Vec<Series>,
+) -> Result<Vec<PathBuf>> {
+    let fig = Lines {
+        title: title.into(),
+        x_desc: x_desc.into(),
+        y_desc: y_desc.into(),
+        series,
+        log_x: false,
+        log_y: false,
+        equal_aspect: true,
+        decades: false,
+        markers: false,
+        guides: vec![],
+        legend: SeriesLabelPosition::UpperRight,
+    };
+    save(&fig, out, stem)
+}
+
+/// Cost per sample-step against the number of samples, log-log (`bench --sweep`): one series
+/// of (samples, ns per sample-step) per scheme.
 pub fn scaling_figure(out: &Path, series: Vec<Series>, threads: usize) -> Result<Vec<PathBuf>> {
     let fig = Lines {
         title: format!("cost per sample-step against size ({threads} threads)"),
-        x_desc: "number of samples (particles or cells)".into(),
-        y_desc: "ns per sample-step".into(),
+        x_desc: "samples (particles or cells) [-]".into(),
+        y_desc: "cost [ns per sample-step]".into(),
         series,
         log_x: true,
+        log_y: true,
+        equal_aspect: false,
         decades: false,
         markers: true,
         guides: vec![],
@@ -1309,6 +1506,93 @@ mod tests {
         assert_eq!(legend_name(&series, 0), "bquick (order 2.02)");
         assert_eq!(legend_name(&series, 1), "quick (order 2.02), on bquick");
         assert_eq!(legend_name(&series, 2), "sph");
+    }
+
+    /// The SVG of `fig`.
+    fn svg_of(fig: &impl Figure) -> String {
+        register_font().unwrap();
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, fig.size()).into_drawing_area();
+            fig.draw(&root).unwrap();
+            root.present().unwrap();
+        }
+        svg
+    }
+
+    /// `(x, y, width, height)` of every `<rect>` and the points of every `<polyline>` of stroke
+    /// width 3 (a data line) in `svg`.
+    fn shapes_of(svg: &str) -> (Vec<[f64; 4]>, Vec<(f64, f64)>) {
+        let attr = |e: &str, k: &str| -> Option<String> {
+            let at = e.find(&format!(" {k}=\""))? + k.len() + 3;
+            Some(e[at..].split('"').next()?.to_string())
+        };
+        let (mut rects, mut pts) = (Vec::new(), Vec::new());
+        for e in svg.split('<').skip(1) {
+            if e.starts_with("rect") {
+                let v: Vec<f64> =
+                    ["x", "y", "width", "height"].iter().filter_map(|k| attr(e, k)?.parse().ok()).collect();
+                if v.len() == 4 {
+                    rects.push([v[0], v[1], v[2], v[3]]);
+                }
+            } else if e.starts_with("polyline") && attr(e, "stroke-width").as_deref() == Some("3") {
+                for p in attr(e, "points").unwrap_or_default().split_whitespace() {
+                    if let Some((x, y)) = p.split_once(',') {
+                        pts.push((x.parse().unwrap(), y.parse().unwrap()));
+                    }
+                }
+            }
+        }
+        (rects, pts)
+    }
+
+    /// A map of a 1 x 2 m box in 4 x 8 cells is drawn with square cells (equal aspect), in a
+    /// panel that is itself square.
+    #[test]
+    fn maps_are_drawn_to_equal_aspect() {
+        let field = Array2::from_shape_fn((4, 8), |(i, j)| 300.0 + (i + j) as f64);
+        let fig = Fields {
+            title: "t".into(),
+            panels: vec![("a".into(), &field)],
+            extent: (1.0, 2.0),
+            t_range: (300.0, 311.0),
+            vertical: "y [m]",
+            outline: Vec::new(),
+        };
+        let (w, _) = fig.size();
+        let (rects, _) = shapes_of(&svg_of(&fig));
+        // the cells: in the panels' part (left of the colour bar), smaller than a panel
+        let cells: Vec<&[f64; 4]> =
+            rects.iter().filter(|r| r[0] + r[2] < (w - 150) as f64 && r[2] < 300.0 && r[3] < 300.0).collect();
+        assert_eq!(cells.len(), 32, "{rects:?}");
+        for c in cells {
+            assert!((c[2] - c[3]).abs() <= 1.0, "a cell {} x {} pixels", c[2], c[3]);
+        }
+    }
+
+    /// A shape 1 m wide and 2 m high is drawn twice as high as wide.
+    #[test]
+    fn shapes_are_drawn_to_equal_aspect() {
+        let outline = vec![(0.0, 0.0), (1.0, 0.0), (1.0, 2.0), (0.0, 2.0), (0.0, 0.0)];
+        let fig = Lines {
+            title: "t".into(),
+            x_desc: "x [m]".into(),
+            y_desc: "y [m]".into(),
+            series: vec![("a".into(), outline)],
+            log_x: false,
+            log_y: false,
+            equal_aspect: true,
+            decades: false,
+            markers: false,
+            guides: vec![],
+            legend: SeriesLabelPosition::UpperRight,
+        };
+        let (_, pts) = shapes_of(&svg_of(&fig));
+        let span = |f: fn(&(f64, f64)) -> f64| {
+            pts.iter().map(f).fold(f64::NEG_INFINITY, f64::max) - pts.iter().map(f).fold(f64::INFINITY, f64::min)
+        };
+        let (px, py) = (span(|p| p.0), span(|p| p.1));
+        assert!(px > 100.0 && (py - 2.0 * px).abs() <= 2.0, "{px} x {py} pixels");
     }
 
     /// Up to fifteen series, no two share both line pattern and marker shape.
