@@ -5,6 +5,11 @@
 //! without one, at every resolution of the case's `study.resolutions` (an order: at every one
 //! but the coarsest). A threshold whose value is missing, not measured or not a number fails:
 //! it is never skipped.
+//!
+//! Every threshold says what its verdict proves ([`Kind`]): `verify` against a reference
+//! independent of the code, `claim` of a law, or `regress`, a band around a value the code
+//! itself produced, which guards change and proves nothing. `check` counts and judges each
+//! kind apart.
 
 use crate::cases::keys::{Key, KeyTable};
 use crate::metrics::Metric;
@@ -12,10 +17,69 @@ use anyhow::{anyhow, bail, Context, Result};
 use serde::Deserialize;
 use std::path::Path;
 
+/// What a threshold's verdict proves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Kind {
+    /// Against a reference independent of the code (analytic, FEM, a published benchmark, an
+    /// experiment), the bound fixed from the reference's uncertainty and the discretisation
+    /// error expected at that resolution, never from the measured value.
+    Verify,
+    /// A law the scheme must keep whatever it measures: conservation, bounds, variance, an
+    /// order from theory with a stated margin, an unbounded scheme seen to overshoot.
+    Claim,
+    /// A band around a value the code itself produced: it guards change and proves nothing.
+    Regress,
+}
+
+impl Kind {
+    pub const ALL: [Kind; 3] = [Kind::Verify, Kind::Claim, Kind::Regress];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Verify => "verify",
+            Kind::Claim => "claim",
+            Kind::Regress => "regress",
+        }
+    }
+}
+
+/// How many verdicts of each kind there are and how many of them hold, in one line:
+/// `verify 7 (7 ok), claim 12 (11 ok, 1 FAILED), regress 0`.
+pub fn kind_counts(verdicts: impl Iterator<Item = (Kind, bool)>) -> String {
+    let mut n = [(0usize, 0usize); 3];
+    for (k, pass) in verdicts {
+        let i = Kind::ALL.iter().position(|x| *x == k).expect("a kind of Kind::ALL");
+        n[i].0 += 1;
+        n[i].1 += usize::from(pass);
+    }
+    Kind::ALL
+        .iter()
+        .zip(n)
+        .map(|(k, (all, ok))| match all {
+            0 => format!("{} 0", k.name()),
+            _ if ok == all => format!("{} {all} ({ok} ok)", k.name()),
+            _ => format!("{} {all} ({ok} ok, {} FAILED)", k.name(), all - ok),
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The message for a threshold without a `kind`.
+pub fn kind_missing(at: &str) -> anyhow::Error {
+    anyhow!(
+        "{at}: key `kind` is missing: say what the bound proves: `verify` (against a reference independent of the code, \
+         the bound fixed from the reference's uncertainty), `claim` (a law: conservation, bounds, an order from theory) \
+         or `regress` (a band around the code's own value)"
+    )
+}
+
 /// One `[[threshold]]` of a case file.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Threshold {
+    /// What the verdict proves (required; optional here so that its absence is refused in words).
+    pub kind: Option<Kind>,
     pub scheme: String,
     /// The resolution it holds at; absent: every resolution the study runs.
     pub resolution: Option<usize>,
@@ -29,6 +93,7 @@ pub struct Threshold {
 /// A threshold at one resolution, as `check` evaluates it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Bound {
+    pub kind: Kind,
     pub scheme: String,
     pub resolution: usize,
     pub metric: Metric,
@@ -56,6 +121,7 @@ pub fn expand(file: &str, thresholds: &[Threshold], labels: &[&str], resolutions
     let mut bounds = Vec::new();
     for (i, t) in thresholds.iter().enumerate() {
         let at = format!("{file}: threshold {} ({} {})", i + 1, t.scheme, t.metric);
+        let kind = t.kind.ok_or_else(|| kind_missing(&at))?;
         let metric = Metric::from_name(&t.metric)
             .ok_or_else(|| anyhow!("{at}: key `metric`: unknown metric `{}`; known: {}", t.metric, Metric::names()))?;
         if !labels.contains(&t.scheme.as_str()) {
@@ -96,6 +162,7 @@ pub fn expand(file: &str, thresholds: &[Threshold], labels: &[&str], resolutions
             bail!("{at}: key `resolution`: an order is not defined at the coarsest resolution {}", sorted[0]);
         }
         bounds.extend(at_resolutions.into_iter().map(|n| Bound {
+            kind,
             scheme: t.scheme.clone(),
             resolution: n,
             metric,
@@ -215,7 +282,10 @@ pub fn counts(verdicts: &[Verdict]) -> (usize, usize) {
 /// The table `check` prints, with its closing count line.
 pub fn table(title: &str, verdicts: &[Verdict]) -> String {
     let mut s = format!("check {title}\n");
-    s += &format!("{:<18} {:>6} {:<26} {:>12} {:>26}  {}\n", "scheme", "N", "metric", "value", "bound", "status");
+    s += &format!(
+        "{:<8} {:<18} {:>6} {:<26} {:>12} {:>26}  {}\n",
+        "kind", "scheme", "N", "metric", "value", "bound", "status"
+    );
     for v in verdicts {
         let b = &v.bound;
         let bound = match (b.min, b.max) {
@@ -226,7 +296,8 @@ pub fn table(title: &str, verdicts: &[Verdict]) -> String {
         };
         let value = v.value.map(|x| format!("{x:.4e}")).unwrap_or_else(|| "missing".into());
         s += &format!(
-            "{:<18} {:>6} {:<26} {:>12} {:>26}  {}\n",
+            "{:<8} {:<18} {:>6} {:<26} {:>12} {:>26}  {}\n",
+            b.kind.name(),
             b.scheme,
             b.resolution,
             b.metric.name(),
@@ -237,6 +308,7 @@ pub fn table(title: &str, verdicts: &[Verdict]) -> String {
     }
     let (ok, failed) = counts(verdicts);
     s += &format!("thresholds: {ok} within bounds, {failed} exceeded or missing\n");
+    s += &format!("by kind: {}\n", kind_counts(verdicts.iter().map(|v| (v.bound.kind, v.pass))));
     s
 }
 
@@ -254,7 +326,8 @@ pub struct JunitCase {
     pub failure: Option<(String, String)>,
 }
 
-/// A scheme case's verdicts as JUnit test cases: one per bound (`scheme N=resolution metric`),
+/// A scheme case's verdicts as JUnit test cases: one per bound (`kind: scheme N=resolution
+/// metric`),
 /// with the measured value, the bound and where the bound comes from for each that fails.
 pub fn junit_cases(case: &str, verdicts: &[Verdict]) -> Vec<JunitCase> {
     verdicts
@@ -273,7 +346,7 @@ pub fn junit_cases(case: &str, verdicts: &[Verdict]) -> Vec<JunitCase> {
             });
             JunitCase {
                 class: format!("{case}.{}", b.scheme),
-                name: format!("{} N={} {}", b.scheme, b.resolution, b.metric.name()),
+                name: format!("{}: {} N={} {}", b.kind.name(), b.scheme, b.resolution, b.metric.name()),
                 failure,
             }
         })
@@ -327,6 +400,7 @@ pub fn keys_table() -> KeyTable {
 // src/check.rs: Threshold (one [[threshold]] entry of a case file); deny_unknown_fields, no renames, no flatten.
 // max/min carry the metric's own unit (% of delta T for *_pct, K for overshoot_max_k, else dimensionless); unit "-" below stands for that.
 const THRESHOLD_KEYS: &[Key] = &[
+    Key { name: "kind", unit: "", default: "required", meaning: "what the verdict proves: verify (against a reference independent of the code, bound from its uncertainty), claim (a law: conservation, bounds, an order from theory) or regress (a band around the code's own value)" },
     Key { name: "scheme", unit: "", default: "required", meaning: "scheme label the bound applies to; must be a [schemes.LABEL] label" },
     Key { name: "resolution", unit: "-", default: "every resolution", meaning: "resolution the bound holds at; must be one of study.resolutions; none: every resolution, or every but the coarsest for an order" },
     Key { name: "metric", unit: "", default: "required", meaning: "summary metric name, e.g. linf_final_pct, order_linf; must be a known metric; an order needs two resolutions and is not defined at the coarsest" },
@@ -340,7 +414,15 @@ mod tests {
     use super::*;
 
     fn t(scheme: &str, resolution: Option<usize>, metric: &str, min: Option<f64>, max: Option<f64>) -> Threshold {
-        Threshold { scheme: scheme.into(), resolution, metric: metric.into(), max, min, why: "measured".into() }
+        Threshold {
+            kind: Some(Kind::Regress),
+            scheme: scheme.into(),
+            resolution,
+            metric: metric.into(),
+            max,
+            min,
+            why: "measured".into(),
+        }
     }
 
     const LABELS: &[&str] = &["a", "b"];
@@ -372,6 +454,9 @@ mod tests {
         assert!(err(t("a", Some(45), "linf_final_pct", None, Some(1.0)), &[30, 60]).contains("`resolution` = 45"));
         assert!(err(t("a", Some(30), "order_linf", Some(1.0), None), &[30, 60]).contains("coarsest"));
         assert!(err(t("a", None, "order_linf", Some(1.0), None), &[30]).contains("two resolutions"));
+        let mut no_kind = t("a", None, "linf_final_pct", None, Some(1.0));
+        no_kind.kind = None;
+        assert!(err(no_kind, &[30]).contains("threshold 1 (a linf_final_pct): key `kind` is missing"));
         let mut no_why = t("a", None, "linf_final_pct", None, Some(1.0));
         no_why.why = " ".into();
         assert!(err(no_why, &[30]).contains("key `why`"));
@@ -381,6 +466,7 @@ mod tests {
     #[test]
     fn a_bound_holds_only_for_a_finite_value_inside_it() {
         let b = |min, max| Bound {
+            kind: Kind::Claim,
             scheme: "a".into(),
             resolution: 1,
             metric: Metric::LinfFinal,
@@ -425,7 +511,10 @@ mod tests {
         let x = junit(&[("slab<&>".to_string(), junit_cases("slab<&>", &v))]);
         assert!(x.contains(r#"<testsuites name="elpmp-bench check" tests="3" failures="2">"#), "{x}");
         assert!(x.contains(r#"<testsuite name="slab&lt;&amp;&gt;" tests="3" failures="2">"#), "{x}");
-        assert!(x.contains(r#"<testcase classname="slab&lt;&amp;&gt;.a" name="a N=30 linf_final_pct"/>"#), "{x}");
+        assert!(
+            x.contains(r#"<testcase classname="slab&lt;&amp;&gt;.a" name="regress: a N=30 linf_final_pct"/>"#),
+            "{x}"
+        );
         assert!(x.contains(r#"message="measured 1.5e0, bound &lt;= 1e0""#), "{x}");
         assert!(x.contains(r#"message="measured missing, bound in [0e0, 1e-12]""#), "{x}");
         assert_eq!(x.matches("<testcase ").count(), 3);
@@ -453,7 +542,12 @@ mod tests {
         assert_eq!(counts(&v), (1, 2));
         let text = table("x", &v);
         assert!(text.contains("missing") && text.contains("FAIL") && text.contains(" ok\n"), "{text}");
-        assert!(text.ends_with("thresholds: 1 within bounds, 2 exceeded or missing\n"), "{text}");
+        assert!(
+            text.ends_with(
+                "thresholds: 1 within bounds, 2 exceeded or missing\nby kind: verify 0, claim 0, regress 3 (1 ok, 2 FAILED)\n"
+            ),
+            "{text}"
+        );
         let all_but_one =
             evaluate(&[bounds[0].clone(), bounds[0].clone(), bounds[0].clone(), bounds[1].clone()], &lookup);
         assert_eq!(counts(&all_but_one), (3, 1));

@@ -160,6 +160,8 @@ struct StudyTable {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FlowThreshold {
+    /// What the verdict proves ([`crate::check::Kind`]; required, refused in words when absent).
+    pub kind: Option<crate::check::Kind>,
     pub metric: String,
     pub resolution: Option<usize>,
     pub max: Option<f64>,
@@ -430,6 +432,9 @@ impl Benchmark {
         }
         for (i, t) in file.threshold.iter().enumerate() {
             let at = format!("{}: threshold {} ({})", path.display(), i + 1, t.metric);
+            if t.kind.is_none() {
+                return Err(crate::check::kind_missing(&at));
+            }
             let heat_metric = file.heat.as_ref().is_some_and(|h| crate::hot_bubble::is_metric(h, &t.metric));
             if metric_value_name(&t.metric).is_none() && !heat_metric {
                 bail!(
@@ -1072,6 +1077,7 @@ fn write_files(b: &Benchmark, runs: &[RunOut], dir: &Path, command: &str) -> Res
 
 /// One threshold at one resolution, judged.
 pub struct FlowVerdict {
+    pub kind: crate::check::Kind,
     pub metric: String,
     pub resolution: usize,
     pub value: Option<f64>,
@@ -1099,7 +1105,15 @@ pub fn evaluate(b: &Benchmark, lookup: &dyn Fn(usize, &str) -> Option<f64>) -> V
                 (Some(m), None) => format!(">= {m:.4e}"),
                 (None, None) => "none".into(),
             };
-            out.push(FlowVerdict { metric: t.metric.clone(), resolution: n, value, bound, pass, why: t.why.clone() });
+            out.push(FlowVerdict {
+                kind: t.kind.expect("checked by load"),
+                metric: t.metric.clone(),
+                resolution: n,
+                value,
+                bound,
+                pass,
+                why: t.why.clone(),
+            });
         }
     }
     out
@@ -1122,7 +1136,7 @@ pub fn junit_cases(spec: &str, verdicts: &[FlowVerdict]) -> Vec<crate::check::Ju
         .iter()
         .map(|v| crate::check::JunitCase {
             class: format!("{spec}.two-phase"),
-            name: format!("two-phase N={} {}", v.resolution, v.metric),
+            name: format!("{}: two-phase N={} {}", v.kind.name(), v.resolution, v.metric),
             failure: (!v.pass).then(|| {
                 let value = v.value.map_or("missing".to_string(), |x| format!("{x:e}"));
                 (format!("measured {value}, bound {}", v.bound), v.why.clone())
@@ -1134,11 +1148,15 @@ pub fn junit_cases(spec: &str, verdicts: &[FlowVerdict]) -> Vec<crate::check::Ju
 /// The table `check` prints for a benchmark.
 pub fn table(title: &str, verdicts: &[FlowVerdict]) -> String {
     let mut s = format!("check {title}\n");
-    s += &format!("{:<18} {:>6} {:<30} {:>12} {:>26}  {}\n", "solver", "N", "metric", "value", "bound", "status");
+    s += &format!(
+        "{:<8} {:<18} {:>6} {:<30} {:>12} {:>26}  {}\n",
+        "kind", "solver", "N", "metric", "value", "bound", "status"
+    );
     for v in verdicts {
         let value = v.value.map(|x| format!("{x:.4e}")).unwrap_or_else(|| "missing".into());
         s += &format!(
-            "{:<18} {:>6} {:<30} {:>12} {:>26}  {}\n",
+            "{:<8} {:<18} {:>6} {:<30} {:>12} {:>26}  {}\n",
+            v.kind.name(),
             "two-phase",
             v.resolution,
             v.metric,
@@ -1149,6 +1167,7 @@ pub fn table(title: &str, verdicts: &[FlowVerdict]) -> String {
     }
     let failed = verdicts.iter().filter(|v| !v.pass).count();
     s += &format!("thresholds: {} within bounds, {failed} exceeded or missing\n", verdicts.len() - failed);
+    s += &format!("by kind: {}\n", crate::check::kind_counts(verdicts.iter().map(|v| (v.kind, v.pass))));
     s
 }
 
@@ -1256,6 +1275,7 @@ const STUDY_KEYS: &[Key] = &[
 // Unlike check::Threshold it has no scheme key, and max/min are not checked for finiteness or order.
 // max/min carry the metric's own unit; unit "-" below stands for that.
 const THRESHOLD_KEYS: &[Key] = &[
+    Key { name: "kind", unit: "", default: "required", meaning: "what the verdict proves: verify (against a reference independent of the code, bound from its uncertainty), claim (a law) or regress (a band around the code's own value)" },
     Key { name: "metric", unit: "", default: "required", meaning: "a benchmark metric name, or one with `_err_pct` whose base has a [reference] value, or for hot-bubble `LABEL.METRIC[@T*]` of a heat.run scheme" },
     Key { name: "resolution", unit: "-", default: "every resolution", meaning: "resolution the bound holds at; must be one of study.resolutions" },
     Key { name: "max", unit: "-", default: "none", meaning: "upper bound on the metric; give max, min or both" },
@@ -1296,6 +1316,12 @@ mod tests {
             ("t_end = 3.0", "t_end = 3.0\nspeed = 2", "speed"),
             ("t_end = 3.0", "t_end = 3.0\nrefine_at = 3.5", "flow.refine_at"),
             ("t_end = 3.0", "t_end = 3.0\nrefine_at = -1.0", "flow.refine_at"),
+            (
+                "[[threshold]]\nkind = \"verify\"\n",
+                "[[threshold]]\n",
+                "): key `kind` is missing: say what the bound proves",
+            ),
+            ("[[threshold]]\nkind = \"verify\"\n", "[[threshold]]\nkind = \"proof\"\n", "kind"),
         ] {
             assert!(base.contains(from), "{from}");
             let p = d.path().join("hysing.toml");
@@ -1344,7 +1370,7 @@ mod tests {
         let q = d.path().join("bubble.toml");
         for (metric, ok) in [("elpmp.gas_t_star@2.4", true), ("elpmp.gas_t_star@3", false), ("nosuch.wall_s", false)] {
             let t =
-                format!("{base}\n[[threshold]]\nmetric = \"{metric}\"\nresolution = 8\nmax = 1.0\nwhy = \"test\"\n");
+                format!("{base}\n[[threshold]]\nkind = \"claim\"\nmetric = \"{metric}\"\nresolution = 8\nmax = 1.0\nwhy = \"test\"\n");
             std::fs::write(&q, t).unwrap();
             assert_eq!(Benchmark::load(&q, None).is_ok(), ok, "{metric}");
         }
@@ -1440,7 +1466,7 @@ mod tests {
         let x = crate::check::junit(&[("hysing".into(), junit_cases("hysing", &none_pass))]);
         let n = none_pass.len();
         assert!(x.contains(&format!(r#"<testsuite name="hysing" tests="{n}" failures="{n}">"#)), "{x}");
-        assert!(x.contains(r#"name="two-phase N=160 centroid_final">"#), "{x}");
+        assert!(x.contains(r#" two-phase N=160 centroid_final">"#), "{x}");
         assert!(x.contains("measured missing, bound"), "{x}");
         assert!(x.contains("measured NaN, bound"), "{x}");
         let json: serde_json::Value = serde_json::from_str(
@@ -1452,7 +1478,10 @@ mod tests {
         let x = crate::check::junit(&[("hysing".into(), junit_cases("hysing", &ok))]);
         assert!(x.contains(&format!(r#"tests="{n}" failures="0""#)), "{x}");
         assert_eq!(x.matches("<testcase ").count(), n);
-        assert!(x.contains(r#"<testcase classname="hysing.two-phase" name="two-phase N=40 centroid_final"/>"#), "{x}");
+        assert!(
+            x.contains(r#"<testcase classname="hysing.two-phase" name="regress: two-phase N=40 centroid_final"/>"#),
+            "{x}"
+        );
     }
 
     /// The parabola through the extreme sample and its neighbours finds the vertex of a

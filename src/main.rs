@@ -511,6 +511,10 @@ fn check_all(a: &CheckArgs) -> Result<Outcome> {
     let root = a.from.clone().unwrap_or_else(|| PathBuf::from("reports"));
     let (mut checked, mut failed, mut cases) = (0, 0, 0);
     let mut suites: Vec<(String, Vec<check::JunitCase>)> = Vec::new();
+    // every verdict's kind and whether it holds, for the closing line
+    let mut kinds: Vec<(check::Kind, bool)> = Vec::new();
+    // a JUnit suite says whether its verdicts come from a run made now or a committed summary
+    let suite = |name: &str| format!("{name} ({})", if a.live { "run now" } else { "committed summary" });
     let specs = case_specs()?;
     let flow_specs = flow_bench::specs()?;
     if let Some(k) = a.skip.iter().find(|k| !specs.iter().any(|(shown, _)| shown == *k) && !flow_specs.contains(k)) {
@@ -540,7 +544,8 @@ fn check_all(a: &CheckArgs) -> Result<Outcome> {
         checked += verdicts.len();
         failed += f;
         cases += 1;
-        suites.push((shown.clone(), check::junit_cases(&shown, &verdicts)));
+        kinds.extend(verdicts.iter().map(|v| (v.bound.kind, v.pass)));
+        suites.push((suite(&shown), check::junit_cases(&shown, &verdicts)));
     }
     for spec in &flow_specs {
         if a.live && a.skip.contains(spec) {
@@ -558,13 +563,15 @@ fn check_all(a: &CheckArgs) -> Result<Outcome> {
         checked += verdicts.len();
         failed += verdicts.iter().filter(|v| !v.pass).count();
         cases += 1;
-        suites.push((spec.clone(), flow_bench::junit_cases(spec, &verdicts)));
+        kinds.extend(verdicts.iter().map(|v| (v.kind, v.pass)));
+        suites.push((suite(spec), flow_bench::junit_cases(spec, &verdicts)));
     }
     if let Some(f) = &a.junit {
         report::write_atomic(f, check::junit(&suites).as_bytes())?;
     }
     let how = if a.live { "run now" } else { "from their studies" };
     println!("all cases ({how}): {checked} thresholds of {cases} cases checked, {failed} exceeded or missing");
+    println!("by kind ({how}): {}", check::kind_counts(kinds.into_iter()));
     Ok(if failed == 0 { Outcome::Ok } else { Outcome::ThresholdsFailed })
 }
 

@@ -5,8 +5,8 @@
 mod common;
 use common::*;
 
-/// (scheme, resolution, metric) of every bound the case file's thresholds expand to.
-fn expected_bounds(case: &str) -> Vec<(String, usize, String)> {
+/// (scheme, resolution, metric, kind) of every bound the case file's thresholds expand to.
+fn expected_bounds(case: &str) -> Vec<(String, usize, String, String)> {
     let t: toml::Table = std::fs::read_to_string(studies(case)).unwrap().parse().unwrap();
     let mut res: Vec<usize> =
         t["study"]["resolutions"].as_array().unwrap().iter().map(|v| v.as_integer().unwrap() as usize).collect();
@@ -15,12 +15,13 @@ fn expected_bounds(case: &str) -> Vec<(String, usize, String)> {
     for th in t["threshold"].as_array().unwrap() {
         let scheme = th["scheme"].as_str().unwrap().to_string();
         let metric = th["metric"].as_str().unwrap().to_string();
+        let kind = th["kind"].as_str().unwrap().to_string();
         let at: Vec<usize> = match th.get("resolution") {
             Some(n) => vec![n.as_integer().unwrap() as usize],
             None if metric.starts_with("order_") => res[1..].to_vec(),
             None => res.clone(),
         };
-        out.extend(at.into_iter().map(|n| (scheme.clone(), n, metric.clone())));
+        out.extend(at.into_iter().map(|n| (scheme.clone(), n, metric.clone(), kind.clone())));
     }
     out
 }
@@ -57,7 +58,7 @@ fn the_page_shows_existing_figures_and_every_threshold_with_checks_verdict() {
         doc.descendants().filter(|n| n.has_tag_name("tr") && n.attribute("data-metric").is_some()).collect();
     let bounds = expected_bounds("slab");
     assert_eq!(rows.len(), bounds.len());
-    for (scheme, n, metric) in &bounds {
+    for (scheme, n, metric, kind) in &bounds {
         let row = rows
             .iter()
             .find(|r| {
@@ -70,9 +71,10 @@ fn the_page_shows_existing_figures_and_every_threshold_with_checks_verdict() {
             .lines()
             .find(|l| {
                 let w: Vec<&str> = l.split_whitespace().collect();
-                w.len() >= 3 && w[0] == scheme && w[1] == n.to_string() && w[2] == metric
+                w.len() >= 4 && w[0] == kind && w[1] == scheme && w[2] == n.to_string() && w[3] == metric
             })
-            .unwrap_or_else(|| panic!("check prints no {scheme} {n} {metric}: {table}"));
+            .unwrap_or_else(|| panic!("check prints no {kind} {scheme} {n} {metric}: {table}"));
+        assert_eq!(row.attribute("data-kind"), Some(kind.as_str()), "{scheme} {n} {metric}");
         let check_pass = line.trim_end().ends_with(" ok");
         assert_eq!(row.attribute("class") == Some("pass"), check_pass, "{scheme} {n} {metric}: {line}");
     }

@@ -20,8 +20,8 @@
 //! - `[schemes.<label>]`: `scheme` (registry name) and that scheme's parameters.
 //! - `[output]`: `vtk` (also write the particles and mesh fields at every output time as VTK
 //!   files, [`crate::report::vtk`]; `study --vtk` sets it too).
-//! - `[[threshold]]`: `scheme`, `resolution` (absent: every resolution), `metric`, `max`
-//!   and/or `min`, `why` ([`crate::check`]).
+//! - `[[threshold]]`: `kind` (`verify`, `claim` or `regress`), `scheme`, `resolution`
+//!   (absent: every resolution), `metric`, `max` and/or `min`, `why` ([`crate::check`]).
 
 use crate::cases::keys::{Key, KeyTable};
 use crate::check::{Bound, Threshold};

@@ -180,13 +180,16 @@ pub fn index(s: &StudyOutput, case_text: &str, files: &[String]) -> String {
     let _ = writeln!(
         h,
         "<h2>Thresholds</h2>\n<p class=\"counts\">{} thresholds of {}: {ok} within bounds, {} exceeded, {missing} not run by this study \
-         (as <code>elpmp-bench check {} --from</code> this folder judges them).</p>",
+         (as <code>elpmp-bench check {} --from</code> this folder judges them). By kind: {}; <code>verify</code> \
+         is against a reference independent of the code, <code>claim</code> a law, <code>regress</code> a band around \
+         the code's own value (it guards change and proves nothing).</p>",
         verdicts.len(),
         esc(&case.path.display().to_string()),
         failed - missing,
-        esc(spec)
+        esc(spec),
+        check::kind_counts(verdicts.iter().map(|v| (v.bound.kind, v.pass)))
     );
-    h.push_str("<table class=\"thresholds\">\n<tr><th>scheme</th><th>N</th><th>metric</th><th>value</th><th>bound</th><th>status</th><th>where the bound comes from</th></tr>\n");
+    h.push_str("<table class=\"thresholds\">\n<tr><th>kind</th><th>scheme</th><th>N</th><th>metric</th><th>value</th><th>bound</th><th>status</th><th>where the bound comes from</th></tr>\n");
     for v in &verdicts {
         let b = &v.bound;
         let (class, status) = if v.pass {
@@ -200,11 +203,13 @@ pub fn index(s: &StudyOutput, case_text: &str, files: &[String]) -> String {
         };
         let _ = writeln!(
             h,
-            "<tr class=\"{class}\" data-scheme=\"{}\" data-resolution=\"{}\" data-metric=\"{}\"><td class=\"l\">{}</td><td>{}</td>\
+            "<tr class=\"{class}\" data-kind=\"{}\" data-scheme=\"{}\" data-resolution=\"{}\" data-metric=\"{}\"><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td>\
              <td class=\"l\" title=\"{}\">{}</td><td>{}</td><td>{}</td><td class=\"status\">{status}</td><td class=\"l\">{}</td></tr>",
+            b.kind.name(),
             esc(&b.scheme),
             b.resolution,
             b.metric.name(),
+            b.kind.name(),
             esc(&b.scheme),
             b.resolution,
             esc(b.metric.doc()),
