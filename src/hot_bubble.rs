@@ -787,7 +787,7 @@ impl Lockstep {
                 ("mean T* of the gas [-]".into(), curves(|r| r.gas)),
                 ("interface T* (facet-area mean) [-]".into(), curves(|r| r.interface)),
                 ("least T* of a cut cell [-]".into(), curves(|r| r.interface_min)),
-                ("gas T* [-]: bottom half (dashed legend: top)".into(), {
+                ("gas T* of the bottom half (legend \"bottom\") and the top [-]".into(), {
                     let mut s = series(&kept, " bottom", &|_, r| r.bottom);
                     s.extend(series(&kept, " top", &|_, r| r.top));
                     s
@@ -806,14 +806,14 @@ impl Lockstep {
             vec![
                 (
                     format!(
-                        "log10 of T outside [{}, {}] K (-16: inside)",
+                        "log10 of how far T leaves {}-{} K [log10 K] (-16: inside)",
                         self.heat.t_outer.min(self.heat.t_inner),
                         self.heat.t_outer.max(self.heat.t_inner)
                     ),
                     every(&|m, r| lg((m.bounds.0 - r.t_min).max(r.t_max - m.bounds.1))),
                 ),
                 (
-                    "log10 |heat change| / initial excess heat (-16: none)".into(),
+                    "log10 |heat change| / initial excess heat [-] (-16: none)".into(),
                     every(&|_, r| lg(r.energy_drift.abs())),
                 ),
             ],
