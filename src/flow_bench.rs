@@ -526,14 +526,16 @@ struct RunOut {
 }
 
 /// The maximum (or minimum) of `y(t)` over rows in `[t0, t1]`, refined by the parabola through
-/// the extreme sample and its neighbours: (value, time).
+/// the extreme sample and its neighbours when both lie in the window too (an extreme at the
+/// window's edge is the sample itself: no sample outside the window is used): (value, time).
 fn extremum(rows: &[Row], y: impl Fn(&Row) -> f64, window: [f64; 2], max: bool) -> (f64, f64) {
     let s = if max { 1.0 } else { -1.0 };
     let idx: Vec<usize> = (0..rows.len()).filter(|&i| rows[i].time >= window[0] && rows[i].time <= window[1]).collect();
     let Some(&k) = idx.iter().max_by(|&&a, &&b| (s * y(&rows[a])).total_cmp(&(s * y(&rows[b])))) else {
         return (f64::NAN, f64::NAN);
     };
-    if k == 0 || k + 1 >= rows.len() {
+    let inside = |i: usize| rows[i].time >= window[0] && rows[i].time <= window[1];
+    if k == 0 || k + 1 >= rows.len() || !inside(k - 1) || !inside(k + 1) {
         return (y(&rows[k]), rows[k].time);
     }
     let (t0, t1, t2) = (rows[k - 1].time, rows[k].time, rows[k + 1].time);
@@ -1506,5 +1508,9 @@ mod tests {
         assert!((t - 0.737).abs() < 1e-12 && (v - 1.0).abs() < 1e-12, "{v} at {t}");
         let (v, t) = extremum(&rows, |r| r.rise_velocity, [0.0, 0.35], true);
         assert_eq!((v, t), (rows[3].rise_velocity, rows[3].time));
+        // the window ends between the last sample in it and the true maximum: the parabola would
+        // need the sample after the window, and would put the maximum outside it
+        let (v, t) = extremum(&rows, |r| r.rise_velocity, [0.0, 0.72], true);
+        assert_eq!((v, t), (rows[7].rise_velocity, rows[7].time));
     }
 }

@@ -8,6 +8,7 @@
 //! - `fig5_consistency`: the particles' consistency error against time (particle schemes);
 //! - `fig6_profiles_schemes`, `fig7_linf_time_schemes`, `fig8_variance_schemes`: every scheme
 //!   side by side at the figure resolution;
+//! - `fig15_work_precision`: each scheme's error against the cost of its runs ([`cost_figure`]);
 //! - for a case without a reference but with mesh fields (the mixing layer), instead of 1–4 and
 //!   6–8: `fig9_field_<scheme>`, `fig10_field_compare`, `fig11_history`, `fig12_pdf` (see
 //!   [`field_figures`]).
@@ -960,10 +961,90 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
     };
     written.extend(save(&fig, out, "fig4_convergence")?);
     written.extend(comparison_figures(out, s, &labels)?);
+    written.extend(cost_figure(out, s, &labels)?);
     if s.case.kind.mid_plane() {
         written.extend(section_figures(out, s, &labels, reference)?);
     }
     Ok(written)
+}
+
+/// `fig15_work_precision`: each scheme's error at the last output (L_inf, L_2) against what its
+/// runs cost (the wall time of its own steps, and its sample-steps: samples x scheme steps), one
+/// line per scheme through its resolutions, log-log: the diagram that compares methods at equal
+/// cost. The wall time is this machine's, as measured in this study.
+fn cost_figure(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Vec<PathBuf>> {
+    let runs_of = |label: &str| -> Vec<&Run> {
+        let mut r: Vec<&Run> = s.runs.iter().filter(|r| r.label == label).collect();
+        r.sort_by_key(|r| r.resolution);
+        r
+    };
+    let error = |r: &Run, m: Metric| {
+        s.summary.iter().find(|row| row.scheme == r.label && row.resolution == r.resolution).and_then(|row| row.get(m))
+    };
+    let panel = |x_desc: &str, y_desc: &str, m: Metric, cost: &dyn Fn(&Run) -> f64| Lines {
+        title: String::new(),
+        x_desc: x_desc.into(),
+        y_desc: y_desc.into(),
+        series: labels
+            .iter()
+            .map(|l| {
+                let pts = runs_of(l)
+                    .into_iter()
+                    .filter_map(|r| Some((cost(r), error(r, m)?)))
+                    .filter(|p| p.0 > 0.0 && p.1 > 0.0 && p.0.is_finite() && p.1.is_finite())
+                    .collect();
+                (l.to_string(), pts)
+            })
+            .filter(|(_, p): &(String, Vec<(f64, f64)>)| !p.is_empty())
+            .collect(),
+        log_x: true,
+        log_y: true,
+        equal_aspect: false,
+        decades: false,
+        markers: true,
+        guides: vec![],
+        legend: SeriesLabelPosition::UpperRight,
+    };
+    let wall = |r: &Run| r.wall_s;
+    let steps = |r: &Run| (r.samples * r.steps * r.substeps.max(1)) as f64;
+    let panels = vec![
+        panel("wall time of the run [s]", "L_inf at the last output [% of ΔT]", Metric::LinfFinal, &wall),
+        panel("wall time of the run [s]", "L_2 at the last output [% of ΔT]", Metric::L2Final, &wall),
+        panel("sample-steps [-]", "L_inf at the last output [% of ΔT]", Metric::LinfFinal, &steps),
+        panel("sample-steps [-]", "L_2 at the last output [% of ΔT]", Metric::L2Final, &steps),
+    ];
+    if panels.iter().any(|p| p.series.is_empty()) {
+        return Ok(Vec::new());
+    }
+    let threads = s.runs.first().map_or(0, |r| r.threads);
+    let fig = LinesGrid {
+        title: format!("{}: error against cost, every resolution ({threads} threads)", s.case.meta.title),
+        panels,
+    };
+    save(&fig, out, "fig15_work_precision")
+}
+
+/// Line charts side by side, two to a row, each drawn as a [`Lines`] without its title.
+struct LinesGrid {
+    title: String,
+    panels: Vec<Lines>,
+}
+
+impl Figure for LinesGrid {
+    fn size(&self) -> (u32, u32) {
+        (1500, 560 * self.panels.len().div_ceil(2).max(1) as u32 + 50)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let root = root.titled(&self.title, (FONT, 28)).map_err(err)?;
+        let layout = (self.panels.len().div_ceil(2).max(1), self.panels.len().clamp(1, 2));
+        for (area, p) in root.split_evenly(layout).iter().zip(&self.panels) {
+            p.draw_on(area)?;
+        }
+        Ok(())
+    }
 }
 
 /// Figures of a three-dimensional case with a reference, at the figure resolution:
