@@ -17,6 +17,7 @@
 //! (`h = 1 / N`).
 
 use crate::cases::keys::{Key, KeyTable};
+use crate::checkpoint::{Checkpoints, RunState};
 use crate::hot_bubble::{HeatTable, Lockstep};
 use crate::report::{self, plot};
 use anyhow::{anyhow, bail, Context, Result};
@@ -489,7 +490,7 @@ fn metric_value_name(name: &str) -> Option<&str> {
 }
 
 /// One row of a run's series.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 struct Row {
     step: usize,
     time: f64,
@@ -504,6 +505,30 @@ struct Row {
     divergence: f64,
     pressure_iterations: usize,
     viscous_iterations: usize,
+}
+
+/// What the time loop of [`run_one`] carries from one step to the next besides the solver and
+/// the schemes; a checkpoint keeps it ([`crate::checkpoint`]).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct Progress {
+    rows: Vec<Row>,
+    /// The fraction field at the snapshot times: (time, its grid, f).
+    snapshots: Vec<(f64, Grid, Vec<f64>)>,
+    /// Snapshot times [s] not yet reached, the next first.
+    snap_at: Vec<f64>,
+    /// The time of the grid sequencing's refinement [s] while not yet reached.
+    refine_at: Option<f64>,
+    /// The last step on the grid of N / 2.
+    refined_at_step: Option<usize>,
+    /// The time of the next progress line [s].
+    next_line: f64,
+    /// Step times and wall time [s] of the run's own grid, and the run's wall time, before the
+    /// process that goes on from a checkpoint.
+    times: StepTimes,
+    wall_s: f64,
+    run_wall_s: f64,
+    /// The initial volume of fluid 1 [m^3 or m^2].
+    v0: f64,
 }
 
 /// One resolution's run.
@@ -548,7 +573,7 @@ fn extremum(rows: &[Row], y: impl Fn(&Row) -> f64, window: [f64; 2], max: bool) 
     (yv, tv)
 }
 
-fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
+fn run_one(b: &Benchmark, n: usize, vtk: bool, keep: Option<&Checkpoints>) -> Result<RunOut> {
     let f = &b.flow;
     let d = f.size.len();
     let up = d - 1;
@@ -565,7 +590,7 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
         Grid::new(cells, h, bc).map_err(|e| anyhow!("{}: resolution {n}: {e}", b.path.display()))
     };
     // grid sequencing: the start on the grid of n / 2, refined at `refine_at`
-    let mut refine_at = f.refine_at;
+    let refine_at = f.refine_at;
     let grid = grid_at(if refine_at.is_some() { n / 2 } else { n })?;
     let mut g3 = [0.0; 3];
     g3[up] = -f.gravity;
@@ -598,10 +623,10 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
         viscous_tol: f.viscous_tol.unwrap_or(1e-10),
     };
     let frac = ball_fraction(&grid, c3, f.radius, true);
-    let mut solver =
-        TwoPhase::new(&grid, params, frac).map_err(|e| anyhow!("{}: resolution {n}: {e}", b.path.display()))?;
+    let mut solver = TwoPhase::new(&grid, params.clone(), frac)
+        .map_err(|e| anyhow!("{}: resolution {n}: {e}", b.path.display()))?;
     let v0 = volume(&grid, solver.fraction());
-    let mut rows = vec![Row {
+    let rows = vec![Row {
         step: 0,
         time: 0.0,
         dt: 0.0,
@@ -614,7 +639,6 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
         pressure_iterations: 0,
         viscous_iterations: 0,
     }];
-    let mut times = StepTimes::default();
     let mut heat = match &b.heat {
         Some(h) => Some(Lockstep::new(
             h,
@@ -641,12 +665,42 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
         snapshots.push((0.0, grid.clone(), solver.fraction().to_vec()));
         snap_at.remove(0);
     }
+    let mut pr = Progress {
+        rows,
+        snapshots,
+        snap_at,
+        refine_at,
+        refined_at_step: None,
+        next_line: 0.1 * f.t_end,
+        times: StepTimes::default(),
+        wall_s: 0.0,
+        run_wall_s: 0.0,
+        v0,
+    };
+    // an interrupted run of this study goes on from its checkpoint
+    let kept = match keep {
+        Some(k) => k.take(n)?,
+        None => None,
+    };
+    if let Some(state) = kept {
+        (solver, pr) = state.restore(params, heat.as_mut(), &keep.expect("taken from it").path(n))?;
+        if solver.time() < f.t_end * (1.0 - 1e-12) {
+            eprintln!(
+                "{}: resolution {n}: resumed at step {} (t = {:.4e} s) from an interrupted run",
+                b.name,
+                solver.steps(),
+                solver.time()
+            );
+        } else {
+            eprintln!("{}: resolution {n}: taken from an interrupted run ({} steps)", b.name, solver.steps());
+        }
+    }
     let mut start = std::time::Instant::now();
     let run_start = start;
-    let mut refined_at_step = None;
+    let mut kept_at = start;
+    let mut stepped = false;
     // without a terminal the bar hides itself: a line at every tenth of the run instead
     let lines = !std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let mut next_line = 0.1 * f.t_end;
     let bar = indicatif::ProgressBar::new(((f.t_end / solver.stable_dt()).ceil() as u64).max(1));
     bar.set_style(
         indicatif::ProgressStyle::with_template("{msg:24} [{bar:40}] {pos}/{len} steps (estimated), {elapsed} elapsed")
@@ -655,7 +709,8 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
     );
     bar.set_message(format!("{} h=1/{n}", b.name));
     while solver.time() < f.t_end * (1.0 - 1e-12) {
-        let target = snap_at.first().copied().unwrap_or(f.t_end).min(f.t_end).min(refine_at.unwrap_or(f64::INFINITY));
+        let target =
+            pr.snap_at.first().copied().unwrap_or(f.t_end).min(f.t_end).min(pr.refine_at.unwrap_or(f64::INFINITY));
         let remaining = target - solver.time();
         let mut dt = solver.stable_dt();
         if dt >= remaining {
@@ -668,21 +723,22 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
         let rep = solver
             .step_recording(dt, heat.is_some().then_some(&mut sweeps))
             .map_err(|e| anyhow!("{}: resolution {n}: step {}: {e}", b.path.display(), solver.steps() + 1))?;
-        times.add(&rep.times);
+        pr.times.add(&rep.times);
+        stepped = true;
         if let (Some(h), Some((f0, u0))) = (heat.as_mut(), before) {
             h.step(solver.steps(), solver.time(), &f0, solver.fraction(), &u0, &sweeps, dt)
                 .map_err(|e| anyhow!("{}: resolution {n}: step {}: {e}", b.path.display(), solver.steps()))?;
         }
         let grid = solver.grid();
         let fr = solver.fraction();
-        rows.push(Row {
+        pr.rows.push(Row {
             step: solver.steps(),
             time: solver.time(),
             dt,
             centroid: centroid(grid, fr)[up],
             rise_velocity: rise(grid, fr, solver.velocity()),
             shape: shape_of(grid, fr),
-            volume_change: (volume(grid, fr) - v0) / v0,
+            volume_change: (volume(grid, fr) - pr.v0) / pr.v0,
             speed_max: (0..grid.len())
                 .map(|c| cell_velocity(grid, solver.velocity(), c).iter().map(|v| v * v).sum::<f64>().sqrt())
                 .fold(0.0, f64::max),
@@ -690,13 +746,13 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
             pressure_iterations: rep.pressure_iterations,
             viscous_iterations: rep.viscous_iterations,
         });
-        if let Some(&ts) = snap_at.first() {
+        if let Some(&ts) = pr.snap_at.first() {
             if solver.time() >= ts * (1.0 - 1e-12) {
-                snapshots.push((ts, solver.grid().clone(), solver.fraction().to_vec()));
-                snap_at.remove(0);
+                pr.snapshots.push((ts, solver.grid().clone(), solver.fraction().to_vec()));
+                pr.snap_at.remove(0);
             }
         }
-        if let Some(tr) = refine_at {
+        if let Some(tr) = pr.refine_at {
             if solver.time() >= tr * (1.0 - 1e-12) {
                 eprintln!(
                     "{}: resolution {n}: refined from {} at t = {:.4e} s after {} steps, {:.0} s",
@@ -709,29 +765,43 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
                 solver = solver.refined().map_err(|e| {
                     anyhow!("{}: resolution {n}: refining at step {}: {e}", b.path.display(), solver.steps())
                 })?;
-                refine_at = None;
-                refined_at_step = Some(solver.steps());
+                pr.refine_at = None;
+                pr.refined_at_step = Some(solver.steps());
                 // the cost reported is the fine grid's
-                times = StepTimes::default();
+                pr.times = StepTimes::default();
+                pr.wall_s = 0.0;
                 start = std::time::Instant::now();
             }
         }
-        if lines && solver.time() >= next_line * (1.0 - 1e-12) {
+        if lines && solver.time() >= pr.next_line * (1.0 - 1e-12) {
             eprintln!(
                 "{}: resolution {n}: t = {:.4e} s ({:.0} %), {} steps, {:.0} s",
                 b.name,
                 solver.time(),
                 100.0 * solver.time() / f.t_end,
                 solver.steps(),
-                start.elapsed().as_secs_f64()
+                pr.wall_s + start.elapsed().as_secs_f64()
             );
-            next_line += 0.1 * f.t_end;
+            pr.next_line += 0.1 * f.t_end;
         }
         bar.inc(1);
         bar.set_length(bar.position() + ((f.t_end - solver.time()) / solver.stable_dt()).ceil() as u64);
+        if let Some(k) = keep.filter(|k| k.due(kept_at)) {
+            let mut now = pr.clone();
+            now.wall_s += start.elapsed().as_secs_f64();
+            now.run_wall_s += run_start.elapsed().as_secs_f64();
+            k.keep(n, RunState::of(&solver, now, heat.as_ref())?)?;
+            kept_at = std::time::Instant::now();
+        }
     }
     bar.finish_and_clear();
-    let wall = start.elapsed().as_secs_f64();
+    pr.wall_s += start.elapsed().as_secs_f64();
+    pr.run_wall_s += run_start.elapsed().as_secs_f64();
+    // the finished run is kept until the study's results are written
+    if let Some(k) = keep.filter(|_| stepped) {
+        k.keep(n, RunState::of(&solver, pr.clone(), heat.as_ref())?)?;
+    }
+    let Progress { rows, snapshots, times, refined_at_step, wall_s: wall, run_wall_s, .. } = pr;
     let grid = solver.grid().clone();
     let last = *rows.last().expect("at least the initial row");
     let mut m = BTreeMap::new();
@@ -797,7 +867,7 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool) -> Result<RunOut> {
     m.insert("pressure_iterations_mean".into(), mean(|r| r.pressure_iterations));
     m.insert("viscous_iterations_mean".into(), mean(|r| r.viscous_iterations));
     m.insert("steps".into(), steps as f64);
-    m.insert("wall_s".into(), run_start.elapsed().as_secs_f64());
+    m.insert("wall_s".into(), run_wall_s);
     m.insert("cells_per_s".into(), (grid.len() * fine_steps) as f64 / wall);
     let refs: Vec<(String, f64)> = b.reference.iter().map(|(k, v)| (k.clone(), *v)).collect();
     for (k, r) in refs {
@@ -842,13 +912,16 @@ fn outline(g: &Grid, f: &[f64]) -> Vec<(f64, f64)> {
     pts
 }
 
-/// Run the benchmark at `resolutions`, write `out`, and return the summary.
+/// Run the benchmark at `resolutions`, write `out`, and return the summary. With `keep`, each
+/// run is checkpointed there and an interrupted run of the same study goes on from its
+/// checkpoint ([`crate::checkpoint`]); they are removed once `out` is written.
 pub fn study(
     b: &Benchmark,
     resolutions: &[usize],
     out: &Path,
     command: &str,
     vtk: bool,
+    keep: Option<&Checkpoints>,
 ) -> Result<Vec<(usize, BTreeMap<String, f64>)>> {
     b.check_resolutions(resolutions)?;
     for n in resolutions {
@@ -874,7 +947,7 @@ pub fn study(
     let mut runs = Vec::new();
     for &n in resolutions {
         eprintln!("{}: resolution {n} ...", b.name);
-        let r = run_one(b, n, vtk)?;
+        let r = run_one(b, n, vtk, keep)?;
         let fine_steps = r.rows.len() - 1 - r.metrics.get("refined_at_step").map_or(0, |k| *k as usize);
         eprintln!(
             "{}: resolution {n}: {fine_steps} steps{} in {:.1} s (vof {:.1}, curvature {:.1}, momentum {:.1}, viscous {:.1}, pressure {:.1})",
@@ -899,6 +972,9 @@ pub fn study(
         runs.push(r);
     }
     write(b, &runs, out, command)?;
+    if let Some(k) = keep {
+        k.finish();
+    }
     Ok(runs.into_iter().map(|r| (r.n, r.metrics)).collect())
 }
 
@@ -1160,7 +1236,7 @@ pub fn check(spec: &str, from: Option<&Path>) -> Result<(Benchmark, Vec<FlowVerd
         );
         let tmp = tempfile::tempdir()?;
         let out = tmp.path().join(&b.name);
-        let summary = study(&b, &need, &out, "check --live", false)?;
+        let summary = study(&b, &need, &out, "check --live", false, None)?;
         let v = evaluate(&b, &|n, m| summary.iter().find(|(r, _)| *r == n).and_then(|(_, s)| s.get(m).copied()));
         return Ok((b, v, "run now".into()));
     };
@@ -1377,9 +1453,9 @@ mod tests {
         short.flow.t_end = 1.0;
         short.flow.velocity_window = [0.0, 1.0];
         short.flow.snapshot_times = Some(vec![0.25, 1.0]);
-        let direct = run_one(&short, 40, false).unwrap();
+        let direct = run_one(&short, 40, false, None).unwrap();
         short.flow.refine_at = Some(0.5);
-        let seq = run_one(&short, 40, false).unwrap();
+        let seq = run_one(&short, 40, false, None).unwrap();
         assert_eq!(seq.grid.n, direct.grid.n);
         let k = seq.metrics["refined_at_step"] as usize;
         assert!(seq.rows[k].time == 0.5 && k > 0 && k + 1 < seq.rows.len());

@@ -249,7 +249,7 @@ struct Frame<'a> {
 }
 
 /// One step's measures of one scheme.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub struct HeatRow {
     pub step: usize,
     /// [s]
@@ -270,6 +270,7 @@ pub struct HeatRow {
 }
 
 /// What a scheme looked like at one output time.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Snapshot {
     pub t_star: f64,
     /// `T` [K] on the section through the grid's middle across y, `[nx, nz]`.
@@ -308,6 +309,33 @@ pub struct Lockstep {
     pub vtk: Option<Vec<(String, String)>>,
     /// (time, fraction) at the outputs, for the sections' outline.
     pub fractions: Vec<(f64, Vec<f64>)>,
+}
+
+/// What a [`Lockstep`] carries from one step to the next, for a checkpoint
+/// ([`crate::checkpoint`]): each scheme's own state ([`schemes::State`]) and what was measured
+/// of it, the output times not yet reached, the outputs' fractions and VTK files. The grid, the
+/// mesh and the problem are the construction's.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct LockstepState {
+    members: Vec<MemberState>,
+    pending: Vec<f64>,
+    vtk: Option<Vec<(String, String)>>,
+    fractions: Vec<(f64, Vec<f64>)>,
+}
+
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+struct MemberState {
+    label: String,
+    carrier: schemes::State,
+    rows: Vec<HeatRow>,
+    snapshots: Vec<Snapshot>,
+    diverged: Option<(usize, f64, String)>,
+    e0: f64,
+    excess0: f64,
+    bounds: (f64, f64),
+    gas0: f64,
+    wall: f64,
+    substeps_max: usize,
 }
 
 /// A scheme's `T` per cell: the finite volume's, or the heat-capacity-weighted mean of the
@@ -427,6 +455,70 @@ impl Lockstep {
         }
         l.output_if_due(0.0, f, &frame.facets)?;
         Ok(l)
+    }
+
+    /// Everything the schemes carry from one step to the next ([`LockstepState`]).
+    pub fn state(&self) -> Result<LockstepState> {
+        let mut members = Vec::new();
+        for m in &self.members {
+            let carrier = match &m.carrier {
+                Carrier::Volume(h) => h.state(),
+                Carrier::Particles(s) => {
+                    s.state().ok_or_else(|| anyhow!("scheme `{}`: `{}` keeps no checkpoint", m.label, s.name()))?
+                }
+            };
+            members.push(MemberState {
+                label: m.label.clone(),
+                carrier,
+                rows: m.rows.clone(),
+                snapshots: m.snapshots.clone(),
+                diverged: m.diverged.clone(),
+                e0: m.e0,
+                excess0: m.excess0,
+                bounds: m.bounds,
+                gas0: m.gas0,
+                wall: m.wall,
+                substeps_max: m.substeps_max,
+            });
+        }
+        Ok(LockstepState {
+            members,
+            pending: self.pending.clone(),
+            vtk: self.vtk.clone(),
+            fractions: self.fractions.clone(),
+        })
+    }
+
+    /// Take up a [`Self::state`] of the lockstep built as this one was (same `[heat]`, grid
+    /// and `vtk`): every scheme then steps on as the one that made it would have.
+    pub fn restore(&mut self, s: LockstepState) -> Result<()> {
+        let labels = |v: Vec<&str>| v.join(", ");
+        if s.members.len() != self.members.len()
+            || s.members.iter().zip(&self.members).any(|(a, b)| a.label != b.label)
+            || s.vtk.is_some() != self.vtk.is_some()
+        {
+            bail!(
+                "the checkpoint carries the schemes {} (VTK {}), this run {} (VTK {})",
+                labels(s.members.iter().map(|m| m.label.as_str()).collect()),
+                s.vtk.is_some(),
+                labels(self.members.iter().map(|m| m.label.as_str()).collect()),
+                self.vtk.is_some()
+            );
+        }
+        for (m, k) in self.members.iter_mut().zip(s.members) {
+            match &mut m.carrier {
+                Carrier::Volume(h) => h.restore(k.carrier),
+                Carrier::Particles(p) => p.restore(k.carrier),
+            }
+            .map_err(|e| anyhow!("scheme `{}`: {e}", m.label))?;
+            m.rows = k.rows;
+            m.snapshots = k.snapshots;
+            m.diverged = k.diverged;
+            (m.e0, m.excess0, m.bounds, m.gas0, m.wall, m.substeps_max) =
+                (k.e0, k.excess0, k.bounds, k.gas0, k.wall, k.substeps_max);
+        }
+        (self.pending, self.vtk, self.fractions) = (s.pending, s.vtk, s.fractions);
+        Ok(())
     }
 
     /// Output times [s] not yet reached, the next first (the flow lands its steps on them).

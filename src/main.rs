@@ -6,6 +6,7 @@
 mod bench;
 mod build;
 mod case;
+mod checkpoint;
 mod cases;
 mod check;
 mod consistency;
@@ -106,6 +107,13 @@ struct StudyArgs {
     /// per run) under OUT/vtk, as `[output] vtk = true` in the case file does.
     #[arg(long)]
     vtk: bool,
+    /// Two-phase cases (the flow benchmarks, the hot bubble): keep the state of the run in
+    /// `.OUT.resume/` beside the output folder every this many seconds of wall time (0: after
+    /// every step), so that the same study started again after an interruption goes on from
+    /// there and writes the same results, bit for bit (wall times aside); finished resolutions
+    /// are kept too. The folder is removed once the results are written.
+    #[arg(long, value_name = "SECONDS", default_value_t = 300.0)]
+    checkpoint_every: f64,
 }
 
 #[derive(clap::Args)]
@@ -453,7 +461,8 @@ fn run_flow_study(a: &StudyArgs, path: &std::path::Path, variant: Option<&str>) 
         command +=
             &format!(" --resolutions {}", resolutions.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(","));
     }
-    let summary = flow_bench::study(&b, &resolutions, &out, &command, a.vtk)?;
+    let keep = checkpoint::Checkpoints::beside(&out, &b, &resolutions, a.vtk, a.checkpoint_every)?;
+    let summary = flow_bench::study(&b, &resolutions, &out, &command, a.vtk, Some(&keep))?;
     for (n, m) in &summary {
         let show: Vec<String> = m.iter().map(|(k, v)| format!("{k} = {v:.5e}")).collect();
         println!("h = 1/{n}: {}", show.join(", "));

@@ -61,7 +61,7 @@ pub fn read(path: &Path) -> Result<Part> {
 }
 
 /// A decoding error in words (the decoder's own text is its debug form).
-fn cbor_error(e: ciborium::de::Error<std::io::Error>) -> String {
+pub fn cbor_error(e: ciborium::de::Error<std::io::Error>) -> String {
     use ciborium::de::Error;
     let at = |o: Option<usize>| o.map_or(String::new(), |o| format!(" at byte {o}"));
     match e {

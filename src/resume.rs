@@ -12,6 +12,14 @@ use crate::study::Run;
 use anyhow::Result;
 use std::path::{Path, PathBuf};
 
+/// The resume folder of a study whose results go to `out`: `.NAME.resume` beside it (the
+/// flow benchmarks keep their checkpoints there too, [`crate::checkpoint`]).
+pub fn folder_beside(out: &Path) -> PathBuf {
+    let name = out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    parent.join(format!(".{name}.resume"))
+}
+
 pub struct Resume<'a> {
     pub dir: PathBuf,
     split: Split<'a>,
@@ -20,9 +28,7 @@ pub struct Resume<'a> {
 impl<'a> Resume<'a> {
     /// The resume folder of a study whose results go to `out`.
     pub fn beside(out: &Path, split: Split<'a>) -> Self {
-        let name = out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        Resume { dir: parent.join(format!(".{name}.resume")), split }
+        Resume { dir: folder_beside(out), split }
     }
 
     /// The runs of job `id` that an interrupted run of this same study finished, if it did.

@@ -72,8 +72,9 @@ use crate::cleary_monaghan::{bounded_pass, CloseRange, ConductivityMean, Operato
 use crate::interface::PlaneFraction;
 use crate::kernel::ThermalKernel;
 use crate::mesh::{Flow, Mesh};
-use crate::particles::{advect_midpoint, seed_jittered, Jitter, Particles};
-use crate::{ParamReader, Params, Problem, Samples, SchemeError, Transport, Work};
+use crate::particles::{advect_midpoint, particle_state, restore_particles, seed_jittered, Jitter, Particles};
+use crate::state::{flatten3, unflatten3};
+use crate::{ParamReader, Params, Problem, Samples, SchemeError, State, Transport, Work};
 
 /// How particles move.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -422,6 +423,42 @@ impl Transport for Elpmp {
 
     fn volume_sums(&mut self) -> Option<Vec<f64>> {
         Some(self.volume_sum())
+    }
+
+    /// The particles in their order, their smoothing lengths, normalisations, depths and
+    /// residual velocities, the stable step of the last pass, the initial mean volume sum and
+    /// the last step's work; the workspace's neighbour lists are built anew from the positions
+    /// at every pass.
+    fn state(&self) -> Option<State> {
+        Some(
+            particle_state(self.name(), &self.p)
+                .real("h", self.h.clone())
+                .real("cn", self.cn.clone())
+                .real("depth", self.depth.clone())
+                .real("residual", flatten3(&self.residual))
+                .real("dt_limit", [self.dt_limit])
+                .real("phi0", [self.phi0])
+                .count("work", [self.work.pairs, self.work.cell_updates]),
+        )
+    }
+
+    fn restore(&mut self, mut s: State) -> Result<(), SchemeError> {
+        s.expect(self.name())?;
+        let n = self.p.len();
+        let p = restore_particles(&mut s, n)?;
+        let h = s.take_reals("h", Some(n))?;
+        let cn = s.take_reals("cn", Some(n))?;
+        let depth = s.take_reals("depth", None)?;
+        if !(depth.is_empty() || depth.len() == n) {
+            return Err(SchemeError::Setup(format!("state of `elpmp`: {} depths for {n} particles", depth.len())));
+        }
+        let residual = unflatten3(&s.take_reals("residual", Some(3 * n))?);
+        let (dt_limit, phi0) = (s.take_real("dt_limit")?, s.take_real("phi0")?);
+        let work = s.take_counts("work", Some(2))?;
+        (self.p, self.h, self.cn, self.depth, self.residual, self.dt_limit, self.phi0) =
+            (p, h, cn, depth, residual, dt_limit, phi0);
+        self.work = Work { pairs: work[0], cell_updates: work[1] };
+        Ok(())
     }
 }
 

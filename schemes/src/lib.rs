@@ -16,6 +16,9 @@ pub mod mesh;
 pub mod neighbours;
 pub mod particles;
 pub mod sph;
+pub mod state;
+
+pub use state::State;
 
 /// The guide to adding a scheme (`docs/adding-a-scheme.md`): its example is run as a doctest,
 /// so the guide cannot fall behind the trait.
@@ -196,6 +199,18 @@ pub trait Transport: Send {
         }
         num.zip_mut_with(&den, |a, &b| *a = if b > 0.0 { *a / b } else { f64::NAN });
         num
+    }
+    /// Everything the scheme keeps between steps that its later steps read ([`state`]), for a
+    /// checkpoint; `None` where the scheme cannot be checkpointed.
+    fn state(&self) -> Option<State> {
+        None
+    }
+    /// Take up `state` ([`Self::state`] of a scheme built from the same problem and parameters):
+    /// the steps after it are those the scheme that made it would have taken, bit for bit.
+    /// Refuses a state of another scheme or of another size.
+    fn restore(&mut self, state: State) -> Result<(), SchemeError> {
+        let _ = state;
+        Err(SchemeError::Setup(format!("scheme `{}` cannot be restored from a checkpoint", self.name())))
     }
 }
 

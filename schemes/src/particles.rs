@@ -20,7 +20,7 @@
 //! exactly as it is.
 
 use crate::mesh::{Flow, Mesh};
-use crate::{ParamReader, Problem, Samples, SchemeError};
+use crate::{ParamReader, Problem, Samples, SchemeError, State};
 use rayon::prelude::*;
 
 /// Particles as a struct of arrays. Positions [m], temperature [K], volume `V_i = M_i / rho_i`
@@ -50,6 +50,31 @@ impl Particles {
     pub fn samples(&self) -> Samples<'_> {
         Samples { x: &self.x, y: &self.y, z: &self.z, t: &self.t, w: &self.heat_capacity, phase: &self.phase }
     }
+}
+
+/// A particle scheme's [`State`] holding `p` (every array, in the particles' order).
+pub fn particle_state(scheme: &str, p: &Particles) -> State {
+    State::new(scheme)
+        .real("x", p.x.clone())
+        .real("y", p.y.clone())
+        .real("z", p.z.clone())
+        .real("t", p.t.clone())
+        .real("volume", p.volume.clone())
+        .real("heat_capacity", p.heat_capacity.clone())
+        .byte("phase", p.phase.clone())
+}
+
+/// The `n` particles of a [`particle_state`].
+pub fn restore_particles(s: &mut State, n: usize) -> Result<Particles, SchemeError> {
+    Ok(Particles {
+        x: s.take_reals("x", Some(n))?,
+        y: s.take_reals("y", Some(n))?,
+        z: s.take_reals("z", Some(n))?,
+        t: s.take_reals("t", Some(n))?,
+        volume: s.take_reals("volume", Some(n))?,
+        heat_capacity: s.take_reals("heat_capacity", Some(n))?,
+        phase: s.take_bytes("phase", Some(n))?,
+    })
 }
 
 /// The particle state a pair pass reads, in the particles' order or in the cell order of a

@@ -27,8 +27,9 @@
 use crate::cleary_monaghan::{bounded_pass, CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
 use crate::kernel::ThermalKernel;
 use crate::mesh::{Flow, Mesh};
-use crate::particles::{advect_midpoint, seed_jittered, Jitter, Particles};
-use crate::{ParamReader, Params, Problem, Samples, SchemeError, Transport, Work};
+use crate::particles::{advect_midpoint, particle_state, restore_particles, seed_jittered, Jitter, Particles};
+use crate::state::{flatten3, unflatten3};
+use crate::{ParamReader, Params, Problem, Samples, SchemeError, State, Transport, Work};
 
 pub struct Sph {
     mesh: Mesh,
@@ -136,6 +137,34 @@ impl Transport for Sph {
     fn volume_sums(&mut self) -> Option<Vec<f64>> {
         let v = ParticleView { volume: &self.seeded_volume, ..view(&self.p, &self.h, &self.ones) };
         Some(Operator::volume_sum(&mut self.ws, &v))
+    }
+
+    /// The particles in their order (the volumes of the last density summation), their
+    /// smoothing lengths, seeded volumes and residual velocities, the stable step of the last
+    /// pass and the last step's work; the neighbour lists are built anew at every pass.
+    fn state(&self) -> Option<State> {
+        Some(
+            particle_state(self.name(), &self.p)
+                .real("h", self.h.clone())
+                .real("seeded_volume", self.seeded_volume.clone())
+                .real("residual", flatten3(&self.residual))
+                .real("dt_limit", [self.dt_limit])
+                .count("work", [self.work.pairs, self.work.cell_updates]),
+        )
+    }
+
+    fn restore(&mut self, mut s: State) -> Result<(), SchemeError> {
+        s.expect(self.name())?;
+        let n = self.p.len();
+        let p = restore_particles(&mut s, n)?;
+        let h = s.take_reals("h", Some(n))?;
+        let seeded = s.take_reals("seeded_volume", Some(n))?;
+        let residual = unflatten3(&s.take_reals("residual", Some(3 * n))?);
+        let dt_limit = s.take_real("dt_limit")?;
+        let work = s.take_counts("work", Some(2))?;
+        (self.p, self.h, self.seeded_volume, self.residual, self.dt_limit) = (p, h, seeded, residual, dt_limit);
+        self.work = Work { pairs: work[0], cell_updates: work[1] };
+        Ok(())
     }
 }
 

@@ -20,7 +20,7 @@
 use crate::SchemeError;
 
 /// What bounds an axis at both of its ends.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Boundary {
     /// The two ends are identified.
     Periodic,
@@ -38,7 +38,7 @@ impl Boundary {
 }
 
 /// A uniform grid of cubic cells.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Grid {
     /// Cells per axis.
     pub n: [usize; 3],

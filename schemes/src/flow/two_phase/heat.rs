@@ -101,7 +101,7 @@
 use super::grid::Grid;
 use super::vof::{self, Sweep};
 use crate::finite_volume::Variant;
-use crate::{compensated_sum, SchemeError};
+use crate::{compensated_sum, SchemeError, State};
 use rayon::prelude::*;
 
 /// Heat capacity per volume and conductivity of one fluid.
@@ -204,6 +204,21 @@ impl Heat {
                     + (0.5 * (down + up) - don) * (1.0 / 6.0 - 0.5 * cw + cw * cw / 3.0)
             }
         }
+    }
+
+    /// The temperatures and the last step's switch counts, for a checkpoint (the bounds and
+    /// the fluids are the construction's).
+    pub fn state(&self) -> State {
+        State::new(self.variant.name()).real("t", self.t.clone()).count("switch", [self.switched, self.unresolved])
+    }
+
+    /// Take up a [`Self::state`] of a heat built on the same grid with the same variant.
+    pub fn restore(&mut self, mut s: State) -> Result<(), SchemeError> {
+        s.expect(self.variant.name())?;
+        let t = s.take_reals("t", Some(self.t.len()))?;
+        let c = s.take_counts("switch", Some(2))?;
+        (self.t, self.switched, self.unresolved) = (t, c[0], c[1]);
+        Ok(())
     }
 
     /// Cell temperatures [K].

@@ -85,7 +85,7 @@ pub struct TwoPhaseParams {
 }
 
 /// Wall time of each part of a step [s].
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StepTimes {
     pub vof: f64,
     pub curvature: f64,
@@ -128,6 +128,23 @@ pub struct StepReport {
     pub unsupported_faces: usize,
     /// Wall time of each part.
     pub times: StepTimes,
+}
+
+/// What a [`TwoPhase`] carries from one step to the next, for a checkpoint: its grid (refined
+/// or not), the fractions, face velocities and pressure (the next projection's first guess),
+/// the reference density, time and step count, and the last step's curvature. The solvers'
+/// work arrays and coefficients are set anew at every step, the parameters are the run's.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct TwoPhaseState {
+    pub grid: Grid,
+    pub f: Vec<f64>,
+    pub u: [Vec<f64>; 3],
+    pub p: Vec<f64>,
+    pub rho_ref: f64,
+    pub time: f64,
+    pub steps: usize,
+    pub kappa: Vec<f64>,
+    pub kappa_defined: Vec<bool>,
 }
 
 /// The two-phase solver's state.
@@ -208,6 +225,47 @@ impl TwoPhase {
         next.time = self.time;
         next.steps = self.steps;
         Ok(next)
+    }
+
+    /// The state a checkpoint keeps ([`TwoPhaseState`]).
+    pub fn state(&self) -> TwoPhaseState {
+        TwoPhaseState {
+            grid: self.grid.clone(),
+            f: self.f.clone(),
+            u: self.u.clone(),
+            p: self.p.clone(),
+            rho_ref: self.rho_ref,
+            time: self.time,
+            steps: self.steps,
+            kappa: self.kappa.kappa.clone(),
+            kappa_defined: self.kappa.defined.clone(),
+        }
+    }
+
+    /// The solver of `params` that [`Self::state`] gave `s`: its later steps are those the
+    /// solver would have taken, bit for bit. Refuses a bad grid or arrays of another size.
+    pub fn from_state(params: TwoPhaseParams, s: TwoPhaseState) -> Result<Self, SchemeError> {
+        let grid = Grid::new(s.grid.n, s.grid.h, s.grid.bc)?;
+        let n = grid.len();
+        let sizes = [("f", s.f.len()), ("p", s.p.len()), ("kappa", s.kappa.len()), ("kappa_defined", s.kappa_defined.len())];
+        for (name, len) in sizes.into_iter().chain(s.u.iter().map(|u| ("u", u.len()))) {
+            if len != n {
+                return Err(SchemeError::Setup(format!("two-phase state: `{name}` holds {len} values for {n} cells")));
+            }
+        }
+        Ok(TwoPhase {
+            poisson: VariablePoisson::new(&grid)?,
+            viscous: ViscousSolver::new(&grid),
+            kappa: CurvatureField { kappa: s.kappa, defined: s.kappa_defined },
+            grid,
+            params,
+            f: s.f,
+            u: s.u,
+            p: s.p,
+            rho_ref: s.rho_ref,
+            time: s.time,
+            steps: s.steps,
+        })
     }
 
     pub fn grid(&self) -> &Grid {

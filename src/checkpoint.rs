@@ -1,0 +1,198 @@
+//! Checkpoints of the two-phase runs: the flow benchmarks (`studies/flow/`) and the hot bubble
+//! ([`crate::flow_bench`], [`crate::hot_bubble`]), whose runs last up to hours and do not go
+//! through the scalar studies' runner ([`crate::resume`]).
+//!
+//! # What is kept
+//! A [`RunState`] per resolution: everything that the later steps of the run read, so that a
+//! run started from it writes the numbers of the run never interrupted, bit for bit:
+//! - the two-phase solver ([`schemes::flow::two_phase::solver::TwoPhaseState`]): its grid
+//!   (refined or not, `flow.refine_at`), fractions, face velocities, pressure (the next
+//!   projection's first guess), reference density, time, step count, last curvature;
+//! - the time loop's own ([`crate::flow_bench::Progress`]): the series so far, the snapshots,
+//!   the snapshot and refinement times not yet reached, the step it was refined at, the next
+//!   progress line, the step times and wall time so far;
+//! - the hot bubble's schemes ([`crate::hot_bubble::LockstepState`]): each scheme's own state
+//!   ([`schemes::State`]: particles in their order with what they carry, or the cell
+//!   temperatures) and what was measured of it.
+//!
+//! What a run builds anew from the case file (parameters, kernels, meshes) or at every step
+//! (neighbour lists, solver work arrays) is not kept. Wall times (`wall_s`, `seconds_per_step`,
+//! `cells_per_s`, the step times) go on from what the interrupted run had measured.
+//!
+//! # When and where
+//! Every `study --checkpoint-every SECONDS` of wall time (default 300; 0: after every step),
+//! after the step that passes it, and once more when a resolution's run has finished, into
+//! `.NAME.resume/flow@N.checkpoint` beside the output folder `NAME`
+//! ([`crate::resume::folder_beside`], the scalar studies' resume folder), written aside and
+//! renamed, so that a kill leaves the last whole checkpoint.
+//!
+//! # Taken up
+//! A study started again with the same build ([`crate::build::identity`]), case file text,
+//! case (variant included), resolutions and VTK option takes each resolution's checkpoint: a
+//! finished run whole, an unfinished one at its step, and says so. A checkpoint of another
+//! study is noted (`note:`) and the run starts anew (and replaces it); one that cannot be read
+//! is refused naming it. The folder is removed once the study's results are written.
+
+use crate::flow_bench::{Benchmark, Progress};
+use crate::hot_bubble::{LockstepState, Lockstep};
+use anyhow::{anyhow, bail, Context, Result};
+use schemes::flow::two_phase::solver::{TwoPhase, TwoPhaseParams, TwoPhaseState};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// What the first field of every checkpoint says (one of another format is not taken).
+pub const FORMAT: &str = "elpmp-bench checkpoint 1";
+
+/// The study a checkpoint belongs to: a run is taken up only by the same.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+struct Study {
+    binary: String,
+    case: String,
+    case_path: String,
+    case_text: String,
+    resolutions: Vec<usize>,
+    vtk: bool,
+}
+
+/// One resolution's run at a step.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct RunState {
+    pub solver: TwoPhaseState,
+    pub progress: Progress,
+    pub heat: Option<LockstepState>,
+}
+
+impl RunState {
+    /// The state of a run: its solver, loop and schemes.
+    pub fn of(solver: &TwoPhase, progress: Progress, heat: Option<&Lockstep>) -> Result<Self> {
+        Ok(RunState { solver: solver.state(), progress, heat: heat.map(Lockstep::state).transpose()? })
+    }
+
+    /// The solver of `params` and the loop this state holds, and the schemes of `heat` (built
+    /// as the run built them) set to it; `path` names the checkpoint in a refusal.
+    pub fn restore(
+        self,
+        params: TwoPhaseParams,
+        heat: Option<&mut Lockstep>,
+        path: &Path,
+    ) -> Result<(TwoPhase, Progress)> {
+        let at = |e: &dyn std::fmt::Display| anyhow!("{}: cannot take up the checkpoint: {e}", path.display());
+        let solver = TwoPhase::from_state(params, self.solver).map_err(|e| at(&e))?;
+        match (heat, self.heat) {
+            (Some(h), Some(s)) => h.restore(s).map_err(|e| at(&e))?,
+            (None, None) => {}
+            (h, _) => {
+                let (run, kept) = if h.is_some() { ("carries", "none") } else { ("carries none", "some") };
+                return Err(at(&format!("this run {run} heat, the checkpoint {kept}")));
+            }
+        }
+        Ok((solver, self.progress))
+    }
+}
+
+#[derive(serde::Serialize, serde::Deserialize)]
+struct File {
+    format: String,
+    study: Study,
+    resolution: usize,
+    state: RunState,
+}
+
+/// The checkpoints of one study.
+pub struct Checkpoints {
+    pub dir: PathBuf,
+    /// Seconds of wall time between two checkpoints of a run.
+    every: f64,
+    study: Study,
+}
+
+impl Checkpoints {
+    /// The checkpoints of benchmark `b` at `resolutions` (with VTK files or not) whose results
+    /// go to `out`, one every `every` seconds [s] of a run.
+    pub fn beside(out: &Path, b: &Benchmark, resolutions: &[usize], vtk: bool, every: f64) -> Result<Self> {
+        if !(every.is_finite() && every >= 0.0) {
+            bail!("--checkpoint-every: {every} is not a number of seconds >= 0");
+        }
+        let case_text =
+            std::fs::read_to_string(&b.path).with_context(|| format!("cannot read {}", b.path.display()))?;
+        Ok(Checkpoints {
+            dir: crate::resume::folder_beside(out),
+            every,
+            study: Study {
+                binary: crate::build::identity()?,
+                case: b.name.clone(),
+                case_path: b.path.display().to_string(),
+                case_text,
+                resolutions: resolutions.to_vec(),
+                vtk,
+            },
+        })
+    }
+
+    /// The checkpoint of resolution `n`.
+    pub fn path(&self, n: usize) -> PathBuf {
+        self.dir.join(format!("flow@{n}.checkpoint"))
+    }
+
+    /// Whether a run whose last checkpoint (or start) was at `since` is due one.
+    pub fn due(&self, since: Instant) -> bool {
+        since.elapsed().as_secs_f64() >= self.every
+    }
+
+    /// Keep resolution `n`'s run at `state` (written aside, then renamed over the last).
+    pub fn keep(&self, n: usize, state: RunState) -> Result<()> {
+        std::fs::create_dir_all(&self.dir).with_context(|| format!("cannot create {}", self.dir.display()))?;
+        let path = self.path(n);
+        let file = File { format: FORMAT.into(), study: self.study.clone(), resolution: n, state };
+        let mut bytes = Vec::new();
+        ciborium::into_writer(&file, &mut bytes)
+            .map_err(|e| anyhow!("{}: cannot encode the checkpoint: {e}", path.display()))?;
+        crate::report::write_atomic(&path, &bytes)
+    }
+
+    /// Resolution `n`'s run as an interrupted run of this same study kept it, if it did. A
+    /// checkpoint of another study is noted and left (the run's own replaces it); one that
+    /// cannot be read is refused naming it.
+    pub fn take(&self, n: usize) -> Result<Option<RunState>> {
+        let path = self.path(n);
+        if !path.exists() {
+            return Ok(None);
+        }
+        let bytes = std::fs::read(&path).with_context(|| format!("cannot read checkpoint {}", path.display()))?;
+        let damaged = |e: ciborium::de::Error<std::io::Error>| {
+            anyhow!(
+                "{}: not a readable checkpoint ({}); remove it to run resolution {n} anew",
+                path.display(),
+                crate::part::cbor_error(e)
+            )
+        };
+        #[derive(serde::Deserialize)]
+        struct Tag {
+            format: String,
+        }
+        let tag: Tag = ciborium::from_reader(&bytes[..]).map_err(damaged)?;
+        let note = |why: &str| {
+            eprintln!("note: {} is {why}: running resolution {n} anew", path.display());
+            Ok(None)
+        };
+        if tag.format != FORMAT {
+            return note(&format!("a checkpoint of format `{}` (this build writes `{FORMAT}`)", tag.format));
+        }
+        #[derive(serde::Deserialize)]
+        struct Head {
+            study: Study,
+            resolution: usize,
+        }
+        let head: Head = ciborium::from_reader(&bytes[..]).map_err(damaged)?;
+        if head.study != self.study || head.resolution != n {
+            return note("not of this study (another build, case file, variant, set of resolutions or --vtk)");
+        }
+        let file: File = ciborium::from_reader(&bytes[..]).map_err(damaged)?;
+        Ok(Some(file.state))
+    }
+
+    /// The study's results are written: its checkpoints are no longer needed.
+    pub fn finish(&self) {
+        std::fs::remove_dir_all(&self.dir).ok();
+    }
+}
