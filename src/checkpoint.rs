@@ -34,7 +34,7 @@
 //! is refused naming it. The folder is removed once the study's results are written.
 
 use crate::flow_bench::{Benchmark, Progress};
-use crate::hot_bubble::{LockstepState, Lockstep};
+use crate::hot_bubble::{Lockstep, LockstepState};
 use anyhow::{anyhow, bail, Context, Result};
 use schemes::flow::two_phase::solver::{TwoPhase, TwoPhaseParams, TwoPhaseState};
 use std::path::{Path, PathBuf};

@@ -623,8 +623,8 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool, keep: Option<&Checkpoints>) -> Re
         viscous_tol: f.viscous_tol.unwrap_or(1e-10),
     };
     let frac = ball_fraction(&grid, c3, f.radius, true);
-    let mut solver = TwoPhase::new(&grid, params.clone(), frac)
-        .map_err(|e| anyhow!("{}: resolution {n}: {e}", b.path.display()))?;
+    let mut solver =
+        TwoPhase::new(&grid, params.clone(), frac).map_err(|e| anyhow!("{}: resolution {n}: {e}", b.path.display()))?;
     let v0 = volume(&grid, solver.fraction());
     let rows = vec![Row {
         step: 0,

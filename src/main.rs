@@ -6,9 +6,9 @@
 mod bench;
 mod build;
 mod case;
-mod checkpoint;
 mod cases;
 mod check;
+mod checkpoint;
 mod consistency;
 mod flow_bench;
 mod hot_bubble;

@@ -81,6 +81,58 @@ fn differences(a: &Path, b: &Path) -> Vec<String> {
     d
 }
 
+/// The fields of a two-phase study's summary (`summary.json`, `summary.csv`) that measure the
+/// run itself: the wall times and what is computed from them, the run's (`wall_s`,
+/// `seconds_per_step`, `cells_per_s`, the step times `*_s` of `times`) and each scheme's
+/// (`LABEL.wall_s`, `LABEL.seconds_per_step`).
+fn flow_timed(key: &str) -> bool {
+    let base = key.rsplit('.').next().unwrap_or(key);
+    ["wall_s", "seconds_per_step", "cells_per_s", "vof_s", "curvature_s", "momentum_s", "viscous_s", "pressure_s"]
+        .contains(&base)
+}
+
+/// A two-phase study's file without its [`flow_timed`] fields.
+fn flow_untimed(name: &str, bytes: &[u8]) -> Vec<u8> {
+    if name != "summary.json" && name != "summary.csv" {
+        return bytes.to_vec();
+    }
+    let text = String::from_utf8(bytes.to_vec()).expect("UTF-8");
+    let kept: Vec<String> = if name.ends_with(".json") {
+        let key =
+            |l: &str| l.trim_start().strip_prefix('"').and_then(|k| k.split_once("\":")).map(|(k, _)| k.to_string());
+        text.split('\n').filter(|l| !key(l).is_some_and(|k| flow_timed(&k))).map(String::from).collect()
+    } else {
+        let header: Vec<&str> = text.split('\n').next().unwrap_or("").split(',').collect();
+        let drop: Vec<usize> = (0..header.len()).filter(|&i| flow_timed(header[i])).collect();
+        text.split('\n')
+            .map(|l| {
+                l.split(',')
+                    .enumerate()
+                    .filter(|(i, _)| !drop.contains(i))
+                    .map(|(_, c)| c)
+                    .collect::<Vec<_>>()
+                    .join(",")
+            })
+            .collect()
+    };
+    kept.join("\n").into_bytes()
+}
+
+/// The files that differ between two two-phase studies, or are in one only, but for their
+/// [`flow_timed`] fields.
+fn flow_differences(a: &Path, b: &Path) -> Vec<String> {
+    let (la, lb) = (listing(a), listing(b));
+    let mut d: Vec<String> =
+        la.iter().filter(|n| !lb.contains(n)).chain(lb.iter().filter(|n| !la.contains(n))).cloned().collect();
+    for name in la.iter().filter(|n| lb.contains(n)) {
+        let (x, y) = (std::fs::read(a.join(name)).unwrap(), std::fs::read(b.join(name)).unwrap());
+        if flow_untimed(name, &x) != flow_untimed(name, &y) {
+            d.push(name.clone());
+        }
+    }
+    d
+}
+
 fn ok(args: &[&str]) -> String {
     let o = run(args);
     assert!(o.status.success(), "{args:?}: {}", stderr(&o));
@@ -221,4 +273,114 @@ fn an_interrupted_study_resumed_equals_the_uninterrupted_one() {
     assert!(taken >= 1 && taken == kept, "{kept} kept, {taken} taken: {}", stderr(&o));
     assert!(differences(&whole, &resumed).is_empty(), "{:?}", differences(&whole, &resumed));
     assert!(!keep.exists(), "the resume folder is left after the results were written");
+}
+
+/// Run the two-phase study `args`, checkpointed after every step, and kill it at the first
+/// progress line on stderr for which `kill_at` holds once `checkpoint` exists; the lines it
+/// printed.
+fn interrupt(args: &[&str], checkpoint: &Path, kill_at: impl Fn(&str) -> bool) -> Vec<String> {
+    use std::io::BufRead;
+    let mut child = common::bin()
+        .args([args, &["--checkpoint-every", "0"]].concat())
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut seen = Vec::new();
+    for line in std::io::BufReader::new(child.stderr.take().unwrap()).lines() {
+        let line = line.unwrap();
+        let stop = kill_at(&line) && checkpoint.is_file();
+        seen.push(line);
+        if stop {
+            child.kill().unwrap();
+            child.wait().unwrap();
+            return seen;
+        }
+    }
+    panic!("the study ended before it was killed: {}", seen.join("\n"));
+}
+
+/// The step a resumed run says it went on from (`... resumed at step K (t = ...`).
+fn resumed_at(stderr: &str) -> Vec<usize> {
+    stderr
+        .lines()
+        .filter_map(|l| l.split_once("resumed at step ").and_then(|(_, r)| r.split(' ').next()?.parse().ok()))
+        .collect()
+}
+
+/// The hot bubble (the two-phase flow with a particle scheme of each kind and BQUICK carried in
+/// lockstep) killed mid-run, started again, goes on from its last checkpoint and writes the
+/// files of the run never interrupted, but for the wall times ([`flow_timed`]); the resume
+/// folder is gone once the results are written.
+#[test]
+fn an_interrupted_hot_bubble_resumed_equals_the_uninterrupted_one() {
+    let dir = tmp();
+    let (whole, resumed) = (dir.path().join("whole"), dir.path().join("resumed"));
+    let (w, r) = (whole.to_str().unwrap(), resumed.to_str().unwrap());
+    ok(&["study", "bubble:tiny", "--out", w]);
+    let keep = dir.path().join(".resumed.resume");
+    let steps: usize = {
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(whole.join("summary.json")).unwrap()).unwrap();
+        json["summary"][0]["steps"].as_f64().unwrap() as usize
+    };
+    // killed once 5 steps are done: its last checkpoint is of step 4 or 5, at or after the
+    // first output time (t* = 0.2, step 4), before the second
+    let seen = interrupt(&["study", "bubble:tiny", "--out", r], &keep.join("flow@4.checkpoint"), |l| {
+        l.split_once(" steps, ").and_then(|(a, _)| a.rsplit(' ').next()?.parse::<usize>().ok()).is_some_and(|k| k >= 5)
+    });
+    assert!(!resumed.exists(), "a killed study wrote results: {seen:?}");
+    let o = run(&["study", "bubble:tiny", "--out", r]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let at = resumed_at(&stderr(&o));
+    assert!(at.len() == 1 && at[0] >= 4 && at[0] < steps, "resumed at {at:?} of {steps} steps: {}", stderr(&o));
+    assert_eq!(flow_differences(&whole, &resumed), Vec::<String>::new());
+    assert!(!keep.exists(), "the resume folder is left after the results were written");
+}
+
+/// A flow benchmark refined on the way (`flow.refine_at`) at two resolutions, killed after the
+/// refinement of the second: started again, it takes the first resolution's finished run and
+/// goes on with the second on its fine grid, and writes the files of the study never
+/// interrupted, but for the wall times; a checkpoint of another study is noted and run anew.
+#[test]
+fn an_interrupted_refined_flow_study_resumed_equals_the_uninterrupted_one() {
+    let dir = tmp();
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/flow/hysing.toml")).unwrap();
+    assert!(text.contains("\nt_end = 3.0\n"));
+    let case = dir.path().join("hysing_refined.toml");
+    std::fs::write(&case, text.replace("\nt_end = 3.0\n", "\nt_end = 1.2\nrefine_at = 0.5\n")).unwrap();
+    let c = case.to_str().unwrap();
+    let (whole, resumed) = (dir.path().join("whole"), dir.path().join("resumed"));
+    let (w, r) = (whole.to_str().unwrap(), resumed.to_str().unwrap());
+    ok(&["study", c, "--resolutions", "32,40", "--out", w]);
+    let keep = dir.path().join(".resumed.resume");
+    let seen = interrupt(&["study", c, "--resolutions", "32,40", "--out", r], &keep.join("flow@40.checkpoint"), |l| {
+        l.contains("resolution 40: t = ") && l.contains("(6")
+    });
+    assert!(seen.iter().any(|l| l.contains("resolution 40: refined from 20")), "{seen:?}");
+    assert!(keep.join("flow@32.checkpoint").is_file(), "the finished resolution is not kept");
+    let o = run(&["study", c, "--resolutions", "32,40", "--out", r]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("resolution 32: taken from an interrupted run"), "{e}");
+    let at = resumed_at(&e);
+    assert!(at.len() == 1 && at[0] > 50, "resumed at {at:?} (refined after step 50): {e}");
+    assert!(!e.contains("refined from"), "the resumed run was refined again: {e}");
+    assert_eq!(flow_differences(&whole, &resumed), Vec::<String>::new());
+    assert!(!keep.exists(), "the resume folder is left after the results were written");
+    // a checkpoint of another study (here: other resolutions) is noted, and the run starts anew
+    interrupt(&["study", c, "--resolutions", "32,40", "--out", r, "--force"], &keep.join("flow@32.checkpoint"), |l| {
+        l.contains("resolution 32: t = ")
+    });
+    let o = run(&["study", c, "--resolutions", "32", "--out", r, "--force"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("note: ") && e.contains("flow@32.checkpoint is not of this study"), "{e}");
+    assert!(resumed_at(&e).is_empty(), "{e}");
+    // one that cannot be read is refused naming it
+    std::fs::create_dir_all(&keep).unwrap();
+    std::fs::write(keep.join("flow@32.checkpoint"), b"not a checkpoint").unwrap();
+    let o = run(&["study", c, "--resolutions", "32", "--out", r, "--force"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("flow@32.checkpoint: not a readable checkpoint"), "{}", stderr(&o));
 }

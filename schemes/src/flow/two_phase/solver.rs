@@ -247,7 +247,8 @@ impl TwoPhase {
     pub fn from_state(params: TwoPhaseParams, s: TwoPhaseState) -> Result<Self, SchemeError> {
         let grid = Grid::new(s.grid.n, s.grid.h, s.grid.bc)?;
         let n = grid.len();
-        let sizes = [("f", s.f.len()), ("p", s.p.len()), ("kappa", s.kappa.len()), ("kappa_defined", s.kappa_defined.len())];
+        let sizes =
+            [("f", s.f.len()), ("p", s.p.len()), ("kappa", s.kappa.len()), ("kappa_defined", s.kappa_defined.len())];
         for (name, len) in sizes.into_iter().chain(s.u.iter().map(|u| ("u", u.len()))) {
             if len != n {
                 return Err(SchemeError::Setup(format!("two-phase state: `{name}` holds {len} values for {n} cells")));
