@@ -297,6 +297,7 @@ fn interrupt(args: &[&str], checkpoint: &Path, kill_at: impl Fn(&str) -> bool) -
             return seen;
         }
     }
+    child.wait().unwrap();
     panic!("the study ended before it was killed: {}", seen.join("\n"));
 }
 
