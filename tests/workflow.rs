@@ -21,10 +21,13 @@ fn timed() -> Vec<(String, Vec<String>)> {
 }
 
 /// A file's bytes without the [`timed`] fields: those CSV columns dropped, those JSON keys'
-/// lines dropped (the writer puts one key on a line).
+/// lines dropped (the writer puts one key on a line); nothing of a file timed as a whole (`*`).
 fn untimed(name: &str, bytes: &[u8]) -> Vec<u8> {
     let timed = timed();
     let Some((_, fields)) = timed.iter().find(|(n, _)| n == name) else { return bytes.to_vec() };
+    if fields == &["*"] {
+        return Vec::new(); // drawn from wall times as a whole: compared for its presence only
+    }
     let text = String::from_utf8(bytes.to_vec()).expect("UTF-8");
     let kept: Vec<String> = if name.ends_with(".json") {
         text.split('\n')

@@ -14,6 +14,8 @@ def untimed(name, data, fields):
     drop = fields.get(name)
     if not drop:
         return data
+    if drop == ["*"]:
+        return b""  # drawn from wall times as a whole: compared for its presence only
     lines = data.decode().split("\n")
     if name.endswith(".json"):
         keep = [l for l in lines if not any(l.lstrip().startswith(f'"{f}":') for f in drop)]
