@@ -30,8 +30,11 @@
 //! A study started again with the same build ([`crate::build::identity`]), case file text,
 //! case (variant included), resolutions and VTK option takes each resolution's checkpoint: a
 //! finished run whole, an unfinished one at its step, and says so. A checkpoint of another
-//! study is noted (`note:`) and the run starts anew (and replaces it); one that cannot be read
-//! is refused naming it. The folder is removed once the study's results are written.
+//! study is noted (`note:`, naming what differs), moved aside (`flow@N.checkpoint.other-PID`,
+//! nothing is lost) and the run starts anew; one that cannot be read is refused naming it. A
+//! checkpoint that cannot be written (a full disk) is warned of once and the run goes on
+//! without; the time spent writing checkpoints is not counted in the run's wall times. The
+//! folder is removed once the study's results are written.
 
 use crate::flow_bench::{Benchmark, Progress};
 use crate::hot_bubble::{Lockstep, LockstepState};
@@ -48,7 +51,6 @@ pub const FORMAT: &str = "elpmp-bench checkpoint 1";
 struct Study {
     binary: String,
     case: String,
-    case_path: String,
     case_text: String,
     resolutions: Vec<usize>,
     vtk: bool,
@@ -121,7 +123,6 @@ impl Checkpoints {
             study: Study {
                 binary: crate::build::identity()?,
                 case: b.name.clone(),
-                case_path: b.path.display().to_string(),
                 case_text,
                 resolutions: resolutions.to_vec(),
                 vtk,
@@ -185,14 +186,46 @@ impl Checkpoints {
         }
         let head: Head = ciborium::from_reader(&bytes[..]).map_err(damaged)?;
         if head.study != self.study || head.resolution != n {
-            return note("not of this study (another build, case file, variant, set of resolutions or --vtk)");
+            let (a, b) = (&head.study, &self.study);
+            let differs: Vec<&str> = [
+                (a.binary != b.binary, "the build"),
+                (a.case != b.case, "the case or variant"),
+                (a.case_text != b.case_text, "the case file's text"),
+                (a.resolutions != b.resolutions, "the resolutions"),
+                (a.vtk != b.vtk, "--vtk"),
+                (head.resolution != n, "the resolution"),
+            ]
+            .into_iter()
+            .filter_map(|(d, what)| d.then_some(what))
+            .collect();
+            // nothing is lost: the other study's checkpoint is moved aside, not replaced
+            let aside = path.with_extension(format!("checkpoint.other-{}", std::process::id()));
+            let kept = match std::fs::rename(&path, &aside) {
+                Ok(()) => format!("moved to {} (remove it when it is not needed)", aside.display()),
+                Err(e) => format!("left where it is ({e}); this run's checkpoint will replace it"),
+            };
+            return note(&format!("not of this study (it differs in {}); it is {kept}", differs.join(", ")));
         }
         let file: File = ciborium::from_reader(&bytes[..]).map_err(damaged)?;
         Ok(Some(file.state))
     }
 
-    /// The study's results are written: its checkpoints are no longer needed.
+    /// The study's results are written: its checkpoints, and what an interrupted write of one
+    /// left (`.tmp-*`), are no longer needed; the folder goes too unless it keeps another
+    /// study's checkpoint moved aside ([`Self::take`]).
     pub fn finish(&self) {
-        std::fs::remove_dir_all(&self.dir).ok();
+        for n in &self.study.resolutions {
+            std::fs::remove_file(self.path(*n)).ok();
+        }
+        if let Ok(entries) = std::fs::read_dir(&self.dir) {
+            for e in entries.flatten() {
+                if e.file_name().to_string_lossy().starts_with(".tmp-") {
+                    std::fs::remove_file(e.path()).ok();
+                }
+            }
+        }
+        if std::fs::remove_dir(&self.dir).is_err() && self.dir.exists() {
+            eprintln!("note: {} is kept: it holds another study's checkpoint", self.dir.display());
+        }
     }
 }

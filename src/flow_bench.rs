@@ -703,8 +703,10 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool, keep: Option<&Checkpoints>) -> Re
         }
     }
     let mut start = std::time::Instant::now();
-    let run_start = start;
+    let mut run_start = start;
     let mut kept_at = start;
+    // a checkpoint that cannot be written is said once and the run goes on without checkpoints
+    let mut keep = keep;
     let mut stepped = false;
     // without a terminal the bar hides itself: a line at every tenth of the run instead
     let lines = !std::io::IsTerminal::is_terminal(&std::io::stderr());
@@ -794,10 +796,22 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool, keep: Option<&Checkpoints>) -> Re
         bar.inc(1);
         bar.set_length(bar.position() + ((f.t_end - solver.time()) / solver.stable_dt()).ceil() as u64);
         if let Some(k) = keep.filter(|k| k.due(kept_at)) {
+            let writing = std::time::Instant::now();
             let mut now = pr.clone();
             now.wall_s += start.elapsed().as_secs_f64();
             now.run_wall_s += run_start.elapsed().as_secs_f64();
-            k.keep(n, RunState::of(&solver, now, heat.as_ref())?)?;
+            if let Err(e) = RunState::of(&solver, now, heat.as_ref()).and_then(|st| k.keep(n, st)) {
+                eprintln!(
+                    "warning: {}: resolution {n}: step {}: no checkpoint: {e:#}; the run goes on without",
+                    b.name,
+                    solver.steps()
+                );
+                keep = None;
+            }
+            // the time spent writing is not the run's
+            let spent = writing.elapsed();
+            start += spent;
+            run_start += spent;
             kept_at = std::time::Instant::now();
         }
     }
@@ -806,7 +820,9 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool, keep: Option<&Checkpoints>) -> Re
     pr.run_wall_s += run_start.elapsed().as_secs_f64();
     // the finished run is kept until the study's results are written
     if let Some(k) = keep.filter(|_| stepped) {
-        k.keep(n, RunState::of(&solver, pr.clone(), heat.as_ref())?)?;
+        if let Err(e) = RunState::of(&solver, pr.clone(), heat.as_ref()).and_then(|st| k.keep(n, st)) {
+            eprintln!("warning: {}: resolution {n}: its finished run is not kept for a resume: {e:#}", b.name);
+        }
     }
     let Progress { rows, snapshots, times, refined_at_step, wall_s: wall, run_wall_s, .. } = pr;
     let grid = solver.grid().clone();

@@ -345,7 +345,8 @@ fn an_interrupted_hot_bubble_resumed_equals_the_uninterrupted_one() {
 /// A flow benchmark refined on the way (`flow.refine_at`) at two resolutions, killed after the
 /// refinement of the second: started again, it takes the first resolution's finished run and
 /// goes on with the second on its fine grid, and writes the files of the study never
-/// interrupted, but for the wall times; a checkpoint of another study is noted and run anew.
+/// interrupted, but for the wall times; a checkpoint of another study is noted, kept aside and
+/// run anew.
 #[test]
 fn an_interrupted_refined_flow_study_resumed_equals_the_uninterrupted_one() {
     let dir = tmp();
@@ -380,7 +381,14 @@ fn an_interrupted_refined_flow_study_resumed_equals_the_uninterrupted_one() {
     assert!(o.status.success(), "{}", stderr(&o));
     let e = stderr(&o);
     assert!(e.contains("note: ") && e.contains("flow@32.checkpoint is not of this study"), "{e}");
+    assert!(e.contains("(it differs in the resolutions)"), "{e}");
     assert!(resumed_at(&e).is_empty(), "{e}");
+    // and kept aside, not replaced: nothing is lost
+    let aside: Vec<String> = std::fs::read_dir(&keep)
+        .map(|d| d.filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).collect())
+        .unwrap_or_default();
+    assert!(aside.iter().any(|n| n.starts_with("flow@32.checkpoint.other-")), "{aside:?}: {e}");
+    assert!(!keep.join("flow@32.checkpoint").exists(), "this study's own checkpoint is left: {aside:?}");
     // one that cannot be read is refused naming it
     std::fs::create_dir_all(&keep).unwrap();
     std::fs::write(keep.join("flow@32.checkpoint"), b"not a checkpoint").unwrap();

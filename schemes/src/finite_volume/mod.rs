@@ -102,7 +102,7 @@ mod van_leer;
 mod tests;
 
 use crate::mesh::{Flow, Mesh};
-use crate::{ParamReader, Params, Problem, Samples, SchemeError, State, Transport, Work};
+use crate::{ParamReader, Params, Problem, Samples, SchemeError, Transport, Work};
 use quick::Quick;
 use sweep::{Axis, Isa};
 use upwind::Upwind;
@@ -561,25 +561,5 @@ impl Transport for FiniteVolume {
 
     fn work(&self) -> Work {
         self.work
-    }
-
-    /// The temperatures, the last step's work and BQUICK's switch counts; the switch flags are
-    /// cleared at the end of every stage.
-    fn state(&self) -> Option<State> {
-        let s = self.switching;
-        Some(State::new(self.name()).real("t", self.t.clone()).count(
-            "work",
-            [self.work.pairs, self.work.cell_updates, s.faces, s.cells, s.passes, s.evaluated, s.unresolved],
-        ))
-    }
-
-    fn restore(&mut self, mut s: State) -> Result<(), SchemeError> {
-        s.expect(self.name())?;
-        let t = s.take_reals("t", Some(self.t.len()))?;
-        let w = s.take_counts("work", Some(7))?;
-        self.t = t;
-        self.work = Work { pairs: w[0], cell_updates: w[1] };
-        self.switching = Switching { faces: w[2], cells: w[3], passes: w[4], evaluated: w[5], unresolved: w[6] };
-        Ok(())
     }
 }
