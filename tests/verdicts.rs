@@ -55,11 +55,16 @@ fn check_fails_an_exceeded_or_missing_value() {
 fn check_all_counts_and_fails_with_one_case() {
     let o = run(&["check", "--all"]);
     assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
-    let last = stdout(&o).lines().last().unwrap_or_default().to_string();
+    let out = stdout(&o);
+    let total = out.lines().find(|l| l.starts_with("all cases (")).unwrap_or_default().to_string();
     assert!(
-        last.starts_with("all cases (from their studies): ") && last.ends_with(", 0 exceeded or missing"),
-        "{last}"
+        total.starts_with("all cases (from their studies): ") && total.ends_with(", 0 exceeded or missing"),
+        "{total}"
     );
+    // and the same verdicts by kind, each kind judged apart: every one holds
+    let kinds = out.lines().last().unwrap_or_default();
+    assert!(kinds.starts_with("by kind (from their studies): verify "), "{kinds}");
+    assert!(!kinds.contains("FAILED") && kinds.contains("claim ") && kinds.contains("regress "), "{kinds}");
 
     let d = tmp();
     let root = d.path().join("reports");
@@ -72,8 +77,12 @@ fn check_all_counts_and_fails_with_one_case() {
     copy_summary(&root, "cellular", |v| row(v, "elpmp", 64)["consistency_max"] = 0.5.into());
     let o = run(&["check", "--all", "--from", root.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1), "{}{}", stdout(&o), stderr(&o));
-    let last = stdout(&o).lines().last().unwrap_or_default().to_string();
-    assert!(last.ends_with(", 1 exceeded or missing"), "{last}");
+    let out = stdout(&o);
+    let total = out.lines().find(|l| l.starts_with("all cases (")).unwrap_or_default();
+    assert!(total.ends_with(", 1 exceeded or missing"), "{total}");
+    // the failure is counted under its kind
+    let kinds = out.lines().last().unwrap_or_default();
+    assert_eq!(kinds.matches("FAILED").count(), 1, "{kinds}");
     let o = run(&["check", "--all", "--live", "--skip", "no-such-case"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("no-such-case"), "{}", stderr(&o));
@@ -146,7 +155,7 @@ fn check_writes_junit_a_parser_reads() {
     assert_eq!(root.attribute("failures"), Some("1"));
     let failed: Vec<_> = cases.iter().filter(|c| c.children().any(|n| n.has_tag_name("failure"))).collect();
     assert_eq!(failed.len(), 1);
-    assert_eq!(failed[0].attribute("name"), Some("bquick N=120 linf_final_pct"));
+    assert_eq!(failed[0].attribute("name"), Some("regress: bquick N=120 linf_final_pct"));
     let f = failed[0].children().find(|n| n.has_tag_name("failure")).unwrap();
     assert_eq!(f.attribute("message"), Some("measured 1e0, bound <= 4.794e-2"));
     assert!(f.text().unwrap_or_default().contains("+5 %"), "{:?}", f.text());
