@@ -21,23 +21,24 @@ fn timed() -> Vec<(String, Vec<String>)> {
 }
 
 /// A file's bytes without the [`timed`] fields: those CSV columns dropped, those JSON keys'
-/// lines dropped (the writer puts one key on a line); nothing of a file timed as a whole (`*`).
+/// lines dropped (the writer puts one key on a line), a field matching a key or column of its
+/// name or one ending in `.NAME` (a scheme's `LABEL.wall_s`); nothing of a file timed as a
+/// whole (`*`).
 fn untimed(name: &str, bytes: &[u8]) -> Vec<u8> {
     let timed = timed();
     let Some((_, fields)) = timed.iter().find(|(n, _)| n == name) else { return bytes.to_vec() };
     if fields == &["*"] {
         return Vec::new(); // drawn from wall times as a whole: compared for its presence only
     }
+    let is_timed = |k: &str| fields.iter().any(|f| k == f || k.ends_with(&format!(".{f}")));
     let text = String::from_utf8(bytes.to_vec()).expect("UTF-8");
     let kept: Vec<String> = if name.ends_with(".json") {
-        text.split('\n')
-            .filter(|l| !fields.iter().any(|f| l.trim_start().starts_with(&format!("\"{f}\":"))))
-            .map(String::from)
-            .collect()
+        let key =
+            |l: &str| l.trim_start().strip_prefix('"').and_then(|k| k.split_once("\":")).map(|(k, _)| k.to_string());
+        text.split('\n').filter(|l| !key(l).is_some_and(|k| is_timed(&k))).map(String::from).collect()
     } else {
         let header: Vec<&str> = text.split('\n').next().unwrap_or("").split(',').collect();
-        let drop: Vec<usize> =
-            fields.iter().map(|f| header.iter().position(|h| h == f).expect("a timed column")).collect();
+        let drop: Vec<usize> = (0..header.len()).filter(|&i| is_timed(header[i])).collect();
         text.split('\n')
             .map(|l| {
                 l.split(',')
@@ -78,58 +79,6 @@ fn differences(a: &Path, b: &Path) -> Vec<String> {
     for name in la.iter().filter(|n| lb.contains(n)) {
         let (x, y) = (std::fs::read(a.join(name)).unwrap(), std::fs::read(b.join(name)).unwrap());
         if untimed(name, &x) != untimed(name, &y) {
-            d.push(name.clone());
-        }
-    }
-    d
-}
-
-/// The fields of a two-phase study's summary (`summary.json`, `summary.csv`) that measure the
-/// run itself: the wall times and what is computed from them, the run's (`wall_s`,
-/// `seconds_per_step`, `cells_per_s`, the step times `*_s` of `times`) and each scheme's
-/// (`LABEL.wall_s`, `LABEL.seconds_per_step`).
-fn flow_timed(key: &str) -> bool {
-    let base = key.rsplit('.').next().unwrap_or(key);
-    ["wall_s", "seconds_per_step", "cells_per_s", "vof_s", "curvature_s", "momentum_s", "viscous_s", "pressure_s"]
-        .contains(&base)
-}
-
-/// A two-phase study's file without its [`flow_timed`] fields.
-fn flow_untimed(name: &str, bytes: &[u8]) -> Vec<u8> {
-    if name != "summary.json" && name != "summary.csv" {
-        return bytes.to_vec();
-    }
-    let text = String::from_utf8(bytes.to_vec()).expect("UTF-8");
-    let kept: Vec<String> = if name.ends_with(".json") {
-        let key =
-            |l: &str| l.trim_start().strip_prefix('"').and_then(|k| k.split_once("\":")).map(|(k, _)| k.to_string());
-        text.split('\n').filter(|l| !key(l).is_some_and(|k| flow_timed(&k))).map(String::from).collect()
-    } else {
-        let header: Vec<&str> = text.split('\n').next().unwrap_or("").split(',').collect();
-        let drop: Vec<usize> = (0..header.len()).filter(|&i| flow_timed(header[i])).collect();
-        text.split('\n')
-            .map(|l| {
-                l.split(',')
-                    .enumerate()
-                    .filter(|(i, _)| !drop.contains(i))
-                    .map(|(_, c)| c)
-                    .collect::<Vec<_>>()
-                    .join(",")
-            })
-            .collect()
-    };
-    kept.join("\n").into_bytes()
-}
-
-/// The files that differ between two two-phase studies, or are in one only, but for their
-/// [`flow_timed`] fields.
-fn flow_differences(a: &Path, b: &Path) -> Vec<String> {
-    let (la, lb) = (listing(a), listing(b));
-    let mut d: Vec<String> =
-        la.iter().filter(|n| !lb.contains(n)).chain(lb.iter().filter(|n| !la.contains(n))).cloned().collect();
-    for name in la.iter().filter(|n| lb.contains(n)) {
-        let (x, y) = (std::fs::read(a.join(name)).unwrap(), std::fs::read(b.join(name)).unwrap());
-        if flow_untimed(name, &x) != flow_untimed(name, &y) {
             d.push(name.clone());
         }
     }
@@ -314,7 +263,7 @@ fn resumed_at(stderr: &str) -> Vec<usize> {
 
 /// The hot bubble (the two-phase flow with a particle scheme of each kind and BQUICK carried in
 /// lockstep) killed mid-run, started again, goes on from its last checkpoint and writes the
-/// files of the run never interrupted, but for the wall times ([`flow_timed`]); the resume
+/// files of the run never interrupted, but for the wall times ([`timed`]); the resume
 /// folder is gone once the results are written.
 #[test]
 fn an_interrupted_hot_bubble_resumed_equals_the_uninterrupted_one() {
@@ -338,7 +287,7 @@ fn an_interrupted_hot_bubble_resumed_equals_the_uninterrupted_one() {
     assert!(o.status.success(), "{}", stderr(&o));
     let at = resumed_at(&stderr(&o));
     assert!(at.len() == 1 && at[0] >= 4 && at[0] < steps, "resumed at {at:?} of {steps} steps: {}", stderr(&o));
-    assert_eq!(flow_differences(&whole, &resumed), Vec::<String>::new());
+    assert_eq!(differences(&whole, &resumed), Vec::<String>::new());
     assert!(!keep.exists(), "the resume folder is left after the results were written");
 }
 
@@ -371,7 +320,7 @@ fn an_interrupted_refined_flow_study_resumed_equals_the_uninterrupted_one() {
     let at = resumed_at(&e);
     assert!(at.len() == 1 && at[0] > 50, "resumed at {at:?} (refined after step 50): {e}");
     assert!(!e.contains("refined from"), "the resumed run was refined again: {e}");
-    assert_eq!(flow_differences(&whole, &resumed), Vec::<String>::new());
+    assert_eq!(differences(&whole, &resumed), Vec::<String>::new());
     assert!(!keep.exists(), "the resume folder is left after the results were written");
     // a checkpoint of another study (here: other resolutions) is noted, and the run starts anew
     interrupt(&["study", c, "--resolutions", "32,40", "--out", r, "--force"], &keep.join("flow@32.checkpoint"), |l| {

@@ -17,11 +17,18 @@ def untimed(name, data, fields):
     if drop == ["*"]:
         return b""  # drawn from wall times as a whole: compared for its presence only
     lines = data.decode().split("\n")
+
+    def timed(key):
+        return any(key == f or key.endswith("." + f) for f in drop)
+
     if name.endswith(".json"):
-        keep = [l for l in lines if not any(l.lstrip().startswith(f'"{f}":') for f in drop)]
+        def key(l):
+            l = l.lstrip()
+            return l[1:].split('":', 1)[0] if l.startswith('"') and '":' in l else None
+        keep = [l for l in lines if not (key(l) is not None and timed(key(l)))]
     else:
         header = lines[0].split(",")
-        cols = [header.index(f) for f in drop]
+        cols = [i for i, h in enumerate(header) if timed(h)]
         keep = [",".join(c for i, c in enumerate(l.split(",")) if i not in cols) for l in lines]
     return "\n".join(keep).encode()
 
