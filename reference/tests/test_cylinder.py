@@ -172,7 +172,10 @@ REPRO_TOL = 1e-10
 
 
 def test_committed_csv_is_reproduced(runs):
-    """Regenerate every row of reference/data/cylinder_fem.csv and compare."""
+    """Regenerate every row of reference/data/cylinder_fem.csv and compare.
+    A regression test: the FEM against its own committed output. It guards the committed file
+    against drift (a change of solver, library or grading) and proves nothing about the FEM's
+    accuracy, which the other tests here check (convergence, balances, limits)."""
     committed = fc.read_csv(fc.DATA)
     fresh = [row for cy, fem, sol, _ in runs.values() for row in fc.rows(cy, fem, sol)]
     assert len(fresh) == len(committed)

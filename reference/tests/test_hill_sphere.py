@@ -322,6 +322,10 @@ REPRO_TOL = 5e-6
 
 
 def test_committed_csv_is_reproduced(sol):
+    """Regenerate reference/data/hill_sphere_fem.csv and compare.
+    A regression test: the FEM against its own committed output. It guards the committed file
+    against drift (a change of solver, library or grading) and proves nothing about the FEM's
+    accuracy, which the other tests here check (convergence, balances, limits)."""
     committed = fh.read_csv(fh.DATA)
     fresh = fh.fresh_rows(sol)
     assert committed.shape == fresh.shape
@@ -331,6 +335,10 @@ def test_committed_csv_is_reproduced(sol):
 
 
 def test_committed_cooling_is_reproduced(sol):
+    """Regenerate reference/data/hill_sphere_cooling.csv and compare.
+    A regression test: the FEM against its own committed output. It guards the committed file
+    against drift (a change of solver, library or grading) and proves nothing about the FEM's
+    accuracy, which the other tests here check (convergence, balances, limits)."""
     committed = fh.read_csv(fh.COOLING)
     fresh = np.array(fh.cooling_rows(sol), dtype=float)
     assert committed.shape == fresh.shape

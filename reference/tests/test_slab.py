@@ -109,7 +109,8 @@ REPRO_TOL = 1e-9
 
 def test_committed_csv_is_reproduced(run):
     """Regenerate the rows of reference/data/slab_fem.csv and compare (catches a changed
-    library version, script or case file)."""
+    library version, script or case file). A regression test: the FEM against its own committed
+    output; the FEM's accuracy is what the analytic comparisons check, not this."""
     fem, _, sol, _ = run
     committed = fem_slab.read_csv(fem_slab.DATA)
     assert len(committed) == sum(n * len(CASE.outputs) for n in CASE.resolutions)
