@@ -361,20 +361,7 @@ impl Figure for Panels {
             if !series.iter().flat_map(|s| s.1.iter()).any(|p| p.0.is_finite() && p.1.is_finite()) {
                 return Err(anyhow!("figure `{}`: panel `{y_desc}` has no finite point", self.title));
             }
-            let panel = Lines {
-                title: String::new(),
-                x_desc: self.x_desc.clone(),
-                y_desc: y_desc.clone(),
-                series: series.clone(),
-                log_x: false,
-                log_y: false,
-                equal_aspect: false,
-                decades: false,
-                markers: false,
-                guides: vec![],
-                legend: SeriesLabelPosition::UpperRight,
-            };
-            panel.draw_on(area)?;
+            Lines::plain("", (&self.x_desc, y_desc), series.clone()).draw_on(area)?;
         }
         Ok(())
     }
@@ -472,6 +459,26 @@ struct Lines {
     guides: Vec<f64>,
     /// Where the legend goes (a corner the data leave free).
     legend: SeriesLabelPosition,
+}
+
+impl Lines {
+    /// Linear curves of `series` titled `title`, the legend where the data leave room, no
+    /// markers, no guides: the figure the others change a field of.
+    fn plain(title: &str, (x_desc, y_desc): (&str, &str), series: Vec<Series>) -> Self {
+        Lines {
+            title: title.into(),
+            x_desc: x_desc.into(),
+            y_desc: y_desc.into(),
+            series,
+            log_x: false,
+            log_y: false,
+            equal_aspect: false,
+            decades: false,
+            markers: false,
+            guides: vec![],
+            legend: SeriesLabelPosition::UpperRight,
+        }
+    }
 }
 
 /// The smallest and largest positive finite values (None: there are none).
@@ -981,11 +988,8 @@ fn cost_figure(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Vec<PathB
     let error = |r: &Run, m: Metric| {
         s.summary.iter().find(|row| row.scheme == r.label && row.resolution == r.resolution).and_then(|row| row.get(m))
     };
-    let panel = |x_desc: &str, y_desc: &str, m: Metric, cost: &dyn Fn(&Run) -> f64| Lines {
-        title: String::new(),
-        x_desc: x_desc.into(),
-        y_desc: y_desc.into(),
-        series: labels
+    let panel = |x_desc: &str, y_desc: &str, m: Metric, cost: &dyn Fn(&Run) -> f64| {
+        let series = labels
             .iter()
             .map(|l| {
                 let pts = runs_of(l)
@@ -996,14 +1000,8 @@ fn cost_figure(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Vec<PathB
                 (l.to_string(), pts)
             })
             .filter(|(_, p): &(String, Vec<(f64, f64)>)| !p.is_empty())
-            .collect(),
-        log_x: true,
-        log_y: true,
-        equal_aspect: false,
-        decades: false,
-        markers: true,
-        guides: vec![],
-        legend: SeriesLabelPosition::UpperRight,
+            .collect();
+        Lines { log_x: true, log_y: true, markers: true, ..Lines::plain("", (x_desc, y_desc), series) }
     };
     let wall = |r: &Run| r.wall_s;
     let steps = |r: &Run| (r.samples * r.steps * r.substeps.max(1)) as f64;
@@ -1507,20 +1505,7 @@ pub fn curves_figure(
     series: Vec<Series>,
     log_y: bool,
 ) -> Result<Vec<PathBuf>> {
-    let fig = Lines {
-        title: title.into(),
-        x_desc: x_desc.into(),
-        y_desc: y_desc.into(),
-        series,
-        log_x: false,
-        log_y,
-        equal_aspect: false,
-        decades: false,
-        markers: false,
-        guides: vec![],
-        legend: SeriesLabelPosition::UpperRight,
-    };
-    save(&fig, out, stem)
+    save(&Lines { log_y, ..Lines::plain(title, (x_desc, y_desc), series) }, out, stem)
 }
 
 /// Outlines in a plane (segments separated by a non-finite point) [m], drawn to equal aspect on
@@ -1532,20 +1517,7 @@ pub fn shapes_figure(
     (x_desc, y_desc): (&str, &str),
     series: Vec<Series>,
 ) -> Result<Vec<PathBuf>> {
-    let fig = Lines {
-        title: title.into(),
-        x_desc: x_desc.into(),
-        y_desc: y_desc.into(),
-        series,
-        log_x: false,
-        log_y: false,
-        equal_aspect: true,
-        decades: false,
-        markers: false,
-        guides: vec![],
-        legend: SeriesLabelPosition::UpperRight,
-    };
-    save(&fig, out, stem)
+    save(&Lines { equal_aspect: true, ..Lines::plain(title, (x_desc, y_desc), series) }, out, stem)
 }
 
 /// Cost per sample-step against the number of samples, log-log (`bench --sweep`): one series
@@ -1655,19 +1627,7 @@ mod tests {
     #[test]
     fn shapes_are_drawn_to_equal_aspect() {
         let outline = vec![(0.0, 0.0), (1.0, 0.0), (1.0, 2.0), (0.0, 2.0), (0.0, 0.0)];
-        let fig = Lines {
-            title: "t".into(),
-            x_desc: "x [m]".into(),
-            y_desc: "y [m]".into(),
-            series: vec![("a".into(), outline)],
-            log_x: false,
-            log_y: false,
-            equal_aspect: true,
-            decades: false,
-            markers: false,
-            guides: vec![],
-            legend: SeriesLabelPosition::UpperRight,
-        };
+        let fig = Lines { equal_aspect: true, ..Lines::plain("t", ("x [m]", "y [m]"), vec![("a".into(), outline)]) };
         let (_, pts) = shapes_of(&svg_of(&fig));
         let span = |f: fn(&(f64, f64)) -> f64| {
             pts.iter().map(f).fold(f64::NEG_INFINITY, f64::max) - pts.iter().map(f).fold(f64::INFINITY, f64::min)
