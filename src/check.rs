@@ -90,13 +90,55 @@ pub struct Threshold {
     pub why: String,
 }
 
+/// What a bound measures: a [`Metric`] of a scheme's study, or a metric of a two-phase run
+/// (the solver's, under scheme `flow`, or a scheme's temperature riding on it) by its name.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Measure {
+    Metric(Metric),
+    Named { name: String, doc: String },
+}
+
+impl Measure {
+    /// The summary key it is read from.
+    pub fn name(&self) -> &str {
+        match self {
+            Measure::Metric(m) => m.name(),
+            Measure::Named { name, .. } => name,
+        }
+    }
+
+    /// What it means, with its unit.
+    pub fn doc(&self) -> &str {
+        match self {
+            Measure::Metric(m) => m.doc(),
+            Measure::Named { doc, .. } => doc,
+        }
+    }
+
+    /// Whether it compares a resolution with the next coarser one (an observed order).
+    pub fn is_order(&self) -> bool {
+        matches!(self, Measure::Metric(m) if m.is_order())
+    }
+}
+
+/// What a case's `[[threshold]]` may measure: the [`Measure`] that (`scheme`, `metric`) names,
+/// or why it names none (the words after "key `metric`: ").
+pub type Resolve<'a> = dyn Fn(&str, &str) -> std::result::Result<Measure, String> + 'a;
+
+/// [`Resolve`] of a scheme case: a [`Metric`] of the summary, whatever the scheme.
+pub fn scheme_metric(_scheme: &str, metric: &str) -> std::result::Result<Measure, String> {
+    Metric::from_name(metric)
+        .map(Measure::Metric)
+        .ok_or_else(|| format!("unknown metric `{metric}`; known: {}", Metric::names()))
+}
+
 /// A threshold at one resolution, as `check` evaluates it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Bound {
     pub kind: Kind,
     pub scheme: String,
     pub resolution: usize,
-    pub metric: Metric,
+    pub metric: Measure,
     pub max: Option<f64>,
     pub min: Option<f64>,
     pub why: String,
@@ -112,9 +154,16 @@ impl Bound {
     }
 }
 
-/// Check the thresholds of a case file (`file`, for messages) against its scheme labels and
-/// resolutions, and expand each into its bounds, one per resolution it holds at.
-pub fn expand(file: &str, thresholds: &[Threshold], labels: &[&str], resolutions: &[usize]) -> Result<Vec<Bound>> {
+/// Check the thresholds of a case file (`file`, for messages) against its scheme labels, what
+/// each may measure (`resolve`) and its resolutions, and expand each into its bounds, one per
+/// resolution it holds at.
+pub fn expand(
+    file: &str,
+    thresholds: &[Threshold],
+    labels: &[&str],
+    resolutions: &[usize],
+    resolve: &Resolve,
+) -> Result<Vec<Bound>> {
     let mut sorted = resolutions.to_vec();
     sorted.sort_unstable();
     sorted.dedup();
@@ -122,11 +171,10 @@ pub fn expand(file: &str, thresholds: &[Threshold], labels: &[&str], resolutions
     for (i, t) in thresholds.iter().enumerate() {
         let at = format!("{file}: threshold {} ({} {})", i + 1, t.scheme, t.metric);
         let kind = t.kind.ok_or_else(|| kind_missing(&at))?;
-        let metric = Metric::from_name(&t.metric)
-            .ok_or_else(|| anyhow!("{at}: key `metric`: unknown metric `{}`; known: {}", t.metric, Metric::names()))?;
         if !labels.contains(&t.scheme.as_str()) {
-            bail!("{at}: key `scheme` = `{}` is not a `[schemes.*]` label", t.scheme);
+            bail!("{at}: key `scheme` = `{}` is not one of this case's schemes ({})", t.scheme, labels.join(", "));
         }
+        let metric = resolve(&t.scheme, &t.metric).map_err(|e| anyhow!("{at}: key `metric`: {e}"))?;
         if t.max.is_none() && t.min.is_none() {
             bail!("{at}: give key `max`, key `min` or both");
         }
@@ -165,7 +213,7 @@ pub fn expand(file: &str, thresholds: &[Threshold], labels: &[&str], resolutions
             kind,
             scheme: t.scheme.clone(),
             resolution: n,
-            metric,
+            metric: metric.clone(),
             max: t.max,
             min: t.min,
             why: t.why.clone(),
@@ -183,13 +231,13 @@ pub struct Verdict {
 }
 
 /// A metric value of (scheme, resolution), or None when absent or not measured.
-pub type Lookup<'a> = dyn Fn(&str, usize, Metric) -> Option<f64> + 'a;
+pub type Lookup<'a> = dyn Fn(&str, usize, &Measure) -> Option<f64> + 'a;
 
 pub fn evaluate(bounds: &[Bound], lookup: &Lookup) -> Vec<Verdict> {
     bounds
         .iter()
         .map(|b| {
-            let value = lookup(&b.scheme, b.resolution, b.metric);
+            let value = lookup(&b.scheme, b.resolution, &b.metric);
             Verdict { bound: b.clone(), value, pass: b.holds(value) }
         })
         .collect()
@@ -261,7 +309,7 @@ pub fn own_study(name: &str, spec: &str) -> Result<std::path::PathBuf> {
 }
 
 /// The value of `metric` for (`scheme`, `resolution`) in a summary read by [`read_summary`].
-pub fn lookup_json(v: &serde_json::Value, scheme: &str, resolution: usize, metric: Metric) -> Option<f64> {
+pub fn lookup_json(v: &serde_json::Value, scheme: &str, resolution: usize, metric: &Measure) -> Option<f64> {
     v.get("summary")?
         .as_array()?
         .iter()
@@ -391,19 +439,19 @@ pub fn junit(suites: &[(String, Vec<JunitCase>)]) -> String {
 pub fn keys_table() -> KeyTable {
     KeyTable {
         table: "[[threshold]]",
-        kinds: "every scalar case",
+        kinds: "every case and flow benchmark",
         fields: crate::cases::keys::fields::<Threshold>(),
         keys: THRESHOLD_KEYS,
     }
 }
 
-// src/check.rs: Threshold (one [[threshold]] entry of a case file); deny_unknown_fields, no renames, no flatten.
-// max/min carry the metric's own unit (% of delta T for *_pct, K for overshoot_max_k, else dimensionless); unit "-" below stands for that.
+// src/check.rs: Threshold (one [[threshold]] entry of a case file or a flow benchmark file); deny_unknown_fields, no renames, no flatten.
+// max/min carry the metric's own unit (% of delta T for *_pct, K for overshoot_max_k, SI for a flow metric); unit "-" below stands for that.
 const THRESHOLD_KEYS: &[Key] = &[
     Key { name: "kind", unit: "", default: "required", meaning: "what the verdict proves: verify (against a reference independent of the code, bound from its uncertainty), claim (a law: conservation, bounds, an order from theory) or regress (a band around the code's own value)" },
-    Key { name: "scheme", unit: "", default: "required", meaning: "scheme label the bound applies to; must be a [schemes.LABEL] label" },
+    Key { name: "scheme", unit: "", default: "required", meaning: "scheme label the bound applies to: a [schemes.LABEL] label; in a flow benchmark `flow` (the two-phase solver's metrics) or, for hot-bubble, a heat.run label" },
     Key { name: "resolution", unit: "-", default: "every resolution", meaning: "resolution the bound holds at; must be one of study.resolutions; none: every resolution, or every but the coarsest for an order" },
-    Key { name: "metric", unit: "", default: "required", meaning: "summary metric name, e.g. linf_final_pct, order_linf; must be a known metric; an order needs two resolutions and is not defined at the coarsest" },
+    Key { name: "metric", unit: "", default: "required", meaning: "summary metric name of the scheme, e.g. linf_final_pct, order_linf; for `flow` a benchmark metric, or one with `_err_pct` whose base has a [reference] value; for a hot-bubble scheme METRIC or METRIC@T* at an output time; an order needs two resolutions and is not defined at the coarsest" },
     Key { name: "max", unit: "-", default: "none", meaning: "upper bound on the metric; must be finite and not below min; give max, min or both" },
     Key { name: "min", unit: "-", default: "none", meaning: "lower bound on the metric; must be finite and not above max; give max, min or both" },
     Key { name: "why", unit: "", default: "required", meaning: "where the bound comes from (measurement, margin); must not be blank" },
@@ -429,24 +477,35 @@ mod tests {
 
     #[test]
     fn a_threshold_without_resolution_holds_at_every_resolution() {
-        let b = expand("f", &[t("a", None, "linf_final_pct", None, Some(1.0))], LABELS, &[60, 30, 120]).unwrap();
+        let b = expand("f", &[t("a", None, "linf_final_pct", None, Some(1.0))], LABELS, &[60, 30, 120], &scheme_metric)
+            .unwrap();
         assert_eq!(b.iter().map(|b| b.resolution).collect::<Vec<_>>(), vec![30, 60, 120]);
-        let o = expand("f", &[t("a", None, "order_linf", Some(1.0), None)], LABELS, &[60, 30, 120]).unwrap();
+        let o = expand("f", &[t("a", None, "order_linf", Some(1.0), None)], LABELS, &[60, 30, 120], &scheme_metric)
+            .unwrap();
         assert_eq!(o.iter().map(|b| b.resolution).collect::<Vec<_>>(), vec![60, 120]);
-        let one = expand("f", &[t("b", Some(60), "l2_final_pct", None, Some(1.0))], LABELS, &[30, 60]).unwrap();
+        let one = expand("f", &[t("b", Some(60), "l2_final_pct", None, Some(1.0))], LABELS, &[30, 60], &scheme_metric)
+            .unwrap();
         assert_eq!(one.len(), 1);
-        assert_eq!((one[0].resolution, one[0].metric, one[0].scheme.as_str()), (60, Metric::L2Final, "b"));
+        assert_eq!(
+            (one[0].resolution, &one[0].metric, one[0].scheme.as_str()),
+            (60, &Measure::Metric(Metric::L2Final), "b")
+        );
         assert_eq!(one[0].why, "measured");
         // a band may be a single value
-        let exact = expand("f", &[t("a", Some(30), "order_linf", Some(2.0), Some(2.0))], LABELS, &[15, 30]).unwrap();
+        let exact =
+            expand("f", &[t("a", Some(30), "order_linf", Some(2.0), Some(2.0))], LABELS, &[15, 30], &scheme_metric)
+                .unwrap();
         assert_eq!((exact[0].min, exact[0].max), (Some(2.0), Some(2.0)));
     }
 
     #[test]
     fn bad_thresholds_are_refused_naming_the_key() {
-        let err = |th: Threshold, res: &[usize]| expand("case.toml", &[th], LABELS, res).unwrap_err().to_string();
+        let err = |th: Threshold, res: &[usize]| {
+            expand("case.toml", &[th], LABELS, res, &scheme_metric).unwrap_err().to_string()
+        };
         assert!(err(t("a", None, "linf", None, Some(1.0)), &[30]).contains("unknown metric `linf`"));
-        assert!(err(t("c", None, "linf_final_pct", None, Some(1.0)), &[30]).contains("key `scheme` = `c`"));
+        assert!(err(t("c", None, "linf_final_pct", None, Some(1.0)), &[30])
+            .contains("key `scheme` = `c` is not one of this case's schemes (a, b)"));
         assert!(err(t("a", None, "linf_final_pct", None, None), &[30]).contains("give key `max`, key `min` or both"));
         assert!(err(t("a", None, "linf_final_pct", None, Some(f64::NAN)), &[30]).contains("key `max`"));
         assert!(err(t("a", None, "linf_final_pct", Some(f64::INFINITY), None), &[30]).contains("key `min`"));
@@ -469,7 +528,7 @@ mod tests {
             kind: Kind::Claim,
             scheme: "a".into(),
             resolution: 1,
-            metric: Metric::LinfFinal,
+            metric: Measure::Metric(Metric::LinfFinal),
             max,
             min,
             why: String::new(),
@@ -496,9 +555,10 @@ mod tests {
             ],
             LABELS,
             &[30, 60],
+            &scheme_metric,
         )
         .unwrap();
-        let lookup = |s: &str, n: usize, _: Metric| {
+        let lookup = |s: &str, n: usize, _: &Measure| {
             if s == "a" && n == 60 {
                 Some(1.5)
             } else if s == "b" {
@@ -528,12 +588,13 @@ mod tests {
             &[t("a", None, "linf_final_pct", None, Some(1.0)), t("b", Some(60), "energy_drift_max", None, Some(1e-12))],
             LABELS,
             &[30, 60],
+            &scheme_metric,
         )
         .unwrap();
-        let lookup = |s: &str, n: usize, m: Metric| match (s, n, m) {
-            ("a", 30, Metric::LinfFinal) => Some(0.5),
-            ("a", 60, Metric::LinfFinal) => Some(1.5),
-            ("b", 60, Metric::EnergyDriftMax) => None,
+        let lookup = |s: &str, n: usize, m: &Measure| match (s, n, m.name()) {
+            ("a", 30, "linf_final_pct") => Some(0.5),
+            ("a", 60, "linf_final_pct") => Some(1.5),
+            ("b", 60, "energy_drift_max") => None,
             _ => Some(0.0),
         };
         let v = evaluate(&bounds, &lookup);
@@ -564,10 +625,10 @@ mod tests {
         let ok = r#"{"case": "slab", "overrides": [], "summary": [{"scheme": "a", "resolution": 30, "linf_final_pct": 0.25, "l2_final_pct": null}]}"#;
         let d = summary_dir(ok);
         let v = read_summary(d.path(), "slab").unwrap();
-        assert_eq!(lookup_json(&v, "a", 30, Metric::LinfFinal), Some(0.25));
-        assert_eq!(lookup_json(&v, "a", 30, Metric::L2Final), None);
-        assert_eq!(lookup_json(&v, "a", 60, Metric::LinfFinal), None);
-        assert_eq!(lookup_json(&v, "b", 30, Metric::LinfFinal), None);
+        assert_eq!(lookup_json(&v, "a", 30, &Measure::Metric(Metric::LinfFinal)), Some(0.25));
+        assert_eq!(lookup_json(&v, "a", 30, &Measure::Metric(Metric::L2Final)), None);
+        assert_eq!(lookup_json(&v, "a", 60, &Measure::Metric(Metric::LinfFinal)), None);
+        assert_eq!(lookup_json(&v, "b", 30, &Measure::Metric(Metric::LinfFinal)), None);
         let e = read_summary(d.path(), "gaussian-high").unwrap_err().to_string();
         assert!(e.contains("case `slab`, not of `gaussian-high`"), "{e}");
         let d = summary_dir(&ok.replace("[]", r#"["elpmp.c_n=1.0"]"#));

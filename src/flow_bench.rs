@@ -17,6 +17,7 @@
 //! (`h = 1 / N`).
 
 use crate::cases::keys::{Key, KeyTable};
+use crate::check::Measure;
 use crate::checkpoint::{Checkpoints, RunState};
 use crate::hot_bubble::{HeatTable, Lockstep};
 use crate::report::{self, plot};
@@ -157,19 +158,6 @@ struct StudyTable {
     resolutions: Vec<usize>,
 }
 
-/// One `[[threshold]]`: a metric of the summary at one resolution (absent: every one).
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FlowThreshold {
-    /// What the verdict proves ([`crate::check::Kind`]; required, refused in words when absent).
-    pub kind: Option<crate::check::Kind>,
-    pub metric: String,
-    pub resolution: Option<usize>,
-    pub max: Option<f64>,
-    pub min: Option<f64>,
-    pub why: String,
-}
-
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct File {
@@ -179,7 +167,7 @@ struct File {
     /// Reference values of the metrics (by metric name).
     reference: BTreeMap<String, f64>,
     #[serde(default)]
-    threshold: Vec<FlowThreshold>,
+    threshold: Vec<crate::check::Threshold>,
     #[serde(default)]
     variants: toml::Table,
     /// The temperature every scheme carries (`kind = "hot-bubble"` only).
@@ -194,7 +182,8 @@ pub struct Benchmark {
     flow: FlowTable,
     pub resolutions: Vec<usize>,
     reference: BTreeMap<String, f64>,
-    pub thresholds: Vec<FlowThreshold>,
+    /// Its `[[threshold]]` entries, one bound per resolution each holds at.
+    pub thresholds: Vec<crate::check::Bound>,
     description: String,
     kind: String,
     /// The hot bubble's temperature problem.
@@ -431,43 +420,44 @@ impl Benchmark {
                 bail!("{}: key `reference.{k}` is not a metric ({})", path.display(), metric_names());
             }
         }
-        for (i, t) in file.threshold.iter().enumerate() {
-            let at = format!("{}: threshold {} ({})", path.display(), i + 1, t.metric);
-            if t.kind.is_none() {
-                return Err(crate::check::kind_missing(&at));
+        let mut labels = vec![SOLVER];
+        labels.extend(file.heat.iter().flat_map(|h| h.run.iter().map(String::as_str)));
+        let resolve = |scheme: &str, metric: &str| -> std::result::Result<Measure, String> {
+            if scheme != SOLVER {
+                let h = file.heat.as_ref().expect("a label besides the solver's is a heat.run scheme");
+                return crate::hot_bubble::metric_doc(h, metric)
+                    .map(|doc| Measure::Named { name: metric.to_string(), doc })
+                    .ok_or_else(|| {
+                        format!(
+                            "`{metric}` is not a metric of a scheme's temperature ({})",
+                            crate::hot_bubble::metric_names(h)
+                        )
+                    });
             }
-            let heat_metric = file.heat.as_ref().is_some_and(|h| crate::hot_bubble::is_metric(h, &t.metric));
-            if metric_value_name(&t.metric).is_none() && !heat_metric {
-                bail!(
-                    "{at}: key `metric`: unknown; known: {} and each with `_err_pct` where [reference] has it{}",
-                    metric_names(),
-                    if file.heat.is_some() { ", and LABEL.METRIC[@T*] of a scheme in `heat.run`" } else { "" }
-                );
-            }
-            if let Some(base) = t.metric.strip_suffix("_err_pct") {
-                if !file.reference.contains_key(base) {
-                    bail!("{at}: key `metric`: `{base}` has no `[reference]` value");
-                }
-            }
-            if t.max.is_none() && t.min.is_none() {
-                bail!("{at}: give key `max`, key `min` or both");
-            }
-            if t.why.trim().is_empty() {
-                bail!("{at}: key `why` must say where the bound comes from");
-            }
-            if let Some(n) = t.resolution {
-                if !file.study.resolutions.contains(&n) {
-                    bail!("{at}: key `resolution` = {n} is not one of `study.resolutions`");
-                }
-            }
-        }
+            let known = || format!("{} and each with `_err_pct` where [reference] has it", metric_names());
+            let base = metric.strip_suffix("_err_pct");
+            let doc = match base {
+                Some(b) if !file.reference.contains_key(b) => return Err(format!("`{b}` has no `[reference]` value")),
+                Some(b) => metric_doc(b).map(|d| format!("{d}, relative to the [reference] value [%]")),
+                None => metric_doc(metric).map(str::to_string),
+            };
+            doc.map(|doc| Measure::Named { name: metric.to_string(), doc })
+                .ok_or_else(|| format!("unknown metric `{metric}` of scheme `{SOLVER}`; known: {}", known()))
+        };
+        let thresholds = crate::check::expand(
+            &path.display().to_string(),
+            &file.threshold,
+            &labels,
+            &file.study.resolutions,
+            &resolve,
+        )?;
         Ok(Benchmark {
             name,
             path: path.to_path_buf(),
             flow: file.flow,
             resolutions: file.study.resolutions,
             reference: file.reference,
-            thresholds: file.threshold,
+            thresholds,
             description: file.case.description,
             kind: file.case.kind,
             heat: file.heat,
@@ -488,11 +478,14 @@ fn metric_names() -> String {
     METRICS.iter().map(|(m, _)| *m).collect::<Vec<_>>().join(", ")
 }
 
-/// The metric a threshold's name reads (`X` or `X_err_pct`), if it is one.
-fn metric_value_name(name: &str) -> Option<&str> {
-    let base = name.strip_suffix("_err_pct").unwrap_or(name);
-    METRICS.iter().find(|(m, _)| *m == base).map(|(m, _)| *m)
+/// What the solver's metric `name` means, if it is one.
+fn metric_doc(name: &str) -> Option<&'static str> {
+    METRICS.iter().find(|(m, _)| *m == name).map(|(_, d)| *d)
 }
+
+/// The scheme label of the two-phase solver's own metrics in a summary and a `[[threshold]]`
+/// (beside the hot bubble's schemes, whose temperatures ride on it).
+pub const SOLVER: &str = "flow";
 
 /// One row of a run's series.
 #[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
@@ -545,10 +538,23 @@ struct RunOut {
     snapshots: Vec<(f64, Grid, Vec<f64>)>,
     times: StepTimes,
     wall: f64,
+    /// The solver's metrics (the summary row of scheme [`SOLVER`]).
     metrics: BTreeMap<String, f64>,
+    /// Each scheme's metrics (the hot bubble), by label in the order of `heat.run`.
+    scheme_metrics: Vec<(String, BTreeMap<String, f64>)>,
     /// The schemes' temperatures (the hot bubble).
     heat: Option<Lockstep>,
 }
+
+impl RunOut {
+    /// The run's rows of the summary: the solver's, then each scheme's.
+    fn summary_rows(&self) -> impl Iterator<Item = (&str, &BTreeMap<String, f64>)> {
+        std::iter::once((SOLVER, &self.metrics)).chain(self.scheme_metrics.iter().map(|(l, m)| (l.as_str(), m)))
+    }
+}
+
+/// A flow study's summary: (resolution, scheme label, its metrics) for every row.
+pub type Summary = Vec<(usize, String, BTreeMap<String, f64>)>;
 
 /// The maximum (or minimum) of `y(t)` over rows in `[t0, t1]`, refined by the parabola through
 /// the extreme sample and its neighbours when both lie in the window too (an extreme at the
@@ -897,10 +903,8 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool, keep: Option<&Checkpoints>) -> Re
         let v = m.get(&k).copied().unwrap_or(f64::NAN);
         m.insert(format!("{k}_err_pct"), 100.0 * (v - r).abs() / r.abs());
     }
-    if let Some(h) = &heat {
-        m.extend(h.metrics(steps));
-    }
-    Ok(RunOut { n, rows, grid, snapshots, times, wall, metrics: m, heat })
+    let scheme_metrics = heat.as_ref().map_or(Vec::new(), |h| h.metrics(steps));
+    Ok(RunOut { n, rows, grid, snapshots, times, wall, metrics: m, scheme_metrics, heat })
 }
 
 /// Outline of fluid 1 for a figure: the `f = 1/2` contour by marching squares on the cell
@@ -945,7 +949,7 @@ pub fn study(
     command: &str,
     vtk: bool,
     keep: Option<&Checkpoints>,
-) -> Result<Vec<(usize, BTreeMap<String, f64>)>> {
+) -> Result<Summary> {
     b.check_resolutions(resolutions)?;
     for n in resolutions {
         let cells = b.flow.size.iter().map(|l| l / b.flow.length * *n as f64).product::<f64>() as usize;
@@ -998,7 +1002,7 @@ pub fn study(
     if let Some(k) = keep {
         k.finish();
     }
-    Ok(runs.into_iter().map(|r| (r.n, r.metrics)).collect())
+    Ok(runs.iter().flat_map(|r| r.summary_rows().map(|(l, m)| (r.n, l.to_string(), m.clone()))).collect())
 }
 
 fn write(b: &Benchmark, runs: &[RunOut], out: &Path, command: &str) -> Result<()> {
@@ -1046,19 +1050,23 @@ fn write_files(b: &Benchmark, runs: &[RunOut], dir: &Path, command: &str) -> Res
             files.extend(h.write(dir, r.n, &b.name, &|fr| outline(&r.grid, fr))?);
         }
     }
-    // summary
+    // summary: one row per (scheme, resolution), the solver's first; a column that a row does
+    // not measure is empty
+    let mut keys: Vec<&String> = runs.iter().flat_map(|r| r.summary_rows().flat_map(|(_, m)| m.keys())).collect();
+    keys.sort();
+    keys.dedup();
     let mut w = csv::Writer::from_writer(Vec::new());
-    let keys: Vec<String> = runs.first().map(|r| r.metrics.keys().cloned().collect()).unwrap_or_default();
-    let mut head = vec!["resolution".to_string()];
-    head.extend(keys.iter().cloned());
-    w.write_record(&head)?;
+    w.write_record(["scheme", "resolution"].into_iter().chain(keys.iter().map(|k| k.as_str())))?;
     for r in runs {
-        let mut row = vec![r.n.to_string()];
-        row.extend(keys.iter().map(|k| format!("{:.6e}", r.metrics[k])));
-        w.write_record(&row)?;
+        for (label, m) in r.summary_rows() {
+            let mut row = vec![label.to_string(), r.n.to_string()];
+            row.extend(keys.iter().map(|k| m.get(*k).map_or(String::new(), |v| format!("{v:.6e}"))));
+            w.write_record(&row)?;
+        }
     }
     files.push(dir.join("summary.csv"));
     report::write_atomic(&dir.join("summary.csv"), &w.into_inner()?)?;
+    let value = |v: f64| if v.is_finite() { v.into() } else { serde_json::Value::Null };
     let json = serde_json::json!({
         "case": b.name,
         "description": b.description,
@@ -1066,18 +1074,21 @@ fn write_files(b: &Benchmark, runs: &[RunOut], dir: &Path, command: &str) -> Res
         "overrides": [],
         "build": crate::build::identity()?,
         "reference": b.reference,
-        "summary": runs.iter().map(|r| {
+        "summary": runs.iter().flat_map(|r| r.summary_rows().map(move |(label, m)| {
             let mut o = serde_json::Map::new();
+            o.insert("scheme".into(), label.into());
             o.insert("resolution".into(), r.n.into());
-            for (k, v) in &r.metrics {
-                o.insert(k.clone(), if v.is_finite() { (*v).into() } else { serde_json::Value::Null });
+            for (k, v) in m {
+                o.insert(k.clone(), value(*v));
             }
-            o.insert("times".into(), serde_json::json!({
-                "vof_s": r.times.vof, "curvature_s": r.times.curvature, "momentum_s": r.times.momentum,
-                "viscous_s": r.times.viscous, "pressure_s": r.times.pressure, "wall_s": r.wall,
-            }));
+            if label == SOLVER {
+                o.insert("times".into(), serde_json::json!({
+                    "vof_s": r.times.vof, "curvature_s": r.times.curvature, "momentum_s": r.times.momentum,
+                    "viscous_s": r.times.viscous, "pressure_s": r.times.pressure, "wall_s": r.wall,
+                }));
+            }
             serde_json::Value::Object(o)
-        }).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
     });
     files.push(dir.join("summary.json"));
     report::write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
@@ -1166,117 +1177,84 @@ fn write_files(b: &Benchmark, runs: &[RunOut], dir: &Path, command: &str) -> Res
             )?);
         }
     }
+    let page = page(b, runs, dir, &files, command)?;
+    files.push(page);
     Ok(files)
 }
 
-/// One threshold at one resolution, judged.
-pub struct FlowVerdict {
-    pub kind: crate::check::Kind,
-    pub metric: String,
-    pub resolution: usize,
-    pub value: Option<f64>,
-    pub bound: String,
-    pub pass: bool,
-    /// Where the bound comes from (the threshold's `why`).
-    pub why: String,
+/// Whether a summary metric is a wall time or computed from one (what two runs of the same
+/// study write differently, which the page leaves out).
+fn is_wall_time(name: &str) -> bool {
+    matches!(name, "wall_s" | "seconds_per_step" | "cells_per_s")
 }
 
-/// Judge the thresholds against a summary (`lookup(resolution, metric)`).
-pub fn evaluate(b: &Benchmark, lookup: &dyn Fn(usize, &str) -> Option<f64>) -> Vec<FlowVerdict> {
-    let mut out = Vec::new();
-    for t in &b.thresholds {
-        let at: Vec<usize> = match t.resolution {
-            Some(n) => vec![n],
-            None => b.resolutions.clone(),
-        };
-        for n in at {
-            let value = lookup(n, &t.metric);
-            let pass =
-                value.is_some_and(|v| v.is_finite() && t.max.is_none_or(|m| v <= m) && t.min.is_none_or(|m| v >= m));
-            let bound = match (t.min, t.max) {
-                (Some(lo), Some(hi)) => format!("in [{lo:.4e}, {hi:.4e}]"),
-                (None, Some(m)) => format!("<= {m:.4e}"),
-                (Some(m), None) => format!(">= {m:.4e}"),
-                (None, None) => "none".into(),
-            };
-            out.push(FlowVerdict {
-                kind: t.kind.expect("checked by load"),
-                metric: t.metric.clone(),
-                resolution: n,
-                value,
-                bound,
-                pass,
-                why: t.why.clone(),
-            });
-        }
-    }
-    out
-}
-
-/// The value of `metric` at `resolution` in a `summary.json`.
-pub fn lookup_json(v: &serde_json::Value, resolution: usize, metric: &str) -> Option<f64> {
-    v.get("summary")?
-        .as_array()?
+/// `index.html` of the study: its summary and its thresholds judged as `check` judges them.
+fn page(b: &Benchmark, runs: &[RunOut], dir: &Path, files: &[PathBuf], command: &str) -> Result<PathBuf> {
+    let mut names: Vec<&String> = runs.iter().flat_map(|r| r.summary_rows().flat_map(|(_, m)| m.keys())).collect();
+    names.sort();
+    names.dedup();
+    names.retain(|n| !is_wall_time(n));
+    let doc = |name: &str| {
+        let solver = metric_doc(name.strip_suffix("_err_pct").unwrap_or(name)).map(str::to_string);
+        solver.or_else(|| b.heat.as_ref().and_then(|h| crate::hot_bubble::metric_doc(h, name))).unwrap_or_default()
+    };
+    let rows = runs
         .iter()
-        .find(|r| r.get("resolution").and_then(|n| n.as_u64()) == Some(resolution as u64))?
-        .get(metric)?
-        .as_f64()
-}
-
-/// A benchmark's verdicts as JUnit test cases (class `spec.two-phase`, name `two-phase
-/// N=resolution metric`), with the measured value and the bound for each that fails.
-pub fn junit_cases(spec: &str, verdicts: &[FlowVerdict]) -> Vec<crate::check::JunitCase> {
-    verdicts
-        .iter()
-        .map(|v| crate::check::JunitCase {
-            class: format!("{spec}.two-phase"),
-            name: format!("{}: two-phase N={} {}", v.kind.name(), v.resolution, v.metric),
-            failure: (!v.pass).then(|| {
-                let value = v.value.map_or("missing".to_string(), |x| format!("{x:e}"));
-                (format!("measured {value}, bound {}", v.bound), v.why.clone())
-            }),
+        .flat_map(|r| {
+            r.summary_rows().map(|(label, m)| {
+                (vec![label.to_string(), r.n.to_string()], names.iter().map(|k| m.get(*k).copied()).collect())
+            })
         })
-        .collect()
+        .collect();
+    let verdicts = crate::check::evaluate(&b.thresholds, &|scheme, n, m| {
+        let r = runs.iter().find(|r| r.n == n)?;
+        r.summary_rows().find(|(l, _)| *l == scheme).and_then(|(_, s)| s.get(m.name()).copied())
+    });
+    let ran = |scheme: &str, n: usize| runs.iter().any(|r| r.n == n && r.summary_rows().any(|(l, _)| l == scheme));
+    let series: Vec<String> = runs.iter().map(|r| format!("series_{}.csv", r.n)).collect();
+    let mut data = vec!["summary.csv", "summary.json"];
+    data.extend(series.iter().map(String::as_str));
+    let names_written: Vec<String> = files
+        .iter()
+        .filter_map(|p| p.strip_prefix(dir).ok())
+        .map(|p| p.to_string_lossy().replace(std::path::MAIN_SEPARATOR, "/"))
+        .collect();
+    let case_text = std::fs::read_to_string(&b.path)
+        .with_context(|| format!("cannot read {} for the report page", b.path.display()))?;
+    let html = crate::report::page::render(&crate::report::page::Page {
+        title: &b.description,
+        name: &b.name,
+        kind: &b.kind,
+        path: &b.path,
+        case_text: &case_text,
+        citation: "",
+        command,
+        overrides: &[],
+        summary: crate::report::page::Summary {
+            head: vec!["scheme".into(), "N".into()],
+            metrics: names.iter().map(|n| (n.to_string(), doc(n))).collect(),
+            rows,
+        },
+        data: &data,
+        verdicts,
+        ran: &ran,
+        files: &names_written,
+    });
+    let p = dir.join("index.html");
+    report::write_atomic(&p, html.as_bytes())?;
+    Ok(p)
 }
 
-/// The table `check` prints for a benchmark.
-pub fn table(title: &str, verdicts: &[FlowVerdict]) -> String {
-    let mut s = format!("check {title}\n");
-    s += &format!(
-        "{:<8} {:<18} {:>6} {:<30} {:>12} {:>26}  {}\n",
-        "kind", "solver", "N", "metric", "value", "bound", "status"
-    );
-    for v in verdicts {
-        let value = v.value.map(|x| format!("{x:.4e}")).unwrap_or_else(|| "missing".into());
-        s += &format!(
-            "{:<8} {:<18} {:>6} {:<30} {:>12} {:>26}  {}\n",
-            v.kind.name(),
-            "two-phase",
-            v.resolution,
-            v.metric,
-            value,
-            v.bound,
-            if v.pass { "ok" } else { "FAIL" }
-        );
-    }
-    let failed = verdicts.iter().filter(|v| !v.pass).count();
-    s += &format!("thresholds: {} within bounds, {failed} exceeded or missing\n", verdicts.len() - failed);
-    s += &format!("by kind: {}\n", crate::check::kind_counts(verdicts.iter().map(|v| (v.kind, v.pass))));
-    s
-}
-
-/// Judge benchmark `spec` from `dir`'s summary, or by running it (`live`): the verdicts.
 /// Judge benchmark `spec` against the study in folder `from`, or, with none, run what its
-/// thresholds need now.
-pub fn check(spec: &str, from: Option<&Path>) -> Result<(Benchmark, Vec<FlowVerdict>, String)> {
+/// thresholds need now: the verdicts and where they come from.
+pub fn check(spec: &str, from: Option<&Path>) -> Result<(Vec<crate::check::Verdict>, String)> {
     let (path, variant) = find(spec).ok_or_else(|| anyhow!("no flow benchmark `{spec}` in {}", dir().display()))?;
     let b = Benchmark::load(&path, variant.as_deref())?;
     if b.thresholds.is_empty() {
         bail!("{}: no [[threshold]] entries to check", path.display());
     }
     let Some(d) = from else {
-        let mut need: Vec<usize> =
-            b.thresholds.iter().flat_map(|t| t.resolution.map_or(b.resolutions.clone(), |n| vec![n])).collect();
+        let mut need: Vec<usize> = b.thresholds.iter().map(|t| t.resolution).collect();
         need.sort_unstable();
         need.dedup();
         eprintln!(
@@ -1287,12 +1265,14 @@ pub fn check(spec: &str, from: Option<&Path>) -> Result<(Benchmark, Vec<FlowVerd
         let tmp = tempfile::tempdir()?;
         let out = tmp.path().join(&b.name);
         let summary = study(&b, &need, &out, "check --live", false, None)?;
-        let v = evaluate(&b, &|n, m| summary.iter().find(|(r, _)| *r == n).and_then(|(_, s)| s.get(m).copied()));
-        return Ok((b, v, "run now".into()));
+        let v = crate::check::evaluate(&b.thresholds, &|scheme, n, m| {
+            summary.iter().find(|(r, l, _)| *r == n && l == scheme).and_then(|(_, _, s)| s.get(m.name()).copied())
+        });
+        return Ok((v, "run now".into()));
     };
     let json = crate::check::read_summary(d, &b.name)?;
-    let v = evaluate(&b, &|n, m| lookup_json(&json, n, m));
-    Ok((b, v, format!("from {}", d.display())))
+    let v = crate::check::evaluate(&b.thresholds, &|s, n, m| crate::check::lookup_json(&json, s, n, m));
+    Ok((v, format!("from {}", d.display())))
 }
 
 /// The tables of a flow benchmark file, for the case-file reference ([`crate::cases::keys`]).
@@ -1304,12 +1284,6 @@ pub fn keys_tables() -> Vec<KeyTable> {
         KeyTable { table: "[case] (flow benchmark)", kinds: every, fields: fields::<CaseTable>(), keys: CASE_KEYS },
         KeyTable { table: "[flow]", kinds: every, fields: fields::<FlowTable>(), keys: FLOW_KEYS },
         KeyTable { table: "[study] (flow benchmark)", kinds: every, fields: fields::<StudyTable>(), keys: STUDY_KEYS },
-        KeyTable {
-            table: "[[threshold]] (flow benchmark)",
-            kinds: every,
-            fields: fields::<FlowThreshold>(),
-            keys: THRESHOLD_KEYS,
-        },
         crate::hot_bubble::keys_table(),
     ]
 }
@@ -1363,18 +1337,6 @@ const FLOW_KEYS: &[Key] = &[
 // src/flow_bench.rs: StudyTable (the [study] table of a flow benchmark file); deny_unknown_fields, no renames, no flatten.
 const STUDY_KEYS: &[Key] = &[
     Key { name: "resolutions", unit: "-", default: "required", meaning: "cells per flow.length, one run each; non-empty, positive, none twice, at least 4 cells per radius, whole cells along every size" },
-];
-
-// src/flow_bench.rs: FlowThreshold (one [[threshold]] of a flow benchmark file); deny_unknown_fields, no renames, no flatten.
-// Unlike check::Threshold it has no scheme key, and max/min are not checked for finiteness or order.
-// max/min carry the metric's own unit; unit "-" below stands for that.
-const THRESHOLD_KEYS: &[Key] = &[
-    Key { name: "kind", unit: "", default: "required", meaning: "what the verdict proves: verify (against a reference independent of the code, bound from its uncertainty), claim (a law) or regress (a band around the code's own value)" },
-    Key { name: "metric", unit: "", default: "required", meaning: "a benchmark metric name, or one with `_err_pct` whose base has a [reference] value, or for hot-bubble `LABEL.METRIC[@T*]` of a heat.run scheme" },
-    Key { name: "resolution", unit: "-", default: "every resolution", meaning: "resolution the bound holds at; must be one of study.resolutions" },
-    Key { name: "max", unit: "-", default: "none", meaning: "upper bound on the metric; give max, min or both" },
-    Key { name: "min", unit: "-", default: "none", meaning: "lower bound on the metric; give max, min or both" },
-    Key { name: "why", unit: "", default: "required", meaning: "where the bound comes from; must not be blank" },
 ];
 
 #[cfg(test)]
@@ -1462,11 +1424,23 @@ mod tests {
         }
         // a threshold on a scheme's metric names a scheme of `heat.run` and one of its metrics
         let q = d.path().join("bubble.toml");
-        for (metric, ok) in [("elpmp.gas_t_star@2.4", true), ("elpmp.gas_t_star@3", false), ("nosuch.wall_s", false)] {
-            let t =
-                format!("{base}\n[[threshold]]\nkind = \"claim\"\nmetric = \"{metric}\"\nresolution = 8\nmax = 1.0\nwhy = \"test\"\n");
+        for (scheme, metric, refused) in [
+            ("elpmp", "gas_t_star@2.4", None),
+            ("elpmp", "gas_t_star@3", Some("key `metric`: `gas_t_star@3` is not a metric of a scheme's temperature")),
+            ("elpmp", "centroid_final", Some("key `metric`: `centroid_final` is not a metric")),
+            ("flow", "gas_t_star@2.4", Some("key `metric`: unknown metric `gas_t_star@2.4` of scheme `flow`")),
+            ("flow", "centroid_final", None),
+            ("nosuch", "wall_s", Some("key `scheme` = `nosuch` is not one of this case's schemes (flow, elpmp,")),
+        ] {
+            let t = format!(
+                "{base}\n[[threshold]]\nkind = \"claim\"\nscheme = \"{scheme}\"\nmetric = \"{metric}\"\nresolution = 8\nmax = 1.0\nwhy = \"test\"\n"
+            );
             std::fs::write(&q, t).unwrap();
-            assert_eq!(Benchmark::load(&q, None).is_ok(), ok, "{metric}");
+            match (Benchmark::load(&q, None), refused) {
+                (Ok(_), None) => {}
+                (Err(e), Some(says)) => assert!(e.to_string().contains(says), "{scheme} {metric}: {e}"),
+                (r, _) => panic!("{scheme} {metric}: {:?}", r.err()),
+            }
         }
     }
 
@@ -1529,53 +1503,27 @@ mod tests {
         assert!((vs - vd).abs() < 0.01 * vd, "refined {vs} against from rest {vd}");
     }
 
-    /// A missing value or a NaN fails its threshold; a value inside passes, one outside fails.
+    /// A flow benchmark's thresholds are judged by the one `check`: a missing value or a NaN
+    /// fails; the committed summary passes, and one value moved by 1 % fails its bound.
     #[test]
     fn missing_or_nan_values_fail() {
+        use crate::check::{evaluate, lookup_json};
         let (p, v) = find("hysing").unwrap();
         let b = Benchmark::load(&p, v.as_deref()).unwrap();
-        let n = b.thresholds.len();
-        assert!(n > 0);
-        assert!(evaluate(&b, &|_, _| None).iter().all(|v| !v.pass));
-        assert!(evaluate(&b, &|_, _| Some(f64::NAN)).iter().all(|v| !v.pass));
-        let json: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/hysing/summary.json"))
-                .unwrap(),
-        )
-        .unwrap();
-        let ok = evaluate(&b, &|r, m| lookup_json(&json, r, m));
+        assert!(!b.thresholds.is_empty());
+        assert!(b.thresholds.iter().all(|t| t.scheme == SOLVER));
+        assert!(evaluate(&b.thresholds, &|_, _, _| None).iter().all(|v| !v.pass));
+        assert!(evaluate(&b.thresholds, &|_, _, _| Some(f64::NAN)).iter().all(|v| !v.pass));
+        let json = crate::check::read_summary(&Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/hysing"), "hysing")
+            .unwrap();
+        let ok = evaluate(&b.thresholds, &|s, n, m| lookup_json(&json, s, n, m));
         assert!(ok.iter().all(|v| v.pass), "the committed summary fails its own thresholds");
-        let shifted =
-            evaluate(&b, &|r, m| lookup_json(&json, r, m).map(|x| if m == "centroid_final" { x * 1.01 } else { x }));
-        assert!(shifted.iter().any(|v| !v.pass && v.metric == "centroid_final"));
-    }
-
-    /// `--junit` carries a flow benchmark's verdicts: one test case per bound, a failure (with
-    /// the measured value, or `missing`) for each that does not hold.
-    #[test]
-    fn junit_lists_every_flow_bound_and_each_failure() {
-        let (p, v) = find("hysing").unwrap();
-        let b = Benchmark::load(&p, v.as_deref()).unwrap();
-        let none_pass = evaluate(&b, &|_, m| if m == "centroid_final" { None } else { Some(f64::NAN) });
-        let x = crate::check::junit(&[("hysing".into(), junit_cases("hysing", &none_pass))]);
-        let n = none_pass.len();
-        assert!(x.contains(&format!(r#"<testsuite name="hysing" tests="{n}" failures="{n}">"#)), "{x}");
-        assert!(x.contains(r#" two-phase N=160 centroid_final">"#), "{x}");
-        assert!(x.contains("measured missing, bound"), "{x}");
-        assert!(x.contains("measured NaN, bound"), "{x}");
-        let json: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/hysing/summary.json"))
-                .unwrap(),
-        )
-        .unwrap();
-        let ok = evaluate(&b, &|r, m| lookup_json(&json, r, m));
-        let x = crate::check::junit(&[("hysing".into(), junit_cases("hysing", &ok))]);
-        assert!(x.contains(&format!(r#"tests="{n}" failures="0""#)), "{x}");
-        assert_eq!(x.matches("<testcase ").count(), n);
-        assert!(
-            x.contains(r#"<testcase classname="hysing.two-phase" name="regress: two-phase N=40 centroid_final"/>"#),
-            "{x}"
-        );
+        let shifted = evaluate(&b.thresholds, &|s, n, m| {
+            lookup_json(&json, s, n, m).map(|x| if m.name() == "centroid_final" { x * 1.01 } else { x })
+        });
+        assert!(shifted.iter().any(|v| !v.pass && v.bound.metric.name() == "centroid_final"));
+        let x = crate::check::junit(&[("hysing".into(), crate::check::junit_cases("hysing", &ok))]);
+        assert!(x.contains(r#"<testcase classname="hysing.flow" name="regress: flow N=40 centroid_final"/>"#), "{x}");
     }
 
     /// The parabola through the extreme sample and its neighbours finds the vertex of a

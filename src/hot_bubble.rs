@@ -106,19 +106,27 @@ pub const METRICS: &[(&str, &str)] = &[
     ("seconds_per_step", "its mean per flow step [s]"),
 ];
 
-/// Whether `name` (`LABEL.METRIC` or `LABEL.METRIC@T`) names a metric of `heat`.
-pub fn is_metric(heat: &HeatTable, name: &str) -> bool {
-    let Some((label, rest)) = name.split_once('.') else { return false };
-    let base = match rest.split_once('@') {
-        Some((b, t)) => {
-            if !t.parse::<f64>().is_ok_and(|t| heat.outputs.contains(&t)) {
-                return false;
-            }
-            b
-        }
-        None => rest,
+/// What `name` (`METRIC`, or `METRIC@T` at an output time `T` of `heat.outputs`), a metric of
+/// each scheme's temperature, means, if it names one.
+pub fn metric_doc(heat: &HeatTable, name: &str) -> Option<String> {
+    let (base, at) = match name.split_once('@') {
+        Some((b, t)) => (b, Some(t.parse::<f64>().ok().filter(|t| heat.outputs.contains(t))?)),
+        None => (name, None),
     };
-    heat.run.iter().any(|l| l == label) && METRICS.iter().any(|(m, _)| *m == base)
+    let doc = METRICS.iter().find(|(m, _)| *m == base)?.1;
+    Some(match at {
+        Some(t) => format!("{doc}, at t* = {t}"),
+        None => doc.to_string(),
+    })
+}
+
+/// The metric names of a scheme's temperature, for messages.
+pub fn metric_names(heat: &HeatTable) -> String {
+    let outputs = heat.outputs.iter().map(|t| t.to_string()).collect::<Vec<_>>().join(", ");
+    format!(
+        "{}, those of them marked @T* at an output time T* of heat.outputs ({outputs})",
+        METRICS.iter().map(|(m, _)| *m).collect::<Vec<_>>().join(", ")
+    )
 }
 
 /// The `f = 1/2` contour of a fraction field on the section of the figures [m] (segments
@@ -772,44 +780,45 @@ impl Lockstep {
         Ok(())
     }
 
-    /// The metrics of every scheme, `LABEL.METRIC[@T]`.
-    pub fn metrics(&self, steps: usize) -> BTreeMap<String, f64> {
-        let mut out = BTreeMap::new();
+    /// The metrics of every scheme (`METRIC[@T]`), by label in the order of `heat.run`.
+    pub fn metrics(&self, steps: usize) -> Vec<(String, BTreeMap<String, f64>)> {
+        let mut all = Vec::new();
         for m in &self.members {
-            let key = |s: &str| format!("{}.{s}", m.label);
+            let mut out = BTreeMap::new();
             for &ts in &self.heat.outputs {
                 // the row at the output (the flow lands a step on it); missing if it diverged before
                 let row = m.rows.iter().find(|r| (r.t_star - ts).abs() <= 1e-9 * ts.max(1.0));
                 let v = |g: fn(&HeatRow) -> f64| row.map_or(f64::NAN, g);
-                out.insert(key(&format!("gas_t_star@{ts}")), v(|r| r.gas));
-                out.insert(key(&format!("bottom_t_star@{ts}")), v(|r| r.bottom));
-                out.insert(key(&format!("top_t_star@{ts}")), v(|r| r.top));
-                out.insert(key(&format!("interface_t_star@{ts}")), v(|r| r.interface));
-                out.insert(key(&format!("interface_min_t_star@{ts}")), v(|r| r.interface_min));
+                out.insert(format!("gas_t_star@{ts}"), v(|r| r.gas));
+                out.insert(format!("bottom_t_star@{ts}"), v(|r| r.bottom));
+                out.insert(format!("top_t_star@{ts}"), v(|r| r.top));
+                out.insert(format!("interface_t_star@{ts}"), v(|r| r.interface));
+                out.insert(format!("interface_min_t_star@{ts}"), v(|r| r.interface_min));
             }
             let cool = m.rows.iter().find(|r| r.interface_min > self.heat.cool).map_or(f64::NAN, |r| r.t_star);
-            out.insert(key("cool_t_star"), cool);
+            out.insert("cool_t_star".into(), cool);
             let exc = m
                 .rows
                 .iter()
                 .map(|r| (m.bounds.0 - r.t_min).max(r.t_max - m.bounds.1).max(0.0))
                 .fold(0.0, |a: f64, b| if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) });
-            out.insert(key("excursion_max"), exc);
+            out.insert("excursion_max".into(), exc);
             let drift =
                 m.rows
                     .iter()
                     .map(|r| r.energy_drift.abs())
                     .fold(0.0, |a: f64, b| if b.is_nan() { f64::NAN } else { a.max(b) });
-            out.insert(key("energy_drift_max"), drift);
+            out.insert("energy_drift_max".into(), drift);
             if matches!(m.carrier, Carrier::Particles(_)) {
-                out.insert(key("phase_wrong_max"), m.rows.iter().map(|r| r.phase_wrong).fold(0.0, f64::max));
-                out.insert(key("phase_mixed_max"), m.rows.iter().map(|r| r.phase_mixed).fold(0.0, f64::max));
+                out.insert("phase_wrong_max".into(), m.rows.iter().map(|r| r.phase_wrong).fold(0.0, f64::max));
+                out.insert("phase_mixed_max".into(), m.rows.iter().map(|r| r.phase_mixed).fold(0.0, f64::max));
             }
-            out.insert(key("diverged_t_star"), m.diverged.as_ref().map_or(f64::NAN, |d| d.1));
-            out.insert(key("wall_s"), m.wall);
-            out.insert(key("seconds_per_step"), m.wall / steps.max(1) as f64);
+            out.insert("diverged_t_star".into(), m.diverged.as_ref().map_or(f64::NAN, |d| d.1));
+            out.insert("wall_s".into(), m.wall);
+            out.insert("seconds_per_step".into(), m.wall / steps.max(1) as f64);
+            all.push((m.label.clone(), out));
         }
-        out
+        all
     }
 
     /// Write the series, figures and (when kept) VTK files of resolution `n` into `dir`;
@@ -1111,10 +1120,11 @@ mod tests {
             l.step(solver.steps(), solver.time(), &f0, solver.fraction(), &u0, &sweeps, dt).unwrap();
         }
         let metrics = l.metrics(6);
-        for m in &l.members {
+        for (m, (label, metrics)) in l.members.iter().zip(&metrics) {
+            assert_eq!(&m.label, label);
             let particles = matches!(m.carrier, Carrier::Particles(_));
-            let drift = metrics[&format!("{}.energy_drift_max", m.label)];
-            let exc = metrics[&format!("{}.excursion_max", m.label)];
+            let drift = metrics["energy_drift_max"];
+            let exc = metrics["excursion_max"];
             eprintln!("{}: heat change {drift:e}, excursion {exc:e} K", m.label);
             assert!(m.diverged.is_none() && m.rows.len() == 7, "{}: {:?}", m.label, m.diverged);
             assert!(drift < if particles { 1e-13 } else { 1e-9 }, "{}: heat change {drift:e}", m.label);
@@ -1156,15 +1166,15 @@ mod tests {
         assert_eq!(csv.lines().count(), 8, "a header and a row per step");
     }
 
-    /// Metric names: a label of `heat.run`, a metric of [`METRICS`], `@` an output time.
+    /// Metric names: a metric of [`METRICS`], `@` an output time where it is taken at one.
     #[test]
-    fn metric_names_name_a_scheme_and_an_output() {
+    fn metric_names_name_a_metric_and_an_output() {
         let h = committed();
-        assert!(is_metric(&h, "elpmp.gas_t_star@2.4"));
-        assert!(is_metric(&h, "bquick.excursion_max"));
-        assert!(!is_metric(&h, "elpmp.gas_t_star@2.5"), "not an output time");
-        assert!(!is_metric(&h, "nosuch.excursion_max"));
-        assert!(!is_metric(&h, "elpmp.nosuch"));
-        assert!(!is_metric(&h, "excursion_max"));
+        assert!(metric_doc(&h, "gas_t_star@2.4").is_some_and(|d| d.ends_with("at t* = 2.4")));
+        assert!(metric_doc(&h, "excursion_max").is_some());
+        assert!(metric_doc(&h, "gas_t_star@2.5").is_none(), "not an output time");
+        assert!(metric_doc(&h, "gas_t_star@soon").is_none());
+        assert!(metric_doc(&h, "nosuch").is_none());
+        assert!(metric_doc(&h, "elpmp.excursion_max").is_none(), "a scheme is a row of the summary, not a prefix");
     }
 }

@@ -386,12 +386,12 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
                 Some(check::own_study(&flow_bench::Benchmark::load(&path, variant.as_deref())?.name, spec)?)
             }
         };
-        let (_, verdicts, source) = flow_bench::check(spec, from.as_deref())?;
-        print!("{}", flow_bench::table(&format!("{spec} ({source})"), &verdicts));
+        let (verdicts, source) = flow_bench::check(spec, from.as_deref())?;
+        print!("{}", check::table(&format!("{spec} ({source})"), &verdicts));
         if let Some(f) = &a.junit {
             report::write_atomic(
                 f,
-                check::junit(&[(spec.to_string(), flow_bench::junit_cases(spec, &verdicts))]).as_bytes(),
+                check::junit(&[(spec.to_string(), check::junit_cases(spec, &verdicts))]).as_bytes(),
             )?;
         }
         return Ok(if verdicts.iter().all(|v| v.pass) { Outcome::Ok } else { Outcome::ThresholdsFailed });
@@ -463,9 +463,9 @@ fn run_flow_study(a: &StudyArgs, path: &std::path::Path, variant: Option<&str>) 
     }
     let keep = checkpoint::Checkpoints::beside(&out, &b, &resolutions, a.vtk, a.checkpoint_every)?;
     let summary = flow_bench::study(&b, &resolutions, &out, &command, a.vtk, Some(&keep))?;
-    for (n, m) in &summary {
+    for (n, scheme, m) in &summary {
         let show: Vec<String> = m.iter().map(|(k, v)| format!("{k} = {v:.5e}")).collect();
-        println!("h = 1/{n}: {}", show.join(", "));
+        println!("{scheme} N = {n}: {}", show.join(", "));
     }
     println!("wrote {}", out.display());
     Ok(Outcome::Ok)
@@ -506,7 +506,7 @@ fn check_live(
     let results = study::run_all(case, &runs, &resolutions, max_hours, None)?;
     let summary = study::summarise(&results, &case.kind.phase_names())?;
     let verdicts = check::evaluate(&case.thresholds, &|s, n, m| {
-        summary.iter().find(|r| r.scheme == s && r.resolution == n).and_then(|r| r.get(m))
+        summary.iter().find(|r| r.scheme == s && r.resolution == n).and_then(|r| r.measure(m))
     });
     Ok((verdicts, (results, summary)))
 }
@@ -567,13 +567,13 @@ fn check_all(a: &CheckArgs) -> Result<Outcome> {
             continue;
         }
         let from = root.join(&b.name);
-        let (_, verdicts, source) = flow_bench::check(spec, (!a.live).then_some(from.as_path()))?;
-        print!("{}", flow_bench::table(&format!("{spec} ({source})"), &verdicts));
+        let (verdicts, source) = flow_bench::check(spec, (!a.live).then_some(from.as_path()))?;
+        print!("{}", check::table(&format!("{spec} ({source})"), &verdicts));
         checked += verdicts.len();
-        failed += verdicts.iter().filter(|v| !v.pass).count();
+        failed += check::counts(&verdicts).1;
         cases += 1;
-        kinds.extend(verdicts.iter().map(|v| (v.kind, v.pass)));
-        suites.push((suite(spec), flow_bench::junit_cases(spec, &verdicts)));
+        kinds.extend(verdicts.iter().map(|v| (v.bound.kind, v.pass)));
+        suites.push((suite(spec), check::junit_cases(spec, &verdicts)));
     }
     if let Some(f) = &a.junit {
         report::write_atomic(f, check::junit(&suites).as_bytes())?;

@@ -816,6 +816,14 @@ impl SummaryRow {
         self.values[m as usize]
     }
 
+    /// What a bound measures, if it is one of this row's metrics.
+    pub fn measure(&self, m: &crate::check::Measure) -> Option<f64> {
+        match m {
+            crate::check::Measure::Metric(m) => self.get(*m),
+            crate::check::Measure::Named { .. } => None,
+        }
+    }
+
     /// The row as JSON: its description, then every metric by name (null: not measured).
     pub fn to_json(&self) -> serde_json::Value {
         let mut o = serde_json::json!({

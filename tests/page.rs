@@ -88,3 +88,57 @@ fn the_page_shows_existing_figures_and_every_threshold_with_checks_verdict() {
     assert!(text.contains("elpmp-bench study slab --resolutions 30,60 --schemes elpmp,bquick"), "no command");
     assert!(text.contains("Air (left) at 300 K against water (right) at 301 K"), "no description");
 }
+
+/// A flow benchmark's page is the same page: its figures exist beside it, and every threshold
+/// is on it with the verdict `check --from` gives (the solver's rows under scheme `flow`).
+#[test]
+fn a_flow_benchmark_page_shows_its_figures_and_checks_verdicts() {
+    let d = tmp();
+    let out = d.path().join("hysing-coarse");
+    let o = run(&["study", "hysing:coarse", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let html = std::fs::read_to_string(out.join("index.html")).expect("index.html");
+    let opts = roxmltree::ParsingOptions { allow_dtd: true, ..Default::default() };
+    let doc = roxmltree::Document::parse_with_options(&html, opts).expect("the page is well-formed");
+    let imgs: Vec<&str> =
+        doc.descendants().filter(|n| n.has_tag_name("img")).filter_map(|n| n.attribute("src")).collect();
+    for want in ["fig_rise_velocity.png", "fig_centroid.png", "fig_shape.png", "fig_shapes.png"] {
+        assert!(imgs.contains(&want), "{want} is not on the page: {imgs:?}");
+    }
+    for src in &imgs {
+        assert!(out.join(src).is_file(), "broken image {src}");
+    }
+    for n in doc.descendants().filter(|n| n.has_tag_name("a")) {
+        let href = n.attribute("href").unwrap();
+        assert!(out.join(href).is_file(), "broken link {href}");
+    }
+    // the verdicts: the rows of check's table, each on the page with its status
+    let check = run(&["check", "hysing:coarse", "--from", out.to_str().unwrap()]);
+    assert!(check.status.success(), "{}", stderr(&check));
+    let table = stdout(&check);
+    let lines: Vec<Vec<&str>> = table
+        .lines()
+        .map(|l| l.split_whitespace().collect::<Vec<_>>())
+        .filter(|w| w.len() >= 4 && ["verify", "claim", "regress"].contains(&w[0]))
+        .collect();
+    let rows: Vec<roxmltree::Node> =
+        doc.descendants().filter(|n| n.has_tag_name("tr") && n.attribute("data-metric").is_some()).collect();
+    assert!(!lines.is_empty());
+    assert_eq!(rows.len(), lines.len(), "{table}");
+    for w in &lines {
+        let row = rows
+            .iter()
+            .find(|r| {
+                r.attribute("data-kind") == Some(w[0])
+                    && r.attribute("data-scheme") == Some(w[1])
+                    && r.attribute("data-resolution") == Some(w[2])
+                    && r.attribute("data-metric") == Some(w[3])
+            })
+            .unwrap_or_else(|| panic!("{w:?} is not on the page"));
+        assert_eq!(row.attribute("class") == Some("pass"), w.last() == Some(&"ok"), "{w:?}");
+        assert_eq!(w[1], "flow");
+    }
+    let text: String = doc.descendants().filter_map(|n| n.text()).collect();
+    assert!(text.contains("elpmp-bench study hysing:coarse"), "no command");
+    assert!(text.contains("Hysing et al. 2009"), "no description");
+}

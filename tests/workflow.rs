@@ -22,15 +22,14 @@ fn timed() -> Vec<(String, Vec<String>)> {
 
 /// A file's bytes without the [`timed`] fields: those CSV columns dropped, those JSON keys'
 /// lines dropped (the writer puts one key on a line), a field matching a key or column of its
-/// name or one ending in `.NAME` (a scheme's `LABEL.wall_s`); nothing of a file timed as a
-/// whole (`*`).
+/// name; nothing of a file timed as a whole (`*`).
 fn untimed(name: &str, bytes: &[u8]) -> Vec<u8> {
     let timed = timed();
     let Some((_, fields)) = timed.iter().find(|(n, _)| n == name) else { return bytes.to_vec() };
     if fields == &["*"] {
         return Vec::new(); // drawn from wall times as a whole: compared for its presence only
     }
-    let is_timed = |k: &str| fields.iter().any(|f| k == f || k.ends_with(&format!(".{f}")));
+    let is_timed = |k: &str| fields.iter().any(|f| k == f);
     let text = String::from_utf8(bytes.to_vec()).expect("UTF-8");
     let kept: Vec<String> = if name.ends_with(".json") {
         let key =

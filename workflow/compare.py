@@ -19,7 +19,7 @@ def untimed(name, data, fields):
     lines = data.decode().split("\n")
 
     def timed(key):
-        return any(key == f or key.endswith("." + f) for f in drop)
+        return key in drop
 
     if name.endswith(".json"):
         def key(l):

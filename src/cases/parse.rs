@@ -340,7 +340,8 @@ pub fn parse<S: DeserializeOwned>(path: &Path, text: &str) -> Result<(Parsed<S>,
         bail!("{file}: key `study.compare_schemes` names `{label}`, which has no `[schemes.{label}]` table");
     }
     let labels: Vec<&str> = f.schemes.keys().map(String::as_str).collect();
-    let thresholds = crate::check::expand(&file, &f.threshold, &labels, &f.study.resolutions)?;
+    let thresholds =
+        crate::check::expand(&file, &f.threshold, &labels, &f.study.resolutions, &crate::check::scheme_metric)?;
     Ok((
         Parsed { setup: f.setup, materials },
         CaseCommon {

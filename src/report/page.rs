@@ -90,92 +90,170 @@ th{background:#eee}td{white-space:nowrap}td.l{text-align:left;white-space:normal
 tr.missing td.status{background:#f3e6c4}code,pre{background:#f4f4f4;padding:0.2em 0.4em}\
 figure{margin:1.5em 0}figure img{max-width:100%;border:1px solid #ddd}figcaption{font-size:0.9em;color:#555}";
 
-/// The page of study `s`; `files` are the names of the files written beside it (figures
-/// `fig*.png` and `.svg`, VTK collections `vtk/*.pvd`), relative to the study folder.
+/// A study's summary as the page shows it: the columns every row has (the scheme first, then
+/// its description: resolution, steps, ...), as text, and the metrics that some row measured.
+pub struct Summary {
+    /// The leading columns' headers; the first is the scheme's.
+    pub head: Vec<String>,
+    /// Each metric column: (name as `summary.json` has it, what it measures).
+    pub metrics: Vec<(String, String)>,
+    /// Each row: its leading cells, then one value per metric column (None: not measured).
+    pub rows: Vec<(Vec<String>, Vec<Option<f64>>)>,
+}
+
+/// What a study's page shows, whatever ran it (the scheme cases' runner or the two-phase
+/// solver's).
+pub struct Page<'a> {
+    pub title: &'a str,
+    /// The case's name (its report folder's) and kind, and the file it came from.
+    pub name: &'a str,
+    pub kind: &'a str,
+    pub path: &'a std::path::Path,
+    /// The case file's text (its opening comment is the description) and citation.
+    pub case_text: &'a str,
+    pub citation: &'a str,
+    pub command: &'a str,
+    pub overrides: &'a [String],
+    pub summary: Summary,
+    /// The data files beside the page that the summary's note links to.
+    pub data: &'a [&'a str],
+    /// Every threshold of the case, judged against this study's summary.
+    pub verdicts: Vec<Verdict>,
+    /// Whether this study ran (scheme, resolution).
+    pub ran: &'a dyn Fn(&str, usize) -> bool,
+    /// The names of the files written beside the page (figures `fig*.png` and `.svg`, VTK
+    /// collections `vtk/*.pvd`), relative to the study folder, in the order they were written.
+    pub files: &'a [String],
+}
+
+/// The page of study `s`: the scheme cases' [`Page`].
 pub fn index(s: &StudyOutput, case_text: &str, files: &[String]) -> String {
-    let fig_number = |f: &str| f.strip_prefix("fig").and_then(|r| r.split('_').next()?.parse::<u32>().ok());
-    let mut figures: Vec<&String> = files.iter().filter(|f| f.ends_with(".png") && fig_number(f).is_some()).collect();
-    // by figure number; within one, in the order the study wrote them (its schemes' order)
-    figures.sort_by_key(|f| fig_number(f));
-    let vtk: Vec<&String> = files.iter().filter(|f| f.starts_with("vtk/") && f.ends_with(".pvd")).collect();
     let case = s.case;
     let summary = &s.summary;
     let verdicts = check::evaluate(&case.thresholds, &|scheme, n, m| {
-        summary.iter().find(|r| r.scheme == scheme && r.resolution == n).and_then(|r| r.get(m))
+        summary.iter().find(|r| r.scheme == scheme && r.resolution == n).and_then(|r| r.measure(m))
     });
     let ran = |scheme: &str, n: usize| summary.iter().any(|r| r.scheme == scheme && r.resolution == n);
+    // every metric that some run measured
+    let metrics: Vec<Metric> =
+        Metric::ALL.iter().copied().filter(|&m| summary.iter().any(|r| r.get(m).is_some())).collect();
+    let head = ["scheme", "N", "dx [m]", "dt [s]", "steps", "substeps", "Courant", "t end [s]"];
+    let rows = summary
+        .iter()
+        .map(|r| {
+            let lead = vec![
+                r.scheme.clone(),
+                r.resolution.to_string(),
+                num(r.dx),
+                num(r.dt),
+                r.steps.to_string(),
+                r.substeps.to_string(),
+                num(r.courant),
+                num(r.t_final),
+            ];
+            (lead, metrics.iter().map(|&m| r.get(m)).collect())
+        })
+        .collect();
+    render(&Page {
+        title: &case.meta.title,
+        name: &case.name,
+        kind: &case.meta.kind,
+        path: &case.path,
+        case_text,
+        citation: &case.meta.citation,
+        command: &s.command,
+        overrides: &s.overrides,
+        summary: Summary {
+            head: head.iter().map(|h| h.to_string()).collect(),
+            metrics: metrics.iter().map(|m| (m.name().to_string(), m.doc().to_string())).collect(),
+            rows,
+        },
+        data: &["summary.csv", "summary.json", "outputs.csv", "series.csv"],
+        verdicts,
+        ran: &ran,
+        files,
+    })
+}
+
+/// The page.
+pub fn render(p: &Page) -> String {
+    let files = p.files;
+    // a figure's number, `fig12_...`; unnumbered figures after the numbered ones
+    let fig_number = |f: &str| f.strip_prefix("fig").and_then(|r| r.split('_').next()?.parse::<u32>().ok());
+    let mut figures: Vec<&String> =
+        files.iter().filter(|f| f.ends_with(".png") && f.starts_with("fig") && !f.contains('/')).collect();
+    // by figure number; within one, in the order the study wrote them (its schemes' order)
+    figures.sort_by_key(|f| fig_number(f).unwrap_or(u32::MAX));
+    let vtk: Vec<&String> = files.iter().filter(|f| f.starts_with("vtk/") && f.ends_with(".pvd")).collect();
+    let verdicts = &p.verdicts;
+    let ran = p.ran;
+    let path = p.path.display().to_string();
     let mut h = String::new();
     let _ = write!(
         h,
         "<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\">\n<head>\n<meta charset=\"utf-8\"/>\n\
          <title>{} — elpmp-bench</title>\n<style>{STYLE}</style>\n</head>\n<body>\n<h1>{}</h1>\n",
-        esc(&case.meta.title),
-        esc(&case.meta.title)
+        esc(p.title),
+        esc(p.title)
     );
     let _ = writeln!(
         h,
         "<p>Case <code>{}</code> from <code>{}</code> (kind <code>{}</code>).</p>",
-        esc(&case.name),
-        esc(&case.path.display().to_string()),
-        esc(&case.meta.kind)
+        esc(p.name),
+        esc(&path),
+        esc(p.kind)
     );
     h.push_str("<h2>Description</h2>\n");
-    for p in description(case_text) {
-        let _ = writeln!(h, "<p class=\"description\">{}</p>", esc(&p));
+    for para in description(p.case_text) {
+        let _ = writeln!(h, "<p class=\"description\">{}</p>", esc(&para));
     }
-    if !case.meta.citation.is_empty() {
-        let _ = writeln!(h, "<p class=\"citation\"><strong>Citation:</strong> {}</p>", esc(&case.meta.citation));
+    if !p.citation.is_empty() {
+        let _ = writeln!(h, "<p class=\"citation\"><strong>Citation:</strong> {}</p>", esc(p.citation));
     }
     h.push_str("<h2>Regenerate</h2>\n");
-    let _ = writeln!(h, "<pre class=\"command\">{}</pre>", esc(&regenerate(&s.command)));
-    if !s.overrides.is_empty() {
+    let _ = writeln!(h, "<pre class=\"command\">{}</pre>", esc(&regenerate(p.command)));
+    if !p.overrides.is_empty() {
         let _ = writeln!(
             h,
             "<p><strong>Run with --param {}</strong>: its numbers are not the case file's, and the thresholds below do not apply to them.</p>",
-            esc(&s.overrides.join(" "))
+            esc(&p.overrides.join(" "))
         );
     }
-    // the summary: every metric that some run measured
-    let metrics: Vec<Metric> =
-        Metric::ALL.iter().copied().filter(|&m| summary.iter().any(|r| r.get(m).is_some())).collect();
-    h.push_str("<h2>Summary</h2>\n<div class=\"wide\"><table class=\"summary\">\n<tr><th>scheme</th><th>N</th><th>dx [m]</th><th>dt [s]</th><th>steps</th><th>substeps</th><th>Courant</th><th>t end [s]</th>");
-    for m in &metrics {
+    h.push_str("<h2>Summary</h2>\n<div class=\"wide\"><table class=\"summary\">\n<tr>");
+    for c in &p.summary.head {
+        let _ = write!(h, "<th>{}</th>", esc(c));
+    }
+    for (name, doc) in &p.summary.metrics {
         // a metric's name may break after each underscore
-        let _ = write!(h, "<th title=\"{}\">{}</th>", esc(m.doc()), esc(m.name()).replace('_', "_<wbr/>"));
+        let _ = write!(h, "<th title=\"{}\">{}</th>", esc(doc), esc(name).replace('_', "_<wbr/>"));
     }
     // no wall time: it is the one thing two runs of the same study write differently, and the
     // page must be the same whichever way the study ran (one process or merged jobs); the
-    // timings are in timing.csv
+    // timings are in the data files
     h.push_str("</tr>\n");
-    for r in summary {
-        let _ = write!(
-            h,
-            "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>",
-            esc(&r.scheme),
-            r.resolution,
-            num(r.dx),
-            num(r.dt),
-            r.steps,
-            r.substeps,
-            num(r.courant),
-            num(r.t_final)
-        );
-        for &m in &metrics {
-            let _ = write!(h, "<td>{}</td>", r.get(m).map_or("–".to_string(), num));
+    for (lead, values) in &p.summary.rows {
+        h.push_str("<tr>");
+        for (i, c) in lead.iter().enumerate() {
+            let class = if i == 0 { " class=\"l\"" } else { "" };
+            let _ = write!(h, "<td{class}>{}</td>", esc(c));
+        }
+        for v in values {
+            let _ = write!(h, "<td>{}</td>", v.map_or("–".to_string(), num));
         }
         h.push_str("</tr>\n");
     }
     h.push_str("</table></div>\n");
+    let links: Vec<String> = p.data.iter().map(|f| format!("<a href=\"{f}\">{f}</a>")).collect();
     let _ = writeln!(
         h,
         "<p>Metrics as <code>summary.json</code> names them; hover a column for what it measures. \
-         The data: <a href=\"summary.csv\">summary.csv</a>, <a href=\"summary.json\">summary.json</a>, \
-         <a href=\"outputs.csv\">outputs.csv</a>, <a href=\"series.csv\">series.csv</a>.</p>"
+         The data: {}.</p>",
+        links.join(", ")
     );
     // the case as the command named it (`mixing-layer:coarse`), which `check` takes too
-    let words: Vec<&str> = s.command.split_whitespace().collect();
-    let spec = words.iter().position(|w| *w == "study").and_then(|i| words.get(i + 1)).copied().unwrap_or(&case.name);
-    let (ok, failed) = check::counts(&verdicts);
+    let words: Vec<&str> = p.command.split_whitespace().collect();
+    let spec = words.iter().position(|w| *w == "study").and_then(|i| words.get(i + 1)).copied().unwrap_or(p.name);
+    let (ok, failed) = check::counts(verdicts);
     let missing = verdicts.iter().filter(|v| !ran(&v.bound.scheme, v.bound.resolution)).count();
     let _ = writeln!(
         h,
@@ -184,13 +262,13 @@ pub fn index(s: &StudyOutput, case_text: &str, files: &[String]) -> String {
          is against a reference independent of the code, <code>claim</code> a law, <code>regress</code> a band around \
          the code's own value (it guards change and proves nothing).</p>",
         verdicts.len(),
-        esc(&case.path.display().to_string()),
+        esc(&path),
         failed - missing,
         esc(spec),
         check::kind_counts(verdicts.iter().map(|v| (v.bound.kind, v.pass)))
     );
     h.push_str("<table class=\"thresholds\">\n<tr><th>kind</th><th>scheme</th><th>N</th><th>metric</th><th>value</th><th>bound</th><th>status</th><th>where the bound comes from</th></tr>\n");
-    for v in &verdicts {
+    for v in verdicts {
         let b = &v.bound;
         let (class, status) = if v.pass {
             ("pass", "pass")
