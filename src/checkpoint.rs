@@ -44,7 +44,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// What the first field of every checkpoint says (one of another format is not taken).
-pub const FORMAT: &str = "elpmp-bench checkpoint 1";
+pub const FORMAT: &str = "elpmp-bench checkpoint 2";
 
 /// The study a checkpoint belongs to: a run is taken up only by the same.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -52,6 +52,9 @@ struct Study {
     binary: String,
     case: String,
     case_text: String,
+    /// The `--param` overrides and the schemes run (the summary's labels).
+    overrides: Vec<String>,
+    schemes: Vec<String>,
     resolutions: Vec<usize>,
     vtk: bool,
 }
@@ -124,6 +127,8 @@ impl Checkpoints {
                 binary: crate::build::identity()?,
                 case: b.name.clone(),
                 case_text,
+                overrides: b.overrides.clone(),
+                schemes: b.labels().into_iter().map(String::from).collect(),
                 resolutions: resolutions.to_vec(),
                 vtk,
             },
@@ -191,6 +196,8 @@ impl Checkpoints {
                 (a.binary != b.binary, "the build"),
                 (a.case != b.case, "the case or variant"),
                 (a.case_text != b.case_text, "the case file's text"),
+                (a.overrides != b.overrides, "--param"),
+                (a.schemes != b.schemes, "the schemes"),
                 (a.resolutions != b.resolutions, "the resolutions"),
                 (a.vtk != b.vtk, "--vtk"),
                 (head.resolution != n, "the resolution"),

@@ -20,7 +20,7 @@ use crate::cases::keys::{Key, KeyTable};
 use crate::check::Measure;
 use crate::checkpoint::{Checkpoints, RunState};
 use crate::hot_bubble::{HeatTable, Lockstep};
-use crate::report::{self, plot};
+use crate::report::{self, plot, vtk};
 use anyhow::{anyhow, bail, Context, Result};
 use schemes::flow::two_phase::diagnostics::{cell_velocity, centroid, circularity_2d, extents, mean_velocity, volume};
 use schemes::flow::two_phase::shapes::ball_fraction;
@@ -188,6 +188,8 @@ pub struct Benchmark {
     kind: String,
     /// The hot bubble's temperature problem.
     pub heat: Option<HeatTable>,
+    /// The `--param` overrides it was loaded with.
+    pub overrides: Vec<String>,
 }
 
 /// The least resolution of a benchmark whose resolution counts cells per `length` [m], with a
@@ -283,6 +285,13 @@ fn merge(base: &mut toml::Table, over: &toml::Table) {
 impl Benchmark {
     /// Load `path`, with the `[variants.VARIANT]` table merged over the base.
     pub fn load(path: &Path, variant: Option<&str>) -> Result<Benchmark> {
+        Self::load_with(path, variant, &[])
+    }
+
+    /// Load `path` with its variant, then each `--param KEY=VALUE` set over it (`KEY` a dotted
+    /// path of the file's tables, `flow.sigma` or `heat.schemes.elpmp.c_n`; `VALUE` as TOML
+    /// writes it). The study records them, and `check` refuses its summary.
+    pub fn load_with(path: &Path, variant: Option<&str>, params: &[String]) -> Result<Benchmark> {
         let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
         let mut table: toml::Table = text.parse().map_err(|e| anyhow!("{}: {e}", path.display()))?;
         let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
@@ -301,7 +310,13 @@ impl Benchmark {
             }
             None => stem,
         };
-        let file: File = table.try_into().map_err(|e| anyhow!("{}: {e}", path.display()))?;
+        for p in params {
+            set_param(&mut table, p).map_err(|e| anyhow!("--param {p}: {e} ({})", path.display()))?;
+        }
+        let file: File = table.try_into().map_err(|e| {
+            let with = if params.is_empty() { String::new() } else { format!(" (with --param {})", params.join(" ")) };
+            anyhow!("{}{with}: {e}", path.display())
+        })?;
         let _ = &file.variants;
         if !KINDS.contains(&file.case.kind.as_str()) {
             bail!(
@@ -461,8 +476,80 @@ impl Benchmark {
             description: file.case.description,
             kind: file.case.kind,
             heat: file.heat,
+            overrides: params.to_vec(),
         })
     }
+
+    /// Run only the hot bubble's schemes `labels` (of `heat.schemes`), in that order; its
+    /// thresholds on the others stay, failing as not run. A benchmark without `[heat]` runs the
+    /// solver alone: only `flow` is accepted.
+    pub fn select_schemes(&mut self, labels: &[String]) -> Result<()> {
+        if labels.is_empty() {
+            bail!("--schemes: name at least one scheme");
+        }
+        let Some(h) = self.heat.as_mut() else {
+            if labels.iter().all(|l| l == SOLVER) {
+                return Ok(());
+            }
+            bail!(
+                "--schemes {}: {} runs the two-phase solver alone (scheme `{SOLVER}`); only the hot bubble carries schemes",
+                labels.join(","),
+                self.path.display()
+            );
+        };
+        let mut run = Vec::new();
+        for l in labels.iter().filter(|l| *l != SOLVER) {
+            if !h.schemes.contains_key(l) {
+                bail!(
+                    "--schemes {l}: not a scheme of {} (heat.schemes: {})",
+                    self.path.display(),
+                    h.schemes.keys().cloned().collect::<Vec<_>>().join(", ")
+                );
+            }
+            if run.contains(l) {
+                bail!("--schemes: `{l}` is named twice");
+            }
+            run.push(l.clone());
+        }
+        if run.is_empty() {
+            bail!(
+                "--schemes: name at least one of heat.schemes ({})",
+                h.schemes.keys().cloned().collect::<Vec<_>>().join(", ")
+            );
+        }
+        h.run = run;
+        Ok(())
+    }
+
+    /// The summary's scheme labels: the solver's, then the hot bubble's schemes.
+    pub fn labels(&self) -> Vec<&str> {
+        std::iter::once(SOLVER).chain(self.heat.iter().flat_map(|h| h.run.iter().map(String::as_str))).collect()
+    }
+}
+
+/// Set `KEY=VALUE` in `table`: `KEY` a dotted path whose tables exist, `VALUE` a TOML value (a
+/// number, a boolean, an array, a quoted string) or else a bare string.
+fn set_param(table: &mut toml::Table, param: &str) -> std::result::Result<(), String> {
+    let (key, value) = param.split_once('=').ok_or("give KEY=VALUE")?;
+    let path: Vec<&str> = key.trim().split('.').collect();
+    if path.iter().any(|k| k.is_empty()) {
+        return Err(format!("`{key}` is not a dotted key"));
+    }
+    let value = match format!("v = {value}").parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").expect("parsed v"),
+        Err(_) => toml::Value::String(value.trim().to_string()),
+    };
+    let (last, parents) = path.split_last().expect("a key");
+    let mut t = table;
+    for (i, k) in parents.iter().enumerate() {
+        t = match t.get_mut(*k) {
+            Some(toml::Value::Table(inner)) => inner,
+            Some(_) => return Err(format!("`{}` is not a table", path[..=i].join("."))),
+            None => return Err(format!("no table `{}` in the file", path[..=i].join("."))),
+        };
+    }
+    t.insert(last.to_string(), value);
+    Ok(())
 }
 
 fn boundary(name: &str) -> Option<Boundary> {
@@ -998,19 +1085,45 @@ pub fn study(
         }
         runs.push(r);
     }
-    write(b, &runs, out, command)?;
+    write(b, &runs, out, command, vtk)?;
     if let Some(k) = keep {
         k.finish();
     }
     Ok(runs.iter().flat_map(|r| r.summary_rows().map(|(l, m)| (r.n, l.to_string(), m.clone()))).collect())
 }
 
-fn write(b: &Benchmark, runs: &[RunOut], out: &Path, command: &str) -> Result<()> {
-    report::replace_folder(out, |dir| write_files(b, runs, dir, command)).map(|_| ())
+fn write(b: &Benchmark, runs: &[RunOut], out: &Path, command: &str, vtk: bool) -> Result<()> {
+    report::replace_folder(out, |dir| write_files(b, runs, dir, command, vtk)).map(|_| ())
 }
 
-fn write_files(b: &Benchmark, runs: &[RunOut], dir: &Path, command: &str) -> Result<Vec<PathBuf>> {
+/// The fraction field at every snapshot time of each run as VTK image data, `vtk_N/f_K.vti`,
+/// with the collection `vtk_N/f.pvd` (the hot bubble writes its own, with every scheme's T).
+fn write_fraction_vtk(runs: &[RunOut], dir: &Path) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
+    for r in runs {
+        let sub = dir.join(format!("vtk_{}", r.n));
+        std::fs::create_dir_all(&sub).with_context(|| format!("cannot create {}", sub.display()))?;
+        let mut entries = Vec::new();
+        for (k, (t, g, fr)) in r.snapshots.iter().enumerate() {
+            let name = format!("f_{k}.vti");
+            let f = vtk::Array { name: "f", components: 1, values: vtk::Values::F64(fr) };
+            let p = sub.join(&name);
+            report::write_atomic(&p, vtk::image_data(g.n, [g.h; 3], &[("TIME", *t)], &[f]).as_bytes())?;
+            files.push(p);
+            entries.push((*t, 0usize, name));
+        }
+        let p = sub.join("f.pvd");
+        report::write_atomic(&p, vtk::collection(&entries).as_bytes())?;
+        files.push(p);
+    }
+    Ok(files)
+}
+
+fn write_files(b: &Benchmark, runs: &[RunOut], dir: &Path, command: &str, vtk: bool) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    if vtk && b.heat.is_none() {
+        files.extend(write_fraction_vtk(runs, dir)?);
+    }
     for r in runs {
         let mut w = csv::Writer::from_writer(Vec::new());
         w.write_record([
@@ -1071,7 +1184,7 @@ fn write_files(b: &Benchmark, runs: &[RunOut], dir: &Path, command: &str) -> Res
         "case": b.name,
         "description": b.description,
         "command": command,
-        "overrides": [],
+        "overrides": b.overrides,
         "build": crate::build::identity()?,
         "reference": b.reference,
         "summary": runs.iter().flat_map(|r| r.summary_rows().map(move |(label, m)| {
@@ -1229,7 +1342,7 @@ fn page(b: &Benchmark, runs: &[RunOut], dir: &Path, files: &[PathBuf], command: 
         case_text: &case_text,
         citation: "",
         command,
-        overrides: &[],
+        overrides: &b.overrides,
         summary: crate::report::page::Summary {
             head: vec!["scheme".into(), "N".into()],
             metrics: names.iter().map(|n| (n.to_string(), doc(n))).collect(),

@@ -437,29 +437,33 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
     Ok(if verdicts.iter().all(|v| v.pass) { Outcome::Ok } else { Outcome::ThresholdsFailed })
 }
 
-/// `study` of a flow benchmark (`studies/flow/`): the solver alone, no schemes.
+/// `study` of a flow benchmark (`studies/flow/`, and the hot bubble): the two-phase solver,
+/// and the hot bubble's schemes on it.
 fn run_flow_study(a: &StudyArgs, path: &std::path::Path, variant: Option<&str>) -> Result<Outcome> {
-    if a.schemes.is_some() || !a.params.is_empty() || a.plan || a.only.is_some() || a.parts.is_some() {
+    if a.plan || a.only.is_some() || a.parts.is_some() {
         return Err(anyhow!(
-            "{}: a flow benchmark runs the two-phase solver with the schemes of its file: --schemes, --param, --plan, --only and --parts do not apply",
+            "{}: a flow benchmark runs as one process: --plan, --only and --parts do not apply",
             path.display()
         ));
     }
-    let b = flow_bench::Benchmark::load(path, variant)?;
-    if a.vtk && b.heat.is_none() {
-        return Err(anyhow!(
-            "{}: --vtk writes the schemes' temperatures: this flow benchmark has none",
-            path.display()
-        ));
+    let mut b = flow_bench::Benchmark::load_with(path, variant, &a.params)?;
+    if let Some(s) = &a.schemes {
+        b.select_schemes(s)?;
     }
     let resolutions = a.resolutions.clone().unwrap_or_else(|| b.resolutions.clone());
     let out = a.out.clone().unwrap_or_else(|| destination::default_out(&b.name));
-    let planned = destination::runs_named(["flow"], &resolutions);
+    let planned = destination::runs_named(b.labels(), &resolutions);
     destination::check(&out, &b.name, &planned, a.force)?;
     let mut command = format!("elpmp-bench study {}", a.case);
     if resolutions != b.resolutions {
         command +=
             &format!(" --resolutions {}", resolutions.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(","));
+    }
+    if let Some(s) = &a.schemes {
+        command += &format!(" --schemes {}", s.join(","));
+    }
+    for p in &a.params {
+        command += &format!(" --param {p}");
     }
     let keep = checkpoint::Checkpoints::beside(&out, &b, &resolutions, a.vtk, a.checkpoint_every)?;
     let summary = flow_bench::study(&b, &resolutions, &out, &command, a.vtk, Some(&keep))?;

@@ -27,7 +27,7 @@ pub fn runs_of(summary: &serde_json::Value) -> BTreeSet<String> {
         .map(|rows| {
             rows.iter()
                 .map(|r| {
-                    let scheme = r.get("scheme").and_then(|s| s.as_str()).unwrap_or("flow");
+                    let scheme = r.get("scheme").and_then(|s| s.as_str()).unwrap_or("?");
                     let n = r.get("resolution").and_then(|n| n.as_u64()).map_or("?".to_string(), |n| n.to_string());
                     format!("{scheme}@{n}")
                 })

@@ -184,7 +184,7 @@ pub fn render(p: &Page) -> String {
         files.iter().filter(|f| f.ends_with(".png") && f.starts_with("fig") && !f.contains('/')).collect();
     // by figure number; within one, in the order the study wrote them (its schemes' order)
     figures.sort_by_key(|f| fig_number(f).unwrap_or(u32::MAX));
-    let vtk: Vec<&String> = files.iter().filter(|f| f.starts_with("vtk/") && f.ends_with(".pvd")).collect();
+    let vtk: Vec<&String> = files.iter().filter(|f| f.starts_with("vtk") && f.ends_with(".pvd")).collect();
     let verdicts = &p.verdicts;
     let ran = p.ran;
     let path = p.path.display().to_string();
