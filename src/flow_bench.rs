@@ -156,6 +156,8 @@ struct FlowTable {
 #[serde(deny_unknown_fields)]
 struct StudyTable {
     resolutions: Vec<usize>,
+    /// The variant whose study is the fingerprint of this one's ([`crate::fingerprint`]).
+    short: Option<String>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -190,6 +192,8 @@ pub struct Benchmark {
     pub heat: Option<HeatTable>,
     /// The `--param` overrides it was loaded with.
     pub overrides: Vec<String>,
+    /// Its `study.short` variant.
+    pub short: Option<String>,
 }
 
 /// The least resolution of a benchmark whose resolution counts cells per `length` [m], with a
@@ -459,6 +463,15 @@ impl Benchmark {
             doc.map(|doc| Measure::Named { name: metric.to_string(), doc })
                 .ok_or_else(|| format!("unknown metric `{metric}` of scheme `{SOLVER}`; known: {}", known()))
         };
+        if let Some(v) = &file.study.short {
+            if !file.variants.contains_key(v) {
+                bail!(
+                    "{}: key `study.short` = `{v}` is not a variant of the file (variants: {})",
+                    path.display(),
+                    file.variants.keys().cloned().collect::<Vec<_>>().join(", ")
+                );
+            }
+        }
         let thresholds = crate::check::expand(
             &path.display().to_string(),
             &file.threshold,
@@ -477,6 +490,7 @@ impl Benchmark {
             kind: file.case.kind,
             heat: file.heat,
             overrides: params.to_vec(),
+            short: file.study.short,
         })
     }
 
@@ -1036,6 +1050,7 @@ pub fn study(
     command: &str,
     vtk: bool,
     keep: Option<&Checkpoints>,
+    fingerprint: &crate::fingerprint::Record,
 ) -> Result<Summary> {
     b.check_resolutions(resolutions)?;
     for n in resolutions {
@@ -1085,15 +1100,22 @@ pub fn study(
         }
         runs.push(r);
     }
-    write(b, &runs, out, command, vtk)?;
+    write(b, &runs, out, command, vtk, fingerprint)?;
     if let Some(k) = keep {
         k.finish();
     }
     Ok(runs.iter().flat_map(|r| r.summary_rows().map(|(l, m)| (r.n, l.to_string(), m.clone()))).collect())
 }
 
-fn write(b: &Benchmark, runs: &[RunOut], out: &Path, command: &str, vtk: bool) -> Result<()> {
-    report::replace_folder(out, |dir| write_files(b, runs, dir, command, vtk)).map(|_| ())
+fn write(
+    b: &Benchmark,
+    runs: &[RunOut],
+    out: &Path,
+    command: &str,
+    vtk: bool,
+    fingerprint: &crate::fingerprint::Record,
+) -> Result<()> {
+    report::replace_folder(out, |dir| write_files(b, runs, dir, command, vtk, fingerprint)).map(|_| ())
 }
 
 /// The fraction field at every snapshot time of each run as VTK image data, `vtk_N/f_K.vti`,
@@ -1119,7 +1141,14 @@ fn write_fraction_vtk(runs: &[RunOut], dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-fn write_files(b: &Benchmark, runs: &[RunOut], dir: &Path, command: &str, vtk: bool) -> Result<Vec<PathBuf>> {
+fn write_files(
+    b: &Benchmark,
+    runs: &[RunOut],
+    dir: &Path,
+    command: &str,
+    vtk: bool,
+    fingerprint: &crate::fingerprint::Record,
+) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     if vtk && b.heat.is_none() {
         files.extend(write_fraction_vtk(runs, dir)?);
@@ -1203,6 +1232,10 @@ fn write_files(b: &Benchmark, runs: &[RunOut], dir: &Path, command: &str, vtk: b
             serde_json::Value::Object(o)
         })).collect::<Vec<_>>(),
     });
+    let mut json = json;
+    if let Some(f) = fingerprint.entry(&json) {
+        json["fingerprint"] = f;
+    }
     files.push(dir.join("summary.json"));
     report::write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
     // figures
@@ -1377,7 +1410,7 @@ pub fn check(spec: &str, from: Option<&Path>) -> Result<(Vec<crate::check::Verdi
         );
         let tmp = tempfile::tempdir()?;
         let out = tmp.path().join(&b.name);
-        let summary = study(&b, &need, &out, "check --live", false, None)?;
+        let summary = study(&b, &need, &out, "check --live", false, None, &crate::fingerprint::Record::None)?;
         let v = crate::check::evaluate(&b.thresholds, &|scheme, n, m| {
             summary.iter().find(|(r, l, _)| *r == n && l == scheme).and_then(|(_, _, s)| s.get(m.name()).copied())
         });
@@ -1450,6 +1483,7 @@ const FLOW_KEYS: &[Key] = &[
 // src/flow_bench.rs: StudyTable (the [study] table of a flow benchmark file); deny_unknown_fields, no renames, no flatten.
 const STUDY_KEYS: &[Key] = &[
     Key { name: "resolutions", unit: "-", default: "required", meaning: "cells per flow.length, one run each; non-empty, positive, none twice, at least 4 cells per radius, whole cells along every size" },
+    Key { name: "short", unit: "", default: "this study at its coarsest resolution", meaning: "a variant of this file (with the same heat.run labels) whose study is the fingerprint every study of this benchmark records and check --fingerprints runs again" },
 ];
 
 #[cfg(test)]

@@ -10,6 +10,7 @@ mod cases;
 mod check;
 mod checkpoint;
 mod consistency;
+mod fingerprint;
 mod flow_bench;
 mod hot_bubble;
 mod merge;
@@ -114,6 +115,9 @@ struct StudyArgs {
     /// are kept too. The folder is removed once the results are written.
     #[arg(long, value_name = "SECONDS", default_value_t = 300.0)]
     checkpoint_every: f64,
+    /// The run of a fingerprint's short study: it records no fingerprint and prints no table.
+    #[arg(long, hide = true)]
+    as_fingerprint: bool,
 }
 
 #[derive(clap::Args)]
@@ -134,12 +138,19 @@ struct MergeArgs {
 #[derive(clap::Args)]
 struct CheckArgs {
     /// A case name from studies/ or the path of a case file.
-    #[arg(required_unless_present = "all", conflicts_with = "all")]
+    #[arg(required_unless_present_any = ["all", "fingerprints"], conflicts_with_all = ["all", "fingerprints"])]
     case: Option<String>,
     /// Check every case and variant in studies/ that has thresholds, each against its study
     /// in the `--from` folder (default: reports/<case>), and print the total.
     #[arg(long)]
     all: bool,
+    /// Run each committed study's short study again (its fingerprint, recorded in its
+    /// summary.json) and fail, naming the command that regenerates the study, where a value
+    /// differs by a bit: results the code no longer reproduces. Reads every study folder of
+    /// `--from` [default: reports]; a summary without a fingerprint fails unless the folder is
+    /// listed in `ROOT/not-fingerprinted`.
+    #[arg(long, conflicts_with_all = ["all", "live"])]
+    fingerprints: bool,
     /// Run the study the thresholds need (their schemes and resolutions) now, instead of
     /// reading a finished one; with `--all`, every case's. Without it, `check CASE` reads the
     /// study this build wrote to runs/<case> or reports/<case>, and refuses when there is none.
@@ -239,6 +250,15 @@ fn run_study(a: StudyArgs) -> Result<Outcome> {
     let split =
         plan::Split { case_spec: &a.case, case: &case, runs: &runs, resolutions: &resolutions, params: &a.params };
     let resume = resume::Resume::beside(&out, split);
+    let labels: Vec<String> = runs.iter().map(|r| r.label.clone()).collect();
+    let fingerprint = record_fingerprint(
+        !a.as_fingerprint,
+        &a.case,
+        case.study.short.as_deref(),
+        Some(&labels),
+        (&resolutions, resolutions == case.study.resolutions),
+        &a.params,
+    )?;
     let results = study::run_all(&case, &runs, &resolutions, a.max_hours, Some(&resume))?;
     let summary = study::summarise(&results, &case.kind.phase_names())?;
     let consistency = if case.study.operator_consistency { Some(consistency::run(&case, &resolutions)?) } else { None };
@@ -249,8 +269,13 @@ fn run_study(a: StudyArgs) -> Result<Outcome> {
         runs: results,
         summary,
         consistency,
+        fingerprint,
     };
-    let shown = write_and_show(&out, &output)?;
+    let shown = if a.as_fingerprint {
+        report::write_study(&out, &output).map(|_| Outcome::Ok)?
+    } else {
+        write_and_show(&out, &output)?
+    };
     resume.finish();
     Ok(shown)
 }
@@ -267,6 +292,24 @@ fn run_merge(a: MergeArgs) -> Result<Outcome> {
     let out = a.out.unwrap_or_else(|| destination::default_out(&m.case.name));
     let planned = m.summary.iter().map(|r| format!("{}@{}", r.scheme, r.resolution)).collect();
     destination::check(&out, &m.case.name, &planned, a.force)?;
+    let mut labels: Vec<String> = Vec::new();
+    let mut resolutions: Vec<usize> = Vec::new();
+    for r in &m.summary {
+        if !labels.contains(&r.scheme) {
+            labels.push(r.scheme.clone());
+        }
+        if !resolutions.contains(&r.resolution) {
+            resolutions.push(r.resolution);
+        }
+    }
+    let fingerprint = record_fingerprint(
+        true,
+        &a.case,
+        m.case.study.short.as_deref(),
+        Some(&labels),
+        (&resolutions, resolutions == m.case.study.resolutions),
+        &m.overrides,
+    )?;
     let output = report::StudyOutput {
         case: &m.case,
         command: m.command,
@@ -274,6 +317,7 @@ fn run_merge(a: MergeArgs) -> Result<Outcome> {
         runs: m.runs,
         summary: m.summary,
         consistency: m.consistency,
+        fingerprint,
     };
     write_and_show(&out, &output)
 }
@@ -372,6 +416,9 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
     if a.all {
         return check_all(&a);
     }
+    if a.fingerprints {
+        return check_fingerprints(&a.from.clone().unwrap_or_else(|| PathBuf::from("reports")));
+    }
     let spec = a.case.as_deref().expect("clap requires a case without --all");
     if let Some((path, variant)) = flow_bench::find(spec) {
         if !a.params.is_empty() || a.out.is_some() {
@@ -424,6 +471,7 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
                 runs: study.0,
                 summary: study.1,
                 consistency: None,
+                fingerprint: fingerprint::Record::None,
             };
             report::write_study(out, &output)?;
         }
@@ -466,13 +514,156 @@ fn run_flow_study(a: &StudyArgs, path: &std::path::Path, variant: Option<&str>) 
         command += &format!(" --param {p}");
     }
     let keep = checkpoint::Checkpoints::beside(&out, &b, &resolutions, a.vtk, a.checkpoint_every)?;
-    let summary = flow_bench::study(&b, &resolutions, &out, &command, a.vtk, Some(&keep))?;
-    for (n, scheme, m) in &summary {
-        let show: Vec<String> = m.iter().map(|(k, v)| format!("{k} = {v:.5e}")).collect();
-        println!("{scheme} N = {n}: {}", show.join(", "));
+    let heat_labels: Option<Vec<String>> = b.heat.as_ref().map(|h| h.run.clone());
+    let fingerprint = record_fingerprint(
+        !a.as_fingerprint,
+        &a.case,
+        b.short.as_deref(),
+        heat_labels.as_deref(),
+        (&resolutions, resolutions == b.resolutions),
+        &a.params,
+    )?;
+    let summary = flow_bench::study(&b, &resolutions, &out, &command, a.vtk, Some(&keep), &fingerprint)?;
+    if !a.as_fingerprint {
+        for (n, scheme, m) in &summary {
+            let show: Vec<String> = m.iter().map(|(k, v)| format!("{k} = {v:.5e}")).collect();
+            println!("{scheme} N = {n}: {}", show.join(", "));
+        }
+        println!("wrote {}", out.display());
     }
-    println!("wrote {}", out.display());
     Ok(Outcome::Ok)
+}
+
+/// What a study of `spec` records as its fingerprint (`record` false: nothing): its short
+/// study ([`fingerprint::short_args`]) run now in this process, or its own values where it is
+/// its own short study.
+fn record_fingerprint(
+    record: bool,
+    spec: &str,
+    short: Option<&str>,
+    schemes: Option<&[String]>,
+    (resolutions, at_default): (&[usize], bool),
+    params: &[String],
+) -> Result<fingerprint::Record> {
+    if !record {
+        return Ok(fingerprint::Record::None);
+    }
+    let args = fingerprint::short_args(spec, short, schemes, resolutions, params);
+    let command = plan::shell_join(
+        &["elpmp-bench".to_string(), "study".to_string()].into_iter().chain(args.clone()).collect::<Vec<_>>(),
+    );
+    // the study is its own short study: one resolution and no short variant, or the short
+    // variant itself at its own resolutions
+    let itself = match short {
+        None => resolutions.len() == 1,
+        Some(_) => args[0].replace('-', "_") == spec.replace('-', "_") && at_default,
+    };
+    if itself {
+        return Ok(fingerprint::Record::Own(command));
+    }
+    fingerprint_of(&args).map(fingerprint::Record::Of)
+}
+
+/// The fingerprint of short study `args` (`study` arguments), run now in this process into a
+/// folder removed after: `{command, values}`.
+fn fingerprint_of(args: &[String]) -> Result<serde_json::Value> {
+    let tmp = tempfile::tempdir().context("cannot make a folder for the fingerprint's study")?;
+    let out = tmp.path().join("short");
+    let mut argv: Vec<String> = vec!["elpmp-bench".into(), "study".into()];
+    argv.extend(args.iter().cloned());
+    let command = plan::shell_join(&argv);
+    argv.extend(["--out".into(), out.display().to_string(), "--as-fingerprint".into()]);
+    let cli = Cli::try_parse_from(&argv).map_err(|e| anyhow!("the fingerprint's study `{command}`: {e}"))?;
+    let Command::Study(a) = cli.command else { unreachable!("parsed as `study`") };
+    eprintln!("fingerprint: running its short study `{command}` first");
+    run_study(a).with_context(|| format!("the fingerprint's study `{command}`"))?;
+    eprintln!("fingerprint: recorded the values of `{command}`");
+    let p = out.join("summary.json");
+    let text = std::fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))?;
+    let json: serde_json::Value = serde_json::from_str(&text).map_err(|e| anyhow!("{}: {e}", p.display()))?;
+    Ok(serde_json::json!({"command": command, "values": fingerprint::values(&json)}))
+}
+
+/// The folders of `root` listed in `root/not-fingerprinted` (one per line, `#` a comment): the
+/// committed studies made before fingerprints, each to be regenerated.
+fn not_fingerprinted(root: &std::path::Path) -> Result<Vec<String>> {
+    let p = root.join("not-fingerprinted");
+    let Ok(text) = std::fs::read_to_string(&p) else { return Ok(Vec::new()) };
+    Ok(text
+        .lines()
+        .map(|l| l.split('#').next().unwrap_or("").trim())
+        .filter(|l| !l.is_empty())
+        .map(|l| l.split_whitespace().next().unwrap_or(l).to_string())
+        .collect())
+}
+
+/// `check --fingerprints`: every study folder of `root` against its fingerprint, its short
+/// study run now.
+fn check_fingerprints(root: &std::path::Path) -> Result<Outcome> {
+    let listed = not_fingerprinted(root)?;
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(root)
+        .with_context(|| format!("cannot read {}", root.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("summary.json").is_file())
+        .collect();
+    dirs.sort();
+    let (mut same, mut stale, mut without, mut failed) = (0, 0, 0, 0);
+    for dir in &dirs {
+        let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let p = dir.join("summary.json");
+        let text = std::fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))?;
+        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| anyhow!("{}: {e}", p.display()))?;
+        let command = v.get("command").and_then(|c| c.as_str()).unwrap_or("(no command)");
+        let regenerate = format!("{command} --out {} --force", dir.display());
+        let is_listed = listed.contains(&name);
+        let Some(f) = v.get("fingerprint") else {
+            if is_listed {
+                println!("fingerprint {name}: none (made before fingerprints; listed in not-fingerprinted)");
+                without += 1;
+            } else {
+                println!(
+                    "fingerprint {name}: FAIL: {} records no fingerprint: regenerate it: {regenerate}",
+                    p.display()
+                );
+                failed += 1;
+            }
+            continue;
+        };
+        if is_listed {
+            println!(
+                "fingerprint {name}: FAIL: listed in {} but has a fingerprint: remove it from the list",
+                root.join("not-fingerprinted").display()
+            );
+            failed += 1;
+            continue;
+        }
+        let short = f.get("command").and_then(|c| c.as_str()).unwrap_or_default();
+        let words: Vec<String> = short.split_whitespace().map(String::from).collect();
+        if words.len() < 3 || words[1] != "study" || words.iter().any(|w| w.starts_with('\'') || w.starts_with('"')) {
+            return Err(anyhow!(
+                "{}: key `fingerprint.command` = `{short}` is not a `study` command this check can run",
+                p.display()
+            ));
+        }
+        let now = fingerprint_of(&words[2..])?;
+        let d = fingerprint::differences(&f["values"], &now["values"], 8);
+        if d.is_empty() {
+            println!("fingerprint {name}: ok ({short} gives every value recorded, bit for bit)");
+            same += 1;
+        } else {
+            println!("fingerprint {name}: FAIL: `{short}` no longer gives the values the committed study recorded:");
+            for line in &d {
+                println!("    {line}");
+            }
+            println!("  the committed results are stale: regenerate them: {regenerate}");
+            stale += 1;
+        }
+    }
+    println!(
+        "fingerprints of {}: {same} reproduced bit for bit, {stale} stale, {without} listed without one, {failed} failed otherwise",
+        root.display()
+    );
+    Ok(if stale + failed == 0 { Outcome::Ok } else { Outcome::ThresholdsFailed })
 }
 
 /// A finished study: its runs and their summary.

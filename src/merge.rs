@@ -190,6 +190,7 @@ mod tests {
             overrides: Vec::new(),
             summary: study::summarise(&all, &case.kind.phase_names()).unwrap(),
             consistency: Some(consistency::run(&case, &[30, 60]).unwrap()),
+            fingerprint: crate::fingerprint::Record::None,
             runs: all,
         };
         write_study(&dir.path().join("single"), &single).unwrap();
@@ -201,6 +202,7 @@ mod tests {
             runs: m.runs,
             summary: m.summary,
             consistency: m.consistency,
+            fingerprint: crate::fingerprint::Record::None,
         };
         write_study(&dir.path().join("merged"), &merged).unwrap();
         let (a, b) = (files_of(&dir.path().join("single")), files_of(&dir.path().join("merged")));

@@ -129,6 +129,9 @@ pub struct StudySpec {
     pub compare_schemes: Vec<String>,
     /// Time [s] of that comparison (the output nearest it; default: the last output).
     pub compare_time: Option<f64>,
+    /// The variant of this file whose study is the fingerprint of this one's
+    /// ([`crate::fingerprint`]; default: this study at its coarsest resolution).
+    pub short: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -487,6 +490,7 @@ const STUDY_KEYS: &[Key] = &[
     Key { name: "field_figure_times", unit: "s", default: "all outputs", meaning: "times of the mesh-temperature panels, cases with mesh fields; must be finite and non-negative" },
     Key { name: "compare_schemes", unit: "", default: "none", meaning: "scheme labels drawn side by side on the mesh at compare_time, cases with mesh fields; each must name a [schemes.LABEL] table" },
     Key { name: "compare_time", unit: "s", default: "the last output", meaning: "time of the compare_schemes comparison, the output nearest it; must be finite and non-negative" },
+    Key { name: "short", unit: "", default: "this study at its coarsest resolution", meaning: "a variant of this file (with the same scheme labels) whose study, run with the same schemes, is the fingerprint every study of this case records and check --fingerprints runs again" },
 ];
 
 // src/cases/parse.rs: OutputSpec (the [output] table); deny_unknown_fields, no renames, no flatten.

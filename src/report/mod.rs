@@ -32,6 +32,8 @@ pub struct StudyOutput<'a> {
     pub runs: Vec<Run>,
     pub summary: Vec<SummaryRow>,
     pub consistency: Option<Vec<ConsistencyRow>>,
+    /// What `summary.json` records as the study's fingerprint ([`crate::fingerprint`]).
+    pub fingerprint: crate::fingerprint::Record,
 }
 
 /// Write `bytes` to `path` atomically (a temporary file in the same folder, then a rename).
@@ -160,7 +162,7 @@ fn write_files(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
     if s.runs.iter().any(|r| !r.consistency.is_empty()) {
         put("consistency.csv", csv::consistency_series(&s.runs)?)?;
     }
-    let json = serde_json::json!({
+    let mut json = serde_json::json!({
         "case": s.case.name,
         "title": s.case.meta.title,
         "kind": s.case.meta.kind,
@@ -171,6 +173,9 @@ fn write_files(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         "build": crate::build::identity()?,
         "summary": s.summary.iter().map(SummaryRow::to_json).collect::<Vec<_>>(),
     });
+    if let Some(f) = s.fingerprint.entry(&json) {
+        json["fingerprint"] = f;
+    }
     put("summary.json", serde_json::to_vec_pretty(&json)?)?;
     if s.case.output.vtk {
         let particles =
