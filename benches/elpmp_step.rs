@@ -30,9 +30,9 @@ fn slab(nx: usize) -> Problem {
 }
 
 fn neighbours_and_pairs(c: &mut Criterion) {
-    use schemes::cleary_monaghan::{CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
     use schemes::kernel::ThermalKernel;
     use schemes::particles::seed;
+    use schemes::sph_conduction::{CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
     let mut g = c.benchmark_group("pair_pass");
     for nx in [60, 120] {
         let p = slab(nx);

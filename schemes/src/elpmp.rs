@@ -10,7 +10,7 @@
 //!    rule. Moving a particle never changes its `T` or `M`, so advection is exactly
 //!    conservative and bounded. With the residual-velocity closure (below) `U_i = u_bar_i + u'_i`.
 //! 2. **diffuse**: `T_i^{n+1/2} = T_i^{n-1/2} + dt D_i` (Eq. 10–11) with the Cleary–Monaghan
-//!    operator of [`crate::cleary_monaghan`] evaluated on the new positions and old
+//!    operator of [`crate::sph_conduction`] evaluated on the new positions and old
 //!    temperatures, with the thermal kernel of Eq. (8)–(9).
 //!
 //! Boundedness: step 2 is a convex combination of the old temperatures while
@@ -68,11 +68,11 @@
 //!   of the particle spacing (the cell size for one particle per cell) along each axis,
 //!   dimensionless; `seed` (default 1, a whole number) keys it ([`crate::particles`]).
 
-use crate::cleary_monaghan::{bounded_pass, CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
-use crate::interface::PlaneFraction;
 use crate::kernel::ThermalKernel;
 use crate::mesh::{Flow, Mesh};
 use crate::particles::{advect_midpoint, particle_state, restore_particles, seed_jittered, Jitter, Particles};
+use crate::phase_interface::PlaneFraction;
+use crate::sph_conduction::{bounded_pass, CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
 use crate::state::{flatten3, unflatten3};
 use crate::{ParamReader, Params, Problem, Samples, SchemeError, State, Transport, Work};
 
@@ -288,7 +288,7 @@ impl Elpmp {
         if current && self.op.series_interface() {
             let ones = vec![1.0; self.p.len()];
             let v = view(&self.p, &self.h, &ones, &[]);
-            let (m, depth) = crate::interface::second_moment_and_depths(&self.op, &mut self.ws, &v, &self.plane);
+            let (m, depth) = crate::phase_interface::second_moment_and_depths(&self.op, &mut self.ws, &v, &self.plane);
             self.depth = depth;
             return self.normalise_by(&m);
         }
@@ -305,7 +305,7 @@ impl Elpmp {
             return;
         }
         let v = view(&self.p, &self.h, &self.cn, &[]);
-        self.depth = crate::interface::depths(&mut self.ws, &v, &self.plane);
+        self.depth = crate::phase_interface::depths(&mut self.ws, &v, &self.plane);
     }
 
     pub fn particles(&self) -> &Particles {

@@ -6,16 +6,17 @@
 //! Units throughout: SI. Lengths m, time s, temperature K, density kg/m^3, specific heat
 //! J/(kg K), conductivity W/(m K), heat capacity J/K, velocity m/s.
 
-pub mod cleary_monaghan;
 pub mod elpmp;
 pub mod finite_volume;
 pub mod flow;
-pub mod interface;
 pub mod kernel;
 pub mod mesh;
 pub mod neighbours;
+pub mod pair_conductivity;
 pub mod particles;
+pub mod phase_interface;
 pub mod sph;
+pub mod sph_conduction;
 pub mod state;
 
 pub use state::State;

@@ -24,10 +24,10 @@
 //! particle spacing along each axis, dimensionless) and `seed` (default 1, a whole number; see
 //! [`crate::particles`]).
 
-use crate::cleary_monaghan::{bounded_pass, CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
 use crate::kernel::ThermalKernel;
 use crate::mesh::{Flow, Mesh};
 use crate::particles::{advect_midpoint, particle_state, restore_particles, seed_jittered, Jitter, Particles};
+use crate::sph_conduction::{bounded_pass, CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
 use crate::state::{flatten3, unflatten3};
 use crate::{ParamReader, Params, Problem, Samples, SchemeError, State, Transport, Work};
 

@@ -1,21 +1,6 @@
-//! Where an interface crosses a pair, from the particles' own phases, and the series
-//! conductance of a pair across it (Patankar 1980, Sec. 4.2-3; the jump coefficient of the
-//! ghost-fluid method, Liu, Fedkiw & Kang 2000, J. Comput. Phys. 160:151).
-//!
-//! A pair of particles of different phases `i` (conductivity `k_i`) and `j` (`k_j`) at distance
-//! `r` is cut by the interface into `d_i` on `i`'s side and `d_j` on `j`'s. Heat crossing it
-//! meets the two resistances in series, so the pair's conductivity is
-//!
-//! ```text
-//! K_ij = 2 (d_i + d_j) / (d_i / k_i + d_j / k_j)        [W/(m K)]
-//! ```
-//!
-//! in the Cleary–Monaghan scaling (`K = 2 k` inside one phase). At the midpoint
-//! (`d_i = d_j`) it is the harmonic form `4 k_i k_j / (k_i + k_j)`; off it, the harmonic form
-//! is wrong by a factor of order one, in a layer one support wide: for air against water it is
-//! 0.54 of the series value for a pair cut a quarter of the way from its air particle, and
-//! 1.46 times it for one cut three quarters of the way. Written this way the two sides compute the same bits (sums and products of
-//! the same operands in the same order), so pair exchanges stay exactly antisymmetric.
+//! Where an interface crosses a pair, from the particles' own phases: each particle's depth
+//! inside its phase, from which [`crate::pair_conductivity`] gives the pair's series
+//! conductivity across it.
 //!
 //! **The distances come from the particles alone**, never from a case's geometry, so any
 //! interface shape works. Each particle's own-phase fraction
@@ -30,15 +15,16 @@
 //! integrated over a plane (`f` the M4 shape, `W = f / (pi h^3)`). Inverting `Phi` gives the
 //! particle's depth [`depth_from_fraction`]; a pair across the interface then has
 //! `d_i = depth_i`, `d_j = depth_j` along the normal, and since both depths scale with the
-//! pair's cosine to the normal alike, their ratio is the same along the segment: the formula
-//! above needs only the ratio. A curved interface adds an error of order `h^2 kappa`.
+//! pair's cosine to the normal alike, their ratio is the same along the segment:
+//! [`crate::pair_conductivity`]'s formula needs only the ratio. A curved interface adds an
+//! error of order `h^2 kappa`.
 //!
 //! A particle whose fraction is at most 1/2 (the interface looks as if it had passed it, as at
 //! a sharp corner) is given the least depth `MIN_DEPTH h`; one with no other phase in its
 //! support keeps the kernel's reach `2h`.
 
-use crate::cleary_monaghan::{Operator, ParticleView, Workspace};
 use crate::kernel::{pair_h, ThermalKernel};
+use crate::sph_conduction::{Operator, ParticleView, Workspace};
 
 /// The least depth a particle is given, in smoothing lengths (the pair conductivity then tends
 /// to the other phase's `2 k`).
@@ -190,21 +176,11 @@ pub fn second_moment_and_depths(
     (moment, depth)
 }
 
-/// The series pair conductivity `2 (d_i + d_j) / (d_i / k_i + d_j / k_j)` [W/(m K)] (module
-/// doc); the same bits whichever side evaluates it. Zero when either phase does not conduct.
-#[inline(always)]
-pub fn series_conductivity(ki: f64, kj: f64, di: f64, dj: f64) -> f64 {
-    if ki == 0.0 || kj == 0.0 {
-        return 0.0;
-    }
-    2.0 * (di + dj) / (di / ki + dj / kj)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cleary_monaghan::{CloseRange, ConductivityMean};
     use crate::mesh::Boundary;
+    use crate::sph_conduction::{CloseRange, ConductivityMean};
 
     /// A cubic lattice of spacing 1 in `[0, nx) x [0, 6) x [0, 6)`, phase 0 (air) below
     /// `x_i` and phase 1 (water) above, carrying the steady two-phase profile: linear in each
@@ -334,19 +310,5 @@ mod tests {
         assert_eq!(p.depth(0.3), MIN_DEPTH);
         assert_eq!(p.depth(f64::NAN), MIN_DEPTH);
         assert_eq!(p.depth(1.0), 2.0);
-    }
-
-    /// Series conductivity: the harmonic form at the midpoint, one phase's `2 k` when the other
-    /// side's share vanishes, and the same bits from both sides.
-    #[test]
-    fn series_conductivity_limits_and_symmetry() {
-        let (ka, kb) = (0.02587, 0.598);
-        let mid = series_conductivity(ka, kb, 0.3, 0.3);
-        assert!((mid - 4.0 * ka * kb / (ka + kb)).abs() < 1e-15);
-        assert!((series_conductivity(ka, kb, 1e-12, 1.0) - 2.0 * kb).abs() < 1e-9);
-        for (di, dj) in [(0.1, 0.7), (0.013, 2.2), (1.0, 1e-3)] {
-            assert_eq!(series_conductivity(ka, kb, di, dj).to_bits(), series_conductivity(kb, ka, dj, di).to_bits());
-        }
-        assert_eq!(series_conductivity(0.0, kb, 0.5, 0.5), 0.0);
     }
 }

@@ -117,7 +117,7 @@ impl Operator {
     }
 
     /// The same operator, with pairs across an interface given the series conductivity of the
-    /// particles' depths ([`crate::interface::series_conductivity`]); a pass then reads
+    /// particles' depths ([`crate::pair_conductivity::series_conductivity`]); a pass then reads
     /// [`ParticleView::depth`].
     pub fn with_series_interface(mut self) -> Self {
         self.series = true;
@@ -149,7 +149,7 @@ impl Operator {
     fn pair_conductivity_of(&self, s: &ParticleView, a: usize, b: usize) -> f64 {
         let (pa, pb) = (s.phase[a], s.phase[b]);
         if self.series && pa != pb {
-            crate::interface::series_conductivity(
+            crate::pair_conductivity::series_conductivity(
                 self.k_phase[pa as usize],
                 self.k_phase[pb as usize],
                 s.depth[a],
@@ -439,7 +439,7 @@ struct UniformKernel {
 /// kernel branches computed, one selected) and summed in [`LANES`] lanes so it vectorises.
 ///
 /// With `S` (the series interface conductance) a pair of two phases takes
-/// [`crate::interface::series_conductivity`] of the two depths, from `k_phase`.
+/// [`crate::pair_conductivity::series_conductivity`] of the two depths, from `k_phase`.
 #[inline(always)]
 fn uniform_exchange<const S: bool>(
     k: &UniformKernel,
@@ -475,7 +475,7 @@ fn uniform_exchange<const S: bool>(
         let kb = if S && pb != pa {
             // SAFETY: as above (`depth` has the view's length when S, asserted)
             let db = unsafe { *s.depth.get_unchecked(b) };
-            crate::interface::series_conductivity(k_phase[usize::from(pa)], k_phase[usize::from(pb)], da, db)
+            crate::pair_conductivity::series_conductivity(k_phase[usize::from(pa)], k_phase[usize::from(pb)], da, db)
         } else {
             k_row[usize::from(pb)]
         };
