@@ -19,6 +19,7 @@ pub mod grid;
 pub mod heat;
 pub mod momentum;
 pub mod multigrid;
+pub mod pcg;
 pub mod refine;
 pub mod shapes;
 pub mod solver;

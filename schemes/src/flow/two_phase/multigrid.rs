@@ -67,6 +67,7 @@
 //! the result is the same bits for any rayon thread count.
 
 use super::grid::{Boundary, Grid};
+use super::pcg::{self, CHUNK};
 use crate::SchemeError;
 use rayon::prelude::*;
 
@@ -78,9 +79,6 @@ pub const DENSE_MAX: usize = 1024;
 
 /// Symmetric Gauss–Seidel sweeps on a coarsest level larger than [`DENSE_MAX`].
 pub const COARSE_SWEEPS: usize = 40;
-
-/// Cells per chunk of the parallel reductions (fixed, so sums do not depend on threads).
-pub const CHUNK: usize = 4096;
 
 /// How the coefficient of a coarse face is built from the fine faces it covers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -376,17 +374,7 @@ pub struct VariablePoisson {
     coarse: Coarse,
     /// Right-hand side after mean removal.
     rhs: Vec<f64>,
-    r: Vec<f64>,
-    z: Vec<f64>,
-    d: Vec<f64>,
-    q: Vec<f64>,
-}
-
-/// `sum a_i b_i` over fixed chunks added in order.
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let parts: Vec<f64> =
-        a.par_chunks(CHUNK).zip(b.par_chunks(CHUNK)).map(|(x, y)| x.iter().zip(y).map(|(u, v)| u * v).sum()).collect();
-    parts.iter().sum()
+    work: pcg::Work,
 }
 
 /// Mean over fixed chunks added in order.
@@ -398,10 +386,6 @@ fn mean(a: &[f64]) -> f64 {
 fn remove_mean(a: &mut [f64]) {
     let m = mean(a);
     a.par_iter_mut().for_each(|v| *v -= m);
-}
-
-fn max_abs(a: &[f64]) -> f64 {
-    a.par_chunks(CHUNK).map(|x| x.iter().fold(0.0, |m: f64, v| m.max(v.abs()))).reduce(|| 0.0, f64::max)
 }
 
 impl VariablePoisson {
@@ -434,10 +418,7 @@ impl VariablePoisson {
             levels,
             coarse: Coarse::Sweeps,
             rhs: vec![0.0; len],
-            r: vec![0.0; len],
-            z: vec![0.0; len],
-            d: vec![0.0; len],
-            q: vec![0.0; len],
+            work: pcg::Work::new(len),
         };
         let ones = vec![1.0; len];
         let beta = [ones.clone(), ones.clone(), ones];
@@ -593,22 +574,6 @@ impl VariablePoisson {
         }
     }
 
-    /// `z = P V P r` (`self.r` into `self.z`).
-    fn precondition(&mut self) {
-        self.levels[0].b.copy_from_slice(&self.r);
-        remove_mean(&mut self.levels[0].b);
-        self.v_cycle();
-        remove_mean(&mut self.levels[0].x);
-        self.z.copy_from_slice(&self.levels[0].x);
-    }
-
-    /// `self.r = self.rhs - L p`, returning its largest magnitude.
-    fn true_residual(&mut self, p: &[f64]) -> f64 {
-        self.levels[0].apply(p, &mut self.q);
-        self.r.par_iter_mut().zip(&self.rhs).zip(&self.q).for_each(|((r, b), lp)| *r = b - lp);
-        max_abs(&self.r)
-    }
-
     /// Solves `L p = rhs - mean(rhs)` with `p` as the initial guess (warm start); on success
     /// `p` is the zero-mean solution with `max_c |rhs_c - (L p)_c| <= tol` (`rhs` after mean
     /// removal). Refuses wrong lengths, non-finite values and a negative or non-finite `tol`;
@@ -640,46 +605,40 @@ impl VariablePoisson {
         }
         let rhs_mean = mean(rhs);
         self.rhs.par_iter_mut().zip(rhs).for_each(|(b, r)| *b = r - rhs_mean);
-        remove_mean(p);
-        let mut res = self.true_residual(p);
-        let mut iterations = 0;
-        'restart: while res > tol {
-            self.precondition();
-            let mut rz = dot(&self.r, &self.z);
-            self.d.copy_from_slice(&self.z);
-            loop {
-                if iterations >= max_iter {
-                    break 'restart;
-                }
-                self.levels[0].apply(&self.d, &mut self.q);
-                let alpha = rz / dot(&self.d, &self.q);
-                if !alpha.is_finite() {
-                    return Err(SchemeError::Setup(format!(
-                        "variable Poisson: CG broke down after {iterations} iterations (residual {res:e})"
-                    )));
-                }
-                p.par_iter_mut().zip(&self.d).for_each(|(x, d)| *x += alpha * d);
-                self.r.par_iter_mut().zip(&self.q).for_each(|(r, q)| *r -= alpha * q);
-                iterations += 1;
-                res = max_abs(&self.r);
-                if res <= tol {
-                    remove_mean(p);
-                    res = self.true_residual(p);
-                    continue 'restart;
-                }
-                self.precondition();
-                let rz_new = dot(&self.r, &self.z);
-                let beta = rz_new / rz;
-                rz = rz_new;
-                self.d.par_iter_mut().zip(&self.z).for_each(|(d, z)| *d = z + beta * *d);
-            }
+        let (b, mut work) = (std::mem::take(&mut self.rhs), std::mem::take(&mut self.work));
+        let out = pcg::solve(self, &b, p, tol, max_iter, &mut work);
+        (self.rhs, self.work) = (b, work);
+        match out {
+            Ok(s) => Ok(PoissonStats { iterations: s.iterations, residual: s.residual, rhs_mean }),
+            Err(pcg::Failure::Breakdown(s)) => Err(SchemeError::Setup(format!(
+                "variable Poisson: CG broke down after {} iterations (residual {:e})",
+                s.iterations, s.residual
+            ))),
+            Err(pcg::Failure::NoConvergence(s)) => Err(SchemeError::Setup(format!(
+                "variable Poisson: no convergence in {} iterations: residual {:e} > tolerance {tol:e}",
+                s.iterations, s.residual
+            ))),
         }
-        if res > tol {
-            return Err(SchemeError::Setup(format!(
-                "variable Poisson: no convergence in {iterations} iterations: residual {res:e} > tolerance {tol:e}"
-            )));
-        }
-        Ok(PoissonStats { iterations, residual: res, rhs_mean })
+    }
+}
+
+/// `A = L` on cells, preconditioned by `P V P` (`V` one V-cycle, `P` the removal of the mean);
+/// `x` is kept at zero mean.
+impl pcg::System for VariablePoisson {
+    fn apply(&mut self, p: &[f64], q: &mut [f64]) {
+        self.levels[0].apply(p, q);
+    }
+
+    fn precondition(&mut self, r: &[f64], z: &mut [f64]) {
+        self.levels[0].b.copy_from_slice(r);
+        remove_mean(&mut self.levels[0].b);
+        self.v_cycle();
+        remove_mean(&mut self.levels[0].x);
+        z.copy_from_slice(&self.levels[0].x);
+    }
+
+    fn project(&self, x: &mut [f64]) {
+        remove_mean(x);
     }
 }
 

@@ -61,22 +61,18 @@
 //!
 //! # Solver
 //!
-//! Conjugate gradients (Hestenes & Stiefel 1952, J. Res. Nat. Bur. Standards 49, 409–436)
-//! preconditioned by the diagonal of `A`. The stop test is a velocity: `max |rhs - A u| dt / rho
-//! <= tol` [m/s] over the unknowns, the change of `u` that the residual would make in one step
-//! of the mass term alone. On the recurrence residual meeting it, the true residual is
-//! recomputed and CG restarts from it if it does not.
+//! Conjugate gradients ([`super::pcg`]) preconditioned by the diagonal of `A`. The stop test is
+//! a velocity: `max |rhs - A u| dt / rho <= tol` [m/s] over the unknowns, the change of `u`
+//! that the residual would make in one step of the mass term alone.
 //!
 //! Threads: every value is computed by one task from fixed inputs; inner products sum fixed
-//! chunks of [`CHUNK`] values in order, so results are identical bit for bit whatever the
+//! chunks of [`pcg::CHUNK`] values in order, so results are identical bit for bit whatever the
 //! rayon thread count (test `same_bits_on_one_and_two_threads`).
 
+use super::pcg::{self, CHUNK};
 use super::{Boundary, Grid};
 use crate::SchemeError;
 use rayon::prelude::*;
-
-/// Fixed chunk length of the inner products.
-const CHUNK: usize = 4096;
 
 /// The axis pairs `(a, b)`, `a < b`, that carry shear stress.
 const PAIRS: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];
@@ -120,10 +116,7 @@ pub struct ViscousSolver {
     scale: Vec<f64>,
     x: Vec<f64>,
     b: Vec<f64>,
-    r: Vec<f64>,
-    z: Vec<f64>,
-    p: Vec<f64>,
-    q: Vec<f64>,
+    work: pcg::Work,
     /// A zero z field for 2D grids.
     zero: Vec<f64>,
 }
@@ -140,10 +133,7 @@ impl ViscousSolver {
             scale: vec![0.0; m],
             x: vec![0.0; m],
             b: vec![0.0; m],
-            r: vec![0.0; m],
-            z: vec![0.0; m],
-            p: vec![0.0; m],
-            q: vec![0.0; m],
+            work: pcg::Work::new(m),
             zero: vec![0.0; n],
         }
     }
@@ -208,7 +198,19 @@ impl ViscousSolver {
                 }
             }
         }
-        let stats = self.cg(tol, max_iter);
+        let (b, mut x, mut work) =
+            (std::mem::take(&mut self.b), std::mem::take(&mut self.x), std::mem::take(&mut self.work));
+        let stats = pcg::solve(self, &b, &mut x, tol, max_iter, &mut work)
+            .map(|s| ViscousStats { iterations: s.iterations, residual: s.residual })
+            .map_err(|f| {
+                let (pcg::Failure::NoConvergence(s) | pcg::Failure::Breakdown(s)) = f;
+                let how = match f {
+                    pcg::Failure::NoConvergence(_) => format!("no convergence in {max_iter} iterations"),
+                    pcg::Failure::Breakdown(_) => format!("CG broke down after {} iterations", s.iterations),
+                };
+                SchemeError::Setup(format!("viscous solve: {how}, residual {:.3e} m/s > tol {tol:.3e} m/s", s.residual))
+            });
+        (self.b, self.x, self.work) = (b, x, work);
         for a in 0..3 {
             if a < g.dims() {
                 u[a].copy_from_slice(&self.x[a * n..(a + 1) * n]);
@@ -218,74 +220,35 @@ impl ViscousSolver {
         }
         stats
     }
+}
 
-    /// `q = A x` on the flat unknowns.
-    fn apply_a_x(&mut self) {
+impl ViscousSolver {
+    /// The stress part `V(p)` into `q` (flat unknowns).
+    fn stress(&mut self, p: &[f64], q: &mut [f64]) {
         let n = self.zero.len();
         let d = self.st.grid.dims();
-        let (v, out) = (&self.x, &mut self.q);
-        {
-            let (o01, o2) = out.split_at_mut(2 * n);
-            let (o0, o1) = o01.split_at_mut(n);
-            // in 2D `o2` is empty: the z field is not stored
-            let v2: &[f64] = if d == 3 { &v[2 * n..] } else { &self.zero };
-            self.st.apply([&v[..n], &v[n..2 * n], v2], [o0, o1, o2]);
-        }
-        out.par_iter_mut().zip(v.par_iter()).zip(self.mass.par_iter()).for_each(|((o, &vi), &m)| *o = m * vi - *o);
+        let (o01, o2) = q.split_at_mut(2 * n);
+        let (o0, o1) = o01.split_at_mut(n);
+        // in 2D `o2` is empty: the z field is not stored
+        let p2: &[f64] = if d == 3 { &p[2 * n..] } else { &self.zero };
+        self.st.apply([&p[..n], &p[n..2 * n], p2], [o0, o1, o2]);
+    }
+}
+
+/// `A = rho / dt - V` on the flat unknowns, preconditioned by `1 / diag(A)`.
+impl pcg::System for ViscousSolver {
+    fn apply(&mut self, p: &[f64], q: &mut [f64]) {
+        self.stress(p, q);
+        q.par_iter_mut().zip(p.par_iter()).zip(self.mass.par_iter()).for_each(|((o, &vi), &m)| *o = m * vi - *o);
     }
 
-    /// Preconditioned CG from `self.x` for `self.b`.
-    fn cg(&mut self, tol: f64, max_iter: usize) -> Result<ViscousStats, SchemeError> {
-        let mut iterations = 0;
-        loop {
-            // true residual r = b - A x
-            self.apply_a_x();
-            self.r.par_iter_mut().zip(self.b.par_iter()).zip(self.q.par_iter()).for_each(|((r, &b), &q)| *r = b - q);
-            let res = max_scaled(&self.r, &self.scale);
-            if res <= tol {
-                return Ok(ViscousStats { iterations, residual: res });
-            }
-            if iterations >= max_iter {
-                return Err(SchemeError::Setup(format!(
-                    "viscous solve: no convergence in {max_iter} iterations, residual {res:.3e} m/s > tol {tol:.3e} m/s"
-                )));
-            }
-            let mut rz = precondition_dot(&mut self.z, &self.r, &self.inv_diag);
-            self.p.copy_from_slice(&self.z);
-            while iterations < max_iter {
-                iterations += 1;
-                let pq = self.apply_a_dot_p();
-                if pq.is_nan() || pq <= 0.0 {
-                    break;
-                }
-                let alpha = rz / pq;
-                if self.step_x_r(alpha) <= tol {
-                    break;
-                }
-                let rz_new = precondition_dot(&mut self.z, &self.r, &self.inv_diag);
-                let beta = rz_new / rz;
-                rz = rz_new;
-                self.p.par_iter_mut().zip(self.z.par_iter()).for_each(|(p, &z)| *p = z + beta * *p);
-            }
-        }
-    }
-
-    /// `q = A p` and the inner product `p . q` in one pass after the stress (the same bits as
-    /// [`ViscousSolver::apply_a_x`] followed by a chunked inner product).
-    fn apply_a_dot_p(&mut self) -> f64 {
-        let n = self.zero.len();
-        let d = self.st.grid.dims();
-        {
-            let (o01, o2) = self.q.split_at_mut(2 * n);
-            let (o0, o1) = o01.split_at_mut(n);
-            let v = &self.p;
-            let v2: &[f64] = if d == 3 { &v[2 * n..] } else { &self.zero };
-            self.st.apply([&v[..n], &v[n..2 * n], v2], [o0, o1, o2]);
-        }
-        let parts: Vec<f64> = self
-            .q
+    /// `q = A p` and `p . q` in one pass after the stress (the same bits as `apply` then
+    /// [`pcg::dot`]).
+    fn apply_dot(&mut self, p: &[f64], q: &mut [f64]) -> f64 {
+        self.stress(p, q);
+        let parts: Vec<f64> = q
             .par_chunks_mut(CHUNK)
-            .zip(self.p.par_chunks(CHUNK))
+            .zip(p.par_chunks(CHUNK))
             .zip(self.mass.par_chunks(CHUNK))
             .map(|((q, p), m)| {
                 q.iter_mut()
@@ -301,24 +264,16 @@ impl ViscousSolver {
         parts.iter().sum()
     }
 
-    /// `x += alpha p`, `r -= alpha q` in one pass; returns `max |r| dt / rho` after it.
-    fn step_x_r(&mut self, alpha: f64) -> f64 {
-        self.x
-            .par_chunks_mut(CHUNK)
-            .zip(self.r.par_chunks_mut(CHUNK))
-            .zip(self.p.par_chunks(CHUNK))
-            .zip(self.q.par_chunks(CHUNK))
-            .zip(self.scale.par_chunks(CHUNK))
-            .map(|((((x, r), p), q), s)| {
-                let mut m = 0.0f64;
-                for i in 0..x.len() {
-                    x[i] += alpha * p[i];
-                    r[i] -= alpha * q[i];
-                    m = m.max((r[i] * s[i]).abs());
-                }
-                m
-            })
-            .reduce(|| 0.0, f64::max)
+    fn precondition(&mut self, r: &[f64], z: &mut [f64]) {
+        precondition_dot(z, r, &self.inv_diag);
+    }
+
+    fn precondition_dot(&mut self, r: &[f64], z: &mut [f64]) -> f64 {
+        precondition_dot(z, r, &self.inv_diag)
+    }
+
+    fn scale(&self) -> Option<&[f64]> {
+        Some(&self.scale)
     }
 }
 
@@ -340,11 +295,6 @@ fn precondition_dot(z: &mut [f64], r: &[f64], inv_diag: &[f64]) -> f64 {
         })
         .collect();
     parts.iter().sum()
-}
-
-/// `max |r_i| s_i` (max is exact in any order).
-fn max_scaled(r: &[f64], s: &[f64]) -> f64 {
-    r.par_iter().zip(s.par_iter()).map(|(&r, &s)| (r * s).abs()).reduce(|| 0.0, f64::max)
 }
 
 /// `x` wrapped into `0..m` for `-m <= x < 2 m` (the stencils reach one cell beyond an end).
