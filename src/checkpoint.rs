@@ -103,6 +103,49 @@ struct File {
     state: RunState,
 }
 
+/// What a checkpoint says of the run it keeps: the study it belongs to and its resolution
+/// (the part file of a split flow study is a finished run's checkpoint).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Head {
+    /// The build that wrote it ([`crate::build::identity`]).
+    pub binary: String,
+    pub case: String,
+    pub overrides: Vec<String>,
+    /// The summary's labels: `flow`, then the hot bubble's schemes.
+    pub schemes: Vec<String>,
+    pub resolutions: Vec<usize>,
+    pub vtk: bool,
+    pub resolution: usize,
+}
+
+/// The head of the checkpoint `path` ([`Head`]); refused naming the file when it is not one of
+/// this build's format.
+pub fn read_head(path: &Path) -> Result<Head> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    #[derive(serde::Deserialize)]
+    struct Tagged {
+        format: String,
+        study: Study,
+        resolution: usize,
+    }
+    let t: Tagged = ciborium::from_reader(&bytes[..]).map_err(|e| {
+        anyhow!("{}: not a part file of a split flow study ({})", path.display(), crate::part::cbor_error(e))
+    })?;
+    if t.format != FORMAT {
+        bail!("{}: a part of format `{}`; this build reads `{FORMAT}`", path.display(), t.format);
+    }
+    let s = t.study;
+    Ok(Head {
+        binary: s.binary,
+        case: s.case,
+        overrides: s.overrides,
+        schemes: s.schemes,
+        resolutions: s.resolutions,
+        vtk: s.vtk,
+        resolution: t.resolution,
+    })
+}
+
 /// The checkpoints of one study.
 pub struct Checkpoints {
     pub dir: PathBuf,

@@ -1053,6 +1053,37 @@ pub fn study(
     fingerprint: &crate::fingerprint::Record,
 ) -> Result<Summary> {
     b.check_resolutions(resolutions)?;
+    refuse_what_cannot_fit(b, resolutions)?;
+    let mut runs = Vec::new();
+    for &n in resolutions {
+        eprintln!("{}: resolution {n} ...", b.name);
+        let r = run_one(b, n, vtk, keep)?;
+        say_done(b, &r);
+        runs.push(r);
+    }
+    write(b, &runs, out, command, vtk, fingerprint)?;
+    if let Some(k) = keep {
+        k.finish();
+    }
+    Ok(runs.iter().flat_map(|r| r.summary_rows().map(|(l, m)| (r.n, l.to_string(), m.clone()))).collect())
+}
+
+/// One job of a split study: resolution `n` of the study at `resolutions`, its finished run
+/// kept as the checkpoint `keep.path(n)` (the job's part file).
+pub fn run_job(b: &Benchmark, resolutions: &[usize], n: usize, vtk: bool, keep: &Checkpoints) -> Result<()> {
+    b.check_resolutions(resolutions)?;
+    refuse_what_cannot_fit(b, &[n])?;
+    eprintln!("{}: resolution {n} ...", b.name);
+    let r = run_one(b, n, vtk, Some(keep))?;
+    say_done(b, &r);
+    if !keep.path(n).is_file() {
+        bail!("{}: resolution {n}: the finished run could not be kept as {}", b.name, keep.path(n).display());
+    }
+    Ok(())
+}
+
+/// Refuse resolutions whose memory would pass 16 GiB.
+fn refuse_what_cannot_fit(b: &Benchmark, resolutions: &[usize]) -> Result<()> {
     for n in resolutions {
         let cells = b.flow.size.iter().map(|l| l / b.flow.length * *n as f64).product::<f64>() as usize;
         // about 40 f64 arrays per cell (fields, solver work, multigrid levels); each scheme of
@@ -1073,10 +1104,13 @@ pub fn study(
             );
         }
     }
-    let mut runs = Vec::new();
-    for &n in resolutions {
-        eprintln!("{}: resolution {n} ...", b.name);
-        let r = run_one(b, n, vtk, keep)?;
+    Ok(())
+}
+
+/// The lines a finished resolution prints: its steps, time and breakdown, and each scheme's.
+fn say_done(b: &Benchmark, r: &RunOut) {
+    let n = r.n;
+    {
         let fine_steps = r.rows.len() - 1 - r.metrics.get("refined_at_step").map_or(0, |k| *k as usize);
         eprintln!(
             "{}: resolution {n}: {fine_steps} steps{} in {:.1} s (vof {:.1}, curvature {:.1}, momentum {:.1}, viscous {:.1}, pressure {:.1})",
@@ -1098,13 +1132,7 @@ pub fn study(
                 if m.substeps_max > 1 { format!(", up to {} substeps a step", m.substeps_max) } else { String::new() };
             eprintln!("{}: resolution {n}: scheme {}: {:.1} s{sub}{how}", b.name, m.label, m.wall);
         }
-        runs.push(r);
     }
-    write(b, &runs, out, command, vtk, fingerprint)?;
-    if let Some(k) = keep {
-        k.finish();
-    }
-    Ok(runs.iter().flat_map(|r| r.summary_rows().map(|(l, m)| (r.n, l.to_string(), m.clone()))).collect())
 }
 
 fn write(

@@ -87,6 +87,11 @@ fn study_args(case_spec: &str, runs: &[SchemeRun], resolutions: &[usize], params
     a
 }
 
+/// Resolutions as `--resolutions` takes them: `30,60,120`.
+pub fn join_resolutions(resolutions: &[usize]) -> String {
+    resolutions.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(",")
+}
+
 /// The part file of job `id` in folder `parts`.
 pub fn part_path(parts: &Path, id: &str) -> PathBuf {
     parts.join(format!("{id}.part"))

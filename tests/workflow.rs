@@ -157,6 +157,57 @@ fn a_planned_mixing_layer_study_merged_equals_the_single_process_study() {
     );
 }
 
+/// A flow benchmark or the hot bubble: a job per resolution (its schemes ride on the one
+/// flow), each its own process, merged: the files of the study run in one process but for the
+/// [`timed`] fields, and the same `check` verdicts.
+fn flow_split_equals_single(args: &[&str], ids: &[&str]) {
+    let dir = tmp();
+    let (single, parts, merged) = (dir.path().join("single"), dir.path().join("parts"), dir.path().join("merged"));
+    let (single_s, parts_s, merged_s) = (single.to_str().unwrap(), parts.to_str().unwrap(), merged.to_str().unwrap());
+    let study = [&["study"], args].concat();
+    ok(&[&["--threads", "2"], &study[..], &["--out", single_s]].concat());
+    let plan: serde_json::Value =
+        serde_json::from_str(&ok(&[&study[..], &["--plan", "--parts", parts_s, "--out", merged_s]].concat())).unwrap();
+    let jobs = plan["jobs"].as_array().unwrap();
+    assert_eq!(jobs.iter().map(|j| j["id"].as_str().unwrap()).collect::<Vec<_>>(), ids);
+    assert_eq!(plan["shared_flow"], true);
+    for j in jobs {
+        let argv: Vec<&str> = j["argv"].as_array().unwrap().iter().map(|a| a.as_str().unwrap()).collect();
+        ok(&[&["--threads", "1"], &argv[1..]].concat());
+        assert!(Path::new(j["part"].as_str().unwrap()).is_file());
+    }
+    let merge: Vec<&str> = plan["merge"]["argv"].as_array().unwrap().iter().map(|a| a.as_str().unwrap()).collect();
+    // a part missing is refused naming the job, before anything is written
+    let o = run(&merge[1..merge.len() - 3].iter().copied().chain(["--out", merged_s]).collect::<Vec<_>>());
+    if jobs.len() > 1 {
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(&format!("the plan's jobs {} are missing", ids[ids.len() - 1])), "{}", stderr(&o));
+        assert!(!merged.exists());
+    }
+    std::fs::remove_dir_all(&merged).ok();
+    ok(&merge[1..]);
+    assert!(!dir.path().join(".merged.resume").exists(), "the merge leaves its checkpoints");
+    assert!(listing(&single).len() >= 10 && listing(&single).contains(&"index.html".to_string()));
+    assert_eq!(differences(&single, &merged), Vec::<String>::new());
+    let raw = |n: &str| std::fs::read(single.join(n)).unwrap() != std::fs::read(merged.join(n)).unwrap();
+    assert!(raw("summary.json"), "the wall times are there and differ");
+    let check = |from: &str| run(&["check", args[0], "--from", from]);
+    let (a, b) = (check(single_s), check(merged_s));
+    assert_eq!((a.status.code(), stdout(&a)), (b.status.code(), stdout(&b)));
+}
+
+/// Hysing's coarse variant: two jobs, one per resolution.
+#[test]
+fn a_planned_flow_study_merged_equals_the_single_process_study() {
+    flow_split_equals_single(&["hysing:coarse"], &["@20", "@40"]);
+}
+
+/// The hot bubble: the flow and every scheme's temperature come through the part.
+#[test]
+fn a_planned_hot_bubble_study_merged_equals_the_single_process_study() {
+    flow_split_equals_single(&["bubble:tiny", "--schemes", "elpmp,bquick"], &["@4"]);
+}
+
 /// A part merged as another case, an unknown job, `--parts` without a plan: exit 2 with
 /// the file, job or flag named.
 #[test]
