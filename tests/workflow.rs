@@ -93,7 +93,10 @@ fn ok(args: &[&str]) -> String {
 /// `study` with `args` in one process on 2 threads, and as its plan's jobs (`ids`) on 1
 /// thread each, merged: every file is the same but for the [`timed`] fields (which are there and
 /// differ, so dropping them is what makes them equal); `check` gives the same verdicts.
-fn split_equals_single(args: &[&str], ids: &[&str], command: &str) {
+/// `study` with `args` in one process on 2 threads into `DIR/single`, then its plan (parts in
+/// `DIR/parts`, merged into `DIR/merged`), whose jobs must be `ids`, each run as the plan says
+/// on 1 thread: the folder and the plan.
+fn single_and_jobs(args: &[&str], ids: &[&str]) -> (tempfile::TempDir, serde_json::Value) {
     let dir = tmp();
     let (single, parts, merged) = (dir.path().join("single"), dir.path().join("parts"), dir.path().join("merged"));
     let (single_s, parts_s, merged_s) = (single.to_str().unwrap(), parts.to_str().unwrap(), merged.to_str().unwrap());
@@ -103,15 +106,26 @@ fn split_equals_single(args: &[&str], ids: &[&str], command: &str) {
         serde_json::from_str(&ok(&[&study[..], &["--plan", "--parts", parts_s, "--out", merged_s]].concat())).unwrap();
     let jobs = plan["jobs"].as_array().unwrap();
     assert_eq!(jobs.iter().map(|j| j["id"].as_str().unwrap()).collect::<Vec<_>>(), ids);
-    assert_eq!(plan["study_command"], command);
     // each job as the plan says (less the program, which the test's binary stands for)
     for j in jobs {
         let argv: Vec<&str> = j["argv"].as_array().unwrap().iter().map(|a| a.as_str().unwrap()).collect();
         ok(&[&["--threads", "1"], &argv[1..]].concat());
         assert!(Path::new(j["part"].as_str().unwrap()).is_file());
     }
-    let merge: Vec<&str> = plan["merge"]["argv"].as_array().unwrap().iter().map(|a| a.as_str().unwrap()).collect();
-    ok(&merge[1..]);
+    (dir, plan)
+}
+
+/// The plan's merge command as arguments, less the program.
+fn merge_args(plan: &serde_json::Value) -> Vec<&str> {
+    plan["merge"]["argv"].as_array().unwrap().iter().skip(1).map(|a| a.as_str().unwrap()).collect()
+}
+
+fn split_equals_single(args: &[&str], ids: &[&str], command: &str) {
+    let (dir, plan) = single_and_jobs(args, ids);
+    let (single, merged) = (dir.path().join("single"), dir.path().join("merged"));
+    let (single_s, merged_s) = (single.to_str().unwrap(), merged.to_str().unwrap());
+    assert_eq!(plan["study_command"], command);
+    ok(&merge_args(&plan));
     assert!(listing(&single).len() > 15);
     // a --vtk study's files reach the merged folder too
     assert_eq!(listing(&single).iter().any(|n| n.ends_with(".pvd")), args.contains(&"--vtk"));
@@ -161,31 +175,20 @@ fn a_planned_mixing_layer_study_merged_equals_the_single_process_study() {
 /// flow), each its own process, merged: the files of the study run in one process but for the
 /// [`timed`] fields, and the same `check` verdicts.
 fn flow_split_equals_single(args: &[&str], ids: &[&str]) {
-    let dir = tmp();
-    let (single, parts, merged) = (dir.path().join("single"), dir.path().join("parts"), dir.path().join("merged"));
-    let (single_s, parts_s, merged_s) = (single.to_str().unwrap(), parts.to_str().unwrap(), merged.to_str().unwrap());
-    let study = [&["study"], args].concat();
-    ok(&[&["--threads", "2"], &study[..], &["--out", single_s]].concat());
-    let plan: serde_json::Value =
-        serde_json::from_str(&ok(&[&study[..], &["--plan", "--parts", parts_s, "--out", merged_s]].concat())).unwrap();
-    let jobs = plan["jobs"].as_array().unwrap();
-    assert_eq!(jobs.iter().map(|j| j["id"].as_str().unwrap()).collect::<Vec<_>>(), ids);
+    let (dir, plan) = single_and_jobs(args, ids);
+    let (single, merged) = (dir.path().join("single"), dir.path().join("merged"));
+    let (single_s, merged_s) = (single.to_str().unwrap(), merged.to_str().unwrap());
     assert_eq!(plan["shared_flow"], true);
-    for j in jobs {
-        let argv: Vec<&str> = j["argv"].as_array().unwrap().iter().map(|a| a.as_str().unwrap()).collect();
-        ok(&[&["--threads", "1"], &argv[1..]].concat());
-        assert!(Path::new(j["part"].as_str().unwrap()).is_file());
-    }
-    let merge: Vec<&str> = plan["merge"]["argv"].as_array().unwrap().iter().map(|a| a.as_str().unwrap()).collect();
+    let merge = merge_args(&plan);
     // a part missing is refused naming the job, before anything is written
-    let o = run(&merge[1..merge.len() - 3].iter().copied().chain(["--out", merged_s]).collect::<Vec<_>>());
-    if jobs.len() > 1 {
+    let o = run(&merge[..merge.len() - 3].iter().copied().chain(["--out", merged_s]).collect::<Vec<_>>());
+    if ids.len() > 1 {
         assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
         assert!(stderr(&o).contains(&format!("the plan's jobs {} are missing", ids[ids.len() - 1])), "{}", stderr(&o));
         assert!(!merged.exists());
     }
     std::fs::remove_dir_all(&merged).ok();
-    ok(&merge[1..]);
+    ok(&merge);
     assert!(!dir.path().join(".merged.resume").exists(), "the merge leaves its checkpoints");
     assert!(listing(&single).len() >= 10 && listing(&single).contains(&"index.html".to_string()));
     assert_eq!(differences(&single, &merged), Vec::<String>::new());
