@@ -1,0 +1,236 @@
+//! The tests of [`super`] (`solver.rs`).
+
+use super::*;
+use crate::flow::two_phase::diagnostics::cell_velocity;
+use crate::flow::two_phase::grid::Boundary;
+use crate::flow::two_phase::shapes::ball_fraction;
+
+/// Static drop: (max |u| mu / sigma, pressure jump / (sigma (d - 1) / R), steps).
+/// In a periodic box of 5 R, or with `walled` in a box of 4 R with free-slip walls (the
+/// `static_drop` benchmark's).
+fn static_drop(dims: usize, ratio: f64, per_radius: usize, capillary_times: f64, walled: bool) -> (f64, f64, usize) {
+    let r = 0.2;
+    let h = r / per_radius as f64;
+    let side = if walled { 4.0 * r } else { 1.0 };
+    let n = (side / h).round() as usize;
+    let shape = if dims == 2 { [n, n, 1] } else { [n, n, n] };
+    let wall_z = if dims == 2 { Boundary::Periodic } else { Boundary::FreeSlip };
+    let bc = if walled { [Boundary::FreeSlip, Boundary::FreeSlip, wall_z] } else { [Boundary::Periodic; 3] };
+    let g = Grid::new(shape, h, bc).unwrap();
+    let (rho, sigma) = (1.0, 1.0);
+    // Laplace number La = sigma rho D / mu^2 = 12000
+    let mu = (sigma * rho * 2.0 * r / 12000.0f64).sqrt();
+    let params = TwoPhaseParams {
+        inner: Fluid { rho, mu },
+        outer: Fluid { rho: rho / ratio, mu: mu / ratio },
+        sigma,
+        gravity: [0.0; 3],
+        cfl: 0.3,
+        dt_max: f64::INFINITY,
+        divergence_tol: 1e-10,
+        viscous_tol: 1e-10,
+    };
+    let c = if walled {
+        [0.4131, 0.3887, if dims == 2 { 0.0 } else { 0.4053 }]
+    } else {
+        [0.5 + 0.013, 0.5 - 0.007, if dims == 2 { 0.0 } else { 0.5 + 0.003 }]
+    };
+    let f = ball_fraction(&g, c, r, true);
+    let mut s = TwoPhase::new(&g, params, f).unwrap();
+    let t_sigma = (rho * (2.0 * r).powi(3) / sigma).sqrt();
+    let mut steps = 0;
+    while s.time() < capillary_times * t_sigma {
+        let dt = s.stable_dt();
+        s.step(dt).unwrap();
+        steps += 1;
+    }
+    let umax = (0..g.len())
+        .map(|c| cell_velocity(&g, s.velocity(), c).iter().map(|v| v * v).sum::<f64>().sqrt())
+        .fold(0.0, f64::max);
+    // mean pressure inside r < R/2 and outside r > 1.5 R
+    let (mut pin, mut nin, mut pout, mut nout) = (0.0, 0, 0.0, 0);
+    for cell in 0..g.len() {
+        let x = g.centre(g.cell(cell));
+        let d = (0..dims).map(|a| (x[a] - c[a]).powi(2)).sum::<f64>().sqrt();
+        if d < 0.5 * r {
+            pin += s.pressure()[cell];
+            nin += 1;
+        } else if d > 1.5 * r {
+            pout += s.pressure()[cell];
+            nout += 1;
+        }
+    }
+    let jump = pin / nin as f64 - pout / nout as f64;
+    (umax * mu / sigma, jump / (sigma * (dims - 1) as f64 / r), steps)
+}
+
+/// Balanced force with height-function curvature, 2D, 16 cells per radius, La = 12000,
+/// 0.1 capillary times: the Laplace jump sigma / R within 1 % (measured +0.19 % at density
+/// ratio 1 and 1000) and spurious currents max|u| mu / sigma below 2e-5 (measured 2.6e-6
+/// and 4.9e-6). The longer runs are the `static_drop` flow benchmark.
+#[test]
+fn static_drop_keeps_the_laplace_jump() {
+    for ratio in [1.0, 1000.0] {
+        let (ca, jump, _) = static_drop(2, ratio, 16, 0.1, false);
+        assert!((jump - 1.0).abs() < 0.01, "ratio {ratio}: jump {jump} of sigma / R");
+        assert!(ca < 2e-5, "ratio {ratio}: capillary number {ca:e}");
+    }
+}
+
+/// The same in 3D at 8 cells per radius over one capillary time, density ratio 1: the jump
+/// 2 sigma / R within 1 % (measured +0.31 %) and max|u| mu / sigma at the end below 1e-4
+/// (measured 1.8e-5). This is the test of the curvature's 3D fallback order (neighbours'
+/// mean before the facet fit): with the fit first the same run gave -1.37 % and 6.6e-3.
+#[test]
+fn static_drop_3d_keeps_the_laplace_jump() {
+    let (ca, jump, steps) = static_drop(3, 1.0, 8, 1.0, false);
+    println!("3D static drop, 8 cells per radius, 1 capillary time: Ca {ca:.3e}, jump {jump:.5}, {steps} steps");
+    assert!((jump - 1.0).abs() < 0.01, "jump {jump} of 2 sigma / R");
+    assert!(ca < 1e-4, "capillary number {ca:e}");
+}
+
+/// 2D at 8 cells per radius and density ratio 1000 in the benchmark's walled 4R box over 20
+/// capillary times: max|u| mu / sigma at the end below 5e-4 (measured 1.0e-4) and the jump
+/// within 1.2 % (measured +0.80 %). This is the test of the curvature's 2D fallback order
+/// (an uncut cell takes its neighbours' mean before the facet fit): with the fit first the
+/// same run gave 5.4e-3 and +1.19 %.
+#[test]
+fn static_drop_2d_coarse_keeps_the_currents_small() {
+    let (ca, jump, steps) = static_drop(2, 1000.0, 8, 20.0, true);
+    println!("2D static drop, 8 cells per radius, ratio 1000, 20 capillary times: Ca {ca:.3e}, jump {jump:.5}, {steps} steps");
+    assert!((jump - 1.0).abs() < 0.012, "jump {jump} of sigma / R");
+    assert!(ca < 5e-4, "capillary number {ca:e}");
+}
+
+/// A drop of density ratio 1000 carried by a uniform flow through a periodic box without
+/// surface tension keeps the flow uniform: the momentum is advected with the mass fluxes
+/// of the density it belongs to (measured deviation 0 m/s after 40 steps).
+#[test]
+fn uniform_flow_carries_a_heavy_drop_unchanged() {
+    let g = Grid::new([32, 32, 1], 1.0 / 32.0, [Boundary::Periodic; 3]).unwrap();
+    let params = TwoPhaseParams {
+        inner: Fluid { rho: 1000.0, mu: 1e-3 },
+        outer: Fluid { rho: 1.0, mu: 1e-5 },
+        sigma: 0.0,
+        gravity: [0.0; 3],
+        cfl: 0.3,
+        dt_max: f64::INFINITY,
+        divergence_tol: 1e-12,
+        viscous_tol: 1e-12,
+    };
+    let f = ball_fraction(&g, [0.5, 0.5, 0.0], 0.2, true);
+    let mut s = TwoPhase::new(&g, params, f).unwrap();
+    s.u[0].fill(0.6);
+    s.u[1].fill(-0.3);
+    for _ in 0..40 {
+        let dt = s.stable_dt();
+        s.step(dt).unwrap();
+    }
+    let dev = s.u[0].iter().map(|v| (v - 0.6).abs()).chain(s.u[1].iter().map(|v| (v + 0.3).abs())).fold(0.0, f64::max);
+    assert!(dev < 1e-9, "uniform flow changed by {dev:e} m/s");
+}
+
+/// Hysing's case 1 at h = 1/20: its grid and the solver at rest.
+fn hysing_coarse() -> (Grid, TwoPhase) {
+    let g = Grid::new([20, 40, 1], 1.0 / 20.0, [Boundary::FreeSlip, Boundary::NoSlip, Boundary::Periodic]).unwrap();
+    let params = TwoPhaseParams {
+        inner: Fluid { rho: 100.0, mu: 1.0 },
+        outer: Fluid { rho: 1000.0, mu: 10.0 },
+        sigma: 24.5,
+        gravity: [0.0, -0.98, 0.0],
+        cfl: 0.25,
+        dt_max: 0.01,
+        divergence_tol: 1e-10,
+        viscous_tol: 1e-10,
+    };
+    let f = ball_fraction(&g, [0.5, 0.5, 0.0], 0.25, true);
+    let s = TwoPhase::new(&g, params, f).unwrap();
+    (g, s)
+}
+
+/// The heat of a hot bubble rising on the solver (Hysing's case 1 at h = 1/20, with the
+/// hot-bubble case's capacities and conductivities), advanced with the sweeps each step
+/// records: the sweeps reproduce the solver's new fractions bit for bit (or `advance`
+/// refuses), the total heat changes only by what the projection leaves of the divergence
+/// (measured 9.8e-13 relative over 40 steps, tolerance `|D u| dt` <= 1e-10), and the
+/// temperature stays in `[300, 500]` K.
+#[test]
+fn a_hot_bubble_rising_keeps_its_heat() {
+    use crate::flow::two_phase::heat::{Heat, Thermal};
+    let (g, mut s) = hysing_coarse();
+    let f = s.fraction();
+    let t0: Vec<f64> = f.iter().map(|&x| if x > 0.5 { 500.0 } else { 300.0 }).collect();
+    let mut heat = Heat::new(
+        crate::finite_volume::Variant::Upwind,
+        &g,
+        Thermal { rho_c: 1014.0, k: 0.0338 },
+        Thermal { rho_c: 875.5 * 1900.0, k: 0.13 },
+        t0,
+    )
+    .unwrap();
+    let e0 = heat.energy(&g, s.fraction());
+    let (mut drift, mut excursion) = (0.0f64, 0.0f64);
+    for _ in 0..40 {
+        let (start, u) = (s.fraction().to_vec(), s.velocity().clone());
+        let mut sweeps = Vec::new();
+        let dt = s.stable_dt().min(0.9 * heat.stable_dt(&g, &start));
+        s.step_recording(dt, Some(&mut sweeps)).unwrap();
+        heat.advance(&g, &start, s.fraction(), &u, &sweeps, dt).unwrap();
+        drift = drift.max(((heat.energy(&g, s.fraction()) - e0) / e0).abs());
+        for &t in heat.temperature() {
+            excursion = excursion.max(300.0 - t).max(t - 500.0);
+        }
+    }
+    eprintln!("hot bubble on the solver: heat drift {drift:e}, excursion {excursion:e} K");
+    assert!(drift < 1e-11, "heat changed by {drift}");
+    assert!(excursion < 1e-9, "outside [300, 500] K by {excursion} K");
+}
+
+/// Same bits whatever the thread count: a rising bubble between walls, 10 steps.
+#[test]
+fn same_bits_on_one_and_two_threads() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let (_, mut s) = hysing_coarse();
+            for _ in 0..10 {
+                let dt = s.stable_dt();
+                s.step(dt).unwrap();
+            }
+            (s.f.clone(), s.u.clone(), s.p.clone())
+        })
+    };
+    let (a, b) = (run(1), run(2));
+    assert!(a.0.iter().zip(&b.0).all(|(x, y)| x.to_bits() == y.to_bits()), "fractions differ");
+    for k in 0..2 {
+        assert!(a.1[k].iter().zip(&b.1[k]).all(|(x, y)| x.to_bits() == y.to_bits()), "velocity {k} differs");
+    }
+    assert!(a.2.iter().zip(&b.2).all(|(x, y)| x.to_bits() == y.to_bits()), "pressure differs");
+}
+
+/// Bad parameters and fields are refused with a message.
+#[test]
+fn bad_input_is_refused() {
+    let g = Grid::new([8, 8, 1], 0.125, [Boundary::Periodic; 3]).unwrap();
+    let ok = TwoPhaseParams {
+        inner: Fluid { rho: 1.0, mu: 0.1 },
+        outer: Fluid { rho: 1.0, mu: 0.1 },
+        sigma: 1.0,
+        gravity: [0.0; 3],
+        cfl: 0.3,
+        dt_max: 1.0,
+        divergence_tol: 1e-10,
+        viscous_tol: 1e-10,
+    };
+    let f = vec![0.0; g.len()];
+    assert!(TwoPhase::new(&g, ok.clone(), f.clone()).is_ok());
+    assert!(TwoPhase::new(&g, ok.clone(), vec![0.0; 3]).is_err());
+    let mut bad = f.clone();
+    bad[3] = 1.5;
+    assert!(TwoPhase::new(&g, ok.clone(), bad).is_err());
+    assert!(TwoPhase::new(&g, TwoPhaseParams { cfl: 0.7, ..ok.clone() }, f.clone()).is_err());
+    assert!(TwoPhase::new(&g, TwoPhaseParams { inner: Fluid { rho: -1.0, mu: 0.1 }, ..ok.clone() }, f.clone()).is_err());
+    assert!(TwoPhase::new(&g, TwoPhaseParams { gravity: [0.0, 0.0, 1.0], ..ok.clone() }, f.clone()).is_err());
+    let mut s = TwoPhase::new(&g, ok, f).unwrap();
+    assert!(s.step(f64::NAN).is_err());
+}
