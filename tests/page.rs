@@ -26,6 +26,21 @@ fn expected_bounds(case: &str) -> Vec<(String, usize, String, String)> {
     out
 }
 
+/// Every image and link of the page is a file beside it, by a relative link: the images.
+fn images_and_links_are_beside<'a>(doc: &'a roxmltree::Document, out: &std::path::Path) -> Vec<&'a str> {
+    let imgs: Vec<&str> =
+        doc.descendants().filter(|n| n.has_tag_name("img")).filter_map(|n| n.attribute("src")).collect();
+    for src in &imgs {
+        assert!(!src.contains("://") && !src.starts_with('/'), "not relative: {src}");
+        assert!(out.join(src).is_file(), "broken image {src}");
+    }
+    for n in doc.descendants().filter(|n| n.has_tag_name("a")) {
+        let href = n.attribute("href").unwrap();
+        assert!(out.join(href).is_file(), "broken link {href}");
+    }
+    imgs
+}
+
 #[test]
 fn the_page_shows_existing_figures_and_every_threshold_with_checks_verdict() {
     let d = tmp();
@@ -36,18 +51,8 @@ fn the_page_shows_existing_figures_and_every_threshold_with_checks_verdict() {
     let html = std::fs::read_to_string(out.join("index.html")).expect("index.html");
     let opts = roxmltree::ParsingOptions { allow_dtd: true, ..Default::default() };
     let doc = roxmltree::Document::parse_with_options(&html, opts).expect("the page is well-formed");
-    // every image is a file beside the page, by a relative link
-    let imgs: Vec<&str> =
-        doc.descendants().filter(|n| n.has_tag_name("img")).filter_map(|n| n.attribute("src")).collect();
+    let imgs = images_and_links_are_beside(&doc, &out);
     assert!(imgs.len() >= 8, "{imgs:?}");
-    for src in &imgs {
-        assert!(!src.contains("://") && !src.starts_with('/'), "not relative: {src}");
-        assert!(out.join(src).is_file(), "broken image {src}");
-    }
-    for n in doc.descendants().filter(|n| n.has_tag_name("a")) {
-        let href = n.attribute("href").unwrap();
-        assert!(out.join(href).is_file(), "broken link {href}");
-    }
     // nothing from the network: no address but the XHTML namespace's
     let rest = html.replace("xmlns=\"http://www.w3.org/1999/xhtml\"", "");
     assert!(!rest.contains("http://") && !rest.contains("https://") && !rest.contains("<script"));
@@ -100,17 +105,9 @@ fn a_flow_benchmark_page_shows_its_figures_and_checks_verdicts() {
     let html = std::fs::read_to_string(out.join("index.html")).expect("index.html");
     let opts = roxmltree::ParsingOptions { allow_dtd: true, ..Default::default() };
     let doc = roxmltree::Document::parse_with_options(&html, opts).expect("the page is well-formed");
-    let imgs: Vec<&str> =
-        doc.descendants().filter(|n| n.has_tag_name("img")).filter_map(|n| n.attribute("src")).collect();
+    let imgs = images_and_links_are_beside(&doc, &out);
     for want in ["fig_rise_velocity.png", "fig_centroid.png", "fig_shape.png", "fig_shapes.png"] {
         assert!(imgs.contains(&want), "{want} is not on the page: {imgs:?}");
-    }
-    for src in &imgs {
-        assert!(out.join(src).is_file(), "broken image {src}");
-    }
-    for n in doc.descendants().filter(|n| n.has_tag_name("a")) {
-        let href = n.attribute("href").unwrap();
-        assert!(out.join(href).is_file(), "broken link {href}");
     }
     // the verdicts: the rows of check's table, each on the page with its status
     let check = run(&["check", "hysing:coarse", "--from", out.to_str().unwrap()]);
