@@ -3,8 +3,10 @@
 //! --fingerprints` runs each committed summary's short study again and fails, naming the
 //! command that regenerates the summary, when a value differs by a bit.
 //!
-//! The short study is the case file's `study.short` variant (with the same schemes), or the
-//! same study at its coarsest resolution. A change that moves a number of the full study moves
+//! The short study is the case file's `study.short` variant (with the same schemes), run first,
+//! or else the same study at its coarsest resolution, whose rows the study itself computes: it
+//! records them, and the check's run of the short study on its own tells whether a row depends
+//! on the resolutions beside it. A change that moves a number of the full study moves
 //! one of the short study's too wherever the short study runs the same code (each scheme, the
 //! case's set-up, the flow); one that moves only what the coarsest resolution does not reach
 //! (a finer grid's own code path) goes unseen, and that is the check's limit.
@@ -52,8 +54,9 @@ pub fn values(summary_json: &Value) -> Value {
 pub enum Record {
     /// Nothing (a study that is itself a fingerprint's, or one `check --live` wrote).
     None,
-    /// Its own values: the study is its own short study, this command.
-    Own(String),
+    /// Its own rows (at `resolution`, or all): the short study `command` is the study itself
+    /// or its coarsest resolution.
+    Own { command: String, resolution: Option<usize> },
     /// The short study's, run before it: `{command, values}`.
     Of(Value),
 }
@@ -63,7 +66,13 @@ impl Record {
     pub fn entry(&self, summary_json: &Value) -> Option<Value> {
         match self {
             Record::None => None,
-            Record::Own(command) => Some(serde_json::json!({"command": command, "values": values(summary_json)})),
+            Record::Own { command, resolution } => {
+                let mut v = values(summary_json);
+                if let (Some(n), Some(rows)) = (resolution, v.as_array_mut()) {
+                    rows.retain(|r| r.get("resolution").and_then(|x| x.as_u64()) == Some(*n as u64));
+                }
+                Some(serde_json::json!({"command": command, "values": v}))
+            }
             Record::Of(v) => Some(v.clone()),
         }
     }
@@ -72,8 +81,7 @@ impl Record {
 /// The short study of a study (`study` arguments after `study`): `spec` the case as given
 /// (`FILE` or `FILE:VARIANT`), `short` its case file's `study.short` variant if any, `schemes`
 /// the labels the study ran (none where the case has no schemes to choose), `resolutions` those
-/// it ran, `params` its `--param`s. It is the study itself when it has no short variant and
-/// ran one resolution.
+/// it ran, `params` its `--param`s.
 pub fn short_args(
     spec: &str,
     short: Option<&str>,

@@ -683,9 +683,9 @@ fn flow_merge(a: &MergeArgs, path: &std::path::Path, variant: Option<&str>) -> R
     done
 }
 
-/// What a study of `spec` records as its fingerprint (`record` false: nothing): its short
-/// study ([`fingerprint::short_args`]) run now in this process, or its own values where it is
-/// its own short study.
+/// What a study of `spec` records as its fingerprint (`record` false: nothing): its rows at its
+/// coarsest resolution, or with a short variant ([`fingerprint::short_args`]) that variant run
+/// now in this process (its own rows when it is that variant).
 fn record_fingerprint(
     record: bool,
     spec: &str,
@@ -701,14 +701,13 @@ fn record_fingerprint(
     let command = plan::shell_join(
         &["elpmp-bench".to_string(), "study".to_string()].into_iter().chain(args.clone()).collect::<Vec<_>>(),
     );
-    // the study is its own short study: one resolution and no short variant, or the short
-    // variant itself at its own resolutions
-    let itself = match short {
-        None => resolutions.len() == 1,
-        Some(_) => args[0].replace('-', "_") == spec.replace('-', "_") && at_default,
-    };
-    if itself {
-        return Ok(fingerprint::Record::Own(command));
+    match short {
+        None => return Ok(fingerprint::Record::Own { command, resolution: resolutions.iter().min().copied() }),
+        // the short variant itself, at its own resolutions
+        Some(_) if args[0].replace('-', "_") == spec.replace('-', "_") && at_default => {
+            return Ok(fingerprint::Record::Own { command, resolution: None })
+        }
+        Some(_) => {}
     }
     fingerprint_of(&args).map(fingerprint::Record::Of)
 }

@@ -368,9 +368,7 @@ fn an_interrupted_refined_flow_study_resumed_equals_the_uninterrupted_one() {
     assert!(keep.join("flow@32.checkpoint").is_file(), "the finished resolution is not kept");
     let o = run(&["study", c, "--resolutions", "32,40", "--out", r]);
     assert!(o.status.success(), "{}", stderr(&o));
-    // the study's own lines, after its fingerprint's short study (at 32, run anew each time)
     let e = stderr(&o);
-    let e = e.split("fingerprint: recorded the values of").last().unwrap().to_string();
     assert!(e.contains("resolution 32: taken from an interrupted run"), "{e}");
     let at = resumed_at(&e);
     assert!(at.len() == 1 && at[0] > 50, "resumed at {at:?} (refined after step 50): {e}");
