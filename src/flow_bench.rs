@@ -1110,28 +1110,26 @@ fn refuse_what_cannot_fit(b: &Benchmark, resolutions: &[usize]) -> Result<()> {
 /// The lines a finished resolution prints: its steps, time and breakdown, and each scheme's.
 fn say_done(b: &Benchmark, r: &RunOut) {
     let n = r.n;
-    {
-        let fine_steps = r.rows.len() - 1 - r.metrics.get("refined_at_step").map_or(0, |k| *k as usize);
-        eprintln!(
-            "{}: resolution {n}: {fine_steps} steps{} in {:.1} s (vof {:.1}, curvature {:.1}, momentum {:.1}, viscous {:.1}, pressure {:.1})",
-            b.name,
-            if fine_steps + 1 < r.rows.len() { " on its own grid" } else { "" },
-            r.wall,
-            r.times.vof,
-            r.times.curvature,
-            r.times.momentum,
-            r.times.viscous,
-            r.times.pressure
-        );
-        for m in r.heat.iter().flat_map(|h| &h.members) {
-            let how = m
-                .diverged
-                .as_ref()
-                .map_or(String::new(), |(k, ts, e)| format!(", diverged at step {k} (t* = {ts:.3}): {e}"));
-            let sub =
-                if m.substeps_max > 1 { format!(", up to {} substeps a step", m.substeps_max) } else { String::new() };
-            eprintln!("{}: resolution {n}: scheme {}: {:.1} s{sub}{how}", b.name, m.label, m.wall);
-        }
+    let fine_steps = r.rows.len() - 1 - r.metrics.get("refined_at_step").map_or(0, |k| *k as usize);
+    eprintln!(
+        "{}: resolution {n}: {fine_steps} steps{} in {:.1} s (vof {:.1}, curvature {:.1}, momentum {:.1}, viscous {:.1}, pressure {:.1})",
+        b.name,
+        if fine_steps + 1 < r.rows.len() { " on its own grid" } else { "" },
+        r.wall,
+        r.times.vof,
+        r.times.curvature,
+        r.times.momentum,
+        r.times.viscous,
+        r.times.pressure
+    );
+    for m in r.heat.iter().flat_map(|h| &h.members) {
+        let how = m
+            .diverged
+            .as_ref()
+            .map_or(String::new(), |(k, ts, e)| format!(", diverged at step {k} (t* = {ts:.3}): {e}"));
+        let sub =
+            if m.substeps_max > 1 { format!(", up to {} substeps a step", m.substeps_max) } else { String::new() };
+        eprintln!("{}: resolution {n}: scheme {}: {:.1} s{sub}{how}", b.name, m.label, m.wall);
     }
 }
 
