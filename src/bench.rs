@@ -24,6 +24,7 @@ pub fn run(
     }
     let run = case.select_schemes(Some(std::slice::from_ref(&scheme)))?.remove(0);
     let threads = rayon::current_num_threads();
+    let mut profiles = Vec::new();
     let mut csv = String::from(
         "scheme,resolution,samples,substeps,steps,ms_per_step,pairs_per_step,pairs_per_s,pairs_per_s_per_core,\
          cell_updates_per_s,cell_updates_per_s_per_core,ns_per_sample_step,threads\n",
@@ -56,6 +57,13 @@ pub fn run(
         let np = s.samples().len();
         let (wall, pairs, cells) =
             timed(s.as_mut(), &flow, dt_sub, steps).map_err(|e| anyhow!("{}: {e}", run.label))?;
+        // the same number of steps again, phase by phase (not in the timing above)
+        if s.profile().map(|p| p.start()).is_some() {
+            let (pwall, ..) = timed(s.as_mut(), &flow, dt_sub, steps).map_err(|e| anyhow!("{}: {e}", run.label))?;
+            let p = s.profile().context("the profile went missing")?;
+            p.stop();
+            profiles.push((run.label.clone(), n, pwall, p.clone()));
+        }
         let (pps, cps) = (pairs as f64 / wall, cells as f64 / wall);
         let ns = 1e9 * wall / (np * steps) as f64;
         let per_core = |v: f64| v / threads as f64;
@@ -89,8 +97,46 @@ pub fn run(
     std::fs::create_dir_all(&dir)?;
     write_atomic(&dir.join("bench.csv"), csv.as_bytes())?;
     println!("threads: {threads}; wrote {}", dir.join("bench.csv").display());
+    if !profiles.is_empty() {
+        let simd = schemes::simd_build();
+        let mut pcsv = String::from(PROFILE_HEADER);
+        for (label, n, wall, p) in &profiles {
+            println!("\n{label} at {n}, phase by phase ({steps} more steps, {:.3} ms a step; pair passes on the {simd} build; thread-ms on {threads} threads):", 1e3 * wall / steps as f64);
+            println!("  {:<34} {:>10} {:>7} {:>13} {:>10}", "phase", "ms/step", "share", "pairs/step", "ns/pair");
+            let per_step = |v: f64| 1e3 * v / steps as f64;
+            for r in p.rows() {
+                let ns_pair = if r.pairs > 0 { format!("{:.2}", 1e9 * r.secs / r.pairs as f64) } else { String::new() };
+                println!(
+                    "  {:<34} {:>10.3} {:>6.1}% {:>13} {:>10}",
+                    r.label(),
+                    per_step(r.secs),
+                    100.0 * r.secs / wall,
+                    if r.pairs > 0 { (r.pairs / steps as u64).to_string() } else { String::new() },
+                    ns_pair
+                );
+                pcsv += &format!(
+                    "{label},{n},{},{},{:e},{:e},{},{simd},{threads}\n",
+                    r.phase,
+                    r.part.name(),
+                    per_step(r.secs),
+                    r.secs / wall,
+                    r.pairs / steps as u64
+                );
+            }
+            let rest = wall - p.total();
+            println!("  {:<34} {:>10.3} {:>6.1}%", "(not in a phase)", per_step(rest), 100.0 * rest / wall);
+            pcsv +=
+                &format!("{label},{n},(not in a phase),,{:e},{:e},0,{simd},{threads}\n", per_step(rest), rest / wall);
+        }
+        write_atomic(&dir.join("profile.csv"), pcsv.as_bytes())?;
+        println!("wrote {}", dir.join("profile.csv").display());
+    }
     Ok(())
 }
+
+/// The columns of `profile.csv`: a row per phase and part of the profiled steps; `share` is
+/// of the profiled steps' wall time (thread-seconds for lists and pairs on several threads).
+pub const PROFILE_HEADER: &str = "scheme,resolution,phase,part,ms_per_step,share,pairs_per_step,simd,threads\n";
 
 /// `steps` steps of `dt` [s]: (wall time [s], pairs, cell updates). The loop runs on a worker of
 /// rayon's pool, as the study runs its schemes, so the parallel loops inside each step fork and

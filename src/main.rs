@@ -3,6 +3,7 @@
 //! Exit codes: 0 success; 1 `check` found a threshold exceeded or missing; 2 bad input or a
 //! failed run (the message names the file, key or step).
 
+mod against;
 mod bench;
 mod build;
 mod case;
@@ -204,6 +205,17 @@ struct BenchArgs {
     /// With --sweep: redraw fig_scaling from the folder's scaling.csv, measuring nothing.
     #[arg(long, requires = "sweep")]
     replot: bool,
+    /// Instead: this build against another `elpmp-bench` binary, the two run in turn
+    /// `--rounds` times on the same bench (against.csv: medians, ranges, the ratio).
+    #[arg(long, conflicts_with = "sweep", value_name = "OTHER_BINARY")]
+    against: Option<PathBuf>,
+    /// With --against: the folder OTHER_BINARY runs in (its own checkout, whose case files it
+    /// reads) [default: this one].
+    #[arg(long, requires = "against", value_name = "DIR")]
+    against_in: Option<PathBuf>,
+    /// With --against: runs of each binary, alternated (the first in each pair alternates).
+    #[arg(long, default_value_t = 5, requires = "against")]
+    rounds: usize,
 }
 
 /// One entry of `--resolutions`, in the user's words when it is not a resolution.
@@ -1003,11 +1015,24 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     }
+    if let Err(e) = schemes::simd_cap() {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
     let result = match cli.command {
         Command::Study(a) => run_study(a),
         Command::Check(a) => run_check(a),
         Command::Bench(a) if a.replot => bench::replot(a.out).map(|_| Outcome::Ok),
         Command::Bench(a) if a.sweep => bench::sweep(a.out).map(|_| Outcome::Ok),
+        Command::Bench(a) if a.against.is_some() => against::run(
+            a.against.as_deref().unwrap_or_else(|| unreachable!()),
+            a.against_in.as_deref(),
+            &against::Args { case: a.case, resolutions: a.resolutions, scheme: a.scheme, steps: a.steps },
+            a.rounds,
+            cli.threads,
+            a.out,
+        )
+        .map(|_| Outcome::Ok),
         Command::Bench(a) => bench::run(a.case, a.resolutions, a.scheme, a.steps, a.out).map(|_| Outcome::Ok),
         Command::Merge(a) => run_merge(a),
         Command::List => list(),

@@ -72,6 +72,7 @@ use crate::kernel::ThermalKernel;
 use crate::mesh::{Flow, Mesh};
 use crate::particles::{advect_midpoint, particle_state, restore_particles, seed_jittered, Jitter, Particles};
 use crate::phase_interface::PlaneFraction;
+use crate::profile::{Part, Profile};
 use crate::sph_conduction::{bounded_pass, CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
 use crate::state::{flatten3, unflatten3};
 use crate::{ParamReader, Params, Problem, Samples, SchemeError, State, Transport, Work};
@@ -350,7 +351,9 @@ impl Elpmp {
             Motion::Closure { gain, memory, iterations, tolerance } => (gain, memory, iterations, tolerance),
             Motion::Interpolated => (0.0, 0.0, 0, 0.0),
         };
+        let t = self.ws.profile.stamp();
         advect_midpoint(&self.mesh, flow, dt, &mut self.p, &mut self.residual, memory);
+        self.ws.profile.since("motion", Part::Whole, t);
         for _ in 0..iterations {
             let phi = self.volume_sum();
             let pressure: Vec<f64> = phi.iter().map(|v| v - self.phi0).collect();
@@ -359,6 +362,7 @@ impl Elpmp {
             }
             let v = view(&self.p, &self.h, &self.cn, &[]);
             let g = Operator::consistency_push(&mut self.ws, &v, &pressure);
+            let t = self.ws.profile.stamp();
             let p = &mut self.p;
             for (i, (gi, res)) in g.iter().zip(self.residual.iter_mut()).enumerate() {
                 let s = gain * self.h[i];
@@ -369,6 +373,7 @@ impl Elpmp {
                     *r += s * ga / dt;
                 }
             }
+            self.ws.profile.since("closure moves", Part::Whole, t);
         }
     }
 }
@@ -407,10 +412,16 @@ impl Transport for Elpmp {
             let v = view(&self.p, &self.h, &self.cn, &self.depth);
             let (sums, limit) = bounded_pass(&self.op, &mut self.ws, &v, &self.p.heat_capacity, dt, "elpmp")?;
             self.dt_limit = limit;
+            let t = self.ws.profile.stamp();
             sums.apply(&mut self.p.t, &self.p.heat_capacity, dt);
+            self.ws.profile.since("update", Part::Whole, t);
             self.work = Work { pairs: sums.pairs, cell_updates: 0 };
             Ok(())
         })
+    }
+
+    fn profile(&mut self) -> Option<&mut Profile> {
+        Some(&mut self.ws.profile)
     }
 
     fn samples(&self) -> Samples<'_> {
@@ -604,5 +615,47 @@ mod tests {
         };
         assert_eq!(run(false, true), run(false, false));
         assert_ne!(run(true, true), run(true, false));
+    }
+    /// The profile times every phase of the step and changes nothing it times: steps with it
+    /// on give the same bits as steps with it off; its pairs are the steps' pairs; a profile
+    /// left off times nothing.
+    #[test]
+    fn profile_names_the_phases_and_changes_no_bit() {
+        let run = |profiled: bool| {
+            let prob = lattice_problem(10);
+            let mut e = Elpmp::new(&prob, &params(&[("normalisation", "current")])).unwrap();
+            if profiled {
+                e.profile().unwrap().start();
+            }
+            let mut flow = Flow::at_rest(&prob.mesh);
+            flow.v.indexed_iter_mut().for_each(|((i, _, _), v)| *v = 0.01 * (i as f64 - 5.0));
+            let mut pairs = 0;
+            for _ in 0..3 {
+                let dt = 0.5 * e.stable_dt(&flow);
+                e.advance(&flow, dt).unwrap();
+                pairs += e.work().pairs;
+            }
+            let t: Vec<u64> = e.samples().t.iter().map(|t| t.to_bits()).collect();
+            (t, pairs, e.profile().unwrap().clone())
+        };
+        let (t_on, pairs, prof) = run(true);
+        let (t_off, _, off) = run(false);
+        assert_eq!(t_on, t_off, "profiling moved a temperature");
+        assert!(off.rows().is_empty(), "an unstarted profile timed {:?}", off.rows());
+        let labels: Vec<String> = prof.rows().iter().map(|r| r.label()).collect();
+        for want in [
+            "motion",
+            "volume sum: pairs",
+            "second moment: lists",
+            "exchange: bin",
+            "exchange: lists",
+            "exchange: pairs",
+            "update",
+        ] {
+            assert!(labels.iter().any(|l| l == want), "no `{want}` in {labels:?}");
+        }
+        let exchange = prof.rows().iter().find(|r| r.label() == "exchange: pairs").unwrap();
+        assert_eq!(exchange.pairs, pairs, "the profile's exchange pairs are not the steps' pairs");
+        assert!(prof.rows().iter().all(|r| r.secs >= 0.0 && r.secs.is_finite()));
     }
 }

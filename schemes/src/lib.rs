@@ -15,6 +15,7 @@ pub mod neighbours;
 pub mod pair_conductivity;
 pub mod particles;
 pub mod phase_interface;
+pub mod profile;
 pub mod sph;
 pub mod sph_conduction;
 pub mod state;
@@ -176,6 +177,11 @@ pub trait Transport: Send {
     /// Work done in the last step.
     fn work(&self) -> Work {
         Work::default()
+    }
+    /// Where the steps' time goes, phase by phase ([`profile::Profile`]; started by the caller,
+    /// off by default); `None` for a scheme whose step has no phases to time.
+    fn profile(&mut self) -> Option<&mut profile::Profile> {
+        None
     }
     /// Every sample's volume sum `phi_i = sum_j V_j W_ij` (particle schemes; 1 is consistent
     /// with the Eulerian density, see [`Consistency`]).
@@ -445,12 +451,26 @@ pub fn build(name: &str, problem: &Problem, params: &Params) -> Result<Box<dyn T
 }
 
 /// The vector extensions the hot loops may use, detected once: AVX2 with FMA, and AVX-512 F
-/// with VL. `ELPMP_PORTABLE=1` reports neither, so every loop runs its portable build (each
-/// build gives the same bits; the tests compare them).
+/// with VL, capped by `ELPMP_SIMD` ([`simd_cap`]: `portable`, `avx2` or `avx512`, the widest
+/// build allowed; unset, the widest the CPU has). Every build gives the same bits; the tests
+/// compare them.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Cpu {
     pub avx2: bool,
     pub avx512: bool,
+}
+
+/// The widest build `ELPMP_SIMD` allows: 0 portable, 1 AVX2, 2 AVX-512 (unset: 2); an
+/// error naming the variable and its value otherwise (the program checks it at its start).
+pub fn simd_cap() -> Result<u8, String> {
+    match std::env::var("ELPMP_SIMD") {
+        Err(std::env::VarError::NotPresent) => Ok(2),
+        Ok(v) if v == "portable" => Ok(0),
+        Ok(v) if v == "avx2" => Ok(1),
+        Ok(v) if v == "avx512" => Ok(2),
+        Ok(v) => Err(format!("ELPMP_SIMD={v}: give portable, avx2 or avx512 (the widest build the hot loops may use)")),
+        Err(e) => Err(format!("ELPMP_SIMD: {e}")),
+    }
 }
 
 pub(crate) fn cpu() -> Cpu {
@@ -458,10 +478,13 @@ pub(crate) fn cpu() -> Cpu {
     {
         static CPU: std::sync::OnceLock<Cpu> = std::sync::OnceLock::new();
         *CPU.get_or_init(|| {
-            let on = std::env::var_os("ELPMP_PORTABLE").is_none();
+            // a bad value is refused by the program before any step; here it means portable
+            let cap = simd_cap().unwrap_or(0);
             Cpu {
-                avx2: on && std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma"),
-                avx512: on
+                avx2: cap >= 1
+                    && std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("fma"),
+                avx512: cap >= 2
                     && std::arch::is_x86_feature_detected!("avx512f")
                     && std::arch::is_x86_feature_detected!("avx512vl"),
             }
@@ -471,9 +494,22 @@ pub(crate) fn cpu() -> Cpu {
     Cpu { avx2: false, avx512: false }
 }
 
+/// The build the pair passes and the finite-volume stages take on this CPU under
+/// `ELPMP_SIMD`: `avx512`, `avx2` or `portable`.
+pub fn simd_build() -> &'static str {
+    let c = cpu();
+    if c.avx512 {
+        "avx512"
+    } else if c.avx2 {
+        "avx2"
+    } else {
+        "portable"
+    }
+}
+
 /// The wide builds a bit-identity test compares with the portable one: of the test's own
 /// `builds` (`avx2`, `avx512`), every one this CPU can run, read from its feature flags at run
-/// time (not [`cpu`], so `ELPMP_PORTABLE=1` cannot hide one): on x86_64 AVX2 with FMA and
+/// time (not [`cpu`], so `ELPMP_SIMD` cannot hide one): on x86_64 AVX2 with FMA and
 /// AVX-512 F with VL, elsewhere none (none is compiled there). A build the CPU lacks cannot be run, so it is not compared, and the test
 /// says so: it prints one line, `simd: TEST compared portable with [..]; not on this CPU:
 /// [..]`, which `.ci/run` reads to check that every build the CPU has was compared.

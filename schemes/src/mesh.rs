@@ -88,7 +88,18 @@ impl Mesh {
         let l = self.len[a];
         match self.bc[a] {
             Boundary::Periodic => {
-                let w = x.rem_euclid(l);
+                // one period out (what a step moves), without the remainder's libm call: for
+                // `x` in `(-l, 0)` `x % l` is `x` and for `x` in `[l, 2l)` it is `x - l`
+                // exactly (Sterbenz), so these are `rem_euclid`'s bits (`-l` itself gives -0)
+                let w = if (0.0..l).contains(&x) {
+                    x
+                } else if x > -l && x < 0.0 {
+                    x + l
+                } else if (l..2.0 * l).contains(&x) {
+                    x - l
+                } else {
+                    x.rem_euclid(l)
+                };
                 // rem_euclid can round up to exactly l for tiny negative x
                 if w >= l {
                     0.0
@@ -110,11 +121,30 @@ impl Mesh {
     }
 }
 
+/// `s.floor()` without the libm call the baseline x86_64 target makes of it: the cast
+/// truncates toward zero, one less below zero where it truncated up; the same value for every
+/// `|s| < 2^52` (whole numbers above that are their own floor, as are NaN and infinities).
+#[inline(always)]
+fn floor(s: f64) -> f64 {
+    if s.abs() < 4_503_599_627_370_496.0 {
+        let t = s as i64 as f64;
+        if t > s {
+            t - 1.0
+        } else {
+            // the sign of a zero kept: floor(-0.0) is -0.0
+            t.copysign(s)
+        }
+    } else {
+        s.floor()
+    }
+}
+
 /// Interpolation weights along one axis for nodes at `(i + offset) * dx`.
 /// Returns the two node indices and the weight of the upper one.
+#[inline(always)]
 fn stencil(x: f64, dx: f64, n_nodes: usize, offset: f64, periodic: bool) -> (usize, usize, f64) {
     let s = x / dx - offset;
-    let f = s.floor();
+    let f = floor(s);
     let w = s - f;
     if periodic {
         let n = n_nodes as i64;
@@ -216,6 +246,7 @@ impl Flow {
     ///
     /// Each axis has two stencils, on its faces (for the velocity normal to them) and on the
     /// cell centres (for the other two): six, shared by the three components.
+    #[inline]
     pub fn velocity_at(&self, p: [f64; 3]) -> [f64; 3] {
         let m = &self.mesh;
         let mut face = [(0usize, 0usize, 0.0f64); 3];
@@ -227,7 +258,13 @@ impl Flow {
             face[a] = stencil(p[a], dx, if periodic { m.n[a] } else { m.n[a] + 1 }, 0.0, periodic);
             centre[a] = stencil(p[a], dx, m.n[a], 0.5, periodic);
         }
-        let comp = |arr: &Array3<f64>, c: usize| -> f64 {
+        #[inline(always)]
+        fn comp(
+            arr: &Array3<f64>,
+            c: usize,
+            face: &[(usize, usize, f64); 3],
+            centre: &[(usize, usize, f64); 3],
+        ) -> f64 {
             let idx: [(usize, usize, f64); 3] = std::array::from_fn(|a| if a == c { face[a] } else { centre[a] });
             let corners = |(i0, i1, w): (usize, usize, f64)| [(i0, 1.0 - w), (i1, w)];
             let (cx, cy, cz) = (corners(idx[0]), corners(idx[1]), corners(idx[2]));
@@ -255,8 +292,8 @@ impl Flow {
                 }
             }
             s
-        };
-        [comp(&self.u, 0), comp(&self.v, 1), comp(&self.w, 2)]
+        }
+        [comp(&self.u, 0, &face, &centre), comp(&self.v, 1, &face, &centre), comp(&self.w, 2, &face, &centre)]
     }
 
     /// Largest face speed [m/s].
@@ -292,6 +329,34 @@ impl Flow {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The floor and the periodic wrap without libm calls give the bits of `f64::floor` and
+    /// `rem_euclid` (with its round-up to `l` mapped to 0), on the edges and on a sweep of
+    /// points within and beyond one period of the box.
+    #[test]
+    fn fast_floor_and_wrap_are_the_library_bits() {
+        let mut xs = vec![0.0, -0.0, 1.0, -1.0, 0.5, -0.5, 1e-300, -1e-300, 4.5e15, -4.5e15, 1e300, -1e300];
+        xs.extend([f64::INFINITY, f64::NEG_INFINITY, 2f64.powi(52) - 0.5, -(2f64.powi(52) - 0.5)]);
+        let mut r = 0x2545_f491_4f6c_dd1du64;
+        for _ in 0..100_000 {
+            r ^= r << 13;
+            r ^= r >> 7;
+            r ^= r << 17;
+            xs.push(((r >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 7.0);
+        }
+        for &x in &xs {
+            assert_eq!(floor(x).to_bits(), x.floor().to_bits(), "floor({x:e})");
+        }
+        assert!(floor(f64::NAN).is_nan());
+        let m = Mesh::new([4, 4, 4], [0.3, 1.0, 1.0], [Boundary::Periodic; 3]).unwrap();
+        let l = m.len[0];
+        xs.extend([l, -l, 2.0 * l, -2.0 * l, l - 1e-17, -1e-17, 2.0 * l - 1e-16]);
+        for &x in xs.iter().filter(|x| x.is_finite()) {
+            let lib = x.rem_euclid(l);
+            let lib = if lib >= l { 0.0 } else { lib };
+            assert_eq!(m.wrap(0, x).to_bits(), lib.to_bits(), "wrap({x:e})");
+        }
+    }
 
     fn mesh() -> Mesh {
         Mesh::new([6, 4, 3], [1.5, 1.0, 0.75], [Boundary::Wall, Boundary::Periodic, Boundary::Periodic]).unwrap()

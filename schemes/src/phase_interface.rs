@@ -126,7 +126,7 @@ fn plane_integral(s: f64) -> f64 {
 /// Every particle's own-phase fraction `chi_i` (see the module doc), textbook M4 kernel at the
 /// pair smoothing length, the particle itself included.
 pub fn own_phase_fraction(ws: &mut Workspace, p: &ParticleView) -> Vec<f64> {
-    let (sums, _) = ws.gather::<2, false, _>(p, |s, a, b, _d, r2| {
+    let (sums, _) = ws.gather::<2, false, _>("phase fraction", p, |s, a, b, _d, r2| {
         let h = pair_h(s.h[a], s.h[b]);
         if r2 >= 4.0 * h * h {
             return None;
@@ -163,13 +163,13 @@ pub fn second_moment_and_depths(
     p: &ParticleView,
     plane: &PlaneFraction,
 ) -> (Vec<f64>, Vec<f64>) {
-    let (sums, _) = ws.gather::<3, false, _>(p, |s, a, b, _d, r2| {
+    let (sums, _) = ws.gather::<3, false, _>("second moment and depths", p, |s, a, b, _d, r2| {
         let h = pair_h(s.h[a], s.h[b]);
         if r2 >= 4.0 * h * h {
             return None;
         }
         let [all, own] = fraction_terms(s, a, b, r2, h);
-        Some([op.moment_term(s, a, b, r2, h), all, own])
+        Some([op.moment_term(s.volume[b], s.cn[a], s.cn[b], r2, h), all, own])
     });
     let moment = sums.iter().map(|s| s[0]).collect();
     let depth = sums.iter().enumerate().map(|(i, s)| plane.depth(fraction(p, i, s[1], s[2])) * p.h[i]).collect();

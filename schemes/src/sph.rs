@@ -27,6 +27,7 @@
 use crate::kernel::ThermalKernel;
 use crate::mesh::{Flow, Mesh};
 use crate::particles::{advect_midpoint, particle_state, restore_particles, seed_jittered, Jitter, Particles};
+use crate::profile::{Part, Profile};
 use crate::sph_conduction::{bounded_pass, CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
 use crate::state::{flatten3, unflatten3};
 use crate::{ParamReader, Params, Problem, Samples, SchemeError, State, Transport, Work};
@@ -110,7 +111,9 @@ impl Transport for Sph {
     fn advance(&mut self, flow: &Flow, dt: f64) -> Result<(), SchemeError> {
         crate::in_pool(|| {
             // u_bar only: the residual velocity stays zero
+            let t = self.ws.profile.stamp();
             advect_midpoint(&self.mesh, flow, dt, &mut self.p, &mut self.residual, 0.0);
+            self.ws.profile.since("motion", Part::Whole, t);
             if !self.conducts {
                 self.work = Work::default();
                 return Ok(());
@@ -119,10 +122,16 @@ impl Transport for Sph {
             let v = view(&self.p, &self.h, &self.ones);
             let (sums, limit) = bounded_pass(&self.op, &mut self.ws, &v, &self.p.heat_capacity, dt, "sph")?;
             self.dt_limit = limit;
+            let t = self.ws.profile.stamp();
             sums.apply(&mut self.p.t, &self.p.heat_capacity, dt);
+            self.ws.profile.since("update", Part::Whole, t);
             self.work = Work { pairs: sums.pairs, cell_updates: 0 };
             Ok(())
         })
+    }
+
+    fn profile(&mut self) -> Option<&mut Profile> {
+        Some(&mut self.ws.profile)
     }
 
     fn samples(&self) -> Samples<'_> {

@@ -40,9 +40,10 @@
 
 use crate::kernel::{m4_grad_over_r_no_pairing, pair_h, ThermalKernel};
 use crate::mesh::Boundary;
-use crate::neighbours::lists::{build_block, candidates, Lists, NbList};
+use crate::neighbours::lists::{build_block, candidates, Build, Lists, NbList};
 use crate::neighbours::{CellList, CellVisit};
 pub use crate::particles::ParticleView;
+use crate::profile::{Part, Profile};
 use rayon::prelude::*;
 
 /// How the pair conductivity is formed from the two particles' conductivities.
@@ -224,6 +225,11 @@ pub struct Workspace {
     sp: Vec<u8>,
     sd: Vec<f64>,
     out_n: Vec<u64>,
+    /// Where the passes' time goes (off unless started; see [`crate::profile`]).
+    pub profile: Profile,
+    /// Take the general gather for the second moment even with one smoothing length (tests
+    /// compare the two).
+    pub(crate) general_moment: bool,
 }
 
 impl Workspace {
@@ -240,6 +246,8 @@ impl Workspace {
             sp: Vec::new(),
             sd: Vec::new(),
             out_n: Vec::new(),
+            profile: Profile::default(),
+            general_moment: false,
         })
     }
 
@@ -286,13 +294,19 @@ impl Workspace {
     /// smoothing length, with `d` the displacement from the image of `b` to `a` (zero unless `D`);
     /// sum the `N`
     /// values it returns per particle, in neighbour order. Returns the sums in original order
-    /// and the number of pairs the closure reported as inside its own support.
+    /// and the number of pairs the closure reported as inside its own support. `pass` names the
+    /// pass in the [`Self::profile`].
     #[inline(always)]
-    pub(crate) fn gather<const N: usize, const D: bool, F>(&mut self, p: &ParticleView, pair: F) -> (Vec<[f64; N]>, u64)
+    pub(crate) fn gather<const N: usize, const D: bool, F>(
+        &mut self,
+        pass: &'static str,
+        p: &ParticleView,
+        pair: F,
+    ) -> (Vec<[f64; N]>, u64)
     where
         F: Fn(&ParticleView, usize, usize, [f64; 3], f64) -> Option<[f64; N]> + Sync,
     {
-        self.gather_lists::<N, D, true, _>(p, |s, a, nb| {
+        self.gather_lists::<N, D, true, _>(pass, p, |s, a, nb| {
             let mut sum = [0.0; N];
             let mut count = 0u64;
             for k in 0..nb.b.len() {
@@ -319,16 +333,21 @@ impl Workspace {
     /// The list is built branch-free (every candidate is written, the fill advances only for
     /// one inside the support), so the distance test costs no mispredicted branches, and `eval`
     /// runs over a short contiguous list the compiler can vectorise.
+    ///
+    /// `pass` names the pass in the [`Self::profile`]: its binning, list build and evaluation.
     #[inline(always)]
     fn gather_lists<const N: usize, const D: bool, const X: bool, E>(
         &mut self,
+        pass: &'static str,
         p: &ParticleView,
         eval: E,
     ) -> (Vec<[f64; N]>, u64)
     where
         E: Fn(&ParticleView, usize, NbList) -> ([f64; N], u64) + Sync,
     {
+        let bin = self.profile.stamp();
         self.load(p);
+        let bin_secs = bin.elapsed();
         let np = p.x.len();
         let support2 = self.cells.support() * self.cells.support();
         let mut out: Vec<[f64; N]> = vec![[0.0; N]; np];
@@ -351,6 +370,9 @@ impl Workspace {
         let mut out_n = std::mem::take(&mut self.out_n);
         out_n.clear();
         out_n.resize(bounds.len() - 1, 0);
+        // the per-group seconds of the list build and the evaluation, when profiled
+        let timed = self.profile.is_on();
+        let mut out_s = vec![[0.0f64; 2]; if timed { bounds.len() - 1 } else { 0 }];
         let sorted = self.sorted();
         let cells = &self.cells;
         // split the outputs at group boundaries
@@ -358,22 +380,27 @@ impl Workspace {
         {
             let mut ro: &mut [[f64; N]] = &mut out;
             let mut rn: &mut [u64] = &mut out_n;
+            let mut rs: &mut [[f64; 2]] = &mut out_s;
             let mut offset = 0usize;
             for g in 0..bounds.len() - 1 {
                 let end = cells.start[bounds[g + 1]] as usize;
                 let (o, ro2) = std::mem::take(&mut ro).split_at_mut(end - offset);
                 let (n, rn2) = std::mem::take(&mut rn).split_at_mut(1);
-                jobs.push((bounds[g], bounds[g + 1], offset, o, n));
+                let (t, rs2) = std::mem::take(&mut rs).split_at_mut(usize::from(timed));
+                jobs.push((bounds[g], bounds[g + 1], offset, o, n, t));
                 ro = ro2;
                 rn = rn2;
+                rs = rs2;
                 offset = end;
             }
         }
-        let wide = has_avx512();
-        jobs.into_par_iter().for_each(|(c0, c1, offset, oo, on)| {
+        let build = Build::of_cpu();
+        jobs.into_par_iter().for_each(|(c0, c1, offset, oo, on, os)| {
             let mut visits: Vec<CellVisit> = Vec::with_capacity(125);
             let mut lists = Lists::default();
             let mut count = 0u64;
+            let clock = |on: bool| on.then(std::time::Instant::now);
+            let (mut list_s, mut eval_s) = (0.0, 0.0);
             for c in c0..c1 {
                 // the cell's particles slab by slab, each slab's visits cut to its extent in z
                 for k in 0..cells.slabs() {
@@ -388,24 +415,40 @@ impl Workspace {
                     let block = (BLOCK_ENTRIES / cand).max(1);
                     for a0 in (g0..g1).step_by(block) {
                         let a1 = (a0 + block).min(g1);
+                        let t0 = clock(timed);
                         lists.reserve::<D>(cand, a1 - a0);
-                        build_block::<D, X>(&sorted, a0, a1, &visits, support2, &mut lists, wide);
+                        build_block::<D, X>(&sorted, a0, a1, &visits, support2, &mut lists, build);
+                        let t1 = clock(timed);
                         for a in a0..a1 {
                             let (sum, k) = eval(&sorted, a, lists.list::<D>(a - a0));
                             oo[a - offset] = sum;
                             count += k;
                         }
+                        if let (Some(t0), Some(t1)) = (t0, t1) {
+                            list_s += (t1 - t0).as_secs_f64();
+                            eval_s += t1.elapsed().as_secs_f64();
+                        }
                     }
                 }
             }
             on[0] = count;
+            if let Some(t) = os.first_mut() {
+                *t = [list_s, eval_s];
+            }
         });
         let pairs = out_n.iter().sum();
         self.out_n = out_n;
         // back to original order
+        let back = self.profile.stamp();
         let mut orig = vec![[0.0; N]; np];
         for (s, &i) in self.cells.order.iter().enumerate() {
             orig[i as usize] = out[s];
+        }
+        if let (Some(b0), Some(b1)) = (bin_secs, back.elapsed()) {
+            let (lists_s, eval_s) = out_s.iter().fold((0.0, 0.0), |(l, e), t| (l + t[0], e + t[1]));
+            self.profile.add(pass, Part::Bin, b0 + b1, 0);
+            self.profile.add(pass, Part::Lists, lists_s, 0);
+            self.profile.add(pass, Part::Pairs, eval_s, pairs);
         }
         (orig, pairs)
     }
@@ -416,7 +459,7 @@ fn z_extent(z: &[f64]) -> (f64, f64) {
     z.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)))
 }
 
-/// Whether the CPU runs the AVX-512 list build and [`uniform_exchange_avx512`].
+/// Whether the CPU runs [`uniform_exchange_avx512`].
 fn has_avx512() -> bool {
     crate::cpu().avx512
 }
@@ -575,7 +618,7 @@ fn uniform_pass<const S: bool>(
     wide: (bool, bool),
 ) -> (Vec<[f64; 2]>, u64) {
     let (avx2, avx512) = wide;
-    ws.gather_lists::<2, false, false, _>(p, |s, a, nb| {
+    ws.gather_lists::<2, false, false, _>("exchange", p, |s, a, nb| {
         let k_row = &k_rows[s.phase[a] as usize];
         #[cfg(target_arch = "x86_64")]
         if avx512 {
@@ -589,6 +632,53 @@ fn uniform_pass<const S: bool>(
         }
         uniform_exchange::<S>(uk, k_row, k_phase, s, a, nb)
     })
+}
+
+/// Terms of [`Operator::second_moment`] at most this many at a time (a stack buffer).
+const MOMENT_CHUNK: usize = 64;
+
+/// [`Operator::second_moment`] of sorted particle `a` over its list, one smoothing length `h`:
+/// the terms of a chunk computed branch-free into a buffer (the loop vectorises), then added in
+/// list order, so the sum is the general gather's bit for bit. A listed pair outside `2h`
+/// adds nothing and is not counted. The particle itself is not in the list.
+#[inline(always)]
+fn moment_lanes(op: &Operator, s: &ParticleView, a: usize, nb: NbList, h: f64) -> ([f64; 1], u64) {
+    let np = s.volume.len();
+    assert!(s.cn.len() == np && a < np);
+    let top = nb.b.iter().fold(0u32, |m, &b| m.max(b));
+    assert!(nb.b.is_empty() || (top as usize) < np, "neighbour {top} outside the {np} particles");
+    let four_h2 = 4.0 * h * h;
+    let ca = s.cn[a];
+    let (mut sum, mut count) = (0.0, 0u64);
+    let mut buf = [0.0f64; MOMENT_CHUNK];
+    for (bs, rs) in nb.b.chunks(MOMENT_CHUNK).zip(nb.r2.chunks(MOMENT_CHUNK)) {
+        for ((t, &b), &r2) in buf.iter_mut().zip(bs).zip(rs) {
+            // SAFETY: `b <= top < np`, the length of both slices read (asserted above)
+            let (vb, cb) = unsafe { (*s.volume.get_unchecked(b as usize), *s.cn.get_unchecked(b as usize)) };
+            let inside = r2 < four_h2;
+            let term = op.moment_term(vb, ca, cb, r2, h);
+            *t = if inside { term } else { 0.0 };
+            count += u64::from(inside);
+        }
+        for t in &buf[..bs.len()] {
+            sum += t;
+        }
+    }
+    ([sum], count)
+}
+
+/// [`moment_lanes`] compiled for AVX2: the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn moment_lanes_avx2(op: &Operator, s: &ParticleView, a: usize, nb: NbList, h: f64) -> ([f64; 1], u64) {
+    moment_lanes(op, s, a, nb, h)
+}
+
+/// [`moment_lanes`] compiled for AVX-512: the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,avx512f,avx512vl,popcnt")]
+unsafe fn moment_lanes_avx512(op: &Operator, s: &ParticleView, a: usize, nb: NbList, h: f64) -> ([f64; 1], u64) {
+    moment_lanes(op, s, a, nb, h)
 }
 
 impl Operator {
@@ -628,7 +718,7 @@ impl Operator {
                 uniform_pass::<false>(ws, p, &uk, k_rows, k_phase, (avx2, avx512))
             }
         } else {
-            ws.gather::<_, false, _>(p, |s, a, b, _d, r2| {
+            ws.gather::<_, false, _>("exchange", p, |s, a, b, _d, r2| {
                 let h = pair_h(s.h[a], s.h[b]);
                 if r2 >= 4.0 * h * h {
                     return None;
@@ -641,24 +731,47 @@ impl Operator {
 
     /// The second moment `M_i = sum_j V_j (-F_ij) r_ij^2` of the kernel at every particle,
     /// with this operator's kernel and close-range treatment (3 for an exact Laplacian).
+    ///
+    /// With one smoothing length the terms are computed in lanes (the widest build the CPU
+    /// runs, [`moment_lanes`]) and summed in list order, as the general gather sums them: the
+    /// same bits either way (a test compares them).
     pub fn second_moment(&self, ws: &mut Workspace, p: &ParticleView) -> Vec<f64> {
-        ws.gather::<_, false, _>(p, |s, a, b, _d, r2| {
-            let h = pair_h(s.h[a], s.h[b]);
-            if r2 >= 4.0 * h * h {
-                return None;
-            }
-            Some([self.moment_term(s, a, b, r2, h)])
-        })
-        .0
-        .iter()
-        .map(|m| m[0])
-        .collect()
+        let uniform = p.h.first().is_some_and(|&h0| p.h.iter().all(|&h| h == h0));
+        let sums = if uniform && !ws.general_moment {
+            let h = p.h[0];
+            let (avx2, avx512) = (has_avx2(), has_avx512());
+            ws.gather_lists::<1, false, true, _>("second moment", p, |s, a, nb| {
+                #[cfg(target_arch = "x86_64")]
+                if avx512 {
+                    // SAFETY: the CPU has AVX-512 F and VL (checked by `has_avx512`)
+                    return unsafe { moment_lanes_avx512(self, s, a, nb, h) };
+                }
+                #[cfg(target_arch = "x86_64")]
+                if avx2 {
+                    // SAFETY: the CPU has AVX2 and FMA (checked by `has_avx2`)
+                    return unsafe { moment_lanes_avx2(self, s, a, nb, h) };
+                }
+                moment_lanes(self, s, a, nb, h)
+            })
+            .0
+        } else {
+            ws.gather::<_, false, _>("second moment", p, |s, a, b, _d, r2| {
+                let h = pair_h(s.h[a], s.h[b]);
+                if r2 >= 4.0 * h * h {
+                    return None;
+                }
+                Some([self.moment_term(s.volume[b], s.cn[a], s.cn[b], r2, h)])
+            })
+            .0
+        };
+        sums.iter().map(|m| m[0]).collect()
     }
 
-    /// Pair `(a, b)`'s term of [`Self::second_moment`], inside the support of `h`.
+    /// A pair's term of [`Self::second_moment`], `-V_b F(r2, h) r2 (c_a + c_b) / 2`, inside
+    /// the support of `h`: `vb` the volume of `b` [m^3], `ca`, `cb` the two normalisations.
     #[inline(always)]
-    pub(crate) fn moment_term(&self, s: &ParticleView, a: usize, b: usize, r2: f64, h: f64) -> f64 {
-        -s.volume[b] * self.grad_over_r(r2, h) * r2 * (0.5 * (s.cn[a] + s.cn[b]))
+    pub(crate) fn moment_term(&self, vb: f64, ca: f64, cb: f64, r2: f64, h: f64) -> f64 {
+        -vb * self.grad_over_r(r2, h) * r2 * (0.5 * (ca + cb))
     }
 
     /// Volume sum `phi_i = sum_j V_j W_ij` including the particle itself, with the textbook
@@ -670,7 +783,7 @@ impl Operator {
             // one smoothing length: every listed pair is inside 2h; branch-free, in lanes
             let h = p.h[0];
             let (inv_h, norm) = (1.0 / h, 1.0 / (std::f64::consts::PI * h * h * h));
-            let (phi, _) = ws.gather_lists::<1, false, true, _>(p, |s, _a, nb| {
+            let (phi, _) = ws.gather_lists::<1, false, true, _>("volume sum", p, |s, _a, nb| {
                 let np = s.volume.len();
                 let term = |b: u32, r2: f64| {
                     let q = r2.sqrt() * inv_h;
@@ -683,7 +796,7 @@ impl Operator {
             });
             return phi.iter().enumerate().map(|(i, v)| v[0] + p.volume[i] * k.w(0.0, p.h[i])).collect();
         }
-        let (phi, _) = ws.gather::<_, false, _>(p, |s, a, b, _d, r2| {
+        let (phi, _) = ws.gather::<_, false, _>("volume sum", p, |s, a, b, _d, r2| {
             let h = pair_h(s.h[a], s.h[b]);
             if r2 >= 4.0 * h * h {
                 return None;
@@ -713,7 +826,7 @@ impl Operator {
     fn uniform_push(ws: &mut Workspace, view: &ParticleView, h: f64) -> Vec<[f64; 3]> {
         let inv_h2 = 1.0 / (h * h);
         let scale = 1.0 / (std::f64::consts::PI * h.powi(5));
-        let (g, _) = ws.gather_lists::<3, true, true, _>(view, |s, a, nb| {
+        let (g, _) = ws.gather_lists::<3, true, true, _>("closure push", view, |s, a, nb| {
             let np = s.volume.len();
             let (pa, ha) = (s.t[a], s.h[a]);
             let factor = |b: u32, r2: f64| {
@@ -748,7 +861,7 @@ impl Operator {
 
     /// [`Self::consistency_push`] for any smoothing lengths (pair mean `h_ij`), in list order.
     fn push_any_h(ws: &mut Workspace, view: &ParticleView) -> Vec<[f64; 3]> {
-        let (g, _) = ws.gather::<3, true, _>(view, |s, a, b, d, r2| {
+        let (g, _) = ws.gather::<3, true, _>("closure push", view, |s, a, b, d, r2| {
             let h = pair_h(s.h[a], s.h[b]);
             if r2 >= 4.0 * h * h {
                 return None;

@@ -18,7 +18,7 @@
 //! rayon's threads; every output element is written by one task with the same arithmetic and
 //! the only reduction is a logical or, so results do not depend on the thread count. The sweep
 //! is also compiled for AVX2 and for AVX-512, and the widest the CPU has runs
-//! (`ELPMP_PORTABLE=1` keeps the portable build): Rust never fuses a multiply and an add and
+//! (`ELPMP_SIMD=portable` keeps the portable build): Rust never fuses a multiply and an add and
 //! each value goes through the same operations in every vector width, so all give the same bits
 //! (a test compares them).
 //!
@@ -210,7 +210,7 @@ pub(super) enum Isa {
 }
 
 impl Isa {
-    /// The widest this CPU has ([`crate::cpu`]; `ELPMP_PORTABLE=1` says portable).
+    /// The widest this CPU has ([`crate::cpu`]; `ELPMP_SIMD` caps it).
     pub(super) fn detect() -> Self {
         let cpu = crate::cpu();
         #[cfg(target_arch = "x86_64")]

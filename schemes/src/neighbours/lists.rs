@@ -3,11 +3,12 @@
 //! that lies inside the support, in visit order, with its squared distance and, when asked for,
 //! its displacement.
 //!
-//! Two builds give the same lists, bit for bit (a test compares them): the portable one
-//! (branch-free: every candidate written, the fill advanced only for one inside the support),
-//! and, where the CPU has AVX-512 (chosen by the caller; `ELPMP_PORTABLE=1` forces the
-//! portable one), eight candidates at a time, each vector of candidates loaded once for all the
-//! block's particles and the kept ones compressed into the list.
+//! Three builds give the same lists, bit for bit (a test compares them): the portable one
+//! (branch-free: every candidate written, the fill advanced only for one inside the support);
+//! with AVX2, four candidates at a time, each vector of candidates loaded once for all the
+//! block's particles and the kept ones moved to the front by a permutation looked up from the
+//! mask (AVX2 has no compress); with AVX-512, eight at a time and the kept ones compressed into
+//! the list. The caller chooses ([`Build::of_cpu`]; `ELPMP_SIMD` caps it).
 
 use super::{image_displacement, CellVisit};
 use crate::particles::ParticleView;
@@ -72,9 +73,33 @@ pub(crate) fn candidates(visits: &[CellVisit]) -> usize {
     visits.iter().map(|v| (v.range.1 - v.range.0) as usize).sum::<usize>() + SPARE
 }
 
+/// Which build of [`build_block`] runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Build {
+    Portable,
+    /// Needs AVX2 (checked by [`Build::of_cpu`]).
+    Avx2,
+    /// Needs AVX-512 F and VL (checked by [`Build::of_cpu`]).
+    Avx512,
+}
+
+impl Build {
+    /// The widest build this CPU runs, under `ELPMP_SIMD` ([`crate::cpu`]).
+    pub(crate) fn of_cpu() -> Self {
+        let c = crate::cpu();
+        if c.avx512 {
+            Build::Avx512
+        } else if c.avx2 {
+            Build::Avx2
+        } else {
+            Build::Portable
+        }
+    }
+}
+
 /// Build the lists of particles `a0..a1` (of one slab of a cell) over `visits` into `out`
-/// (reserved for them): each with [`build_list`], or with [`build_block_avx512`] when `wide`
-/// (the same lists).
+/// (reserved for them): each with [`build_list`], or with [`build_block_avx2`] or
+/// [`build_block_avx512`] (the same lists).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(crate) fn build_block<const D: bool, const X: bool>(
@@ -84,16 +109,19 @@ pub(crate) fn build_block<const D: bool, const X: bool>(
     visits: &[CellVisit],
     support2: f64,
     out: &mut Lists,
-    wide: bool,
+    build: Build,
 ) {
     assert!(out.n.len() == a1 - a0 && out.b.len() >= out.stride * (a1 - a0));
     #[cfg(target_arch = "x86_64")]
-    if wide {
-        // SAFETY: `wide` only where the CPU has AVX-512 F and VL ([`crate::cpu`]); room checked
-        unsafe { build_block_avx512::<D, X>(s, a0, a1, visits, support2, out) };
-        return;
+    match build {
+        // SAFETY: Avx512 only where the CPU has AVX-512 F and VL, Avx2 only where it has AVX2
+        // ([`Build::of_cpu`], or a test that checked the CPU); room checked above and in them
+        Build::Avx512 => return unsafe { build_block_avx512::<D, X>(s, a0, a1, visits, support2, out) },
+        Build::Avx2 => return unsafe { build_block_avx2::<D, X>(s, a0, a1, visits, support2, out) },
+        Build::Portable => {}
     }
-    let _ = wide;
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = build;
     let w = out.stride;
     for m in 0..a1 - a0 {
         let r = m * w..(m + 1) * w;
@@ -264,6 +292,157 @@ unsafe fn build_block_avx512<const D: bool, const X: bool>(
                 *n += keep.count_ones() as usize;
             }
             k += SPARE;
+        }
+    }
+}
+
+/// For each 4-bit keep mask: the 32-bit lane permutation that moves the kept 64-bit lanes
+/// (each two 32-bit lanes) to the front in order ([`build_block_avx2`]'s distances and
+/// displacements); the lanes after them are don't-cares (lane 0).
+const KEEP64: [[i32; 8]; 16] = keep_permutations::<2>();
+/// The same for 32-bit lanes (the indices, in the low four lanes).
+const KEEP32: [[i32; 8]; 16] = keep_permutations::<1>();
+
+const fn keep_permutations<const W: usize>() -> [[i32; 8]; 16] {
+    let mut t = [[0i32; 8]; 16];
+    let mut m = 0;
+    while m < 16 {
+        let mut at = 0;
+        let mut lane = 0;
+        while lane < 4 {
+            if m & (1 << lane) != 0 {
+                let mut k = 0;
+                while k < W {
+                    t[m][at * W + k] = (lane * W + k) as i32;
+                    k += 1;
+                }
+                at += 1;
+            }
+            lane += 1;
+        }
+        m += 1;
+    }
+    t
+}
+
+/// The lists of [`build_block`] four candidates at a time with AVX2, each vector of candidates
+/// loaded once for all the slab's particles: the same displacement and distance arithmetic
+/// lane by lane as [`build_list`] (no fused multiply-adds), the same test, and the kept
+/// candidates moved to the front in candidate order by the permutation of their mask
+/// ([`KEEP64`], [`KEEP32`]), so every list is the one [`build_list`] returns, bit for bit.
+/// Whole vectors are stored (the stride has [`SPARE`] to spare).
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,popcnt")]
+unsafe fn build_block_avx2<const D: bool, const X: bool>(
+    s: &ParticleView,
+    a0: usize,
+    a1: usize,
+    visits: &[CellVisit],
+    support2: f64,
+    out: &mut Lists,
+) {
+    use std::arch::x86_64::*;
+    const V: usize = 4;
+    let w = out.stride;
+    let count = a1 - a0;
+    assert!(w >= candidates(visits) && out.n.len() == count && out.b.len() >= w * count && out.r2.len() >= w * count);
+    assert!(!D || out.d.iter().all(|d| d.len() >= w * count));
+    assert!(visits.iter().all(|v| v.range.0 <= v.range.1 && v.range.1 as usize <= s.x.len()));
+    assert!(s.y.len() == s.x.len() && s.z.len() == s.x.len() && a1 <= s.x.len() && s.x.len() < i32::MAX as usize);
+    let s2 = _mm256_set1_pd(support2);
+    let zero = _mm256_setzero_pd();
+    let iota = _mm_setr_epi32(0, 1, 2, 3);
+    let lanes = _mm256_setr_epi64x(0, 1, 2, 3);
+    let (px, py, pz) = (s.x.as_ptr(), s.y.as_ptr(), s.z.as_ptr());
+    let (ob, or2) = (out.b.as_mut_ptr(), out.r2.as_mut_ptr());
+    let [odx, ody, odz] = &mut out.d;
+    let (odx, ody, odz) = (odx.as_mut_ptr(), ody.as_mut_ptr(), odz.as_mut_ptr());
+    let fill = &mut out.n;
+    // the kept lanes of `v` moved to the front by permutation `p` (a macro: a closure would
+    // not carry the function's target features)
+    macro_rules! front {
+        ($v:expr, $p:expr) => {
+            _mm256_castsi256_pd(_mm256_permutevar8x32_epi32(_mm256_castpd_si256($v), $p))
+        };
+    }
+    for v in visits {
+        let (r0, r1) = (v.range.0 as usize, v.range.1 as usize);
+        let periodic = v.sign == [-1.0; 3];
+        let home = periodic && v.offset == [0.0; 3];
+        let (ox, oy, oz) = (_mm256_set1_pd(v.offset[0]), _mm256_set1_pd(v.offset[1]), _mm256_set1_pd(v.offset[2]));
+        let (gx, gy, gz) = (_mm256_set1_pd(v.sign[0]), _mm256_set1_pd(v.sign[1]), _mm256_set1_pd(v.sign[2]));
+        let mut k = r0;
+        while k < r1 {
+            let left = (r1 - k).min(V);
+            // lanes below `left`, as a load mask and as keep bits
+            let live = _mm256_cmpgt_epi64(_mm256_set1_epi64x(left as i64), lanes);
+            let live_bits = (1i32 << left) - 1;
+            // SAFETY: the masked lanes are not read; the others are below `r1 <= len`
+            let (bx, by, bz) = unsafe {
+                (
+                    _mm256_maskload_pd(px.add(k), live),
+                    _mm256_maskload_pd(py.add(k), live),
+                    _mm256_maskload_pd(pz.add(k), live),
+                )
+            };
+            let idx = _mm_add_epi32(_mm_set1_epi32(k as i32), iota);
+            for (slot, n) in fill.iter_mut().enumerate() {
+                let a = a0 + slot;
+                let (xi, yi, zi) = (_mm256_set1_pd(s.x[a]), _mm256_set1_pd(s.y[a]), _mm256_set1_pd(s.z[a]));
+                let (dx, dy, dz) = if home {
+                    (_mm256_sub_pd(xi, bx), _mm256_sub_pd(yi, by), _mm256_sub_pd(zi, bz))
+                } else if periodic {
+                    (
+                        _mm256_sub_pd(_mm256_sub_pd(xi, bx), ox),
+                        _mm256_sub_pd(_mm256_sub_pd(yi, by), oy),
+                        _mm256_sub_pd(_mm256_sub_pd(zi, bz), oz),
+                    )
+                } else {
+                    // image_displacement: (x_i + sign x_j) - offset
+                    (
+                        _mm256_sub_pd(_mm256_add_pd(xi, _mm256_mul_pd(gx, bx)), ox),
+                        _mm256_sub_pd(_mm256_add_pd(yi, _mm256_mul_pd(gy, by)), oy),
+                        _mm256_sub_pd(_mm256_add_pd(zi, _mm256_mul_pd(gz, bz)), oz),
+                    )
+                };
+                // (dx dx + dy dy) + dz dz, as the scalar expression associates
+                let r2 =
+                    _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+                // `r2 < support2` is false for NaN: ordered compare
+                let mut keep = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(r2, s2)) & live_bits;
+                if X {
+                    // drop `b == a` at `r2 == 0` (ordered: a NaN distance is not zero)
+                    let is_a = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(idx, _mm_set1_epi32(a as i32))));
+                    let at0 = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_EQ_OQ>(r2, zero));
+                    keep &= !(is_a & at0);
+                }
+                let (p64, p32) = (KEEP64[keep as usize], KEEP32[keep as usize]);
+                // SAFETY: the tables are 8 lanes of i32
+                let (p64, p32) = unsafe {
+                    (
+                        _mm256_loadu_si256(p64.as_ptr() as *const __m256i),
+                        _mm256_loadu_si256(p32.as_ptr() as *const __m256i),
+                    )
+                };
+                let at = slot * w + *n;
+                // SAFETY: `*n` is at most the candidates seen before this vector, and the
+                // stride holds every candidate plus SPARE >= 4 (asserted above)
+                unsafe {
+                    let ib = _mm256_permutevar8x32_epi32(_mm256_castsi128_si256(idx), p32);
+                    _mm_storeu_si128(ob.add(at) as *mut __m128i, _mm256_castsi256_si128(ib));
+                    _mm256_storeu_pd(or2.add(at), front!(r2, p64));
+                    if D {
+                        _mm256_storeu_pd(odx.add(at), front!(dx, p64));
+                        _mm256_storeu_pd(ody.add(at), front!(dy, p64));
+                        _mm256_storeu_pd(odz.add(at), front!(dz, p64));
+                    }
+                }
+                *n += keep.count_ones() as usize;
+            }
+            k += V;
         }
     }
 }

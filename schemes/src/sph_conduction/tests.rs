@@ -248,15 +248,17 @@ fn exchange_refuses_a_list_past_the_particles() {
     uniform_exchange::<false>(&uk, &op().k_rows[0], &op().k_phase, &c.view(), 0, nb);
 }
 
-/// The AVX-512 list build returns the portable build's lists, entry for entry and bit for
-/// bit, through every kind of image (home, periodic shift, wall mirror), with and without
-/// displacements and the particle itself. Without AVX-512 the wide build cannot run and
-/// is not compared, and the test says so ([`crate::wide_builds_to_compare`]).
+/// The AVX2 and AVX-512 list builds return the portable build's lists, entry for entry and
+/// bit for bit, through every kind of image (home, periodic shift, wall mirror), with and
+/// without displacements and the particle itself. A build the CPU lacks cannot run and is not
+/// compared, and the test says so ([`crate::wide_builds_to_compare`]).
 #[test]
 fn list_builds_agree_bit_for_bit() {
-    let wide_build = crate::wide_builds_to_compare("list_builds_agree_bit_for_bit", &["avx512"]).avx512;
-    /// Entries listed by the portable build, and entries compared with the wide one.
-    fn both<const D: bool, const X: bool>(ws: &mut Workspace, c: &Cloud, wide_build: bool) -> (usize, usize) {
+    let cpu = crate::wide_builds_to_compare("list_builds_agree_bit_for_bit", &["avx2", "avx512"]);
+    let wide_builds: Vec<Build> =
+        [(cpu.avx2, Build::Avx2), (cpu.avx512, Build::Avx512)].into_iter().filter(|b| b.0).map(|b| b.1).collect();
+    /// Entries listed by the portable build, and entries compared with the wide ones.
+    fn both<const D: bool, const X: bool>(ws: &mut Workspace, c: &Cloud, wide_builds: &[Build]) -> (usize, usize) {
         ws.load(&c.view());
         let s = ws.sorted();
         let support2 = ws.cells.support().powi(2);
@@ -267,27 +269,26 @@ fn list_builds_agree_bit_for_bit() {
             ws.cells.visits(cell, &mut visits);
             let (a0, a1) = (ws.cells.start[cell] as usize, ws.cells.start[cell + 1] as usize);
             portable.reserve::<D>(candidates(&visits), a1 - a0);
-            build_block::<D, X>(&s, a0, a1, &visits, support2, &mut portable, false);
+            build_block::<D, X>(&s, a0, a1, &visits, support2, &mut portable, Build::Portable);
             for a in a0..a1 {
                 let l = portable.list::<D>(a - a0);
                 // the particle itself is listed exactly when X is false
                 assert_eq!(l.b.iter().zip(l.r2).any(|(&b, &r2)| b as usize == a && r2 == 0.0), !X);
                 listed += l.b.len();
             }
-            if !wide_build {
-                continue;
-            }
-            wide.reserve::<D>(candidates(&visits), a1 - a0);
-            build_block::<D, X>(&s, a0, a1, &visits, support2, &mut wide, true);
-            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            for m in 0..a1 - a0 {
-                let (p, w) = (portable.list::<D>(m), wide.list::<D>(m));
-                assert_eq!(p.b, w.b);
-                assert_eq!(bits(p.r2), bits(w.r2));
-                for (pd, wd) in p.d.iter().zip(&w.d) {
-                    assert_eq!(bits(pd), bits(wd));
+            for &build in wide_builds {
+                wide.reserve::<D>(candidates(&visits), a1 - a0);
+                build_block::<D, X>(&s, a0, a1, &visits, support2, &mut wide, build);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                for m in 0..a1 - a0 {
+                    let (p, w) = (portable.list::<D>(m), wide.list::<D>(m));
+                    assert_eq!(p.b, w.b, "{build:?}");
+                    assert_eq!(bits(p.r2), bits(w.r2), "{build:?}");
+                    for (pd, wd) in p.d.iter().zip(&w.d) {
+                        assert_eq!(bits(pd), bits(wd), "{build:?}");
+                    }
+                    compared += w.b.len();
                 }
-                compared += w.b.len();
             }
         }
         (listed, compared)
@@ -298,16 +299,16 @@ fn list_builds_agree_bit_for_bit() {
     let hmax = c.h.iter().cloned().fold(0.0, f64::max);
     let mut ws = Workspace::new(len, [Boundary::Wall, Boundary::Periodic, Boundary::Periodic], 2.0 * hmax).unwrap();
     let runs = [
-        both::<false, false>(&mut ws, &c, wide_build),
-        both::<true, true>(&mut ws, &c, wide_build),
-        both::<false, true>(&mut ws, &c, wide_build),
-        both::<true, false>(&mut ws, &c, wide_build),
+        both::<false, false>(&mut ws, &c, &wide_builds),
+        both::<true, true>(&mut ws, &c, &wide_builds),
+        both::<false, true>(&mut ws, &c, &wide_builds),
+        both::<true, false>(&mut ws, &c, &wide_builds),
     ];
     let (listed, compared) = runs.iter().fold((0, 0), |(l, c), r| (l + r.0, c + r.1));
-    eprintln!("{listed} entries listed, {compared} compared with the AVX-512 build");
+    eprintln!("{listed} entries listed, {compared} compared with the builds {wide_builds:?}");
     assert!(listed > 100_000, "{listed} entries listed");
-    // every list compared, entry for entry, where the build exists
-    assert_eq!(compared, if wide_build { listed } else { 0 });
+    // every list compared, entry for entry, with every build the CPU has
+    assert_eq!(compared, wide_builds.len() * listed);
 }
 
 /// Visits cut to a slab's extent in z give every particle of the slab the list the whole
@@ -335,8 +336,8 @@ fn windowed_visits_keep_every_neighbour() {
                 ws.cells.visits_within(cell, lo + shift, hi + shift, &mut cut);
                 whole.reserve::<true>(candidates(&all), g1 - g0);
                 windowed.reserve::<true>(candidates(&cut), g1 - g0);
-                build_block::<true, true>(&s, g0, g1, &all, support2, &mut whole, false);
-                build_block::<true, true>(&s, g0, g1, &cut, support2, &mut windowed, false);
+                build_block::<true, true>(&s, g0, g1, &all, support2, &mut whole, Build::Portable);
+                build_block::<true, true>(&s, g0, g1, &cut, support2, &mut windowed, Build::Portable);
                 n_whole += (g1 - g0) * (candidates(&all) - SPARE);
                 n_cut += (g1 - g0) * (candidates(&cut) - SPARE);
                 let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
@@ -415,4 +416,58 @@ fn lattice_density() {
     let p: Vec<f64> = phi.iter().map(|v| v - phi[0]).collect();
     let g = Operator::consistency_push(&mut ws, &c.view(), &p);
     assert!(g.iter().all(|v| v.iter().all(|c| c.abs() < 1e-12)));
+}
+
+/// The second moment with one smoothing length (terms in lanes, summed in list order) is the
+/// general gather's, bit for bit, through walls and periodic images, with the cut and with
+/// the eta^2 close range and unequal normalisations; and its AVX2 and AVX-512 builds are the
+/// portable one's on single lists (a build the CPU lacks is not compared, and the test says
+/// so).
+#[test]
+fn second_moment_lanes_are_the_general_gather() {
+    let wide = crate::wide_builds_to_compare("second_moment_lanes_are_the_general_gather", &["avx2", "avx512"]);
+    let len = [0.3, 0.2, 0.1];
+    let mut c = Cloud::random(900, len, 5);
+    let h = 0.018;
+    c.h.iter_mut().for_each(|v| *v = h);
+    let mut s = 11;
+    c.c.iter_mut().for_each(|v| *v = 0.8 + 0.4 * lcg(&mut s));
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for close in [CloseRange::Cut, CloseRange::Eta2(0.01)] {
+        let op = Operator::new(ThermalKernel::PAPER, close, &[0.02587, 0.598], ConductivityMean::Harmonic);
+        let mut ws = Workspace::new(len, [Boundary::Wall, Boundary::Periodic, Boundary::Periodic], 2.0 * h).unwrap();
+        let lanes = op.second_moment(&mut ws, &c.view());
+        ws.general_moment = true;
+        let general = op.second_moment(&mut ws, &c.view());
+        assert!(lanes.iter().filter(|&&m| m > 0.0).count() > 800, "too few particles with neighbours");
+        assert_eq!(bits(&lanes), bits(&general), "{close:?}");
+        let v = c.view();
+        let mut compared = 0;
+        for a in [0, 17, 899] {
+            let (mut b, mut r2) = (Vec::new(), Vec::new());
+            for j in (0..c.x.len()).filter(|&j| j != a) {
+                let d2 = (c.x[a] - c.x[j]).powi(2) + (c.y[a] - c.y[j]).powi(2) + (c.z[a] - c.z[j]).powi(2);
+                // some listed pairs outside 2h, as the lists of a larger support hold
+                if d2 < 6.0 * h * h {
+                    b.push(j as u32);
+                    r2.push(d2);
+                }
+            }
+            let nb = NbList { b: &b, r2: &r2, d: [&[], &[], &[]] };
+            let portable = moment_lanes(&op, &v, a, nb, h);
+            assert!(portable.1 > 5 && (portable.1 as usize) < b.len());
+            #[cfg(target_arch = "x86_64")]
+            for (on, w) in [
+                // SAFETY: each only where the CPU has the build (checked above)
+                (wide.avx2, if wide.avx2 { Some(unsafe { moment_lanes_avx2(&op, &v, a, nb, h) }) } else { None }),
+                (wide.avx512, if wide.avx512 { Some(unsafe { moment_lanes_avx512(&op, &v, a, nb, h) }) } else { None }),
+            ] {
+                if let (true, Some(w)) = (on, w) {
+                    assert_eq!((w.0[0].to_bits(), w.1), (portable.0[0].to_bits(), portable.1));
+                    compared += 1;
+                }
+            }
+        }
+        assert_eq!(compared, 3 * (usize::from(wide.avx2) + usize::from(wide.avx512)));
+    }
 }
