@@ -24,7 +24,8 @@
 //! support keeps the kernel's reach `2h`.
 
 use crate::kernel::{pair_h, ThermalKernel};
-use crate::sph_conduction::{Operator, ParticleView, Workspace};
+use crate::neighbours::lists::NbList;
+use crate::sph_conduction::{sums_in_order, Operator, ParticleView, Workspace};
 
 /// The least depth a particle is given, in smoothing lengths (the pair conductivity then tends
 /// to the other phase's `2 k`).
@@ -131,17 +132,18 @@ pub fn own_phase_fraction(ws: &mut Workspace, p: &ParticleView) -> Vec<f64> {
         if r2 >= 4.0 * h * h {
             return None;
         }
-        Some(fraction_terms(s, a, b, r2, h))
+        Some(fraction_terms(s.volume[b], s.phase[a] == s.phase[b], r2, h))
     });
     sums.iter().enumerate().map(|(i, s)| fraction(p, i, s[0], s[1])).collect()
 }
 
 /// Pair `(a, b)`'s terms of the kernel sums of [`own_phase_fraction`] (all phases, own phase),
-/// inside the support of `h`.
+/// inside the support of `h`: `vb` the volume of `b` [m^3], `same` whether `b` is of `a`'s
+/// phase.
 #[inline(always)]
-fn fraction_terms(s: &ParticleView, a: usize, b: usize, r2: f64, h: f64) -> [f64; 2] {
-    let w = s.volume[b] * ThermalKernel::TEXTBOOK.w(r2.sqrt(), h);
-    [w, if s.phase[a] == s.phase[b] { w } else { 0.0 }]
+fn fraction_terms(vb: f64, same: bool, r2: f64, h: f64) -> [f64; 2] {
+    let w = vb * ThermalKernel::TEXTBOOK.w(r2.sqrt(), h);
+    [w, if same { w } else { 0.0 }]
 }
 
 /// Particle `i`'s own-phase fraction from its two kernel sums, itself included.
@@ -156,24 +158,83 @@ pub fn depths(ws: &mut Workspace, p: &ParticleView, plane: &PlaneFraction) -> Ve
 }
 
 /// [`Operator::second_moment`] and [`depths`] in one pass over the pairs, each the same bits as
-/// on its own (every sum over the same pairs in the same order).
+/// on its own (every sum over the same pairs in the same order). With one smoothing length the
+/// terms are computed in lanes and summed in list order ([`sums_in_order`]), the same bits as
+/// the general gather (a test compares them).
 pub fn second_moment_and_depths(
     op: &Operator,
     ws: &mut Workspace,
     p: &ParticleView,
     plane: &PlaneFraction,
 ) -> (Vec<f64>, Vec<f64>) {
-    let (sums, _) = ws.gather::<3, false, _>("second moment and depths", p, |s, a, b, _d, r2| {
-        let h = pair_h(s.h[a], s.h[b]);
-        if r2 >= 4.0 * h * h {
-            return None;
-        }
-        let [all, own] = fraction_terms(s, a, b, r2, h);
-        Some([op.moment_term(s.volume[b], s.cn[a], s.cn[b], r2, h), all, own])
-    });
+    let uniform = p.h.first().is_some_and(|&h0| p.h.iter().all(|&h| h == h0));
+    let sums = if uniform && !ws.general_moment {
+        let h = p.h[0];
+        let cpu = crate::cpu();
+        ws.gather_lists::<3, false, true, _>("second moment and depths", p, |s, a, nb| {
+            #[cfg(target_arch = "x86_64")]
+            if cpu.avx512 {
+                // SAFETY: the CPU has AVX-512 F and VL ([`crate::cpu`])
+                return unsafe { moment_and_fraction_avx512(op, s, a, nb, h) };
+            }
+            #[cfg(target_arch = "x86_64")]
+            if cpu.avx2 {
+                // SAFETY: the CPU has AVX2 and FMA ([`crate::cpu`])
+                return unsafe { moment_and_fraction_avx2(op, s, a, nb, h) };
+            }
+            moment_and_fraction(op, s, a, nb, h)
+        })
+        .0
+    } else {
+        ws.gather::<3, false, _>("second moment and depths", p, |s, a, b, _d, r2| {
+            let h = pair_h(s.h[a], s.h[b]);
+            if r2 >= 4.0 * h * h {
+                return None;
+            }
+            let [all, own] = fraction_terms(s.volume[b], s.phase[a] == s.phase[b], r2, h);
+            Some([op.moment_term(s.volume[b], s.cn[a], s.cn[b], r2, h), all, own])
+        })
+        .0
+    };
     let moment = sums.iter().map(|s| s[0]).collect();
     let depth = sums.iter().enumerate().map(|(i, s)| plane.depth(fraction(p, i, s[1], s[2])) * p.h[i]).collect();
     (moment, depth)
+}
+
+/// The three sums of [`second_moment_and_depths`] of sorted particle `a`, one smoothing length
+/// `h` ([`sums_in_order`]).
+#[inline(always)]
+fn moment_and_fraction(op: &Operator, s: &ParticleView, a: usize, nb: NbList, h: f64) -> ([f64; 3], u64) {
+    let np = s.volume.len();
+    assert!(s.cn.len() == np && s.phase.len() == np && a < np);
+    let (ca, pa) = (s.cn[a], s.phase[a]);
+    sums_in_order::<3>(
+        nb,
+        np,
+        4.0 * h * h,
+        #[inline(always)]
+        |b, r2| {
+            // SAFETY: `b < np` ([`sums_in_order`]), the length of every slice read (asserted above)
+            let (vb, cb, pb) =
+                unsafe { (*s.volume.get_unchecked(b), *s.cn.get_unchecked(b), *s.phase.get_unchecked(b)) };
+            let [all, own] = fraction_terms(vb, pa == pb, r2, h);
+            [op.moment_term(vb, ca, cb, r2, h), all, own]
+        },
+    )
+}
+
+/// [`moment_and_fraction`] compiled for AVX2: the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn moment_and_fraction_avx2(op: &Operator, s: &ParticleView, a: usize, nb: NbList, h: f64) -> ([f64; 3], u64) {
+    moment_and_fraction(op, s, a, nb, h)
+}
+
+/// [`moment_and_fraction`] compiled for AVX-512: the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,avx512f,avx512vl,popcnt")]
+unsafe fn moment_and_fraction_avx512(op: &Operator, s: &ParticleView, a: usize, nb: NbList, h: f64) -> ([f64; 3], u64) {
+    moment_and_fraction(op, s, a, nb, h)
 }
 
 #[cfg(test)]
@@ -279,6 +340,17 @@ mod tests {
         assert_eq!(bits(&d), bits(&separate));
         // the cloud has particles near the interface (a depth under the kernel's reach)
         assert!(separate.iter().zip(&h).filter(|(d, h)| **d < 1.9 * **h).count() > 50);
+        // one smoothing length: the fused pass in lanes against the general gather of the
+        // same pass and against the two passes (the depths' always the general gather)
+        let h = vec![0.06; n];
+        let v = ParticleView { h: &h, ..v };
+        let mut ws = Workspace::new(len, [Boundary::Wall, Boundary::Periodic, Boundary::Periodic], 0.12).unwrap();
+        let (m, d) = second_moment_and_depths(&op, &mut ws, &v, &plane);
+        ws.general_moment = true;
+        let (mg, dg) = second_moment_and_depths(&op, &mut ws, &v, &plane);
+        assert_eq!((bits(&m), bits(&d)), (bits(&mg), bits(&dg)), "the lanes are not the general gather");
+        assert_eq!(bits(&d), bits(&depths(&mut ws, &v, &plane)));
+        assert!(d.iter().filter(|&&d| d < 1.9 * 0.06).count() > 50);
     }
 
     /// `Phi` runs from 1/2 at the plane to 1 at the kernel's reach, and its slope at the plane

@@ -336,7 +336,7 @@ impl Workspace {
     ///
     /// `pass` names the pass in the [`Self::profile`]: its binning, list build and evaluation.
     #[inline(always)]
-    fn gather_lists<const N: usize, const D: bool, const X: bool, E>(
+    pub(crate) fn gather_lists<const N: usize, const D: bool, const X: bool, E>(
         &mut self,
         pass: &'static str,
         p: &ParticleView,
@@ -634,37 +634,60 @@ fn uniform_pass<const S: bool>(
     })
 }
 
-/// Terms of [`Operator::second_moment`] at most this many at a time (a stack buffer).
-const MOMENT_CHUNK: usize = 64;
+/// Pair terms computed at most this many at a time (a stack buffer) by [`sums_in_order`].
+const ORDER_CHUNK: usize = 64;
 
-/// [`Operator::second_moment`] of sorted particle `a` over its list, one smoothing length `h`:
-/// the terms of a chunk computed branch-free into a buffer (the loop vectorises), then added in
-/// list order, so the sum is the general gather's bit for bit. A listed pair outside `2h`
-/// adds nothing and is not counted. The particle itself is not in the list.
+/// `sum_k term(b_k, r2_k)` over the pairs of a list inside `2h` (`r2 < four_h2`), the `N`
+/// sums added in list order, as the general gather adds them (so the same bits), with the
+/// terms of a chunk computed first, branch-free, into a buffer (the loop vectorises). Returns
+/// the sums and the pairs counted. The list must not hold the particle itself (lists built
+/// with it left out). `term` is called only with `b < np`, every listed index having been
+/// checked against `np` here.
+#[inline(always)]
+pub(crate) fn sums_in_order<const N: usize>(
+    nb: NbList,
+    np: usize,
+    four_h2: f64,
+    term: impl Fn(usize, f64) -> [f64; N],
+) -> ([f64; N], u64) {
+    let top = nb.b.iter().fold(0u32, |m, &b| m.max(b));
+    assert!(nb.b.is_empty() || (top as usize) < np, "neighbour {top} outside the {np} particles");
+    let (mut sum, mut count) = ([0.0; N], 0u64);
+    let mut buf = [[0.0f64; N]; ORDER_CHUNK];
+    for (bs, rs) in nb.b.chunks(ORDER_CHUNK).zip(nb.r2.chunks(ORDER_CHUNK)) {
+        for ((t, &b), &r2) in buf.iter_mut().zip(bs).zip(rs) {
+            let inside = r2 < four_h2;
+            let q = term(b as usize, r2);
+            *t = if inside { q } else { [0.0; N] };
+            count += u64::from(inside);
+        }
+        for t in &buf[..bs.len()] {
+            for (s, q) in sum.iter_mut().zip(t) {
+                *s += q;
+            }
+        }
+    }
+    (sum, count)
+}
+
+/// [`Operator::second_moment`] of sorted particle `a` over its list, one smoothing length `h`
+/// ([`sums_in_order`]).
 #[inline(always)]
 fn moment_lanes(op: &Operator, s: &ParticleView, a: usize, nb: NbList, h: f64) -> ([f64; 1], u64) {
     let np = s.volume.len();
     assert!(s.cn.len() == np && a < np);
-    let top = nb.b.iter().fold(0u32, |m, &b| m.max(b));
-    assert!(nb.b.is_empty() || (top as usize) < np, "neighbour {top} outside the {np} particles");
-    let four_h2 = 4.0 * h * h;
     let ca = s.cn[a];
-    let (mut sum, mut count) = (0.0, 0u64);
-    let mut buf = [0.0f64; MOMENT_CHUNK];
-    for (bs, rs) in nb.b.chunks(MOMENT_CHUNK).zip(nb.r2.chunks(MOMENT_CHUNK)) {
-        for ((t, &b), &r2) in buf.iter_mut().zip(bs).zip(rs) {
-            // SAFETY: `b <= top < np`, the length of both slices read (asserted above)
-            let (vb, cb) = unsafe { (*s.volume.get_unchecked(b as usize), *s.cn.get_unchecked(b as usize)) };
-            let inside = r2 < four_h2;
-            let term = op.moment_term(vb, ca, cb, r2, h);
-            *t = if inside { term } else { 0.0 };
-            count += u64::from(inside);
-        }
-        for t in &buf[..bs.len()] {
-            sum += t;
-        }
-    }
-    ([sum], count)
+    sums_in_order::<1>(
+        nb,
+        np,
+        4.0 * h * h,
+        #[inline(always)]
+        |b, r2| {
+            // SAFETY: `b < np` ([`sums_in_order`]), the length of both slices (asserted above)
+            let (vb, cb) = unsafe { (*s.volume.get_unchecked(b), *s.cn.get_unchecked(b)) };
+            [op.moment_term(vb, ca, cb, r2, h)]
+        },
+    )
 }
 
 /// [`moment_lanes`] compiled for AVX2: the same bits.
