@@ -294,6 +294,8 @@ impl Elpmp {
             return self.normalise_by(&m);
         }
         if current {
+            // the exchange after it runs on these positions: its lists are these
+            self.ws.keep_lists();
             self.renormalise()?;
         }
         self.locate_interface();

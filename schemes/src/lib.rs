@@ -329,6 +329,9 @@ pub struct Entry {
     /// upper estimate from the resident-set growth of `bench slab` between Nx = 120 and 360
     /// (14 400 and 129 600 samples): 274 bytes per particle (`elpmp` and `sph` alike) and 206
     /// per cell (`bquick`), with 10 % on top. A study refuses what cannot fit before it starts.
+    /// A particle scheme that normalises on the current arrangement also keeps one pass's
+    /// neighbour lists for the next, at most [`sph_conduction::KEEP_BYTES`] (64 MiB) whatever
+    /// the size, not in this figure.
     pub bytes_per_sample: u64,
     /// Cost of one case step per sample on one core [ns], a typical value measured with
     /// `bench --sweep` (ELPMP 261-313 ns per particle-step on 2 threads; BQUICK 12-25 ns per

@@ -210,6 +210,7 @@ fn moment_and_fraction(op: &Operator, s: &ParticleView, a: usize, nb: NbList, h:
     let (ca, pa) = (s.cn[a], s.phase[a]);
     sums_in_order::<3>(
         nb,
+        a,
         np,
         4.0 * h * h,
         #[inline(always)]

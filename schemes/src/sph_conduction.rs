@@ -230,6 +230,50 @@ pub struct Workspace {
     /// Take the general gather for the second moment even with one smoothing length (tests
     /// compare the two).
     pub(crate) general_moment: bool,
+    /// Lists kept by the last pass for the next ([`Self::keep_lists`]).
+    kept: Kept,
+    keep_next: bool,
+    /// Pairs of the last pass (what keeping its lists would cost, [`KEEP_BYTES`]).
+    last_pairs: u64,
+}
+
+/// The most bytes of neighbour lists a workspace keeps between two passes ([`Workspace::keep_lists`]);
+/// above it the second pass builds its lists again.
+pub const KEEP_BYTES: u64 = 64 << 20;
+
+/// Neighbour lists kept from one pass for the next on the same positions, in the buffers of
+/// the last time (no allocation once they have grown).
+#[derive(Clone, Debug, Default)]
+struct Kept {
+    /// Whether the lists below are of the last pass and not yet taken.
+    valid: bool,
+    /// The positions (original order) the lists were built on: a pass on any other builds anew.
+    pos: [Vec<f64>; 3],
+    /// Whether each list holds the particle itself (built with `X` false).
+    with_self: bool,
+    /// The lists of each group of cells of the pass, in its sorted order.
+    parts: Vec<KeptPart>,
+}
+
+/// One group's lists: that of its `m`-th particle is entries `start[m]..start[m + 1]`.
+#[derive(Clone, Debug, Default)]
+struct KeptPart {
+    start: Vec<usize>,
+    b: Vec<u32>,
+    r2: Vec<f64>,
+}
+
+impl Kept {
+    /// Whether `p` is at the positions the lists were built on, bit for bit.
+    fn fits(&self, p: &ParticleView, with_self: bool) -> bool {
+        let same =
+            |a: &[f64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+        self.valid
+            && self.with_self == with_self
+            && same(&self.pos[0], p.x)
+            && same(&self.pos[1], p.y)
+            && same(&self.pos[2], p.z)
+    }
 }
 
 impl Workspace {
@@ -248,6 +292,9 @@ impl Workspace {
             out_n: Vec::new(),
             profile: Profile::default(),
             general_moment: false,
+            kept: Kept::default(),
+            keep_next: false,
+            last_pairs: 0,
         })
     }
 
@@ -266,8 +313,21 @@ impl Workspace {
         }
     }
 
+    /// Keep the lists of the next pass without displacements for the pass after it, when the
+    /// last pass's pairs say they fit in [`KEEP_BYTES`]; that pass takes them if its particles
+    /// are where they were (bit for bit) and its lists hold the particle itself as these do,
+    /// and builds its own otherwise. The lists are the ones it would build: the same sums.
+    pub fn keep_lists(&mut self) {
+        self.keep_next = true;
+    }
+
     fn load(&mut self, p: &ParticleView) {
         self.cells.update(p.x, p.y, p.z);
+        self.load_values(p);
+    }
+
+    /// The particles copied in the cell order of the last [`CellList::update`].
+    fn load_values(&mut self, p: &ParticleView) {
         let ord = &self.cells.order;
         let gather = |dst: &mut Vec<f64>, src: &[f64]| {
             dst.clear();
@@ -346,7 +406,19 @@ impl Workspace {
         E: Fn(&ParticleView, usize, NbList) -> ([f64; N], u64) + Sync,
     {
         let bin = self.profile.stamp();
-        self.load(p);
+        let asked = std::mem::take(&mut self.keep_next) && !D && self.last_pairs.saturating_mul(12) <= KEEP_BYTES;
+        // taken out while the sorted view borrows the workspace; lists are taken once
+        let mut kept = std::mem::take(&mut self.kept);
+        let reuse = !D && kept.fits(p, !X);
+        kept.valid = false;
+        // a pass that takes the lists asked to be kept keeps them as they are
+        let keep = asked && !reuse;
+        if reuse {
+            // the same positions: the same cell list
+            self.load_values(p);
+        } else {
+            self.load(p);
+        }
         let bin_secs = bin.elapsed();
         let np = p.x.len();
         let support2 = self.cells.support() * self.cells.support();
@@ -373,6 +445,18 @@ impl Workspace {
         // the per-group seconds of the list build and the evaluation, when profiled
         let timed = self.profile.is_on();
         let mut out_s = vec![[0.0f64; 2]; if timed { bounds.len() - 1 } else { 0 }];
+        // each group's lists, when kept
+        if keep {
+            kept.parts.resize_with(bounds.len() - 1, KeptPart::default);
+            for part in &mut kept.parts {
+                part.start.clear();
+                part.start.push(0);
+                part.b.clear();
+                part.r2.clear();
+            }
+        }
+        let (kept_in, kept_out): (&[KeptPart], &mut [KeptPart]) =
+            if keep { (&[], &mut kept.parts[..]) } else { (&kept.parts[..], &mut []) };
         let sorted = self.sorted();
         let cells = &self.cells;
         // split the outputs at group boundaries
@@ -381,27 +465,45 @@ impl Workspace {
             let mut ro: &mut [[f64; N]] = &mut out;
             let mut rn: &mut [u64] = &mut out_n;
             let mut rs: &mut [[f64; 2]] = &mut out_s;
+            let mut rk: &mut [KeptPart] = kept_out;
             let mut offset = 0usize;
             for g in 0..bounds.len() - 1 {
                 let end = cells.start[bounds[g + 1]] as usize;
                 let (o, ro2) = std::mem::take(&mut ro).split_at_mut(end - offset);
                 let (n, rn2) = std::mem::take(&mut rn).split_at_mut(1);
                 let (t, rs2) = std::mem::take(&mut rs).split_at_mut(usize::from(timed));
-                jobs.push((bounds[g], bounds[g + 1], offset, o, n, t));
+                let (k, rk2) = std::mem::take(&mut rk).split_at_mut(usize::from(keep));
+                jobs.push((g, bounds[g], bounds[g + 1], offset, o, n, t, k));
                 ro = ro2;
                 rn = rn2;
                 rs = rs2;
+                rk = rk2;
                 offset = end;
             }
         }
         let build = Build::of_cpu();
-        jobs.into_par_iter().for_each(|(c0, c1, offset, oo, on, os)| {
+        jobs.into_par_iter().for_each(|(g, c0, c1, offset, oo, on, os, ok)| {
             let mut visits: Vec<CellVisit> = Vec::with_capacity(125);
             let mut lists = Lists::default();
             let mut count = 0u64;
             let clock = |on: bool| on.then(std::time::Instant::now);
             let (mut list_s, mut eval_s) = (0.0, 0.0);
-            for c in c0..c1 {
+            if reuse {
+                let t1 = clock(timed);
+                let k = &kept_in[g];
+                for a in cells.start[c0] as usize..cells.start[c1] as usize {
+                    let m = a - offset;
+                    let r = k.start[m]..k.start[m + 1];
+                    let nb = NbList { b: &k.b[r.clone()], r2: &k.r2[r], d: [&[], &[], &[]] };
+                    let (sum, n) = eval(&sorted, a, nb);
+                    oo[a - offset] = sum;
+                    count += n;
+                }
+                if let Some(t1) = t1 {
+                    eval_s += t1.elapsed().as_secs_f64();
+                }
+            }
+            for c in (c0..c1).filter(|_| !reuse) {
                 // the cell's particles slab by slab, each slab's visits cut to its extent in z
                 for k in 0..cells.slabs() {
                     let (g0, g1) = cells.slab(c, k);
@@ -424,6 +526,14 @@ impl Workspace {
                             oo[a - offset] = sum;
                             count += k;
                         }
+                        if let Some(part) = ok.first_mut() {
+                            for m in 0..a1 - a0 {
+                                let l = lists.list::<D>(m);
+                                part.b.extend_from_slice(l.b);
+                                part.r2.extend_from_slice(l.r2);
+                                part.start.push(part.b.len());
+                            }
+                        }
                         if let (Some(t0), Some(t1)) = (t0, t1) {
                             list_s += (t1 - t0).as_secs_f64();
                             eval_s += t1.elapsed().as_secs_f64();
@@ -438,6 +548,17 @@ impl Workspace {
         });
         let pairs = out_n.iter().sum();
         self.out_n = out_n;
+        self.last_pairs = pairs;
+        if keep {
+            for (dst, src) in kept.pos.iter_mut().zip([p.x, p.y, p.z]) {
+                dst.clear();
+                dst.extend_from_slice(src);
+            }
+            kept.with_self = !X;
+        }
+        // kept now, or taken by a pass asked to keep them (the same lists)
+        kept.valid = keep || (asked && reuse);
+        self.kept = kept;
         // back to original order
         let back = self.profile.stamp();
         let mut orig = vec![[0.0; N]; np];
@@ -640,12 +761,13 @@ const ORDER_CHUNK: usize = 64;
 /// `sum_k term(b_k, r2_k)` over the pairs of a list inside `2h` (`r2 < four_h2`), the `N`
 /// sums added in list order, as the general gather adds them (so the same bits), with the
 /// terms of a chunk computed first, branch-free, into a buffer (the loop vectorises). Returns
-/// the sums and the pairs counted. The list must not hold the particle itself (lists built
-/// with it left out). `term` is called only with `b < np`, every listed index having been
-/// checked against `np` here.
+/// the sums and the pairs counted. A list may hold the particle `a` itself (at `r2 == 0`): it
+/// is not counted, and its term must be zero (it then changes no bit of a sum). `term` is
+/// called only with `b < np`, every listed index having been checked against `np` here.
 #[inline(always)]
 pub(crate) fn sums_in_order<const N: usize>(
     nb: NbList,
+    a: usize,
     np: usize,
     four_h2: f64,
     term: impl Fn(usize, f64) -> [f64; N],
@@ -667,11 +789,12 @@ pub(crate) fn sums_in_order<const N: usize>(
             }
         }
     }
-    (sum, count)
+    let itself = nb.b.iter().zip(nb.r2).filter(|(&b, &r2)| b as usize == a && r2 == 0.0).count();
+    (sum, count - itself as u64)
 }
 
 /// [`Operator::second_moment`] of sorted particle `a` over its list, one smoothing length `h`
-/// ([`sums_in_order`]).
+/// ([`sums_in_order`]; the particle's own term is zero: `r2 = 0`).
 #[inline(always)]
 fn moment_lanes(op: &Operator, s: &ParticleView, a: usize, nb: NbList, h: f64) -> ([f64; 1], u64) {
     let np = s.volume.len();
@@ -679,6 +802,7 @@ fn moment_lanes(op: &Operator, s: &ParticleView, a: usize, nb: NbList, h: f64) -
     let ca = s.cn[a];
     sums_in_order::<1>(
         nb,
+        a,
         np,
         4.0 * h * h,
         #[inline(always)]
@@ -763,7 +887,8 @@ impl Operator {
         let sums = if uniform && !ws.general_moment {
             let h = p.h[0];
             let (avx2, avx512) = (has_avx2(), has_avx512());
-            ws.gather_lists::<1, false, true, _>("second moment", p, |s, a, nb| {
+            // lists with the particle itself, as the exchange's (which may take them, kept)
+            ws.gather_lists::<1, false, false, _>("second moment", p, |s, a, nb| {
                 #[cfg(target_arch = "x86_64")]
                 if avx512 {
                     // SAFETY: the CPU has AVX-512 F and VL (checked by `has_avx512`)

@@ -424,8 +424,8 @@ fn lattice_density() {
 /// portable one's on single lists (a build the CPU lacks is not compared, and the test says
 /// so).
 #[test]
-fn second_moment_lanes_are_the_general_gather() {
-    let wide = crate::wide_builds_to_compare("second_moment_lanes_are_the_general_gather", &["avx2", "avx512"]);
+fn second_moment_builds_agree_bit_for_bit() {
+    let wide = crate::wide_builds_to_compare("second_moment_builds_agree_bit_for_bit", &["avx2", "avx512"]);
     let len = [0.3, 0.2, 0.1];
     let mut c = Cloud::random(900, len, 5);
     let h = 0.018;
@@ -470,4 +470,44 @@ fn second_moment_lanes_are_the_general_gather() {
         }
         assert_eq!(compared, 3 * (usize::from(wide.avx2) + usize::from(wide.avx512)));
     }
+}
+
+/// Lists kept by the second moment for the exchange give the exchange the bits of lists built
+/// anew, and are taken only on the positions they were built on: with one particle moved by
+/// one ulp in between, the exchange builds its own (and still agrees with a fresh workspace).
+#[test]
+fn kept_lists_give_the_exchange_its_own_bits() {
+    let len = [0.3, 0.2, 0.1];
+    let mut c = Cloud::random(900, len, 8);
+    let h = 0.018;
+    c.h.iter_mut().for_each(|v| *v = h);
+    let op = op();
+    let bc = [Boundary::Wall, Boundary::Periodic, Boundary::Periodic];
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let fresh = |c: &Cloud| {
+        let mut ws = Workspace::new(len, bc, 2.0 * h).unwrap();
+        let s = op.pair_sums(&mut ws, &c.view());
+        (bits(&s.heat), bits(&s.conductance), s.pairs)
+    };
+    let mut ws = Workspace::new(len, bc, 2.0 * h).unwrap();
+    ws.profile.start();
+    // a first pass sets the pairs that say whether lists fit
+    op.second_moment(&mut ws, &c.view());
+    ws.keep_lists();
+    op.second_moment(&mut ws, &c.view());
+    let kept = op.pair_sums(&mut ws, &c.view());
+    assert_eq!((bits(&kept.heat), bits(&kept.conductance), kept.pairs), fresh(&c));
+    let lists = |ws: &Workspace| ws.profile.rows().iter().find(|r| r.label() == "exchange: lists").map(|r| r.secs);
+    assert_eq!(lists(&ws), Some(0.0), "the exchange built lists it was given");
+    // taken once: the next exchange builds its own
+    op.pair_sums(&mut ws, &c.view());
+    assert!(lists(&ws).unwrap() > 0.0);
+    // kept, then a particle moves: the exchange builds its own and agrees with a fresh one
+    ws.profile.start();
+    ws.keep_lists();
+    op.second_moment(&mut ws, &c.view());
+    c.x[17] = f64::from_bits(c.x[17].to_bits() + 1);
+    let moved = op.pair_sums(&mut ws, &c.view());
+    assert!(lists(&ws).unwrap() > 0.0, "lists of other positions were taken");
+    assert_eq!((bits(&moved.heat), bits(&moved.conductance), moved.pairs), fresh(&c));
 }
