@@ -251,6 +251,8 @@ struct Kept {
     pos: [Vec<f64>; 3],
     /// Whether each list holds the particle itself (built with `X` false).
     with_self: bool,
+    /// The groups of cells the pass ran in (their bounds), which `parts` follow.
+    groups: Vec<usize>,
     /// The lists of each group of cells of the pass, in its sorted order.
     parts: Vec<KeptPart>,
 }
@@ -409,10 +411,8 @@ impl Workspace {
         let asked = std::mem::take(&mut self.keep_next) && !D && self.last_pairs.saturating_mul(12) <= KEEP_BYTES;
         // taken out while the sorted view borrows the workspace; lists are taken once
         let mut kept = std::mem::take(&mut self.kept);
-        let reuse = !D && kept.fits(p, !X);
+        let mut reuse = !D && kept.fits(p, !X);
         kept.valid = false;
-        // a pass that takes the lists asked to be kept keeps them as they are
-        let keep = asked && !reuse;
         if reuse {
             // the same positions: the same cell list
             self.load_values(p);
@@ -438,6 +438,13 @@ impl Workspace {
         if *bounds.last().unwrap() != nc {
             bounds.push(nc);
         }
+        // the kept lists follow their pass's groups (another thread count groups otherwise;
+        // the cell list is the same, the positions being)
+        if reuse && kept.groups != bounds {
+            reuse = false;
+        }
+        // a pass that takes the lists asked to be kept keeps them as they are
+        let keep = asked && !reuse;
         // the per-group pair counts, taken out while the sorted view borrows the rest
         let mut out_n = std::mem::take(&mut self.out_n);
         out_n.clear();
@@ -555,6 +562,7 @@ impl Workspace {
                 dst.extend_from_slice(src);
             }
             kept.with_self = !X;
+            kept.groups.clone_from(&bounds);
         }
         // kept now, or taken by a pass asked to keep them (the same lists)
         kept.valid = keep || (asked && reuse);

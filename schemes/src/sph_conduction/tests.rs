@@ -510,4 +510,20 @@ fn kept_lists_give_the_exchange_its_own_bits() {
     let moved = op.pair_sums(&mut ws, &c.view());
     assert!(lists(&ws).unwrap() > 0.0, "lists of other positions were taken");
     assert_eq!((bits(&moved.heat), bits(&moved.conductance), moved.pairs), fresh(&c));
+    // kept on one thread, taken on two, which group the cells otherwise: built anew
+    let c = Cloud::random(4000, len, 9);
+    let c = Cloud { h: vec![0.012; 4000], ..c };
+    let pool = |n| rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap();
+    let mut ws = Workspace::new(len, bc, 0.024).unwrap();
+    pool(1).install(|| {
+        op.second_moment(&mut ws, &c.view());
+        ws.keep_lists();
+        op.second_moment(&mut ws, &c.view());
+    });
+    ws.profile.start();
+    let two = pool(2).install(|| op.pair_sums(&mut ws, &c.view()));
+    assert!(lists(&ws).unwrap() > 0.0, "lists of other groups were taken");
+    let mut ws = Workspace::new(len, bc, 0.024).unwrap();
+    let one = pool(1).install(|| op.pair_sums(&mut ws, &c.view()));
+    assert_eq!((bits(&two.heat), bits(&two.conductance)), (bits(&one.heat), bits(&one.conductance)));
 }
