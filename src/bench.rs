@@ -101,7 +101,7 @@ pub fn run(
         let simd = schemes::simd_build();
         let mut pcsv = String::from(PROFILE_HEADER);
         for (label, n, wall, p) in &profiles {
-            println!("\n{label} at {n}, phase by phase ({steps} more steps, {:.3} ms a step; pair passes on the {simd} build; thread-ms on {threads} threads):", 1e3 * wall / steps as f64);
+            println!("\n{label} at {n}, phase by phase ({steps} more steps, {:.3} ms a step; pair passes on the {simd} build; {threads} threads):", 1e3 * wall / steps as f64);
             println!("  {:<34} {:>10} {:>7} {:>13} {:>10}", "phase", "ms/step", "share", "pairs/step", "ns/pair");
             let per_step = |v: f64| 1e3 * v / steps as f64;
             for r in p.rows() {
@@ -135,7 +135,7 @@ pub fn run(
 }
 
 /// The columns of `profile.csv`: a row per phase and part of the profiled steps; `share` is
-/// of the profiled steps' wall time (thread-seconds for lists and pairs on several threads).
+/// of the profiled steps' wall time ([`schemes::profile`]).
 pub const PROFILE_HEADER: &str = "scheme,resolution,phase,part,ms_per_step,share,pairs_per_step,simd,threads\n";
 
 /// `steps` steps of `dt` [s]: (wall time [s], pairs, cell updates). The loop runs on a worker of

@@ -7,9 +7,10 @@
 //! until started and then costs a clock reading per part per cell slab; the numbers it times
 //! are computed the same way whether it is on or off (the same bits).
 //!
-//! The list build and the pair evaluation run on the thread pool: their seconds are summed
-//! over threads (thread-seconds), equal to wall seconds on one thread. Binning, motion and the
-//! update are timed in wall seconds.
+//! Every row is wall seconds. The list build and the pair evaluation of a pass run together,
+//! block by block, on the thread pool: the pass loop's wall time is split between them in the
+//! ratio of the seconds the threads spent in each (on one thread, what each took, the loop's
+//! own bookkeeping shared between them in that ratio).
 
 use std::time::Instant;
 
@@ -44,7 +45,7 @@ pub struct Row {
     /// The phase, named where it is run (`motion`, `exchange`, `second moment`, ...).
     pub phase: &'static str,
     pub part: Part,
-    /// Seconds [s], summed over threads for [`Part::Lists`] and [`Part::Pairs`].
+    /// Wall seconds [s] (see the module doc for [`Part::Lists`] and [`Part::Pairs`]).
     pub secs: f64,
     /// Pairs evaluated ([`Part::Pairs`] only; zero otherwise).
     pub pairs: u64,

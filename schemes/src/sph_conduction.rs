@@ -489,6 +489,7 @@ impl Workspace {
             }
         }
         let build = Build::of_cpu();
+        let pass_loop = self.profile.stamp();
         jobs.into_par_iter().for_each(|(g, c0, c1, offset, oo, on, os, ok)| {
             let mut visits: Vec<CellVisit> = Vec::with_capacity(125);
             let mut lists = Lists::default();
@@ -553,6 +554,7 @@ impl Workspace {
                 *t = [list_s, eval_s];
             }
         });
+        let loop_secs = pass_loop.elapsed();
         let pairs = out_n.iter().sum();
         self.out_n = out_n;
         self.last_pairs = pairs;
@@ -573,11 +575,13 @@ impl Workspace {
         for (s, &i) in self.cells.order.iter().enumerate() {
             orig[i as usize] = out[s];
         }
-        if let (Some(b0), Some(b1)) = (bin_secs, back.elapsed()) {
+        if let (Some(b0), Some(b1), Some(wall)) = (bin_secs, back.elapsed(), loop_secs) {
+            // the loop's wall time split as the threads' seconds in the two parts went
             let (lists_s, eval_s) = out_s.iter().fold((0.0, 0.0), |(l, e), t| (l + t[0], e + t[1]));
+            let lists_share = if lists_s + eval_s > 0.0 { lists_s / (lists_s + eval_s) } else { 0.0 };
             self.profile.add(pass, Part::Bin, b0 + b1, 0);
-            self.profile.add(pass, Part::Lists, lists_s, 0);
-            self.profile.add(pass, Part::Pairs, eval_s, pairs);
+            self.profile.add(pass, Part::Lists, wall * lists_share, 0);
+            self.profile.add(pass, Part::Pairs, wall * (1.0 - lists_share), pairs);
         }
         (orig, pairs)
     }
