@@ -633,7 +633,8 @@ fn planned_steps(case: &Case, n: usize) -> Result<u64> {
 /// run's scheme (the registry's bytes per sample), its snapshots at the outputs (x, y, z, T,
 /// heat capacity, reference: six numbers and a phase byte per sample, at step 0 and each
 /// output) and its per-step rows (about 500 bytes a step with the CSV text they become), and
-/// with VTK output its mesh state at each output (T and three velocity components a cell).
+/// with VTK output its mesh state at each output (T and three velocity components a cell), and
+/// the neighbour lists a scheme keeps between two passes ([`schemes::Entry::keeps_lists`]).
 /// All runs are counted at once: the study keeps every run until it writes.
 /// Also the study's core-seconds from the registry's typical cost per sample-step.
 pub fn estimate(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Result<(u64, f64)> {
@@ -650,10 +651,12 @@ pub fn estimate(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Resul
             let entry = schemes::entry(&run.scheme)?;
             let samples = entry.sample_count(cells, case.n_pc as u64);
             let mesh_state = if case.output.vtk { snapshots * cells * 4 * 8 } else { 0 };
+            let kept = if (entry.keeps_lists)(&run.params) { schemes::sph_conduction::KEEP_BYTES } else { 0 };
             let bytes = samples
                 .saturating_mul(entry.bytes_per_sample + snapshots * SNAPSHOT_BYTES)
                 .saturating_add(steps.saturating_mul(ROW_BYTES))
-                .saturating_add(mesh_state);
+                .saturating_add(mesh_state)
+                .saturating_add(kept);
             total = total.saturating_add(bytes);
             core_s += samples as f64 * steps as f64 * entry.ns_per_sample_step_with(&run.params) as f64 * 1e-9;
         }
@@ -995,6 +998,19 @@ mod tests {
         let cells = 30 * 10 * 3;
         let outputs = case.time.outputs.len() as u64 + 1;
         assert_eq!(with - without, 2 * outputs * cells * 4 * 8);
+    }
+
+    /// The kept neighbour lists of `elpmp-current` are counted, once per run, and only for it.
+    #[test]
+    fn the_memory_estimate_counts_the_kept_lists() {
+        let case = crate::case::load("slab").unwrap();
+        let one = |label: &str| {
+            let runs = case.select_schemes(Some(&[label.to_string()])).unwrap();
+            estimate(&case, &runs, &[30]).unwrap().0
+        };
+        let kept = schemes::sph_conduction::KEEP_BYTES;
+        assert_eq!(one("elpmp-current") - one("elpmp"), kept);
+        assert_eq!(one("elpmp-series"), one("elpmp"));
     }
 
     /// The summary refuses a non-finite measured metric, naming run and metric.

@@ -329,9 +329,8 @@ pub struct Entry {
     /// upper estimate from the resident-set growth of `bench slab` between Nx = 120 and 360
     /// (14 400 and 129 600 samples): 274 bytes per particle (`elpmp` and `sph` alike) and 206
     /// per cell (`bquick`), with 10 % on top. A study refuses what cannot fit before it starts.
-    /// A particle scheme that normalises on the current arrangement also keeps one pass's
-    /// neighbour lists for the next, at most [`sph_conduction::KEEP_BYTES`] (64 MiB) whatever
-    /// the size, not in this figure.
+    /// A scheme that keeps a pass's neighbour lists ([`Self::keeps_lists`]) needs at most
+    /// [`sph_conduction::KEEP_BYTES`] (64 MiB) more, whatever the size.
     pub bytes_per_sample: u64,
     /// Cost of one case step per sample on one core [ns], a typical value measured with
     /// `bench --sweep` (ELPMP 261-313 ns per particle-step on 2 threads; BQUICK 12-25 ns per
@@ -344,6 +343,10 @@ pub struct Entry {
     /// 24.2 ms a step for the paper's, the current and the series variant), each costing
     /// [`EXTRA_PASS_NS`] per sample.
     pub extra_passes: fn(&Params) -> u64,
+    /// Whether a step with these parameters keeps one pass's neighbour lists for the next
+    /// (ELPMP's `normalisation = "current"` without the series interface), at most
+    /// [`sph_conduction::KEEP_BYTES`] more than [`Self::bytes_per_sample`] counts.
+    pub keeps_lists: fn(&Params) -> bool,
     pub build: Builder,
 }
 
@@ -381,6 +384,17 @@ fn elpmp_extra_passes(params: &Params) -> u64 {
     u64::from(is("normalisation", "current") || is("interface", "series"))
 }
 
+fn keeps_no_lists(_: &Params) -> bool {
+    false
+}
+
+/// ELPMP with the current normalisation and no series interface: its second moment keeps its
+/// lists for the exchange ([`elpmp`]).
+fn elpmp_keeps_lists(params: &Params) -> bool {
+    let is = |key: &str, value: &str| matches!(params.get(key), Some(Param::Text(v)) if v == value);
+    is("normalisation", "current") && !is("interface", "series")
+}
+
 /// The one registry of schemes.
 pub const REGISTRY: &[Entry] = &[
     Entry {
@@ -390,6 +404,7 @@ pub const REGISTRY: &[Entry] = &[
         bytes_per_sample: PARTICLE_BYTES,
         ns_per_sample_step: PARTICLE_NS,
         extra_passes: elpmp_extra_passes,
+        keeps_lists: elpmp_keeps_lists,
         build: |p, q| Ok(Box::new(elpmp::Elpmp::new(p, q)?)),
     },
     Entry {
@@ -400,6 +415,7 @@ pub const REGISTRY: &[Entry] = &[
         bytes_per_sample: PARTICLE_BYTES,
         ns_per_sample_step: 2 * PARTICLE_NS,
         extra_passes: no_extra_pass,
+        keeps_lists: keeps_no_lists,
         build: |p, q| Ok(Box::new(sph::Sph::new(p, q)?)),
     },
     Entry {
@@ -409,6 +425,7 @@ pub const REGISTRY: &[Entry] = &[
         bytes_per_sample: CELL_BYTES,
         ns_per_sample_step: CELL_NS,
         extra_passes: no_extra_pass,
+        keeps_lists: keeps_no_lists,
         build: |p, q| Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Upwind, p, q)?)),
     },
     Entry {
@@ -418,6 +435,7 @@ pub const REGISTRY: &[Entry] = &[
         bytes_per_sample: CELL_BYTES,
         ns_per_sample_step: CELL_NS,
         extra_passes: no_extra_pass,
+        keeps_lists: keeps_no_lists,
         build: |p, q| Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Quick, p, q)?)),
     },
     Entry {
@@ -427,6 +445,7 @@ pub const REGISTRY: &[Entry] = &[
         bytes_per_sample: CELL_BYTES,
         ns_per_sample_step: CELL_NS,
         extra_passes: no_extra_pass,
+        keeps_lists: keeps_no_lists,
         build: |p, q| Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Bquick, p, q)?)),
     },
     Entry {
@@ -436,6 +455,7 @@ pub const REGISTRY: &[Entry] = &[
         bytes_per_sample: CELL_BYTES,
         ns_per_sample_step: CELL_NS,
         extra_passes: no_extra_pass,
+        keeps_lists: keeps_no_lists,
         build: |p, q| Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::VanLeer, p, q)?)),
     },
 ];
