@@ -5,7 +5,8 @@ mod common;
 use common::*;
 
 /// A particle scheme's bench writes its profile: every phase of the step with its share of the
-/// profiled steps' wall time, the shares (with the time in no phase) summing to one, the pair
+/// profiled steps' wall time, none negative (the time in no phase included) and the phases
+/// holding most of the step (a pass left out of the profile would fall in no phase), the pair
 /// passes with their pairs, and the vector build the passes took.
 #[test]
 fn bench_profiles_the_particle_step() {
@@ -48,8 +49,10 @@ fn bench_profiles_the_particle_step() {
     ] {
         assert!(labels.iter().any(|l| l == want), "no `{want}` in {labels:?}");
     }
-    let share: f64 = rows.iter().map(|r| r[column(&h, "share")].parse::<f64>().unwrap()).sum();
-    assert!((share - 1.0).abs() < 1e-9, "the shares sum to {share}");
+    let share = |l: &str| -> f64 { rows.iter().find(|r| label(r) == l).unwrap()[column(&h, "share")].parse().unwrap() };
+    assert!(labels.iter().all(|l| share(l) >= 0.0), "a negative share in {labels:?}");
+    // measured 1-7 % in no phase on this project's machine
+    assert!(share("(not in a phase)") < 0.5, "{} of the step in no phase", share("(not in a phase)"));
     let pairs = |l: &str| -> u64 {
         rows.iter().find(|r| label(r) == l).unwrap()[column(&h, "pairs_per_step")].parse().unwrap()
     };

@@ -520,14 +520,7 @@ pub(crate) fn cpu() -> Cpu {
 /// The build the pair passes and the finite-volume stages take on this CPU under
 /// `ELPMP_SIMD`: `avx512`, `avx2` or `portable`.
 pub fn simd_build() -> &'static str {
-    let c = cpu();
-    if c.avx512 {
-        "avx512"
-    } else if c.avx2 {
-        "avx2"
-    } else {
-        "portable"
-    }
+    neighbours::lists::Build::of_cpu().name()
 }
 
 /// The wide builds a bit-identity test compares with the portable one: of the test's own

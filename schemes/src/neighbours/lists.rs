@@ -95,6 +95,15 @@ impl Build {
             Build::Portable
         }
     }
+
+    /// `portable`, `avx2` or `avx512`.
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            Build::Portable => "portable",
+            Build::Avx2 => "avx2",
+            Build::Avx512 => "avx512",
+        }
+    }
 }
 
 /// Build the lists of particles `a0..a1` (of one slab of a cell) over `visits` into `out`
