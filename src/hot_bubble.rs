@@ -300,7 +300,8 @@ pub struct Member {
     bounds: (f64, f64),
     gas0: f64,
     pub wall: f64,
-    /// The most substeps a particle scheme took in one flow step (its stable step).
+    /// The most explicit diffusion steps a particle scheme took in one flow step: the substeps
+    /// its stable step asks, times those it subcycles within one (`over_limit = "subcycle"`).
     pub substeps_max: usize,
 }
 
@@ -694,8 +695,14 @@ impl Lockstep {
                     let flow = flow.as_ref().expect("built for particles");
                     let limit = s.stable_dt(flow);
                     let n = if limit.is_finite() && limit > 0.0 { (dt / limit).ceil().max(1.0) as usize } else { 1 };
-                    m.substeps_max = m.substeps_max.max(n);
-                    (0..n).try_for_each(|_| s.advance(flow, dt / n as f64)).map_err(|e| e.to_string())
+                    let mut inner = 1;
+                    let done = (0..n).try_for_each(|_| {
+                        s.advance(flow, dt / n as f64)?;
+                        inner = inner.max(s.diffusion_substeps().unwrap_or(1));
+                        Ok::<(), schemes::SchemeError>(())
+                    });
+                    m.substeps_max = m.substeps_max.max(n * inner);
+                    done.map_err(|e| e.to_string())
                 }
             };
             m.wall += clock.elapsed().as_secs_f64();

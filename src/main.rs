@@ -370,7 +370,7 @@ fn summary_table(s: &report::StudyOutput) -> String {
             r.resolution,
             r.dt,
             r.steps,
-            r.substeps,
+            r.substeps_text(),
             r.courant,
             r.t_final,
             num(Metric::LinfFinal),

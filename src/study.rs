@@ -138,6 +138,11 @@ pub struct Run {
     pub threads: usize,
     pub pairs: u64,
     pub cell_updates: u64,
+    /// The most explicit diffusion steps one scheme step took (a scheme that subcycles to stay
+    /// within its bounded limit, [`schemes::Transport::diffusion_substeps`]; `None` for one that
+    /// never splits a step).
+    #[serde(default)]
+    pub diffusion_substeps_max: Option<usize>,
     pub samples: usize,
     /// (step, time [s], consistency) for particle schemes.
     #[serde(with = "crate::part::consistency")]
@@ -269,6 +274,7 @@ struct Runner<'a> {
     consistency: Vec<(usize, f64, schemes::Consistency)>,
     pairs: u64,
     cells: u64,
+    diffusion_substeps_max: Option<usize>,
     wall_s: f64,
 }
 
@@ -329,6 +335,7 @@ impl<'a> Runner<'a> {
             consistency: Vec::new(),
             pairs: 0,
             cells: 0,
+            diffusion_substeps_max: None,
             wall_s: 0.0,
         };
         r.record(0, flow0)?;
@@ -353,6 +360,9 @@ impl<'a> Runner<'a> {
             let w = self.scheme.work();
             self.pairs += w.pairs;
             self.cells += w.cell_updates;
+            if let Some(n) = self.scheme.diffusion_substeps() {
+                self.diffusion_substeps_max = Some(self.diffusion_substeps_max.map_or(n, |m| m.max(n)));
+            }
         }
         self.wall_s += start.elapsed().as_secs_f64();
         self.record(step, flow)?;
@@ -529,6 +539,7 @@ impl<'a> Runner<'a> {
             threads: rayon::current_num_threads(),
             pairs: self.pairs,
             cell_updates: self.cells,
+            diffusion_substeps_max: self.diffusion_substeps_max,
             consistency: self.consistency,
             flow_rows,
         }
@@ -799,6 +810,8 @@ pub struct SummaryRow {
     pub dt: f64,
     pub steps: usize,
     pub substeps: usize,
+    /// [`Run::diffusion_substeps_max`] (written only where the scheme subcycles).
+    pub diffusion_substeps_max: Option<usize>,
     pub courant: f64,
     /// The time reached at the last output, n dt [s].
     pub t_final: f64,
@@ -817,6 +830,15 @@ impl SummaryRow {
     /// resolution, a consistency without particles, an error without a reference).
     pub fn get(&self, m: Metric) -> Option<f64> {
         self.values[m as usize]
+    }
+
+    /// The scheme steps per case step, and where the scheme subcycles its diffusion the most
+    /// diffusion steps it took in one: `1 (diffusion <= 6)`.
+    pub fn substeps_text(&self) -> String {
+        match self.diffusion_substeps_max {
+            Some(n) => format!("{} (diffusion <= {n})", self.substeps),
+            None => self.substeps.to_string(),
+        }
     }
 
     /// What a bound measures, if it is one of this row's metrics.
@@ -847,6 +869,9 @@ impl SummaryRow {
                 .collect::<serde_json::Map<_, _>>(),
         });
         let map = o.as_object_mut().expect("an object");
+        if let Some(n) = self.diffusion_substeps_max {
+            map.insert("diffusion_substeps_max".into(), n.into());
+        }
         for &m in Metric::ALL {
             map.insert(m.name().into(), self.get(m).into());
         }
@@ -908,6 +933,7 @@ pub fn summarise(runs: &[Run], phase_names: &[String]) -> Result<Vec<SummaryRow>
             dt: r.dt,
             steps: r.steps,
             substeps: r.substeps,
+            diffusion_substeps_max: r.diffusion_substeps_max,
             courant: r.courant,
             t_final: f.time,
             linf_phase_final_pct: phase_names

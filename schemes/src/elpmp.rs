@@ -64,6 +64,13 @@
 //! - `motion` = `"closure"` (default: `u_bar + u'`) or `"interpolated"` (`u_bar` only);
 //! - `closure_gain` kappa (default 1.0), `closure_memory` beta (default 0.5),
 //!   `closure_iterations` (at most, default 8) and `closure_tolerance` (default 0.03);
+//! - `over_limit` = `"refuse"` (default: a step longer than the bounded limit fails, naming
+//!   the limit) or `"subcycle"` (ours: after the motion, the diffusion takes the fewest equal
+//!   steps on the moved particles that keep each within the limit, every one a convex
+//!   combination; [`Transport::stable_dt`] is then unlimited and
+//!   [`Transport::diffusion_substeps`] reports the count of the last step). Where particles
+//!   move, a gas particle near the interface can take the liquid's conductivity through the
+//!   series interface (docs/paper-notes.md §27) and lower the limit during the run;
 //! - `jitter` (default 0, in `[0, 0.5)`): seeded jitter of the initial positions, a fraction
 //!   of the particle spacing (the cell size for one particle per cell) along each axis,
 //!   dimensionless; `seed` (default 1, a whole number) keys it ([`crate::particles`]).
@@ -73,7 +80,7 @@ use crate::mesh::{Flow, Mesh};
 use crate::particles::{advect_midpoint, particle_state, restore_particles, seed_jittered, Jitter, Particles};
 use crate::phase_interface::PlaneFraction;
 use crate::profile::{Part, Profile};
-use crate::sph_conduction::{bounded_pass, CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
+use crate::sph_conduction::{CloseRange, ConductivityMean, Operator, OverLimit, ParticleView, Workspace};
 use crate::state::{flatten3, unflatten3};
 use crate::{ParamReader, Params, Problem, Samples, SchemeError, State, Transport, Work};
 
@@ -110,6 +117,8 @@ pub struct ElpmpOptions {
     pub motion: Motion,
     /// Jitter of the seeded positions.
     pub jitter: Jitter,
+    /// What a step longer than the bounded limit does.
+    pub over_limit: OverLimit,
 }
 
 impl Default for ElpmpOptions {
@@ -122,6 +131,7 @@ impl Default for ElpmpOptions {
             series_interface: false,
             motion: Motion::Closure { gain: 1.0, memory: 0.5, iterations: 8, tolerance: 0.03 },
             jitter: Jitter::NONE,
+            over_limit: OverLimit::Refuse,
         }
     }
 }
@@ -168,6 +178,8 @@ impl ElpmpOptions {
                 msg: format!("{} need motion = \"closure\"", closure_keys.join(", ")),
             });
         }
+        let over_limit =
+            [OverLimit::Refuse, OverLimit::Subcycle][r.choice("over_limit", &["refuse", "subcycle"], 0)?];
         let jitter = Jitter::from_params(&mut r)?;
         r.finish()?;
         Ok(Self {
@@ -186,6 +198,7 @@ impl ElpmpOptions {
                 Motion::Interpolated
             },
             jitter,
+            over_limit,
         })
     }
 }
@@ -204,6 +217,8 @@ pub struct Elpmp {
     ws: Workspace,
     dt_limit: f64,
     work: Work,
+    /// Diffusion steps the last step took ([`OverLimit`]).
+    diffusion_steps: usize,
     /// Residual velocity u' [m/s].
     residual: Vec<[f64; 3]>,
     /// Mean volume sum of the initial arrangement.
@@ -250,6 +265,7 @@ impl Elpmp {
             ws,
             dt_limit: f64::INFINITY,
             work: Work::default(),
+            diffusion_steps: 1,
             residual: Vec::new(),
             phi0: 1.0,
             conducts: problem.materials.iter().any(|m| m.k > 0.0),
@@ -399,8 +415,17 @@ impl Transport for Elpmp {
         }
     }
 
+    /// The bounded limit of the last diffusion step; unlimited where the diffusion subcycles
+    /// (`over_limit = "subcycle"`), every step then being bounded.
     fn stable_dt(&self, _flow: &Flow) -> f64 {
-        self.dt_limit
+        match self.opts.over_limit {
+            OverLimit::Refuse => self.dt_limit,
+            OverLimit::Subcycle => f64::INFINITY,
+        }
+    }
+
+    fn diffusion_substeps(&self) -> Option<usize> {
+        (self.opts.over_limit == OverLimit::Subcycle).then_some(self.diffusion_steps)
     }
 
     fn advance(&mut self, flow: &Flow, dt: f64) -> Result<(), SchemeError> {
@@ -412,12 +437,26 @@ impl Transport for Elpmp {
             }
             self.follow_arrangement()?;
             let v = view(&self.p, &self.h, &self.cn, &self.depth);
-            let (sums, limit) = bounded_pass(&self.op, &mut self.ws, &v, &self.p.heat_capacity, dt, "elpmp")?;
+            let mut sums = self.op.pair_sums(&mut self.ws, &v);
+            let limit = sums.bounded_dt(&self.p.heat_capacity);
+            let n = self.opts.over_limit.steps(dt, limit, "elpmp")?;
             self.dt_limit = limit;
-            let t = self.ws.profile.stamp();
-            sums.apply(&mut self.p.t, &self.p.heat_capacity, dt);
-            self.ws.profile.since("update", Part::Whole, t);
-            self.work = Work { pairs: sums.pairs, cell_updates: 0 };
+            self.diffusion_steps = n;
+            // the conductances depend on the positions alone, so every step of `dt / n` is
+            // within the same limit
+            let dt_n = dt / n as f64;
+            let mut pairs = 0;
+            for k in 0..n {
+                if k > 0 {
+                    let v = view(&self.p, &self.h, &self.cn, &self.depth);
+                    sums = self.op.pair_sums(&mut self.ws, &v);
+                }
+                pairs += sums.pairs;
+                let t = self.ws.profile.stamp();
+                sums.apply(&mut self.p.t, &self.p.heat_capacity, dt_n);
+                self.ws.profile.since("update", Part::Whole, t);
+            }
+            self.work = Work { pairs, cell_updates: 0 };
             Ok(())
         })
     }
@@ -582,6 +621,60 @@ mod tests {
         assert!(lim.is_finite() && lim > 0.0);
         assert!(matches!(e.advance(&flow, 1.01 * lim), Err(SchemeError::Unstable { .. })));
         assert!(e.advance(&flow, 0.99 * lim).is_ok());
+    }
+
+    /// `over_limit = "subcycle"`: a step of 3.5 bounded limits is taken as 4 diffusion steps on
+    /// particles at rest, the same bits as four steps of a quarter each by a scheme that
+    /// refuses; it stays bounded and conserves the heat to round-off, reports its 4 steps, and
+    /// refuses nothing (its stable step is unlimited).
+    #[test]
+    fn subcycled_step_is_the_short_steps_bit_for_bit() {
+        let prob = lattice_problem(8);
+        let kv = [("normalisation", "current"), ("motion", "interpolated")];
+        let mut refusing = Elpmp::new(&prob, &params(&kv)).unwrap();
+        let mut sub = Elpmp::new(&prob, &params(&[kv[0], kv[1], ("over_limit", "subcycle")])).unwrap();
+        let flow = Flow::at_rest(&prob.mesh);
+        let lim = refusing.stable_dt(&flow);
+        assert!(lim.is_finite() && lim > 0.0);
+        assert_eq!(sub.stable_dt(&flow), f64::INFINITY);
+        assert_eq!(sub.diffusion_substeps(), Some(1));
+        assert_eq!(refusing.diffusion_substeps(), None);
+        let e0 = crate::compensated_sum(sub.p.t.iter().zip(&sub.p.heat_capacity).map(|(t, c)| t * c));
+        let dt = 3.5 * lim;
+        assert!(matches!(refusing.advance(&flow, dt), Err(SchemeError::Unstable { .. })));
+        let mut refusing = Elpmp::new(&prob, &params(&kv)).unwrap();
+        for _ in 0..4 {
+            refusing.advance(&flow, dt / 4.0).unwrap();
+        }
+        sub.advance(&flow, dt).unwrap();
+        assert_eq!(sub.diffusion_substeps(), Some(4));
+        assert_eq!(sub.work().pairs, 4 * refusing.work().pairs);
+        let bits = |e: &Elpmp| e.p.t.iter().map(|t| t.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&sub), bits(&refusing));
+        let (lo, hi) = sub.p.t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| (a.min(t), b.max(t)));
+        assert!(lo >= 0.0 && hi <= 1.0, "T in [{lo}, {hi}]");
+        let e1 = crate::compensated_sum(sub.p.t.iter().zip(&sub.p.heat_capacity).map(|(t, c)| t * c));
+        assert!((e1 - e0).abs() <= 1e-13 * e0.abs(), "{e0} -> {e1}");
+    }
+
+    /// How many steps a step over the limit takes: one within it, the fewest that fit beyond
+    /// it, never more than `MAX_SUBCYCLE`; a refusing scheme and a limit of zero or NaN refuse.
+    #[test]
+    fn over_limit_takes_the_fewest_bounded_steps() {
+        use crate::sph_conduction::MAX_SUBCYCLE;
+        let s = OverLimit::Subcycle;
+        assert_eq!(s.steps(1.0, 1.0, "x").unwrap(), 1);
+        assert_eq!(s.steps(1.0, f64::INFINITY, "x").unwrap(), 1);
+        for (dt, lim) in [(1.0, 0.3), (2.0, 1.0), (0.7, 0.1), (1.0, 1.0 / 3.0), (5.0, 0.0051)] {
+            let n = s.steps(dt, lim, "x").unwrap();
+            assert!(dt / n as f64 <= lim && dt / (n - 1) as f64 > lim, "dt {dt} limit {lim}: {n}");
+        }
+        assert!(matches!(OverLimit::Refuse.steps(1.01, 1.0, "x"), Err(SchemeError::Unstable { .. })));
+        assert!(OverLimit::Refuse.steps(1.0, 1.0, "x").is_ok());
+        assert!(s.steps(1.0, 0.0, "x").is_err() && s.steps(1.0, f64::NAN, "x").is_err());
+        assert_eq!(s.steps(1.0, 1.0 / MAX_SUBCYCLE as f64, "x").unwrap(), MAX_SUBCYCLE);
+        let e = s.steps(1.0, 0.99 / MAX_SUBCYCLE as f64, "elpmp").unwrap_err().to_string();
+        assert!(e.contains("elpmp") && e.contains("at most 1000"), "{e}");
     }
 
     fn params(pairs: &[(&str, &str)]) -> Params {

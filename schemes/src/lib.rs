@@ -174,6 +174,11 @@ pub trait Transport: Send {
     fn advance(&mut self, flow: &Flow, dt: f64) -> Result<(), SchemeError>;
     /// Native sample points.
     fn samples(&self) -> Samples<'_>;
+    /// Explicit diffusion steps the last [`Self::advance`] split its step into to stay within
+    /// the bounded limit; `None` for a scheme that never splits (it refuses a longer step).
+    fn diffusion_substeps(&self) -> Option<usize> {
+        None
+    }
     /// Work done in the last step.
     fn work(&self) -> Work {
         Work::default()

@@ -211,6 +211,44 @@ pub fn bounded_pass(
     Ok((sums, limit))
 }
 
+/// What an explicit diffusion step longer than its bounded limit does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OverLimit {
+    /// The step fails, naming the step and the limit.
+    Refuse,
+    /// The step is taken as `n` equal steps on the same positions, `n` the fewest that keep
+    /// each within the limit (at most [`MAX_SUBCYCLE`]); every one is a convex combination.
+    Subcycle,
+}
+
+/// The most equal steps [`OverLimit::Subcycle`] splits one step into.
+pub const MAX_SUBCYCLE: usize = 1000;
+
+impl OverLimit {
+    /// How many equal steps of `dt / n` [s] a step `dt` takes under the bounded limit `limit`
+    /// [s]; 1 where `dt <= limit`.
+    pub fn steps(self, dt: f64, limit: f64, scheme: &str) -> Result<usize, crate::SchemeError> {
+        if dt <= limit {
+            return Ok(1);
+        }
+        let unstable = || crate::SchemeError::Unstable { scheme: scheme.into(), dt, limit };
+        if self == OverLimit::Refuse || limit.is_nan() || limit <= 0.0 {
+            return Err(unstable());
+        }
+        let mut n = (dt / limit).ceil();
+        while dt / n > limit {
+            n += 1.0;
+        }
+        if n > MAX_SUBCYCLE as f64 {
+            return Err(crate::SchemeError::Setup(format!(
+                "scheme `{scheme}`: the bounded diffusion step fell to {limit:.6e} s, {n} steps within one step \
+                 of {dt:.6e} s (at most {MAX_SUBCYCLE} are taken)"
+            )));
+        }
+        Ok(n as usize)
+    }
+}
+
 /// Neighbour search and particles copied in cell order, reused between steps.
 #[derive(Clone, Debug)]
 pub struct Workspace {

@@ -147,7 +147,7 @@ pub fn index(s: &StudyOutput, case_text: &str, files: &[String]) -> String {
                 num(r.dx),
                 num(r.dt),
                 r.steps.to_string(),
-                r.substeps.to_string(),
+                r.substeps_text(),
                 num(r.courant),
                 num(r.t_final),
             ];
