@@ -267,8 +267,49 @@ fn thin_cylinder(text: String) -> String {
     out.join("\n") + "\n"
 }
 
+/// The committed Hill-sphere table on every fourth r and theta of each grid (and its last
+/// ones, so theta still runs from 0 to pi and r reaches the table's ends), still a full grid per
+/// time and phase, so a load is cheap (the whole table makes a load about 20 times slower).
+fn thin_hill_sphere(text: String) -> String {
+    use std::collections::BTreeMap;
+    // per (time, phase): the distinct r and theta fields in their order
+    let mut axes: BTreeMap<(String, String), (Vec<String>, Vec<String>)> = BTreeMap::new();
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("time_s"))
+        .map(|l| l.split(',').collect())
+        .collect();
+    for f in &rows {
+        let (r, th) = axes.entry((f[0].into(), f[1].into())).or_default();
+        if r.last().map(String::as_str) != Some(f[2]) {
+            r.push(f[2].into());
+        }
+        if !th.iter().any(|t| t == f[3]) {
+            th.push(f[3].into());
+        }
+    }
+    let every_fourth = |v: &[String]| -> Vec<String> {
+        v.iter().enumerate().filter(|(k, _)| k % 4 == 0 || k + 1 == v.len()).map(|(_, x)| x.clone()).collect()
+    };
+    let kept: BTreeMap<_, _> =
+        axes.into_iter().map(|(k, (r, th))| (k, (every_fourth(&r), every_fourth(&th)))).collect();
+    let mut out: Vec<&str> = text.lines().filter(|l| l.starts_with('#') || l.starts_with("time_s")).collect();
+    let lines = text.lines().filter(|l| !l.starts_with('#') && !l.starts_with("time_s"));
+    for (l, f) in lines.zip(&rows) {
+        let (r, th) = &kept[&(f[0].to_string(), f[1].to_string())];
+        if r.iter().any(|x| x == f[2]) && th.iter().any(|x| x == f[3]) {
+            out.push(l);
+        }
+    }
+    out.join("\n") + "\n"
+}
+
 fn fixture() -> Fixture {
-    Fixture::new(|name, text| if name == "cylinder_fem.csv" { thin_cylinder(text) } else { text })
+    Fixture::new(|name, text| match name {
+        "cylinder_fem.csv" => thin_cylinder(text),
+        "hill_sphere_fem.csv" => thin_hill_sphere(text),
+        _ => text,
+    })
 }
 
 const CASE_COUNT: u32 = 100_000;
