@@ -443,11 +443,15 @@ impl Transport for Elpmp {
             self.dt_limit = limit;
             self.diffusion_steps = n;
             // the conductances depend on the positions alone, so every step of `dt / n` is
-            // within the same limit
+            // within the same limit; the second pass keeps its lists for the ones after it
+            // (the same positions)
             let dt_n = dt / n as f64;
             let mut pairs = 0;
             for k in 0..n {
                 if k > 0 {
+                    if k + 1 < n {
+                        self.ws.keep_lists();
+                    }
                     let v = view(&self.p, &self.h, &self.cn, &self.depth);
                     sums = self.op.pair_sums(&mut self.ws, &v);
                 }

@@ -393,11 +393,12 @@ fn keeps_no_lists(_: &Params) -> bool {
     false
 }
 
-/// ELPMP with the current normalisation and no series interface: its second moment keeps its
-/// lists for the exchange ([`elpmp`]).
+/// ELPMP with the current normalisation and no series interface (its second moment keeps its
+/// lists for the exchange), or subcycling its diffusion (each subcycle's exchange after the
+/// second keeps them for the next) ([`elpmp`]).
 fn elpmp_keeps_lists(params: &Params) -> bool {
     let is = |key: &str, value: &str| matches!(params.get(key), Some(Param::Text(v)) if v == value);
-    is("normalisation", "current") && !is("interface", "series")
+    (is("normalisation", "current") && !is("interface", "series")) || is("over_limit", "subcycle")
 }
 
 /// The one registry of schemes.
