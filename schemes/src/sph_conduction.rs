@@ -205,9 +205,7 @@ pub fn bounded_pass(
 ) -> Result<(PairSums, f64), crate::SchemeError> {
     let sums = op.pair_sums(ws, p);
     let limit = sums.bounded_dt(heat_capacity);
-    if dt > limit {
-        return Err(crate::SchemeError::Unstable { scheme: scheme.into(), dt, limit });
-    }
+    OverLimit::Refuse.steps(dt, limit, scheme)?;
     Ok((sums, limit))
 }
 
