@@ -29,7 +29,11 @@
 //! (scikit-fem, P2, the same windowed velocity and properties), tabulated at the output times
 //! on a polar grid `(r, theta)` per phase (theta from +z) and interpolated bilinearly within
 //! the phase a point lies in, so the kink of T at `r = R` is not smeared. Its cooling curve
-//! (the sphere's mean temperature) is tabulated beside it.
+//! (the sphere's mean temperature) is tabulated beside it. Finite volumes on a spherical grid
+//! with `r = R` a face and another time integrator (`reference/fv_hill_sphere.py`) agree with
+//! every table node to 9.3e-3 K and with the cooling curve to 1.5e-3 K at the outputs; the
+//! bilinear lookup adds up to 2.2e-2 K in the gas. As used here the reference is therefore
+//! accurate to about 3e-2 K (1.5e-4 of the 200 K difference).
 //!
 //! ## Invariants the study checks
 //! - energy conserved to round-off and every sample inside `[t_outside, t_inside]`;
