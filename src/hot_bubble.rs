@@ -952,13 +952,14 @@ impl Lockstep {
                 .filter(|m| m.diverged.as_ref().is_none_or(|d| d.1 > t_star))
                 .filter_map(|m| m.snapshots.get(k).map(|s| (m.label.clone(), &s.section)))
                 .collect();
+            let map_range = plot::fitted_range(panels.iter().flat_map(|(_, f)| f.iter().copied()), range);
             files.extend(plot::maps_figure(
                 dir,
                 &format!("fig_midplane_{n}_{k}"),
                 &format!("{name}: T on the section y = Ly/2 at t* = {t_star}, R/h = {n} (white: f = 1/2)"),
                 panels,
                 (ext[0], ext[2]),
-                range,
+                map_range,
                 "z [m]",
                 outline(fr),
             )?);
@@ -979,6 +980,7 @@ impl Lockstep {
                     })
                 })
                 .collect();
+            let surf_range = plot::fitted_range(surf.iter().flat_map(|(_, pts)| pts.iter().map(|p| p.2)), range);
             let w = 1.6 * self.heat.length.max(g.h) * 2.0;
             let cx = centroid(g, fr)[0];
             files.extend(plot::points_figure(
@@ -987,7 +989,7 @@ impl Lockstep {
                 &format!("{name}: T of the cut cells, near half seen from -y, t* = {t_star}, R/h = {n}"),
                 surf,
                 ((cx - w, cx + w), (zc - w, zc + w)),
-                range,
+                surf_range,
                 "z [m]",
             )?);
         }

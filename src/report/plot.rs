@@ -305,6 +305,28 @@ impl Figure for Fields<'_> {
     }
 }
 
+/// The colour range [K] of maps that show `values`: their least and greatest finite values,
+/// each clipped into `bounds` (a scheme far outside the bounds would otherwise flatten every
+/// other panel), widened to 1e-3 of the bounds' span about their middle where they are one
+/// value. Values beyond the range take its end colours.
+pub fn fitted_range(values: impl IntoIterator<Item = f64>, bounds: (f64, f64)) -> (f64, f64) {
+    let (lo, hi) = values
+        .into_iter()
+        .filter(|v| v.is_finite())
+        .map(|v| v.clamp(bounds.0, bounds.1))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    if lo > hi {
+        return bounds;
+    }
+    let floor = 1e-3 * (bounds.1 - bounds.0);
+    if hi - lo >= floor {
+        (lo, hi)
+    } else {
+        let mid = 0.5 * (lo + hi);
+        (mid - 0.5 * floor, mid + 0.5 * floor)
+    }
+}
+
 /// The colour of `T` [K] over `range` (viridis), grey where it is not a number.
 fn t_colour(t: f64, (lo, hi): (f64, f64)) -> RGBColor {
     if t.is_finite() {
@@ -1080,6 +1102,7 @@ fn section_figures(
             let ro = r.outputs.get(k).ok_or_else(|| anyhow!("scheme `{}` lacks output {k}", r.label))?;
             panels.push((r.label.clone(), field_of(ro)?));
         }
+        let t_range = fitted_range(panels.iter().flat_map(|(_, f)| f.iter().copied()), problem.bounds);
         let fig = Fields {
             title: format!(
                 "{}: T on the mid-plane y = L/2, t = {:.3} s, {res_name} = {}",
@@ -1087,7 +1110,7 @@ fn section_figures(
             ),
             panels,
             extent,
-            t_range: problem.bounds,
+            t_range,
             vertical: "z [m]",
             outline: Vec::new(),
         };
@@ -1542,6 +1565,20 @@ pub fn scaling_figure(out: &Path, series: Vec<Series>, threads: usize) -> Result
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The range is the data's within the bounds: a value past a bound (a scheme that left
+    /// them) is held at it, a NaN is left out, a uniform field gets a small range about its
+    /// value, and no finite value gives the bounds.
+    #[test]
+    fn map_colours_span_the_data_shown() {
+        let b = (300.0, 500.0);
+        assert_eq!(fitted_range([300.2, 339.9, 310.0], b), (300.2, 339.9));
+        assert_eq!(fitted_range([300.2, 1e5, f64::NAN, 310.0], b), (300.2, 500.0));
+        assert_eq!(fitted_range([250.0, 320.0], b), (300.0, 320.0));
+        let (lo, hi) = fitted_range([300.0, 300.0], b);
+        assert!((lo - 299.9).abs() < 1e-12 && (hi - 300.1).abs() < 1e-12, "{lo} {hi}");
+        assert_eq!(fitted_range([f64::NAN], b), b);
+    }
 
     /// A curve within 1 % of an earlier one at every point names it in its legend; one that
     /// departs anywhere does not.
