@@ -682,8 +682,22 @@ pub fn estimate_line(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> 
     let threads = rayon::current_num_threads();
     let s = core_s / threads as f64;
     let time = if s < 120.0 { format!("{s:.0} s") } else { format!("{:.1} min", s / 60.0) };
+    let mut subcycled = Vec::new();
+    for r in runs {
+        if (schemes::entry(&r.scheme)?.subcycles)(&r.params) {
+            subcycled.push(r.label.as_str());
+        }
+    }
+    let uncounted = if subcycled.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "; more for the diffusion steps {} adds where a step passes its bounded limit, which the state decides",
+            subcycled.join(", ")
+        )
+    };
     Ok(format!(
-        "{} at {} {}: about {time} on {threads} thread{} (estimated from the schemes' typical cost)",
+        "{} at {} {}: about {time} on {threads} thread{} (estimated from the schemes' typical cost{uncounted})",
         runs.iter().map(|r| r.label.as_str()).collect::<Vec<_>>().join(", "),
         case.kind.resolution_name(),
         resolutions.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(", "),
@@ -1037,6 +1051,22 @@ mod tests {
         let kept = schemes::sph_conduction::KEEP_BYTES;
         assert_eq!(one("elpmp-current") - one("elpmp"), kept);
         assert_eq!(one("elpmp-series"), one("elpmp"));
+    }
+
+    /// The time estimate counts one diffusion step a case step; where a run may take more (a
+    /// subcycled run) the line says so, naming it, and says nothing of the others.
+    #[test]
+    fn the_time_estimate_names_what_it_does_not_count() {
+        let case = crate::case::load("hill_sphere").unwrap();
+        let line = |labels: &[&str]| {
+            let labels: Vec<String> = labels.iter().map(|l| l.to_string()).collect();
+            let runs = case.select_schemes(Some(&labels)).unwrap();
+            estimate_line(&case, &runs, &[24]).unwrap()
+        };
+        let both = line(&["elpmp", "elpmp-series"]);
+        assert!(both.contains("the diffusion steps elpmp-series adds"), "{both}");
+        let paper = line(&["elpmp"]);
+        assert!(!paper.contains("diffusion steps"), "{paper}");
     }
 
     /// The summary refuses a non-finite measured metric, naming run and metric.

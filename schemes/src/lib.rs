@@ -352,6 +352,10 @@ pub struct Entry {
     /// (ELPMP's `normalisation = "current"` without the series interface), at most
     /// [`sph_conduction::KEEP_BYTES`] more than [`Self::bytes_per_sample`] counts.
     pub keeps_lists: fn(&Params) -> bool,
+    /// Whether a step with these parameters may split its diffusion into more steps than one
+    /// (ELPMP's `over_limit = "subcycle"`): how many, the state decides, so the time estimate
+    /// ([`Self::ns_per_sample_step_with`]) counts one and says so.
+    pub subcycles: fn(&Params) -> bool,
     pub build: Builder,
 }
 
@@ -401,6 +405,15 @@ fn elpmp_keeps_lists(params: &Params) -> bool {
     (is("normalisation", "current") && !is("interface", "series")) || is("over_limit", "subcycle")
 }
 
+/// ELPMP splitting its diffusion where the step passes the bounded limit ([`elpmp`]).
+fn elpmp_subcycles(params: &Params) -> bool {
+    matches!(params.get("over_limit"), Some(Param::Text(v)) if v == "subcycle")
+}
+
+fn never_subcycles(_: &Params) -> bool {
+    false
+}
+
 /// The one registry of schemes.
 pub const REGISTRY: &[Entry] = &[
     Entry {
@@ -411,6 +424,7 @@ pub const REGISTRY: &[Entry] = &[
         ns_per_sample_step: PARTICLE_NS,
         extra_passes: elpmp_extra_passes,
         keeps_lists: elpmp_keeps_lists,
+        subcycles: elpmp_subcycles,
         build: |p, q| Ok(Box::new(elpmp::Elpmp::new(p, q)?)),
     },
     Entry {
@@ -422,6 +436,7 @@ pub const REGISTRY: &[Entry] = &[
         ns_per_sample_step: 2 * PARTICLE_NS,
         extra_passes: no_extra_pass,
         keeps_lists: keeps_no_lists,
+        subcycles: never_subcycles,
         build: |p, q| Ok(Box::new(sph::Sph::new(p, q)?)),
     },
     Entry {
@@ -432,6 +447,7 @@ pub const REGISTRY: &[Entry] = &[
         ns_per_sample_step: CELL_NS,
         extra_passes: no_extra_pass,
         keeps_lists: keeps_no_lists,
+        subcycles: never_subcycles,
         build: |p, q| Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Upwind, p, q)?)),
     },
     Entry {
@@ -442,6 +458,7 @@ pub const REGISTRY: &[Entry] = &[
         ns_per_sample_step: CELL_NS,
         extra_passes: no_extra_pass,
         keeps_lists: keeps_no_lists,
+        subcycles: never_subcycles,
         build: |p, q| Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Quick, p, q)?)),
     },
     Entry {
@@ -452,6 +469,7 @@ pub const REGISTRY: &[Entry] = &[
         ns_per_sample_step: CELL_NS,
         extra_passes: no_extra_pass,
         keeps_lists: keeps_no_lists,
+        subcycles: never_subcycles,
         build: |p, q| Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Bquick, p, q)?)),
     },
     Entry {
@@ -462,6 +480,7 @@ pub const REGISTRY: &[Entry] = &[
         ns_per_sample_step: CELL_NS,
         extra_passes: no_extra_pass,
         keeps_lists: keeps_no_lists,
+        subcycles: never_subcycles,
         build: |p, q| Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::VanLeer, p, q)?)),
     },
 ];
