@@ -327,6 +327,18 @@ pub fn counts(verdicts: &[Verdict]) -> (usize, usize) {
     (verdicts.len() - failed, failed)
 }
 
+/// Digits after the point that tell a band's two ends (and a value against them) apart: 4, or
+/// more for a band narrow against its size (a `verify` band of round-off width), at most 15.
+fn band_digits(min: Option<f64>, max: Option<f64>) -> usize {
+    match (min, max) {
+        (Some(lo), Some(hi)) if hi > lo && lo.is_finite() && hi.is_finite() => {
+            let rel = hi.abs().max(lo.abs()) / (hi - lo);
+            (rel.log10().ceil() as usize + 1).clamp(4, 15)
+        }
+        _ => 4,
+    }
+}
+
 /// The table `check` prints, with its closing count line.
 pub fn table(title: &str, verdicts: &[Verdict]) -> String {
     let mut s = format!("check {title}\n");
@@ -336,13 +348,14 @@ pub fn table(title: &str, verdicts: &[Verdict]) -> String {
     );
     for v in verdicts {
         let b = &v.bound;
+        let p = band_digits(b.min, b.max);
         let bound = match (b.min, b.max) {
-            (Some(lo), Some(hi)) => format!("in [{lo:.4e}, {hi:.4e}]"),
-            (None, Some(m)) => format!("<= {m:.4e}"),
-            (Some(m), None) => format!(">= {m:.4e}"),
+            (Some(lo), Some(hi)) => format!("in [{lo:.p$e}, {hi:.p$e}]"),
+            (None, Some(m)) => format!("<= {m:.p$e}"),
+            (Some(m), None) => format!(">= {m:.p$e}"),
             (None, None) => "none".into(),
         };
-        let value = v.value.map(|x| format!("{x:.4e}")).unwrap_or_else(|| "missing".into());
+        let value = v.value.map(|x| format!("{x:.p$e}")).unwrap_or_else(|| "missing".into());
         s += &format!(
             "{:<8} {:<18} {:>6} {:<26} {:>12} {:>26}  {}\n",
             b.kind.name(),
@@ -460,6 +473,17 @@ const THRESHOLD_KEYS: &[Key] = &[
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A narrow band prints with the digits that tell its ends apart; a wide one with 4.
+    #[test]
+    fn narrow_bands_print_their_ends_apart() {
+        assert_eq!(band_digits(Some(27.503041880059), Some(27.503043880059)), 9);
+        assert_eq!(band_digits(Some(1.0), Some(2.0)), 4);
+        assert_eq!(band_digits(None, Some(1e-12)), 4);
+        let (lo, hi) = (27.503041880059f64, 27.503043880059f64);
+        let p = band_digits(Some(lo), Some(hi));
+        assert_ne!(format!("{lo:.p$e}"), format!("{hi:.p$e}"));
+    }
 
     fn t(scheme: &str, resolution: Option<usize>, metric: &str, min: Option<f64>, max: Option<f64>) -> Threshold {
         Threshold {
