@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""A second implementation of the finite volumes' upwind and QUICK steps on the Gaussian
+"""A second implementation of the finite volumes' upwind, QUICK and van Leer steps on the Gaussian
 (studies/gaussian.toml), written from the schemes' definitions, not from the Rust code: what
-the `verify` thresholds of `upwind` and `quick` there hold the study's L_inf to.
+the `verify` thresholds of `upwind`, `quick` and `vanleer` there hold the study's L_inf to.
 
 On the case's fields, uniform across y and z, the finite volumes reduce to the cells along x,
 periodic, with u0 > 0:
@@ -9,16 +9,18 @@ periodic, with u0 > 0:
     dT_i/dt = -u0 (q_{i+1/2} - q_{i-1/2})/dx + alpha (T_{i+1} - 2 T_i + T_{i-1})/dx^2,
     upwind: q_{i-1/2} = T_{i-1}  (Courant, Isaacson & Rees 1952),
     QUICK:  q_{i-1/2} = (-T_{i-2} + 5 T_{i-1} + 2 T_i)/6  (the cell-average form),
+    van Leer: q_{i-1/2} = T_{i-1} + a b/(a + b) where a b > 0, else T_{i-1},
+              a = T_{i-1} - T_{i-2}, b = T_i - T_{i-1}  (van Leer 1974),
 
 the y-shear carrying nothing (T does not vary along y), advanced by the Shu-Osher SSP-RK3
 (Shu & Osher 1988): s1 = T + d L T, s2 = 3/4 T + 1/4 (s1 + d L s1),
 T' = 1/3 T + 2/3 (s2 + d L s2). The study starts from the exact field at the cell centres.
 
 The step sizes are the study's, from the case file: dt from time.rule and time.factor, the last
-output at round(t/dt) steps, and the substeps the fewest that keep each within the schemes'
-common stable step 1 / max_c (sum of outflow |u_f| A / V + sum of k A / (dx rho c V)) over
-the 3D cells (the y-shear v = (L - x)/L dx/dt counts there, and the conduction of all six
-faces). The exact solution is that of the Rust side's reference, T0 + A (sigma/s)
+output at round(t/dt) steps, and the substeps the fewest that keep each within the scheme's
+stable step 1 / max_c (w sum of outflow |u_f| A / V + sum of k A / (dx rho c V)) over the 3D
+cells, w = 1 (2 for van Leer); the y-shear v = (L - x)/L dx/dt counts there, and the
+conduction of all six faces. The exact solution is that of the Rust side's reference, T0 + A (sigma/s)
 sum_n exp(-(x - u0 t - x0 - n L)^2 / s^2), s^2 = sigma^2 + 4 alpha t, written here again.
 
 Two implementations of one discrete scheme agree to round-off or not at all, so the thresholds
@@ -68,13 +70,16 @@ class Gaussian:
         d = x[None, :] - c - self.length * np.arange(-2, 3)[:, None]
         return self.t0 + self.amplitude * (self.sigma / s) * np.exp(-(d * d) / (s * s)).sum(axis=0)
 
-    def steps(self, n: int) -> tuple[float, int, int]:
-        """(dt [s], substeps, case steps to the last output) at n cells along x."""
+    def steps(self, n: int, scheme: str = "upwind") -> tuple[float, int, int]:
+        """(dt [s], substeps, case steps to the last output) at n cells along x; van Leer's
+        stable step counts the advective rate twice (its limiter's weights reach twice
+        upwind's, Harten 1983)."""
         dx = self.length / n
         dt = self.factor * dx * dx / self.alpha if self.rule == "diffusive" else self.factor * dx / abs(self.u0)
         steps = max(1, round(self.output / dt))
         v_max = (self.length - 0.5 * dx) / self.length * dx / dt  # the shear at the first cells
-        rate = (abs(self.u0) + v_max) / dx + 6.0 * self.alpha / (dx * dx)
+        twice = 2.0 if scheme == "vanleer" else 1.0
+        rate = twice * (abs(self.u0) + v_max) / dx + 6.0 * self.alpha / (dx * dx)
         stable = 1.0 / rate
         sub = max(1, math.ceil(dt / stable * (1.0 - 1e-12)))
         return dt, sub, steps
@@ -100,7 +105,7 @@ def load(variant: str, path: Path = CASE_FILE) -> Gaussian:
     )
 
 
-SCHEMES = ("upwind", "quick")
+SCHEMES = ("upwind", "quick", "vanleer")
 
 
 def operator(g: Gaussian, n: int, scheme: str):
@@ -111,8 +116,12 @@ def operator(g: Gaussian, n: int, scheme: str):
         Tm, Tp = np.roll(T, 1), np.roll(T, -1)
         if scheme == "upwind":
             q = Tm  # face i-1/2
-        else:
+        elif scheme == "quick":
             q = (-np.roll(T, 2) + 5.0 * Tm + 2.0 * T) / 6.0
+        else:  # van Leer: q_U + a b/(a + b) where a b > 0, a = q_U - q_UU, b = q_D - q_U
+            a_, b_ = Tm - np.roll(T, 2), T - Tm
+            p = a_ * b_
+            q = Tm + np.where(p > 0.0, p / np.where(p > 0.0, a_ + b_, 1.0), 0.0)
         return -a * (np.roll(q, -1) - q) + b * (Tp - 2.0 * T + Tm)
 
     return L
@@ -126,7 +135,7 @@ def rk3(L, T: np.ndarray, d: float) -> np.ndarray:
 
 def linf(g: Gaussian, n: int, scheme: str) -> dict:
     """L_inf at the last output [% of the amplitude], with the step sizes."""
-    dt, sub, steps = g.steps(n)
+    dt, sub, steps = g.steps(n, scheme)
     d = dt / sub
     x = (np.arange(n) + 0.5) * g.length / n
     L = operator(g, n, scheme)
