@@ -26,9 +26,16 @@ sum_n exp(-(x - u0 t - x0 - n L)^2 / s^2), s^2 = sigma^2 + 4 alpha t, written he
 Two implementations of one discrete scheme agree to round-off or not at all, so the thresholds
 allow 1e-6 % of the amplitude (measured agreement: every digit printed by the summary).
 
+BQUICK is implemented here too (`--bquick`) but holds no threshold: its switch compares each
+stage value with the bound less 4 eps max(|T|), and on these fields stage values fall exactly on
+that line (300 K less 5 ulp) from the second step on, so which cells are switched depends on
+the order of the sums, and the two implementations part (on `zero` at Nx = 90 between 6 and 7 s,
+by 1.3e-4 % at 10 s).
+
 Usage:
   python reference/fv_gaussian.py            # L_inf at the last output per variant, scheme, resolution
   python reference/fv_gaussian.py --toml     # the same as `[[variants.V.threshold]]` blocks
+  python reference/fv_gaussian.py --bquick   # BQUICK's as well
 """
 
 from __future__ import annotations
@@ -105,7 +112,7 @@ def load(variant: str, path: Path = CASE_FILE) -> Gaussian:
     )
 
 
-SCHEMES = ("upwind", "quick", "vanleer")
+SCHEMES = ("upwind", "quick", "vanleer")  # the verify thresholds; BQUICK is not among them (main)
 
 
 def operator(g: Gaussian, n: int, scheme: str):
@@ -133,15 +140,48 @@ def rk3(L, T: np.ndarray, d: float) -> np.ndarray:
     return T / 3.0 + (2.0 / 3.0) * (s2 + d * L(s2))
 
 
+def bquick_rk3(g: Gaussian, n: int, T: np.ndarray, d: float) -> np.ndarray:
+    """One SSP-RK3 step of BQUICK (Herrmann, Blanquart & Raman 2006): each stage with QUICK
+    faces; every cell whose stage value leaves [t0, t0 + A] by more than 4 eps max(|T_min|,
+    |T_max|, T_max - T_min) has both its faces switched to upwind and the stage is computed
+    again, until no cell is flagged; every stage starts from QUICK on all faces."""
+    dx = g.length / n
+    a, b = g.u0 / dx, g.alpha / (dx * dx)
+    lo, hi = min(g.t0, g.t0 + g.amplitude), max(g.t0, g.t0 + g.amplitude)
+    tol = 4.0 * np.finfo(float).eps * max(abs(lo), abs(hi), hi - lo)
+
+    def stage(t0, ts, alpha, beta):
+        up = np.zeros(n, dtype=bool)  # face i - 1/2 upwind
+        Tm, Tp = np.roll(ts, 1), np.roll(ts, -1)
+        quick = (-np.roll(ts, 2) + 5.0 * Tm + 2.0 * ts) / 6.0
+        while True:
+            q = np.where(up, Tm, quick)
+            v = alpha * t0 + beta * (ts + d * (-a * (np.roll(q, -1) - q) + b * (Tp - 2.0 * ts + Tm)))
+            bad = np.flatnonzero((v < lo - tol) | (v > hi + tol))
+            faces = np.unique(np.concatenate([bad, (bad + 1) % n]))
+            faces = faces[~up[faces]]
+            if len(faces) == 0:
+                return v
+            up[faces] = True
+
+    s1 = stage(T, T, 0.0, 1.0)
+    s2 = stage(T, s1, 0.75, 0.25)
+    return stage(T, s2, 1.0 / 3.0, 2.0 / 3.0)
+
+
 def linf(g: Gaussian, n: int, scheme: str) -> dict:
     """L_inf at the last output [% of the amplitude], with the step sizes."""
     dt, sub, steps = g.steps(n, scheme)
     d = dt / sub
     x = (np.arange(n) + 0.5) * g.length / n
-    L = operator(g, n, scheme)
     T = g.exact(x, 0.0)
-    for _ in range(steps * sub):
-        T = rk3(L, T, d)
+    if scheme == "bquick":
+        for _ in range(steps * sub):
+            T = bquick_rk3(g, n, T, d)
+    else:
+        L = operator(g, n, scheme)
+        for _ in range(steps * sub):
+            T = rk3(L, T, d)
     err = float(np.max(np.abs(T - g.exact(x, steps * dt))))
     return {"dt": dt, "substeps": sub, "steps": steps, "linf_pct": 100.0 * err / g.amplitude}
 
@@ -161,10 +201,12 @@ def toml_block(variant: str, scheme: str, n: int, r: dict) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--toml", action="store_true")
+    ap.add_argument("--bquick", action="store_true",
+                    help="BQUICK as well (no threshold: its switch flags cells at one ulp from the bound)")
     a = ap.parse_args(argv)
     for v in VARIANTS:
         g = load(v)
-        for scheme in SCHEMES:
+        for scheme in SCHEMES + (("bquick",) if a.bquick and not a.toml else ()):
             for n in g.resolutions:
                 r = linf(g, n, scheme)
                 if a.toml:
