@@ -28,8 +28,8 @@ allow 1e-6 % of the amplitude (measured agreement: every digit printed by the su
 
 BQUICK is implemented here too (`--bquick`) but holds no threshold: its switch compares each
 stage value with the bound less 4 eps max(|T|), and on these fields stage values fall exactly on
-that line (300 K less 5 ulp) from the second step on, so which cells are switched depends on
-the order of the sums, and the two implementations part (on `zero` at Nx = 90 between 6 and 7 s,
+that line (300 K less 5 ulp) from the second step on, so which cells are switched can depend on
+the order of the sums; the two implementations part (on `zero` at Nx = 90 between 6 and 7 s,
 by 1.3e-4 % at 10 s).
 
 Usage:
