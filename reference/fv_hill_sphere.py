@@ -28,9 +28,15 @@ discretisation in space and in time is its own:
   2 m steps, then doubling every m steps up to dt_max (the sum lands on 2^doublings m dt0 =
   m dt_max), dt_max dividing every output time.
 
-Values at a point (r, theta) of a phase: bilinear in (r, theta) between cell centres, with the
-face value T_R as the outermost (phase 0) or innermost (phase 1) "centre" at r = R and the axis
-values continued evenly (dT/dtheta = 0 at theta = 0, pi).
+Values at a point (r, theta) of a phase: bilinear in (r, theta) between the cells' centroids
+(a cell's mean is its field at the centroid to second order), with the face value T_R at r = R,
+the innermost shell's volume mean at r = 0, and the values continued evenly across the axes
+(dT/dtheta = 0 at theta = 0, pi).
+
+The grid: the gas's cells grow from 4 um at R to 25 um, the water's from 1 um to 0.2 mm. The gas
+needs the fine cells next to the centre, where the spherical grid's cells are thin cones: with
+gas cells growing to 0.15 mm the difference from the FEM was 0.75 K there, and it fell at second
+order with the cells (reference/README.md has the measurements).
 
 Usage:
   python reference/fv_hill_sphere.py              # max |FV - FEM table| per output time and phase
