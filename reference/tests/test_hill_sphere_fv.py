@@ -69,14 +69,13 @@ def test_conduction_and_advection_keep_the_heat(model):
 
 
 @pytest.mark.slow
-def test_heat_kept_and_temperatures_bounded(run):
+def test_heat_kept_and_temperatures_bounded(model, run):
     """Nothing reaches the outer sphere by 0.6 s (the FEM: 4e-6 K on the cube's faces), so the
     excess heat int rho c (T - t_outside) dV stays its initial value: within 1e-9 relative at
     every step (measured 1.4e-14). The central scheme has no limiter, yet T stays within
     [t_outside, t_inside] to 1e-9 K at the outputs (measured 1.8e-12 K below t_outside, and the
     maximum below t_inside from 0.15 s on)."""
     sol, trace = run
-    model = fv.HillFV(CASE, P0)
     q0 = model.heat(model.initial())
     assert np.abs(trace[:, 1] / q0 - 1.0).max() < 1e-9
     d = CASE.t_inner - CASE.t_outer
