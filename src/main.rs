@@ -14,6 +14,7 @@ mod consistency;
 mod fingerprint;
 mod flow_bench;
 mod hot_bubble;
+mod kernel_field;
 mod merge;
 mod metrics;
 mod part;

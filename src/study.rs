@@ -220,9 +220,9 @@ fn near(case: &Case, s: &Samples, dx: f64) -> Option<Vec<bool>> {
     (0..s.len()).map(|i| case.kind.interface_distance([s.x[i], s.y[i], s.z[i]]).map(|d| d < 2.0 * dx)).collect()
 }
 
-/// A scheme's mesh temperature on the plane `y = L_y / 2`, `[nx, nz]`: the mean of the two
+/// A mesh scheme's temperature on the plane `y = L_y / 2`, `[nx, nz]`: the mean of the two
 /// cell layers beside it (of one where the other holds no value; the middle layer for an odd
-/// `ny`).
+/// `ny`). A particle scheme's is drawn with its kernel ([`crate::kernel_field`]).
 fn mid_plane(scheme: &dyn Transport, mesh: &schemes::mesh::Mesh) -> Array2<f64> {
     let t = scheme.to_mesh(mesh);
     let ny = mesh.n[1];
@@ -494,7 +494,11 @@ impl<'a> Runner<'a> {
             }
         };
         let field = if case.kind.mid_plane() {
-            Some(mid_plane(self.scheme.as_ref(), &self.mesh))
+            // a particle scheme's drawn with its kernel, a mesh scheme's from its cells
+            Some(
+                crate::kernel_field::mid_plane(self.scheme.as_ref(), &self.mesh, &self.phase_of)
+                    .unwrap_or_else(|| mid_plane(self.scheme.as_ref(), &self.mesh)),
+            )
         } else {
             case.kind.mesh_fields().then(|| mesh_field(self.scheme.as_ref(), &self.mesh))
         };

@@ -473,6 +473,10 @@ impl Transport for Elpmp {
         self.p.samples()
     }
 
+    fn kernel_support(&self) -> Option<(&[f64], &[f64])> {
+        Some((&self.p.volume, &self.h))
+    }
+
     fn work(&self) -> Work {
         self.work
     }

@@ -198,6 +198,12 @@ pub trait Transport: Send {
     fn consistency(&mut self) -> Option<Consistency> {
         self.volume_sums().map(|phi| Consistency::of(&phi))
     }
+    /// Each sample's volume [m^3] and smoothing length [m], in the order of [`Self::samples`]
+    /// (particle schemes, for fields drawn with the scheme's own kernel); `None` for a mesh
+    /// scheme.
+    fn kernel_support(&self) -> Option<(&[f64], &[f64])> {
+        None
+    }
     /// Heat-capacity-weighted mean temperature of the samples in each mesh cell [K]
     /// (NaN in a cell with no sample).
     fn to_mesh(&self, mesh: &Mesh) -> Array3<f64> {
