@@ -24,7 +24,7 @@ conduction of all six faces. The exact solution is that of the Rust side's refer
 sum_n exp(-(x - u0 t - x0 - n L)^2 / s^2), s^2 = sigma^2 + 4 alpha t, written here again.
 
 Two implementations of one discrete scheme agree to round-off or not at all, so the thresholds
-allow 1e-6 % of the amplitude (measured agreement: every digit printed by the summary).
+allow 1e-6 % of the amplitude (measured agreement: 2.1e-10 % or better, every committed value).
 
 BQUICK is implemented here too (`--bquick`) but holds no threshold: its switch compares each
 stage value with the bound less 4 eps max(|T|), and on these fields stage values fall exactly on
