@@ -22,6 +22,7 @@ use crate::checkpoint::{Checkpoints, RunState};
 use crate::hot_bubble::{HeatTable, Lockstep};
 use crate::report::{self, plot, vtk};
 use anyhow::{anyhow, bail, Context, Result};
+use schemes::flow::two_phase::curvature::CurvatureCells;
 use schemes::flow::two_phase::diagnostics::{cell_velocity, centroid, circularity_2d, extents, mean_velocity, volume};
 use schemes::flow::two_phase::shapes::ball_fraction;
 use schemes::flow::two_phase::solver::{Fluid, StepTimes, TwoPhase, TwoPhaseParams};
@@ -145,6 +146,8 @@ struct FlowTable {
     divergence_tol: Option<f64>,
     /// Viscous solve: largest velocity residual accepted [m/s] (default 1e-10).
     viscous_tol: Option<f64>,
+    /// The uncut cells that get a curvature (default `neighbours`).
+    curvature_cells: Option<CurvatureCells>,
     /// Grid sequencing [s]: each resolution `N` (even) runs on the grid of `N / 2` from rest to
     /// this time, is refined by 2 (`two_phase::refine`) and runs on to `t_end` on its own grid.
     /// The series then holds both parts; the wall time per step, its breakdown and the
@@ -735,6 +738,7 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool, keep: Option<&Checkpoints>) -> Re
         dt_max: f.dt_max,
         divergence_tol: f.divergence_tol.unwrap_or(1e-10),
         viscous_tol: f.viscous_tol.unwrap_or(1e-10),
+        curvature_cells: f.curvature_cells.unwrap_or_default(),
     };
     let frac = ball_fraction(&grid, c3, f.radius, true);
     let mut solver =
@@ -1503,6 +1507,7 @@ const FLOW_KEYS: &[Key] = &[
     Key { name: "snapshot_times", unit: "s", default: "t_end", meaning: "times of the shape figures; for hot-bubble the heat.outputs times are added" },
     Key { name: "divergence_tol", unit: "-", default: "1e-10", meaning: "pressure solve: largest |D u| dt accepted" },
     Key { name: "viscous_tol", unit: "m/s", default: "1e-10", meaning: "viscous solve: largest velocity residual accepted" },
+    Key { name: "curvature_cells", unit: "", default: "\"neighbours\"", meaning: "uncut cells that get a curvature: \"neighbours\" (every one whose fraction differs from a face neighbour's) or \"interfacial\" (a full cell beside an empty one and an empty beside a full one, as Basilisk's curvature.h)" },
     Key { name: "refine_at", unit: "s", default: "none", meaning: "grid sequencing: run on N / 2 until this time, then refine by 2; needs 0 < refine_at < t_end, even N whose half is at least 4 cells per radius, no [heat]" },
 ];
 

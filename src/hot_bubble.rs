@@ -1052,6 +1052,7 @@ const HEAT_KEYS: &[Key] = &[
 #[cfg(test)]
 mod tests {
     use super::*;
+    use schemes::flow::two_phase::curvature::CurvatureCells;
     use schemes::flow::two_phase::shapes::ball_fraction;
     use schemes::flow::two_phase::solver::{Fluid, TwoPhase, TwoPhaseParams};
     use schemes::flow::two_phase::Boundary;
@@ -1113,6 +1114,7 @@ mod tests {
             dt_max: 0.002,
             divergence_tol: 1e-10,
             viscous_tol: 1e-8,
+            curvature_cells: CurvatureCells::Neighbours,
         };
         let f = ball_fraction(&g, centre, r, true);
         let mut solver = TwoPhase::new(&g, params, f).unwrap();

@@ -88,6 +88,18 @@
 //!   and 0.80 %. The mean first for cut cells too gave the Hysing case-1 bubble at h = 1/40 a
 //!   least circularity of 0.68 (0.90 with the fit first for cut cells, TP2D 0.90).
 //!
+//! # Which uncut cells
+//!
+//! [`CurvatureCells::Neighbours`] (the default, and [`curvature`]) gives a value to every uncut
+//! cell beside a cell of another fraction, so the empty and full cells beside a cut cell get
+//! their own heights. [`CurvatureCells::Interfacial`] gives one only to a full cell beside an
+//! empty one and the reverse (Basilisk's `interfacial()`), so that a face between a cut and an
+//! uncut cell reads the cut cell's value alone. Measured on a drop centred on a cell centre
+//! (La = 1200, D / h = 25.6): an empty cell beside a sliver (f = 0.0027) near the diagonal got
+//! heights 0.3 % above the cut cells' values and held the largest current at 2.5e-6 m/s; with
+//! `Interfacial` it fell below 1e-7 m/s (the solver's test
+//! `uncut_cells_curvature_holds_currents_that_interfacial_cells_remove`).
+//!
 //! A cell none of them reaches is left undefined (`kappa = 0`). `|kappa|` is clipped to `1/h`,
 //! the largest curvature the grid resolves. On a wall axis every stencil is extended by clamping
 //! the index (zero-gradient extension, [`Grid::clamped`]), which is exact for an interface
@@ -131,6 +143,31 @@ pub struct CurvatureStats {
     pub clipped: usize,
     /// Cells that need a value but got none (`kappa = 0`, `defined = false`).
     pub undefined: usize,
+}
+
+/// Which uncut cells get a curvature besides the cut ones (`0 < f < 1`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CurvatureCells {
+    /// Every uncut cell whose fraction differs from that of a face neighbour (the empty and
+    /// full cells beside a cut cell too).
+    #[default]
+    Neighbours,
+    /// Only a full cell with an empty face neighbour and an empty cell with a full one: the
+    /// cells of Basilisk's `interfacial()` (`src/curvature.h`). A face between a cut and an
+    /// uncut cell then takes the cut cell's value alone.
+    Interfacial,
+}
+
+impl CurvatureCells {
+    /// Whether a cell of fraction `fc` needs a curvature because of a face neighbour of
+    /// fraction `fm` (both clamped to `[0, 1]`; `fc` is 0 or 1, a cut cell always has one).
+    fn needs(self, fc: f64, fm: f64) -> bool {
+        match self {
+            CurvatureCells::Neighbours => fm != fc,
+            CurvatureCells::Interfacial => fm == 1.0 - fc,
+        }
+    }
 }
 
 /// Curvature per cell.
@@ -534,9 +571,20 @@ fn stage(
 }
 
 /// The curvature of the interface of the fraction `f` (one value per cell, in `[0, 1]` up to
-/// 1e-9) into `out` (module docs), with the number of cells per method. Refuses arrays whose
-/// length is not `grid.len()`, non-finite fractions and fractions outside `[-1e-9, 1 + 1e-9]`.
+/// 1e-9) into `out` (module docs) on the cells of [`CurvatureCells::Neighbours`], with the
+/// number of cells per method. Refuses arrays whose length is not `grid.len()`, non-finite
+/// fractions and fractions outside `[-1e-9, 1 + 1e-9]`.
 pub fn curvature(grid: &Grid, f: &[f64], out: &mut CurvatureField) -> Result<CurvatureStats, SchemeError> {
+    curvature_on(grid, f, CurvatureCells::Neighbours, out)
+}
+
+/// [`curvature`] on the cut cells and the uncut ones that `cells` names.
+pub fn curvature_on(
+    grid: &Grid,
+    f: &[f64],
+    cells: CurvatureCells,
+    out: &mut CurvatureField,
+) -> Result<CurvatureStats, SchemeError> {
     if !(grid.h.is_finite() && grid.h > 0.0) || grid.n.contains(&0) {
         return Err(SchemeError::Setup(format!("curvature: bad grid, n = {:?}, h = {}", grid.n, grid.h)));
     }
@@ -571,7 +619,7 @@ pub fn curvature(grid: &Grid, f: &[f64], out: &mut CurvatureField) -> Result<Cur
                     if fc > 0.0 && fc < 1.0 {
                         return true;
                     }
-                    let differs = |m: usize| f[m].clamp(0.0, 1.0) != fc;
+                    let differs = |m: usize| cells.needs(fc, f[m].clamp(0.0, 1.0));
                     let left = if i > 0 { Some(i - 1) } else { wrap.then_some(n0 - 1) };
                     let right = if i + 1 < n0 { Some(i + 1) } else { wrap.then_some(0) };
                     left.is_some_and(|x| differs(base + x))
@@ -582,11 +630,11 @@ pub fn curvature(grid: &Grid, f: &[f64], out: &mut CurvatureField) -> Result<Cur
                 .collect()
         })
         .collect();
-    let cells: Vec<usize> = rows.into_iter().flatten().collect();
+    let todo: Vec<usize> = rows.into_iter().flatten().collect();
     // a cut cell in 2D takes the fit in the first stage, with the heights; every other cell
     // after the neighbours' mean (module docs)
     let fit_first = |c: usize| grid.dims() == 2 && f[c] > 0.0 && f[c] < 1.0;
-    let first: Vec<Option<(f64, Method)>> = cells
+    let first: Vec<Option<(f64, Method)>> = todo
         .par_iter()
         .map(|&c| {
             heights_of_cell(grid, f, c).or_else(|| {
@@ -612,7 +660,7 @@ pub fn curvature(grid: &Grid, f: &[f64], out: &mut CurvatureField) -> Result<Cur
         }
     };
     let mut pending = Vec::new();
-    for (&c, r) in cells.iter().zip(&first) {
+    for (&c, r) in todo.iter().zip(&first) {
         match *r {
             Some((k, method)) => {
                 match method {

@@ -46,7 +46,7 @@
 //! (Brackbill, Kothe & Zemach 1992, J. Comput. Phys. 100, 335–354); viscosity is implicit and
 //! sets no limit.
 
-use super::curvature::{curvature, CurvatureField};
+use super::curvature::{curvature_on, CurvatureCells, CurvatureField};
 use super::grid::Grid;
 use super::multigrid::VariablePoisson;
 use super::viscosity::ViscousSolver;
@@ -82,6 +82,8 @@ pub struct TwoPhaseParams {
     pub divergence_tol: f64,
     /// Viscous solve: largest velocity residual accepted [m/s].
     pub viscous_tol: f64,
+    /// The uncut cells that get a curvature ([`CurvatureCells`]).
+    pub curvature_cells: CurvatureCells,
 }
 
 /// Wall time of each part of a step [s].
@@ -397,7 +399,7 @@ impl TwoPhase {
         let t0 = Instant::now();
         let mut unsupported = 0;
         if self.params.sigma > 0.0 {
-            curvature(&g, &self.f, &mut self.kappa)?;
+            curvature_on(&g, &self.f, self.params.curvature_cells, &mut self.kappa)?;
         }
         times.curvature = t0.elapsed().as_secs_f64();
         let t0 = Instant::now();

@@ -453,6 +453,40 @@ fn walls_extend_the_stencils() {
     check_complete(&g, &f, &out, &stats);
 }
 
+/// [`CurvatureCells::Interfacial`] defines the cut cells and the full (empty) cells with an
+/// empty (full) face neighbour, and no other: on a disc beside a square whose sides lie on grid
+/// lines (so that full and empty cells meet across faces) the set is exactly that, it has such
+/// pure cells, and it leaves out uncut neighbours of cut cells that `Neighbours` defines.
+#[test]
+fn interfacial_cells_are_the_cut_cells_and_the_pure_pairs() {
+    let g = periodic([32, 24, 1], 0.1);
+    let mut f = round_fractions(&g, [9.3, 11.6, 0.0], 6.2);
+    for j in 6..18 {
+        for i in 20..28 {
+            f[g.idx(i, j, 0)] = 1.0;
+        }
+    }
+    let (mut all, mut pairs) = (CurvatureField::new(&g), CurvatureField::new(&g));
+    let stats = curvature_on(&g, &f, CurvatureCells::Interfacial, &mut pairs).unwrap();
+    curvature_on(&g, &f, CurvatureCells::Neighbours, &mut all).unwrap();
+    assert_eq!(stats.undefined, 0);
+    let (mut pure_pairs, mut left_out) = (0, 0);
+    for c in 0..g.len() {
+        let cell = g.cell(c);
+        let fc = f[c];
+        let cut = fc > 0.0 && fc < 1.0;
+        let opposite =
+            (0..2).any(|a| [-1, 1].iter().any(|&d| g.offset(cell, a, d).is_some_and(|x| f[g.idx_of(x)] == 1.0 - fc)));
+        let expected = cut || ((fc == 0.0 || fc == 1.0) && opposite);
+        assert_eq!(pairs.defined[c], expected, "cell {cell:?}, f = {fc}");
+        assert!(!pairs.defined[c] || all.defined[c], "cell {cell:?}: defined as a pair but not as a neighbour");
+        pure_pairs += usize::from(expected && !cut);
+        left_out += usize::from(all.defined[c] && !pairs.defined[c]);
+    }
+    println!("interfacial cells: {pure_pairs} pure cells beside an opposite one, {left_out} neighbours left out");
+    assert!(pure_pairs > 0 && left_out > 0);
+}
+
 #[test]
 fn bad_input_is_refused() {
     let grid = periodic([8, 8, 1], 0.1);

@@ -29,6 +29,7 @@ fn static_drop(dims: usize, ratio: f64, per_radius: usize, capillary_times: f64,
         dt_max: f64::INFINITY,
         divergence_tol: 1e-10,
         viscous_tol: 1e-10,
+        curvature_cells: CurvatureCells::Neighbours,
     };
     let c = if walled {
         [0.4131, 0.3887, if dims == 2 { 0.0 } else { 0.4053 }]
@@ -117,6 +118,7 @@ fn uniform_flow_carries_a_heavy_drop_unchanged() {
         dt_max: f64::INFINITY,
         divergence_tol: 1e-12,
         viscous_tol: 1e-12,
+        curvature_cells: CurvatureCells::Neighbours,
     };
     let f = ball_fraction(&g, [0.5, 0.5, 0.0], 0.2, true);
     let mut s = TwoPhase::new(&g, params, f).unwrap();
@@ -142,6 +144,7 @@ fn hysing_coarse() -> (Grid, TwoPhase) {
         dt_max: 0.01,
         divergence_tol: 1e-10,
         viscous_tol: 1e-10,
+        curvature_cells: CurvatureCells::Neighbours,
     };
     let f = ball_fraction(&g, [0.5, 0.5, 0.0], 0.25, true);
     let s = TwoPhase::new(&g, params, f).unwrap();
@@ -221,6 +224,7 @@ fn bad_input_is_refused() {
         dt_max: 1.0,
         divergence_tol: 1e-10,
         viscous_tol: 1e-10,
+        curvature_cells: CurvatureCells::Neighbours,
     };
     let f = vec![0.0; g.len()];
     assert!(TwoPhase::new(&g, ok.clone(), f.clone()).is_ok());
@@ -233,4 +237,42 @@ fn bad_input_is_refused() {
     assert!(TwoPhase::new(&g, TwoPhaseParams { gravity: [0.0, 0.0, 1.0], ..ok.clone() }, f.clone()).is_err());
     let mut s = TwoPhase::new(&g, ok, f).unwrap();
     assert!(s.step(f64::NAN).is_err());
+}
+
+/// The drop of Gerris's static-drop test (D = 0.4, D / h = 25.6, La = 1200, density ratio 1,
+/// free-slip box 2.5 D wide) centred on a cell centre instead of a vertex, to t = 1.5 s (tau =
+/// 0.17): with `Neighbours` the largest face speed holds at about 2.5e-6 m/s, driven by an
+/// empty cell beside a sliver (f = 0.0027) near the diagonal whose own heights give a
+/// curvature 0.3 % above the cut cells' (5.0305 against 5.0148 /m); with `Interfacial` that
+/// cell has no curvature, the face takes the cut cell's value and the speed falls below 1e-7.
+#[test]
+fn uncut_cells_curvature_holds_currents_that_interfacial_cells_remove() {
+    let n = 64;
+    let h = 1.0 / n as f64;
+    let g = Grid::new([n, n, 1], h, [Boundary::FreeSlip, Boundary::FreeSlip, Boundary::Periodic]).unwrap();
+    let mu = (0.4f64 / 1200.0).sqrt();
+    let speed = |cells: CurvatureCells| {
+        let params = TwoPhaseParams {
+            inner: Fluid { rho: 1.0, mu },
+            outer: Fluid { rho: 1.0, mu },
+            sigma: 1.0,
+            gravity: [0.0; 3],
+            cfl: 0.3,
+            dt_max: f64::INFINITY,
+            divergence_tol: 1e-12,
+            viscous_tol: 1e-12,
+            curvature_cells: cells,
+        };
+        let f = ball_fraction(&g, [0.5 + 0.5 * h, 0.5 + 0.5 * h, 0.0], 0.2, true);
+        let mut s = TwoPhase::new(&g, params, f).unwrap();
+        while s.time() < 1.5 {
+            let dt = s.stable_dt();
+            s.step(dt).unwrap();
+        }
+        (0..2).flat_map(|a| s.velocity()[a].iter()).fold(0.0f64, |m, v| m.max(v.abs()))
+    };
+    let (all, pairs) = (speed(CurvatureCells::Neighbours), speed(CurvatureCells::Interfacial));
+    println!("cell-centred static drop, La = 1200, t = 1.5 s: max face speed {all:.3e} (neighbours), {pairs:.3e} (interfacial) m/s");
+    assert!(all > 1e-6, "neighbours: {all:e}");
+    assert!(pairs < 1e-7, "interfacial: {pairs:e}");
 }
