@@ -1269,7 +1269,17 @@ fn write_files(
     files.push(dir.join("summary.json"));
     report::write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
     // figures
-    let label = |n: usize| if b.kind == "hysing" { format!("h = 1/{n}") } else { format!("R/h = {n}") };
+    // the resolution counts cells per `flow.length`: per radius where that is the radius
+    let label = |n: usize| {
+        if b.kind == "hysing" {
+            format!("h = 1/{n}")
+        } else if b.flow.length == b.flow.radius {
+            format!("R/h = {n}")
+        } else {
+            let per_radius = format!("{:.3}", b.flow.radius / b.flow.length * n as f64);
+            format!("R/h = {}", per_radius.trim_end_matches('0').trim_end_matches('.'))
+        }
+    };
     let series = |g: fn(&Row) -> f64| -> Vec<plot::Series> {
         runs.iter().map(|r| (label(r.n), r.rows.iter().map(|x| (x.time, g(x))).collect())).collect()
     };

@@ -10,12 +10,13 @@
 //!
 //! ```text
 //! cargo run --release -p schemes --example static_drop_probe -- LA TAU_END EVERY \
-//!     [--interfacial] [--offset DX DY] [--tol TOL] [--block]
+//!     [--interfacial] [--offset DX DY] [--tol TOL] [--cells N] [--block]
 //! ```
 //!
 //! `--interfacial` takes `CurvatureCells::Interfacial` (default `Neighbours`), `--offset` moves
 //! the centre by `(DX, DY)` cells (default 0 0: on a grid vertex), `--tol` sets both solver
-//! tolerances (default 1e-14), `--block` also prints the fractions and curvatures of the 7 x 7
+//! tolerances (default 1e-14), `--cells` the cells across the box (default 64: D / h = 25.6; even),
+//! `--block` also prints the fractions and curvatures of the 7 x 7
 //! cells around the fastest face (`f|kappa`, `--` where no curvature is defined).
 
 use schemes::flow::two_phase::curvature::{curvature_on, CurvatureCells, CurvatureField};
@@ -24,7 +25,7 @@ use schemes::flow::two_phase::solver::{Fluid, TwoPhase, TwoPhaseParams};
 use schemes::flow::two_phase::{Boundary, Grid};
 
 fn usage() -> ! {
-    eprintln!("usage: static_drop_probe LA TAU_END EVERY [--interfacial] [--offset DX DY] [--tol TOL] [--block]");
+    eprintln!("usage: static_drop_probe LA TAU_END EVERY [--interfacial] [--offset DX DY] [--tol TOL] [--cells N] [--block]");
     std::process::exit(2)
 }
 
@@ -41,17 +42,23 @@ fn main() {
         usage();
     }
     let every = every as usize;
-    let (mut cells, mut offset, mut tol, mut block) = (CurvatureCells::Neighbours, [0.0; 2], 1e-14, false);
+    let (mut cells, mut offset, mut tol, mut block, mut n) = (CurvatureCells::Neighbours, [0.0; 2], 1e-14, false, 64);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--interfacial" => cells = CurvatureCells::Interfacial,
             "--offset" => offset = [number(args.next()), number(args.next())],
             "--tol" => tol = number(args.next()),
             "--block" => block = true,
+            "--cells" => {
+                let c = number(args.next());
+                if !(c >= 8.0 && c % 2.0 == 0.0) {
+                    usage();
+                }
+                n = c as usize;
+            }
             _ => usage(),
         }
     }
-    let n = 64;
     let h = 1.0 / n as f64;
     let g = Grid::new([n, n, 1], h, [Boundary::FreeSlip, Boundary::FreeSlip, Boundary::Periodic]).unwrap();
     let d = 0.4;
@@ -89,7 +96,7 @@ fn main() {
         worst
     };
     let (ax, ay) = (mirror(&f, 0), mirror(&f, 1));
-    println!("La {la}, mu {mu:.6e} Pa s, {cells:?}, offset {offset:?} cells, tolerances {tol:e}");
+    println!("La {la}, mu {mu:.6e} Pa s, {n} x {n} cells, {cells:?}, offset {offset:?} cells, tolerances {tol:e}");
     println!("initial fractions: largest mirror difference {ax:.1e} in x, {ay:.1e} in y");
     let mut s = TwoPhase::new(&g, params, f).unwrap();
     let t_end = tau_end * d * d / mu;

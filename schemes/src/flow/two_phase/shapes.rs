@@ -9,8 +9,13 @@
 //! ```
 //!
 //! integrated in closed form on each piece between the points where the integrand's formula
-//! changes (where the chord's ends cross `y0` or `y1`, and `x = cx ± R`), so the fraction is
-//! exact to round-off (the test measures the disc's total against `pi R^2`). In 3D the exact
+//! changes (where the chord's ends cross `y0` or `y1`, and `x = cx ± R`). The total is exact to
+//! round-off (the test measures the disc's total against `pi R^2`: the antiderivative's values
+//! at the cells' faces telescope), a cell's fraction is not everywhere: where `t = x - cx` comes
+//! out one ulp inside `±R`, `asin(t / R)` turns the rounding of `t / R` into about 5e-9, and the
+//! cell at that pole is off by up to about `R^2 5e-9 / (2 h^2)` (measured 4.3e-7 at R = 12.8 h, the
+//! mirror cell at the other pole exact to 9e-14), which breaks the mirror symmetry of a centred
+//! drop (docs/paper-notes.md §34). In 3D the exact
 //! area of each z slice is integrated along z by 4-point Gauss–Legendre on 16 sub-intervals
 //! (the slice area has kinks where the slice circle passes a cell edge or corner, so this is
 //! not exact; the test measures the ball's total against `4/3 pi R^3`). The
