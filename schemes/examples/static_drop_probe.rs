@@ -25,7 +25,9 @@ use schemes::flow::two_phase::solver::{Fluid, TwoPhase, TwoPhaseParams};
 use schemes::flow::two_phase::{Boundary, Grid};
 
 fn usage() -> ! {
-    eprintln!("usage: static_drop_probe LA TAU_END EVERY [--interfacial] [--offset DX DY] [--tol TOL] [--cells N] [--block]");
+    eprintln!(
+        "usage: static_drop_probe LA TAU_END EVERY [--interfacial] [--offset DX DY] [--tol TOL] [--cells N] [--block]"
+    );
     std::process::exit(2)
 }
 
