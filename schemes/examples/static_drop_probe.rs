@@ -107,7 +107,7 @@ fn main() {
     while s.time() < t_end {
         let dt = s.stable_dt();
         s.step(dt).unwrap();
-        if s.steps() % every != 0 {
+        if !s.steps().is_multiple_of(every) {
             continue;
         }
         let (u, fr) = (s.velocity(), s.fraction());
@@ -126,9 +126,9 @@ fn main() {
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &c| (lo.min(kf.kappa[c]), hi.max(kf.kappa[c])));
         let (mut cx, mut cy, mut vol) = (0.0, 0.0, 0.0);
-        for c in 0..g.len() {
+        for (c, &fc) in fr.iter().enumerate() {
             let x = g.centre(g.cell(c));
-            (cx, cy, vol) = (cx + fr[c] * x[0], cy + fr[c] * x[1], vol + fr[c]);
+            (cx, cy, vol) = (cx + fc * x[0], cy + fc * x[1], vol + fc);
         }
         println!(
             "t {:.3} s tau {:.3}: centroid {:+.3e} {:+.3e} cells, max face speed {um:.3e} m/s at {:?} (f {:.3e}), \
