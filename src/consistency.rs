@@ -94,10 +94,11 @@ pub fn run(case: &Case, resolutions: &[usize]) -> Result<Vec<ConsistencyRow>> {
                     Normalisation::Fixed(_) => "fixed".into(),
                     Normalisation::Computed => "computed".into(),
                     Normalisation::Current => "current".into(),
+                    Normalisation::Moments(_) => "moments".into(),
                 },
                 c_n: match norm {
                     Normalisation::Fixed(c) => c,
-                    Normalisation::Computed | Normalisation::Current => f64::NAN,
+                    Normalisation::Computed | Normalisation::Current | Normalisation::Moments(_) => f64::NAN,
                 },
                 moment_ratio,
                 ratio_quadratic,

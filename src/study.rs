@@ -668,7 +668,7 @@ pub fn estimate(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Resul
             let mesh_state = if case.output.vtk { snapshots * cells * 4 * 8 } else { 0 };
             let kept = if (entry.keeps_lists)(&run.params) { schemes::sph_conduction::KEEP_BYTES } else { 0 };
             let bytes = samples
-                .saturating_mul(entry.bytes_per_sample + snapshots * SNAPSHOT_BYTES)
+                .saturating_mul(entry.bytes_per_sample_with(&run.params) + snapshots * SNAPSHOT_BYTES)
                 .saturating_add(steps.saturating_mul(ROW_BYTES))
                 .saturating_add(mesh_state)
                 .saturating_add(kept);

@@ -4,7 +4,8 @@
 //!
 //! The problem: the slab with air on both sides (a diffusing step, smooth at t = 637 s), no
 //! shear. With the computed normalisation the operator is exact for quadratics on the lattice
-//! and dt ~ dx^2, so the error falls as dx^2; with the paper's fixed c_n = 1.1 (8 % too much
+//! and dt ~ dx^2, so the error falls as dx^2 (and so with the moment-corrected weights, which
+//! on a lattice meet the same conditions); with the paper's fixed c_n = 1.1 (8 % too much
 //! diffusivity) and plain SPH (2.7 % too little) it stalls at a floor: order 0. The tolerance
 //! 0.1 on order 2 fails a first-order scheme; 0.35 on order 0 fails anything that converges.
 
@@ -31,7 +32,7 @@ fn particle_schemes_converge_at_their_formal_order() {
         "--resolutions",
         "30,60,120",
         "--schemes",
-        "elpmp,elpmp-computed,sph",
+        "elpmp,elpmp-computed,elpmp-moments,sph",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -46,5 +47,5 @@ fn particle_schemes_converge_at_their_formal_order() {
         assert!((o - f).abs() <= tol, "{} at Nx = {}: observed order {o:.3}, formal {f}", r[0], r[res]);
         checked += 1;
     }
-    assert_eq!(checked, 6);
+    assert_eq!(checked, 8);
 }

@@ -52,6 +52,12 @@
 //!   the two, so the discrete Laplacian is exact for quadratic fields on that arrangement);
 //!   or `"current"` (ours: the same, recomputed on the current arrangement before every
 //!   diffusion step, so it follows a sheared or disordered arrangement; one more pair pass);
+//!   or `"moments"` (ours: positive, pairwise-symmetric weights nearest the kernel's whose
+//!   first moment vanishes and whose second moment has trace 3 at every particle, solved on the
+//!   current arrangement before every diffusion step, [`crate::sph_conduction::moment_weights`];
+//!   exact for linear fields and isotropic quadratics on any arrangement);
+//! - `moment_tolerance` (default 1e-6, only with `moments`): the largest residual of the four
+//!   moment conditions the solve stops at (first moments scaled by `h`, dimensionless);
 //! - `c_n` (default 1.1, only with `fixed`);
 //! - `h_factor` (default 1.2): `h_i = h_factor V_i^(1/3)`;
 //! - `q_cut` (default 0.1);
@@ -80,7 +86,8 @@ use crate::mesh::{Flow, Mesh};
 use crate::particles::{advect_midpoint, particle_state, restore_particles, seed_jittered, Jitter, Particles};
 use crate::phase_interface::PlaneFraction;
 use crate::profile::{Part, Profile};
-use crate::sph_conduction::{CloseRange, ConductivityMean, Operator, OverLimit, ParticleView, Workspace};
+use crate::sph_conduction::moment_weights::{self, MomentWeights};
+use crate::sph_conduction::{CloseRange, ConductivityMean, Operator, OverLimit, PairSums, ParticleView, Workspace};
 use crate::state::{flatten3, unflatten3};
 use crate::{ParamReader, Params, Problem, Samples, SchemeError, State, Transport, Work};
 
@@ -103,6 +110,10 @@ pub enum Normalisation {
     Computed,
     /// `c_i = 3 / M_i` recomputed on the current arrangement before every diffusion step (ours).
     Current,
+    /// Pair weights corrected to zero first moment and identity second moment at every
+    /// particle, solved on the current arrangement before every diffusion step to the given
+    /// residual (ours; [`crate::sph_conduction::moment_weights`]).
+    Moments(f64),
 }
 
 /// Options of the ELPMP scheme (see the module doc).
@@ -139,14 +150,23 @@ impl Default for ElpmpOptions {
 impl ElpmpOptions {
     pub fn from_params(params: &Params) -> Result<Self, SchemeError> {
         let mut r = ParamReader::new("elpmp", params);
-        let norm = r.choice("normalisation", &["fixed", "computed", "current"], 0)?;
+        let norm = r.choice("normalisation", &["fixed", "computed", "current", "moments"], 0)?;
         let c_n_given = r.has("c_n");
         let c_n = r.num("c_n", 1.1, |v| v > 0.0, "positive")?;
         if norm > 0 && c_n_given {
             return Err(SchemeError::BadParam {
                 scheme: "elpmp".into(),
                 key: "c_n".into(),
-                msg: "is computed when normalisation is \"computed\" or \"current\"; remove it".into(),
+                msg: "is computed when normalisation is \"computed\", \"current\" or \"moments\"; remove it".into(),
+            });
+        }
+        let moment_given = r.has("moment_tolerance");
+        let moment_tolerance = r.num("moment_tolerance", 1e-6, |v| v > 0.0 && v <= 1e-3, "in (0, 1e-3]")?;
+        if norm != 3 && moment_given {
+            return Err(SchemeError::BadParam {
+                scheme: "elpmp".into(),
+                key: "moment_tolerance".into(),
+                msg: "needs normalisation = \"moments\"".into(),
             });
         }
         let h_factor = r.num("h_factor", 1.2, |v| v > 0.0 && v <= 4.0, "in (0, 4]")?;
@@ -186,7 +206,8 @@ impl ElpmpOptions {
             normalisation: match norm {
                 0 => Normalisation::Fixed(c_n),
                 1 => Normalisation::Computed,
-                _ => Normalisation::Current,
+                2 => Normalisation::Current,
+                _ => Normalisation::Moments(moment_tolerance),
             },
             h_factor,
             q_cut,
@@ -225,7 +246,16 @@ pub struct Elpmp {
     phi0: f64,
     /// Whether any material conducts (else the diffusion pass is skipped).
     conducts: bool,
+    /// The corrected pair weights (`normalisation = "moments"` only).
+    weights: Option<MomentWeights>,
 }
+
+/// The moments of the corrected weights at every particle and the least and largest weight
+/// factor ([`Elpmp::weight_moments`]).
+pub type WeightMoments = (Vec<[f64; moment_weights::K]>, (f64, f64));
+
+/// The most conjugate-gradient iterations one solve of the moment-corrected weights takes.
+const MOMENT_ITERATIONS: usize = 2000;
 
 impl Elpmp {
     pub fn new(problem: &Problem, params: &Params) -> Result<Self, SchemeError> {
@@ -248,7 +278,11 @@ impl Elpmp {
         let conductivity: Vec<f64> = problem.materials.iter().map(|m| m.k).collect();
         let kernel_cn = match opts.normalisation {
             Normalisation::Fixed(c) => c,
-            Normalisation::Computed | Normalisation::Current => 1.0,
+            Normalisation::Computed | Normalisation::Current | Normalisation::Moments(_) => 1.0,
+        };
+        let weights = match opts.normalisation {
+            Normalisation::Moments(tol) => Some(MomentWeights::new(p.len(), problem.mesh.bc, tol, MOMENT_ITERATIONS)),
+            _ => None,
         };
         let kernel = ThermalKernel { c_n: kernel_cn, q_cut: opts.q_cut };
         let op = Operator::new(kernel, CloseRange::Cut, &conductivity, opts.mean);
@@ -269,13 +303,15 @@ impl Elpmp {
             residual: Vec::new(),
             phi0: 1.0,
             conducts: problem.materials.iter().any(|m| m.k > 0.0),
+            weights,
         };
         s.residual = vec![[0.0; 3]; s.p.len()];
         let phi = s.volume_sum();
         s.phi0 = phi.iter().sum::<f64>() / phi.len().max(1) as f64;
-        if opts.normalisation != Normalisation::Fixed(kernel_cn) {
+        if matches!(opts.normalisation, Normalisation::Computed | Normalisation::Current) {
             s.renormalise()?;
         }
+        s.solve_weights()?;
         s.locate_interface();
         s.dt_limit = s.current_dt_limit();
         Ok(s)
@@ -315,7 +351,27 @@ impl Elpmp {
             self.renormalise()?;
         }
         self.locate_interface();
-        Ok(())
+        self.solve_weights()
+    }
+
+    /// The moment-corrected weights on the current arrangement, from the last ones (no-op
+    /// unless `normalisation = "moments"`). Its passes are not counted in [`Work`] (as the
+    /// current normalisation's pass is not): their cost shows in the step's time.
+    fn solve_weights(&mut self) -> Result<(), SchemeError> {
+        let Some(w) = self.weights.as_mut() else { return Ok(()) };
+        let v = view(&self.p, &self.h, &self.cn, &[]);
+        w.solve(&self.op, &mut self.ws, &v).map(|_| ())
+    }
+
+    /// The pair pass of the diffusion on the current positions and temperatures (`t` in place
+    /// of the particles' where given), with the corrected weights where asked.
+    fn exchange(&mut self, t: Option<&[f64]>) -> PairSums {
+        let base = view(&self.p, &self.h, &self.cn, &self.depth);
+        let v = ParticleView { t: t.unwrap_or(base.t), ..base };
+        match self.weights.as_mut() {
+            Some(w) => w.pair_sums(&self.op, &mut self.ws, &v),
+            None => self.op.pair_sums(&mut self.ws, &v),
+        }
     }
 
     /// The particles' depths in their phases on the current arrangement (series interface).
@@ -335,7 +391,20 @@ impl Elpmp {
     /// particle; 3 is exact.
     pub fn second_moment(&mut self) -> Vec<f64> {
         let view = view(&self.p, &self.h, &self.cn, &[]);
-        self.op.second_moment(&mut self.ws, &view)
+        match self.weights.as_mut() {
+            Some(w) => w.moments(&self.op, &mut self.ws, &view).iter().map(|m| m[3]).collect(),
+            None => self.op.second_moment(&mut self.ws, &view),
+        }
+    }
+
+    /// The moments of the corrected weights at every particle (`m_a` and the second moment's
+    /// trace `M_a`: zero and 3 when exact) and the range of the weight factors `exp(s_ab)`;
+    /// `None` unless `normalisation = "moments"`.
+    pub fn weight_moments(&mut self) -> Option<WeightMoments> {
+        let v = view(&self.p, &self.h, &self.cn, &[]);
+        let w = self.weights.as_mut()?;
+        let m = w.moments(&self.op, &mut self.ws, &v);
+        Some((m, w.factor_range(&self.op, &mut self.ws, &v)))
     }
 
     /// `phi_i = sum_j V_j W_ij` at the current positions (1 when consistent with Eq. 2).
@@ -348,14 +417,12 @@ impl Elpmp {
     /// particle positions (for consistency studies).
     pub fn diffusion_rate(&mut self, t: &[f64]) -> Vec<f64> {
         assert_eq!(t.len(), self.p.len());
-        let view = ParticleView { t, ..view(&self.p, &self.h, &self.cn, &self.depth) };
-        let sums = self.op.pair_sums(&mut self.ws, &view);
+        let sums = self.exchange(Some(t));
         sums.heat.iter().zip(&self.p.heat_capacity).map(|(q, c)| q / c).collect()
     }
 
     fn current_dt_limit(&mut self) -> f64 {
-        let view = view(&self.p, &self.h, &self.cn, &self.depth);
-        let sums = self.op.pair_sums(&mut self.ws, &view);
+        let sums = self.exchange(None);
         sums.bounded_dt(&self.p.heat_capacity)
     }
 
@@ -410,7 +477,7 @@ impl Transport for Elpmp {
     /// `c_n` the operator returns `M/3 != 1` times the Laplacian whatever dx: order 0.
     fn formal_order(&self) -> f64 {
         match self.opts.normalisation {
-            Normalisation::Computed | Normalisation::Current => 2.0,
+            Normalisation::Computed | Normalisation::Current | Normalisation::Moments(_) => 2.0,
             Normalisation::Fixed(_) => 0.0,
         }
     }
@@ -436,8 +503,7 @@ impl Transport for Elpmp {
                 return Ok(());
             }
             self.follow_arrangement()?;
-            let v = view(&self.p, &self.h, &self.cn, &self.depth);
-            let mut sums = self.op.pair_sums(&mut self.ws, &v);
+            let mut sums = self.exchange(None);
             let limit = sums.bounded_dt(&self.p.heat_capacity);
             let n = self.opts.over_limit.steps(dt, limit, "elpmp")?;
             self.dt_limit = limit;
@@ -452,8 +518,7 @@ impl Transport for Elpmp {
                     if k + 1 < n {
                         self.ws.keep_lists();
                     }
-                    let v = view(&self.p, &self.h, &self.cn, &self.depth);
-                    sums = self.op.pair_sums(&mut self.ws, &v);
+                    sums = self.exchange(None);
                 }
                 pairs += sums.pairs;
                 let t = self.ws.profile.stamp();
@@ -490,8 +555,14 @@ impl Transport for Elpmp {
     /// the last step's work; the workspace's neighbour lists are built anew from the positions
     /// at every pass.
     fn state(&self) -> Option<State> {
+        let state = particle_state(self.name(), &self.p);
+        // the multipliers the next solve starts from (`normalisation = "moments"`)
+        let state = match &self.weights {
+            Some(w) => state.real("moment_mu", w.mu.iter().flatten().copied().collect::<Vec<f64>>()),
+            None => state,
+        };
         Some(
-            particle_state(self.name(), &self.p)
+            state
                 .real("h", self.h.clone())
                 .real("cn", self.cn.clone())
                 .real("depth", self.depth.clone())
@@ -515,6 +586,11 @@ impl Transport for Elpmp {
         let residual = unflatten3(&s.take_reals("residual", Some(3 * n))?);
         let (dt_limit, phi0) = (s.take_real("dt_limit")?, s.take_real("phi0")?);
         let work = s.take_counts("work", Some(2))?;
+        if let Some(w) = self.weights.as_mut() {
+            let k = moment_weights::K;
+            let mu = s.take_reals("moment_mu", Some(k * n))?;
+            w.mu = mu.chunks_exact(k).map(|c| std::array::from_fn(|j| c[j])).collect();
+        }
         (self.p, self.h, self.cn, self.depth, self.residual, self.dt_limit, self.phi0) =
             (p, h, cn, depth, residual, dt_limit, phi0);
         self.work = Work { pairs: work[0], cell_updates: work[1] };
@@ -760,5 +836,110 @@ mod tests {
         let exchange = prof.rows().iter().find(|r| r.label() == "exchange: pairs").unwrap();
         assert_eq!(exchange.pairs, pairs, "the profile's exchange pairs are not the steps' pairs");
         assert!(prof.rows().iter().all(|r| r.secs >= 0.0 && r.secs.is_finite()));
+    }
+
+    /// A box of `n x n x nz` cells with the given boundaries, particles jittered by `jitter`
+    /// of the spacing, with the given normalisation; two phases split at x = 0.43 if asked.
+    fn jittered(n: [usize; 3], bc: [Boundary; 3], jitter: f64, norm: &str, two_phase: bool) -> Elpmp {
+        let len = n.map(|c| c as f64 / n[0] as f64);
+        let mesh = Mesh::new(n, len, bc).unwrap();
+        let materials = vec![
+            Material { name: "a".into(), rho: 1.0, k: 1.0, c: 1.0 },
+            Material { name: "b".into(), rho: 2.0, k: 3.0, c: 0.5 },
+        ];
+        let prob = Problem {
+            mesh,
+            materials,
+            phase: if two_phase { Arc::new(|p| usize::from(p[0] > 0.43)) } else { Arc::new(|_| 0) },
+            initial_t: Arc::new(|p| 300.0 + 10.0 * (3.0 * p[0]).sin() * (1.0 + p[1])),
+            n_pc: 1,
+            bounds: (290.0, 320.0),
+        };
+        let mut params = Params::new();
+        params.insert("normalisation".into(), Param::Text(norm.into()));
+        params.insert("motion".into(), Param::Text("interpolated".into()));
+        if jitter > 0.0 {
+            params.insert("jitter".into(), Param::Num(jitter));
+        }
+        if norm == "moments" {
+            params.insert("moment_tolerance".into(), Param::Num(1e-10));
+        }
+        Elpmp::new(&prob, &params).unwrap()
+    }
+
+    /// The moment-corrected weights on jittered particles (jitter 0.3, walls on every axis):
+    /// every particle's first moment vanishes and its second moment's trace is 3 to the
+    /// solve's tolerance (1e-10 here), so away from the walls (whose mirror images see the even extension,
+    /// not the field) the operator returns zero for a linear field and the exact Laplacian of
+    /// an isotropic quadratic. The current normalisation, on the same particles, leaves the
+    /// first moment: its error on the linear field is of order `jitter / h`.
+    #[test]
+    fn moment_weights_are_exact_for_linear_and_isotropic_fields_on_jittered_particles() {
+        let walls = [Boundary::Wall; 3];
+        let linear: fn([f64; 3]) -> f64 = |p| p[0] + 2.0 * p[1] - p[2];
+        let quad: fn([f64; 3]) -> f64 = |p| (p[0] - 0.3).powi(2) + (p[1] - 0.6).powi(2) + p[2] * p[2];
+        let mut worst = Vec::new();
+        for norm in ["moments", "current"] {
+            let mut e = jittered([12; 3], walls, 0.3, norm, false);
+            if norm == "moments" {
+                let (m, least) = e.weight_moments().unwrap();
+                let h = e.h[0];
+                let res = m.iter().fold(0.0f64, |w, m| {
+                    w.max((m[0].abs().max(m[1].abs()).max(m[2].abs())) * h).max((m[3] - 3.0).abs())
+                });
+                assert!(res <= 1e-10, "largest moment residual {res:.3e}");
+                assert!(least.0 > 0.0 && least.1.is_finite(), "weight factors {least:?}");
+            }
+            let reach = 2.0 * e.h[0] + 1e-9;
+            let at = |e: &Elpmp, i: usize| [e.p.x[i], e.p.y[i], e.p.z[i]];
+            let inner: Vec<usize> =
+                (0..e.p.len()).filter(|&i| at(&e, i).iter().all(|&c| c > reach && c < 1.0 - reach)).collect();
+            assert!(inner.len() > 100, "{} particles away from the walls", inner.len());
+            let mut errs = [0.0f64; 2];
+            let fields = [(linear, 0.0), (quad, 6.0)];
+            for (err, (f, exact)) in errs.iter_mut().zip(fields) {
+                let t: Vec<f64> = (0..e.p.len()).map(|i| f(at(&e, i))).collect();
+                let rate = e.diffusion_rate(&t);
+                *err = inner.iter().map(|&i| (rate[i] - exact).abs()).fold(0.0, f64::max);
+            }
+            worst.push(errs);
+        }
+        // the residual's share: 2 |grad T| (1e-10 / h) with |grad T| <= 2.5, h = 0.1 m, so 5e-9
+        assert!(worst[0][0] < 1e-8, "moments: linear field, largest rate {:.3e}", worst[0][0]);
+        assert!(worst[0][1] < 1e-8, "moments: isotropic quadratic, largest error {:.3e} of 6", worst[0][1]);
+        assert!(
+            worst[1][0] > 1.0,
+            "current: linear field, largest rate {:.3e}, expected of order jitter / h",
+            worst[1][0]
+        );
+    }
+
+    /// The corrected weights keep the heat's pair antisymmetry: with two phases, unequal
+    /// densities, jittered particles and walls, a step changes the total heat by round-off
+    /// only and keeps every temperature inside the initial range; the step's bits do not
+    /// depend on the number of threads.
+    #[test]
+    fn moment_weights_conserve_and_bound_whatever_the_threads() {
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let bc = [Boundary::Wall, Boundary::Periodic, Boundary::Periodic];
+                let mut e = jittered([12, 12, 3], bc, 0.2, "moments", true);
+                let energy = |e: &Elpmp| e.p.t.iter().zip(&e.p.heat_capacity).map(|(t, c)| t * c).sum::<f64>();
+                let (lo, hi) = e.p.t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &t| (l.min(t), h.max(t)));
+                let before = energy(&e);
+                let flow = Flow::at_rest(&e.mesh);
+                let dt = e.stable_dt(&flow);
+                for _ in 0..5 {
+                    e.advance(&flow, dt).unwrap();
+                }
+                let change = (energy(&e) - before).abs() / before.abs();
+                assert!(change < 1e-13, "relative heat change {change:.3e}");
+                assert!(e.p.t.iter().all(|&t| t >= lo && t <= hi), "a temperature left [{lo}, {hi}]");
+                e.p.t.clone()
+            })
+        };
+        let (one, two) = (run(1), run(2));
+        assert!(one.iter().zip(&two).all(|(a, b)| a.to_bits() == b.to_bits()), "1 and 2 threads differ");
     }
 }

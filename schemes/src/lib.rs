@@ -343,6 +343,9 @@ pub struct Entry {
     /// A scheme that keeps a pass's neighbour lists ([`Self::keeps_lists`]) needs at most
     /// [`sph_conduction::KEEP_BYTES`] (64 MiB) more, whatever the size.
     pub bytes_per_sample: u64,
+    /// Memory per sample beyond [`Self::bytes_per_sample`] with these parameters [bytes]
+    /// (ELPMP's `normalisation = "moments"` lists every pair: [`MOMENT_BYTES`]).
+    pub extra_bytes: fn(&Params) -> u64,
     /// Cost of one case step per sample on one core [ns], a typical value measured with
     /// `bench --sweep` (ELPMP 261-313 ns per particle-step on 2 threads; BQUICK 12-25 ns per
     /// cell and RK3 step on 2 threads, up to three substeps a case step), for the study's time
@@ -366,6 +369,11 @@ pub struct Entry {
 }
 
 impl Entry {
+    /// Memory per sample with `params` [bytes].
+    pub fn bytes_per_sample_with(&self, params: &Params) -> u64 {
+        self.bytes_per_sample + (self.extra_bytes)(params)
+    }
+
     /// Typical cost of one case step per sample on one core with `params` [ns].
     pub fn ns_per_sample_step_with(&self, params: &Params) -> u64 {
         self.ns_per_sample_step + (self.extra_passes)(params) * EXTRA_PASS_NS
@@ -392,12 +400,44 @@ fn no_extra_pass(_: &Params) -> u64 {
     0
 }
 
+fn no_extra_bytes(_: &Params) -> u64 {
+    0
+}
+
+/// Memory per particle of the pair lists of `normalisation = "moments"` [bytes]: 48 bytes a
+/// listed pair ([`sph_conduction::moment_weights`]), about 58 pairs a particle at
+/// `h_factor = 1.2` and one particle per cell (`(4/3) pi 2.4^3`), twice over while the lists
+/// are built (the per-particle lists and the flat copy), rounded up.
+pub const MOMENT_BYTES: u64 = 2 * 48 * 64;
+
+/// ELPMP's pair lists of the moment-corrected weights.
+fn elpmp_extra_bytes(params: &Params) -> u64 {
+    let is = |key: &str, value: &str| matches!(params.get(key), Some(Param::Text(v)) if v == value);
+    if is("normalisation", "moments") {
+        MOMENT_BYTES
+    } else {
+        0
+    }
+}
+
 /// ELPMP's extra pass: to renormalise on the current arrangement, to locate the interface, or
-/// both at once.
+/// both at once; with `normalisation = "moments"` the solve of the weights instead, counted as
+/// [`MOMENT_PASSES`] passes.
 fn elpmp_extra_passes(params: &Params) -> u64 {
     let is = |key: &str, value: &str| matches!(params.get(key), Some(Param::Text(v)) if v == value);
+    if is("normalisation", "moments") {
+        return MOMENT_PASSES;
+    }
     u64::from(is("normalisation", "current") || is("interface", "series"))
 }
+
+/// The solve of `normalisation = "moments"` in [`EXTRA_PASS_NS`] passes (160 us per
+/// particle-step): measured 111 us per particle-step on the sheared slab lattice at Nx = 120 on
+/// one thread alone (`bench slab --scheme elpmp-moments`, about 170 conjugate-gradient
+/// iterations a step), and 235 us on two threads beside another study with the particles
+/// jittered (`study slab:disordered`); the iterations grow with the resolution, so this is a
+/// typical value at Nx = 120, low above it.
+pub const MOMENT_PASSES: u64 = 200;
 
 fn keeps_no_lists(_: &Params) -> bool {
     false
@@ -427,6 +467,7 @@ pub const REGISTRY: &[Entry] = &[
         description: "Eulerian mesh + Lagrangian point-mass particles, Cleary-Monaghan diffusion (paper Sec. 2)",
         samples: SampleKind::Particles,
         bytes_per_sample: PARTICLE_BYTES,
+        extra_bytes: elpmp_extra_bytes,
         ns_per_sample_step: PARTICLE_NS,
         extra_passes: elpmp_extra_passes,
         keeps_lists: elpmp_keeps_lists,
@@ -439,6 +480,7 @@ pub const REGISTRY: &[Entry] = &[
             "plain SPH: the same particles and operator in textbook form, no correction (Cleary & Monaghan 1999)",
         samples: SampleKind::Particles,
         bytes_per_sample: PARTICLE_BYTES,
+        extra_bytes: no_extra_bytes,
         ns_per_sample_step: 2 * PARTICLE_NS,
         extra_passes: no_extra_pass,
         keeps_lists: keeps_no_lists,
@@ -450,6 +492,7 @@ pub const REGISTRY: &[Entry] = &[
         description: "finite volume, first-order upwind faces, SSP-RK3",
         samples: SampleKind::Cells,
         bytes_per_sample: CELL_BYTES,
+        extra_bytes: no_extra_bytes,
         ns_per_sample_step: CELL_NS,
         extra_passes: no_extra_pass,
         keeps_lists: keeps_no_lists,
@@ -461,6 +504,7 @@ pub const REGISTRY: &[Entry] = &[
         description: "finite volume, QUICK faces (cell-average form, 3rd order, unbounded), SSP-RK3",
         samples: SampleKind::Cells,
         bytes_per_sample: CELL_BYTES,
+        extra_bytes: no_extra_bytes,
         ns_per_sample_step: CELL_NS,
         extra_passes: no_extra_pass,
         keeps_lists: keeps_no_lists,
@@ -472,6 +516,7 @@ pub const REGISTRY: &[Entry] = &[
         description: "finite volume, QUICK with out-of-bounds cells switched to upwind (Herrmann et al. 2006)",
         samples: SampleKind::Cells,
         bytes_per_sample: CELL_BYTES,
+        extra_bytes: no_extra_bytes,
         ns_per_sample_step: CELL_NS,
         extra_passes: no_extra_pass,
         keeps_lists: keeps_no_lists,
@@ -483,6 +528,7 @@ pub const REGISTRY: &[Entry] = &[
         description: "finite volume, MUSCL faces with van Leer's limiter (TVD baseline), SSP-RK3",
         samples: SampleKind::Cells,
         bytes_per_sample: CELL_BYTES,
+        extra_bytes: no_extra_bytes,
         ns_per_sample_step: CELL_NS,
         extra_passes: no_extra_pass,
         keeps_lists: keeps_no_lists,

@@ -46,6 +46,8 @@ pub use crate::particles::ParticleView;
 use crate::profile::{Part, Profile};
 use rayon::prelude::*;
 
+pub mod moment_weights;
+
 /// How the pair conductivity is formed from the two particles' conductivities.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ConductivityMean {
