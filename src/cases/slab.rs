@@ -164,8 +164,9 @@ pub fn load(path: &Path, text: &str) -> Result<Loaded> {
         t_g: s.t_gas,
         t_l: s.t_liquid,
         shear: s.shear,
-        fem: match &s.fem_reference {
-            None => None,
+        fem: match s.fem_reference.as_deref() {
+            // a variant whose particles sit off the lattice's x (the table's) sets "none"
+            None | Some("none") => None,
             Some(rel) => {
                 let p = path.parent().unwrap_or(Path::new(".")).join(rel);
                 let case: toml::Table = text.parse().map_err(|e| anyhow::anyhow!("{file}: {e}"))?;
@@ -345,7 +346,7 @@ const SETUP_KEYS: &[Key] = &[
     Key { name: "t_gas", unit: "K", default: "required", meaning: "initial temperature of the gas phase; must be finite and differ from t_liquid" },
     Key { name: "t_liquid", unit: "K", default: "required", meaning: "initial temperature of the liquid phase; must be finite and differ from t_gas" },
     Key { name: "shear", unit: "", default: "required", meaning: "whether the Eq. (13) shear v(x) in y is on; it does not change the solution" },
-    Key { name: "fem_reference", unit: "", default: "none", meaning: "path of the FEM reference CSV (reference/fem_slab.py) relative to the case file; its param lines must match the case; none: no second reference" },
+    Key { name: "fem_reference", unit: "", default: "none", meaning: "path of the FEM reference CSV (reference/fem_slab.py) relative to the case file; its param lines must match the case; none (or \"none\", which a variant sets): no second reference" },
 ];
 
 #[cfg(test)]
