@@ -281,6 +281,20 @@ impl MomentWeights {
         })
     }
 
+    /// The full second moment `S_a = sum_b V_b w_ab r_ab r_ab^T` of the corrected weights at
+    /// every particle (original order), as `[xx, yy, zz, xy, xz, yz]`: the weights hold its
+    /// trace at 3, not its anisotropic part (the identity when the operator is exact for every
+    /// quadratic).
+    pub fn second_moments(&mut self, op: &Operator, ws: &mut Workspace, p: &ParticleView) -> Vec<[f64; 6]> {
+        self.list(op, ws, p);
+        let (mu, v) = (&self.mu, p.volume);
+        self.pairs.per_particle::<6>(|a, e| {
+            let w = v[e.b as usize] * (-e.f) * exponent(mu, v, a, e).exp();
+            let r = [e.pa[0], e.pa[1], e.pa[2]];
+            [r[0] * r[0], r[1] * r[1], r[2] * r[2], r[0] * r[1], r[0] * r[2], r[1] * r[2]].map(|x| w * x)
+        })
+    }
+
     /// The least and largest weight factor `exp(s_ab)` over the pairs the kernel weighs.
     pub fn factor_range(&mut self, op: &Operator, ws: &mut Workspace, p: &ParticleView) -> (f64, f64) {
         self.list(op, ws, p);
