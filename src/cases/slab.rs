@@ -179,7 +179,7 @@ pub fn load(path: &Path, text: &str) -> Result<Loaded> {
     };
     for m in [&slab.gas, &slab.liquid] {
         if m.k == 0.0 {
-            bail!("{file}: material `{}` has k = 0: the slab needs both phases to conduct", m.name);
+            bail!("{file}: key `materials.{}.k` = 0: the slab needs both phases to conduct", m.name);
         }
     }
     Ok((common, Box::new(slab)))
