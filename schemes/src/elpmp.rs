@@ -888,7 +888,9 @@ mod tests {
                     w.max((m[0].abs().max(m[1].abs()).max(m[2].abs())) * h).max((m[3] - 3.0).abs())
                 });
                 assert!(res <= 1e-10, "largest moment residual {res:.3e}");
-                assert!(least.0 > 0.0 && least.1.is_finite(), "weight factors {least:?}");
+                // positive by construction; how far they move from the kernel's is the check
+                // (measured 0.262 to 4.78; bounds with a factor of about 2 on each side)
+                assert!(least.0 > 0.1 && least.1 < 10.0, "weight factors {least:?}");
             }
             let reach = 2.0 * e.h[0] + 1e-9;
             let at = |e: &Elpmp, i: usize| [e.p.x[i], e.p.y[i], e.p.z[i]];

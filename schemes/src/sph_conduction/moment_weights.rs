@@ -590,7 +590,9 @@ mod tests {
             assert!(first <= 1e-10 && (m[3] - 3.0).abs() <= 1e-10, "particle {a}: moments {m:?}");
         }
         let (lo, hi) = w.factor_range(&op, &mut ws, &view);
-        assert!(lo > 0.0 && hi.is_finite(), "factors {lo} to {hi}");
+        // positive by construction; how far they move from the kernel's is the check
+        // (measured 0.414 to 2.79; bounds with a factor of about 2 on each side)
+        assert!(lo > 0.2 && hi < 5.0, "factors {lo} to {hi}");
         let sums = w.pair_sums(&op, &mut ws, &view);
         let total: f64 = sums.heat.iter().sum();
         let scale: f64 = sums.heat.iter().map(|q| q.abs()).sum();
