@@ -26,6 +26,7 @@ fn slab(nx: usize) -> Problem {
         initial_t: Arc::new(|p| if p[0] < 0.75 { 300.0 } else { 301.0 }),
         n_pc: 1,
         bounds: (300.0, 301.0),
+        vof: None,
     }
 }
 

@@ -198,6 +198,7 @@ pub fn sweep(out: Option<PathBuf>) -> Result<()> {
             initial_t: Arc::new(move |p| 300.0 + (2.0 * std::f64::consts::PI * p[0] / l).sin()),
             n_pc: 1,
             bounds: (299.0, 301.0),
+            vof: None,
         };
         let flow = Flow::at_rest(&mesh);
         let dt = 0.144 * dx * dx / air.alpha();

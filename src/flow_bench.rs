@@ -26,7 +26,9 @@ use schemes::flow::two_phase::curvature::CurvatureCells;
 use schemes::flow::two_phase::diagnostics::{cell_velocity, centroid, circularity_2d, extents, mean_velocity, volume};
 use schemes::flow::two_phase::shapes::ball_fraction;
 use schemes::flow::two_phase::solver::{Fluid, StepTimes, TwoPhase, TwoPhaseParams};
+use schemes::flow::two_phase::step::scheme_step;
 use schemes::flow::two_phase::{Boundary, Grid};
+use schemes::mesh::PhaseStep;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -846,7 +848,9 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool, keep: Option<&Checkpoints>) -> Re
         pr.times.add(&rep.times);
         stepped = true;
         if let (Some(h), Some((f0, u0))) = (heat.as_mut(), before) {
-            h.step(solver.steps(), solver.time(), &f0, solver.fraction(), &u0, &sweeps, dt)
+            let phase = PhaseStep { before: f0, after: solver.fraction().to_vec(), sweeps, dt };
+            let flow = scheme_step(solver.grid(), h.mesh(), &u0, phase, solver.time());
+            h.step(solver.steps(), solver.time(), &flow)
                 .map_err(|e| anyhow!("{}: resolution {n}: step {}: {e}", b.path.display(), solver.steps()))?;
         }
         let grid = solver.grid();

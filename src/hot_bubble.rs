@@ -6,15 +6,19 @@
 //! flow benchmark's tables plus `[heat]` (this module's [`HeatTable`]).
 //!
 //! ## How each kind of scheme is carried
-//! - **Finite volumes** (`upwind`, `quick`, `bquick`, `vanleer`): the two-phase heat of
-//!   [`schemes::flow::two_phase::heat`]: one temperature per cell, the heat capacity from the
-//!   VOF fraction, `rho c T` carried with the VOF's own phase-volume fluxes of the step
-//!   (recorded by the solver and replayed bit for bit), conduction explicit. They take no
-//!   parameters.
+//! Every scheme is built from the registry ([`schemes::build`]) on a problem whose phase moves
+//! with the flow's VOF ([`schemes::Problem::vof`]), and every one takes each flow step as the
+//! same typed step ([`schemes::flow::two_phase::step`]: the face velocities that moved the VOF
+//! in the step, the solver's at its start, with the fractions before and after it and the VOF's
+//! sweeps):
+//! - **Finite volumes** (`upwind`, `quick`, `bquick`, `vanleer`) take their `form = "vof"`
+//!   ([`schemes::finite_volume::two_phase`]): one temperature per cell, the heat capacity from
+//!   the VOF fraction, `rho c T` carried with the VOF's own phase-volume fluxes of the step
+//!   (the recorded sweeps replayed bit for bit), conduction explicit; the whole flow step, which
+//!   they cannot split.
 //! - **Particles** (`elpmp`, `sph`, with their parameters): seeded once, each with the phase of
-//!   its position in the initial sphere and that phase's material, moved by the face
-//!   velocities that moved the VOF in the step (the solver's velocities at the start of the
-//!   step), in as many equal substeps as their stable step needs.
+//!   its position in the initial sphere and that phase's material, moved by the step's face
+//!   velocities in as many equal substeps as their stable step needs.
 //!
 //! ## What is measured (every step, every scheme)
 //! With `T* = (T - t_inner) / (t_outer - t_inner)` (paper Eq. 19: 0 in the hot gas at the start,
@@ -48,13 +52,12 @@ use crate::cases::keys::{Key, KeyTable};
 use crate::report::{self, plot, vtk};
 use anyhow::{anyhow, bail, Result};
 use ndarray::Array2;
-use schemes::finite_volume::Variant;
+use schemes::finite_volume::{two_phase, Variant};
 use schemes::flow::two_phase::diagnostics::{centroid, interface_facets, Facet3};
-use schemes::flow::two_phase::heat::{Heat, Thermal};
-use schemes::flow::two_phase::vof::Sweep;
+use schemes::flow::two_phase::step::mesh_of;
 use schemes::flow::two_phase::Grid;
-use schemes::mesh::{Boundary as MeshBoundary, Flow, Mesh};
-use schemes::{compensated_sum, Material, Params, Problem, Transport};
+use schemes::mesh::{Flow, Mesh};
+use schemes::{compensated_sum, Material, Params, Problem, SampleKind, SchemeError, Transport, VofStart};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -141,23 +144,6 @@ fn series(members: &[&Member], suffix: &str, g: &dyn Fn(&Member, &HeatRow) -> f6
         .collect()
 }
 
-/// How a scheme is carried.
-enum Carrier {
-    Volume(Heat),
-    Particles(Box<dyn Transport>),
-}
-
-/// The finite volumes the two-phase heat provides.
-fn variant(name: &str) -> Option<Variant> {
-    match name {
-        "upwind" => Some(Variant::Upwind),
-        "quick" => Some(Variant::Quick),
-        "bquick" => Some(Variant::Bquick),
-        "vanleer" => Some(Variant::VanLeer),
-        _ => None,
-    }
-}
-
 /// Check `[heat]` against the flow's fluids; `at` names the file.
 pub fn validate(h: &HeatTable, at: &str) -> Result<()> {
     for (key, v) in [
@@ -202,12 +188,17 @@ pub fn validate(h: &HeatTable, at: &str) -> Result<()> {
             .get("scheme")
             .and_then(|v| v.as_str())
             .ok_or_else(|| anyhow!("{at}: key `heat.schemes.{l}.scheme` must name a scheme"))?;
-        if variant(name).is_some() {
-            if let Some(k) = spec.keys().find(|k| *k != "scheme") {
-                bail!("{at}: key `heat.schemes.{l}.{k}`: the two-phase finite volume `{name}` takes no parameters");
-            }
-        } else if schemes::entry(name).is_err() {
-            bail!("{at}: key `heat.schemes.{l}.scheme` = `{name}`: not a scheme (upwind, quick, bquick, vanleer, or a particle scheme of `list`)");
+        if let Err(e) = schemes::entry(name) {
+            bail!("{at}: key `heat.schemes.{l}.scheme`: {e}");
+        }
+        if let Some(v) = Variant::named(name) {
+            let params = params_of(spec, &format!("{at}: key `heat.schemes.{l}`"))?;
+            two_phase::check_params(v, &params).map_err(|e| match &e {
+                SchemeError::BadParam { key, .. } | SchemeError::UnknownParam { key, .. } => {
+                    anyhow!("{at}: key `heat.schemes.{l}.{key}`: {e}")
+                }
+                _ => anyhow!("{at}: key `heat.schemes.{l}`: {e}"),
+            })?;
         }
     }
     Ok(())
@@ -218,34 +209,6 @@ fn params_of(spec: &toml::Table, at: &str) -> Result<Params> {
         .filter(|(k, _)| *k != "scheme")
         .map(|(k, v)| crate::cases::parse::to_param(v).map(|p| (k.clone(), p)).map_err(|e| anyhow!("{at}.{k}: {e}")))
         .collect()
-}
-
-/// The scheme mesh of a 3D grid: the same cells, periodic where the grid is.
-fn mesh_of(grid: &Grid) -> Result<Mesh> {
-    let bc = grid.bc.map(|b| if b.is_wall() { MeshBoundary::Wall } else { MeshBoundary::Periodic });
-    let len = grid.extent();
-    Mesh::new(grid.n, len, bc).map_err(|e| anyhow!("{e}"))
-}
-
-/// The grid's face velocities (low face per cell, [`schemes::flow::two_phase::grid`]) as a
-/// scheme [`Flow`] (every face, the last periodic face a copy of the first).
-fn flow_of(grid: &Grid, mesh: &Mesh, u: &[Vec<f64>; 3], time: f64) -> Flow {
-    let mut flow = Flow::at_rest(mesh);
-    flow.time = time;
-    let [nx, ny, nz] = grid.n;
-    for k in 0..nz {
-        for j in 0..ny {
-            for i in 0..nx {
-                let c = grid.idx(i, j, k);
-                flow.u[[i, j, k]] = u[0][c];
-                flow.v[[i, j, k]] = u[1][c];
-                flow.w[[i, j, k]] = u[2][c];
-            }
-        }
-    }
-    // a wall's high face is zero (at rest); a periodic axis copies its first face
-    flow.enforce_periodic_faces();
-    flow
 }
 
 /// The flow's state a step's measures share.
@@ -290,7 +253,9 @@ pub struct Snapshot {
 /// One scheme on the flow.
 pub struct Member {
     pub label: String,
-    carrier: Carrier,
+    scheme: Box<dyn Transport>,
+    /// Whether its samples are particles (else the flow's cells, [`Transport::phase_fractions`]).
+    particles: bool,
     pub rows: Vec<HeatRow>,
     pub snapshots: Vec<Snapshot>,
     /// Step and message where it diverged.
@@ -335,7 +300,7 @@ pub struct LockstepState {
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 struct MemberState {
     label: String,
-    carrier: schemes::State,
+    scheme: schemes::State,
     rows: Vec<HeatRow>,
     snapshots: Vec<Snapshot>,
     diverged: Option<(usize, f64, String)>,
@@ -347,13 +312,14 @@ struct MemberState {
     substeps_max: usize,
 }
 
-/// A scheme's `T` per cell: the finite volume's, or the heat-capacity-weighted mean of the
-/// particles in each cell (of its gas particles only with `gas_only`), NaN in a cell without one.
-fn cell_temperatures(grid: &Grid, carrier: &Carrier, gas_only: bool) -> Vec<f64> {
-    match carrier {
-        Carrier::Volume(h) => h.temperature().to_vec(),
-        Carrier::Particles(s) => {
-            let p = s.samples();
+/// A scheme's `T` per cell: the finite volume's (its samples are the grid's cells, in order),
+/// or the heat-capacity-weighted mean of the particles in each cell (of its gas particles only
+/// with `gas_only`), NaN in a cell without one.
+fn cell_temperatures(grid: &Grid, scheme: &dyn Transport, gas_only: bool) -> Vec<f64> {
+    match scheme.phase_fractions() {
+        Some(_) => scheme.samples().t.to_vec(),
+        None => {
+            let p = scheme.samples();
             let (mut num, mut den) = (vec![0.0; grid.len()], vec![0.0; grid.len()]);
             for i in (0..p.len()).filter(|&i| !gas_only || p.phase[i] == 0) {
                 let c = cell_at(grid, [p.x[i], p.y[i], p.z[i]]);
@@ -389,10 +355,12 @@ impl Lockstep {
         if grid.dims() != 3 {
             bail!("{at}: the hot bubble is three-dimensional");
         }
-        let mesh = mesh_of(grid)?;
-        let inner = Thermal { rho_c: rho.0 * heat.c_inner, k: heat.k_inner };
-        let outer = Thermal { rho_c: rho.1 * heat.c_outer, k: heat.k_outer };
+        let mesh = mesh_of(grid).map_err(|e| anyhow!("{at}: {e}"))?;
+        let (rc_inner, rc_outer) = (rho.0 * heat.c_inner, rho.1 * heat.c_outer);
         let (ti, to) = (heat.t_inner, heat.t_outer);
+        // each cell's heat content over its heat capacity
+        let t0: Vec<f64> =
+            f.iter().map(|&x| to + (ti - to) * (x * rc_inner) / (x * rc_inner + (1.0 - x) * rc_outer)).collect();
         let bounds = (ti.min(to), ti.max(to));
         let materials = vec![
             Material { name: "gas".into(), rho: rho.0, k: heat.k_inner, c: heat.c_inner },
@@ -406,28 +374,18 @@ impl Lockstep {
             initial_t: Arc::new(move |p| if inside(p) { ti } else { to }),
             n_pc: heat.particles_per_cell,
             bounds,
+            vof: Some(Arc::new(VofStart { grid: grid.clone(), fraction: f.to_vec(), t: t0 })),
         };
         let mut members = Vec::new();
         for label in &heat.run {
             let spec = &heat.schemes[label];
-            let name = spec["scheme"].as_str().expect("validated").to_string();
-            let carrier = if let Some(v) = variant(&name) {
-                let t0: Vec<f64> = f
-                    .iter()
-                    .map(|&x| to + (ti - to) * (x * inner.rho_c) / (x * inner.rho_c + (1.0 - x) * outer.rho_c))
-                    .collect();
-                Carrier::Volume(
-                    Heat::new(v, grid, inner, outer, t0).map_err(|e| anyhow!("{at}: scheme `{label}`: {e}"))?,
-                )
-            } else {
-                let params = params_of(spec, &format!("{at}: key `heat.schemes.{label}`"))?;
-                Carrier::Particles(
-                    schemes::build(&name, &problem, &params).map_err(|e| anyhow!("{at}: scheme `{label}`: {e}"))?,
-                )
-            };
+            let name = spec["scheme"].as_str().expect("validated");
+            let params = params_of(spec, &format!("{at}: key `heat.schemes.{label}`"))?;
+            let scheme = schemes::build(name, &problem, &params).map_err(|e| anyhow!("{at}: scheme `{label}`: {e}"))?;
             members.push(Member {
                 label: label.clone(),
-                carrier,
+                particles: schemes::entry(name)?.samples == SampleKind::Particles,
+                scheme,
                 rows: Vec::new(),
                 snapshots: Vec::new(),
                 diverged: None,
@@ -452,12 +410,12 @@ impl Lockstep {
         };
         let frame = l.frame(f);
         for k in 0..l.members.len() {
-            let (e, cap) = (l.energy(k, f), l.capacity(k, f));
+            let (e, cap) = (l.energy(k), l.capacity(k));
             let m = &mut l.members[k];
             m.e0 = e;
             m.excess0 = e - to * cap;
-            if let Carrier::Particles(s) = &m.carrier {
-                m.gas0 = s.samples().phase.iter().filter(|&&p| p == 0).count() as f64;
+            if m.particles {
+                m.gas0 = m.scheme.samples().phase.iter().filter(|&&p| p == 0).count() as f64;
             }
             let row = l.measure(k, 0, 0.0, &frame);
             l.members[k].rows.push(row);
@@ -470,15 +428,13 @@ impl Lockstep {
     pub fn state(&self) -> Result<LockstepState> {
         let mut members = Vec::new();
         for m in &self.members {
-            let carrier = match &m.carrier {
-                Carrier::Volume(h) => h.state(),
-                Carrier::Particles(s) => {
-                    s.state().ok_or_else(|| anyhow!("scheme `{}`: `{}` keeps no checkpoint", m.label, s.name()))?
-                }
-            };
+            let scheme = m
+                .scheme
+                .state()
+                .ok_or_else(|| anyhow!("scheme `{}`: `{}` keeps no checkpoint", m.label, m.scheme.name()))?;
             members.push(MemberState {
                 label: m.label.clone(),
-                carrier,
+                scheme,
                 rows: m.rows.clone(),
                 snapshots: m.snapshots.clone(),
                 diverged: m.diverged.clone(),
@@ -515,11 +471,7 @@ impl Lockstep {
             );
         }
         for (m, k) in self.members.iter_mut().zip(s.members) {
-            match &mut m.carrier {
-                Carrier::Volume(h) => h.restore(k.carrier),
-                Carrier::Particles(p) => p.restore(k.carrier),
-            }
-            .map_err(|e| anyhow!("scheme `{}`: {e}", m.label))?;
+            m.scheme.restore(k.scheme).map_err(|e| anyhow!("scheme `{}`: {e}", m.label))?;
             m.rows = k.rows;
             m.snapshots = k.snapshots;
             m.diverged = k.diverged;
@@ -528,6 +480,11 @@ impl Lockstep {
         }
         (self.pending, self.vtk, self.fractions) = (s.pending, s.vtk, s.fractions);
         Ok(())
+    }
+
+    /// The schemes' mesh: the grid's cells ([`mesh_of`]).
+    pub fn mesh(&self) -> &Mesh {
+        &self.mesh
     }
 
     /// Output times [s] not yet reached, the next first (the flow lands its steps on them).
@@ -540,26 +497,14 @@ impl Lockstep {
         (t - self.heat.t_inner) / (self.heat.t_outer - self.heat.t_inner)
     }
 
-    /// Scheme `k`'s heat content [J] with the fraction `f`.
-    fn energy(&self, k: usize, f: &[f64]) -> f64 {
-        match &self.members[k].carrier {
-            Carrier::Volume(h) => h.energy(&self.grid, f),
-            Carrier::Particles(s) => {
-                let p = s.samples();
-                compensated_sum((0..p.len()).map(|i| p.w[i] * p.t[i]))
-            }
-        }
+    /// Scheme `k`'s heat content [J].
+    fn energy(&self, k: usize) -> f64 {
+        crate::metrics::energy(&self.members[k].scheme.samples())
     }
 
     /// Scheme `k`'s total heat capacity [J/K] (constant: the volumes and masses are kept).
-    fn capacity(&self, k: usize, f: &[f64]) -> f64 {
-        match &self.members[k].carrier {
-            Carrier::Volume(h) => {
-                let v = self.grid.cell_volume();
-                compensated_sum(f.iter().map(|&x| h.capacity(x) * v))
-            }
-            Carrier::Particles(s) => compensated_sum(s.samples().w.iter().copied()),
-        }
+    fn capacity(&self, k: usize) -> f64 {
+        compensated_sum(self.members[k].scheme.samples().w.iter().copied())
     }
 
     /// What every scheme's measures of one step share: the fraction, its facets, its centroid
@@ -594,19 +539,21 @@ impl Lockstep {
             half[0] += w * t;
             half[1] += w;
         };
-        match &m.carrier {
-            Carrier::Volume(h) => {
-                for (c, (&t, &x)) in h.temperature().iter().zip(f).enumerate() {
+        let p = m.scheme.samples();
+        match m.scheme.phase_fractions() {
+            // each cell's gas by its gas volume
+            Some(fraction) => {
+                let height = [p.x, p.y, p.z][self.up];
+                for ((&t, &x), &z) in p.t.iter().zip(fraction).zip(height) {
                     if x > 0.0 {
-                        add(x, t, g.centre(g.cell(c))[self.up]);
+                        add(x, t, z);
                     }
                     t_min = t_min.min(t);
                     t_max = t_max.max(t);
                     finite &= t.is_finite();
                 }
             }
-            Carrier::Particles(s) => {
-                let p = s.samples();
+            None => {
                 let (mut nw, mut nm) = (0usize, 0usize);
                 for i in 0..p.len() {
                     let t = p.t[i];
@@ -632,7 +579,7 @@ impl Lockstep {
         if !finite {
             (t_min, t_max) = (f64::NAN, f64::NAN);
         }
-        let cells = cell_temperatures(g, &m.carrier, true);
+        let cells = cell_temperatures(g, m.scheme.as_ref(), true);
         let (mut ia, mut iw, mut imin) = (0.0, 0.0, f64::INFINITY);
         for fc in facets {
             // a cut cell without a gas particle has no gas-side temperature: left out
@@ -643,7 +590,7 @@ impl Lockstep {
                 imin = imin.min(t);
             }
         }
-        let e = self.energy(k, f);
+        let e = self.energy(k);
         let mean = |a: [f64; 2]| if a[1] > 0.0 { self.star(a[0] / a[1]) } else { f64::NAN };
         HeatRow {
             step,
@@ -662,49 +609,30 @@ impl Lockstep {
         }
     }
 
-    /// Carry every scheme through the flow's step `dt` [s] that moved `f_start` to `f_end`
-    /// with the face velocities `u` [m/s] and the recorded `sweeps`; `step` and `time` [s] are
-    /// the flow's after it.
-    #[allow(clippy::too_many_arguments)]
-    pub fn step(
-        &mut self,
-        step: usize,
-        time: f64,
-        f_start: &[f64],
-        f_end: &[f64],
-        u: &[Vec<f64>; 3],
-        sweeps: &[Sweep],
-        dt: f64,
-    ) -> Result<()> {
+    /// Carry every scheme through the flow's step `flow` ([`schemes::flow::two_phase::step`]:
+    /// its face velocities and its [`schemes::mesh::PhaseStep`]); `step` and `time` [s] are the
+    /// flow's after it.
+    pub fn step(&mut self, step: usize, time: f64, flow: &Flow) -> Result<()> {
+        let phase = flow.phase.as_deref().ok_or_else(|| anyhow!("the hot bubble's flow step carries no phase step"))?;
+        let (f_end, dt) = (phase.after.as_slice(), phase.dt);
         let frame = self.frame(f_end);
-        let flow = self
-            .members
-            .iter()
-            .any(|m| matches!(m.carrier, Carrier::Particles(_)))
-            .then(|| flow_of(&self.grid, &self.mesh, u, time - 0.5 * dt));
         for k in 0..self.members.len() {
             if self.members[k].diverged.is_some() {
                 continue;
             }
             let clock = Instant::now();
-            let grid = &self.grid;
             let m = &mut self.members[k];
-            let done = match &mut m.carrier {
-                Carrier::Volume(h) => h.advance(grid, f_start, f_end, u, sweeps, dt).map_err(|e| e.to_string()),
-                Carrier::Particles(s) => {
-                    let flow = flow.as_ref().expect("built for particles");
-                    let limit = s.stable_dt(flow);
-                    let n = if limit.is_finite() && limit > 0.0 { (dt / limit).ceil().max(1.0) as usize } else { 1 };
-                    let mut inner = 1;
-                    let done = (0..n).try_for_each(|_| {
-                        s.advance(flow, dt / n as f64)?;
-                        inner = inner.max(s.diffusion_substeps().unwrap_or(1));
-                        Ok::<(), schemes::SchemeError>(())
-                    });
-                    m.substeps_max = m.substeps_max.max(n * inner);
-                    done.map_err(|e| e.to_string())
-                }
-            };
+            let s = &mut m.scheme;
+            let limit = s.stable_dt(flow);
+            let n = if limit.is_finite() && limit > 0.0 { (dt / limit).ceil().max(1.0) as usize } else { 1 };
+            let mut inner = 1;
+            let done = (0..n).try_for_each(|_| {
+                s.advance(flow, dt / n as f64)?;
+                inner = inner.max(s.diffusion_substeps().unwrap_or(1));
+                Ok::<(), schemes::SchemeError>(())
+            });
+            m.substeps_max = m.substeps_max.max(n * inner);
+            let done = done.map_err(|e| e.to_string());
             m.wall += clock.elapsed().as_secs_f64();
             match done {
                 Ok(()) => {
@@ -742,8 +670,8 @@ impl Lockstep {
         let index = self.fractions.len() - 1;
         let mut vtk_cells: Vec<(String, Vec<f64>)> = Vec::new();
         for m in &mut self.members {
-            let cells = cell_temperatures(g, &m.carrier, false);
-            let surface = cell_temperatures(g, &m.carrier, true);
+            let cells = cell_temperatures(g, m.scheme.as_ref(), false);
+            let surface = cell_temperatures(g, m.scheme.as_ref(), true);
             // the two rows of cells beside the plane; one without a particle gives way to the other
             let section = Array2::from_shape_fn((nx, nz), |(i, k)| {
                 let (a, b) = (cells[g.idx(i, j0, k)], cells[g.idx(i, j1, k)]);
@@ -759,8 +687,8 @@ impl Lockstep {
                 .map(|fc| (g.centre(g.cell(fc.cell)), surface[fc.cell]))
                 .collect();
             m.snapshots.push(Snapshot { t_star, section, facets: fac });
-            if let (Some(files), Carrier::Particles(s)) = (self.vtk.as_mut(), &m.carrier) {
-                let p = s.samples();
+            if let (Some(files), true) = (self.vtk.as_mut(), m.particles) {
+                let p = m.scheme.samples();
                 let xyz: Vec<f64> = (0..p.len()).flat_map(|i| [p.x[i], p.y[i], p.z[i]]).collect();
                 let body = vtk::poly_points(
                     &xyz,
@@ -816,7 +744,7 @@ impl Lockstep {
                     .map(|r| r.energy_drift.abs())
                     .fold(0.0, |a: f64, b| if b.is_nan() { f64::NAN } else { a.max(b) });
             out.insert("energy_drift_max".into(), drift);
-            if matches!(m.carrier, Carrier::Particles(_)) {
+            if m.particles {
                 out.insert("phase_wrong_max".into(), m.rows.iter().map(|r| r.phase_wrong).fold(0.0, f64::max));
                 out.insert("phase_mixed_max".into(), m.rows.iter().map(|r| r.phase_mixed).fold(0.0, f64::max));
             }
@@ -926,8 +854,7 @@ impl Lockstep {
                 ),
             ],
         )?);
-        let particles: Vec<&Member> =
-            self.members.iter().filter(|m| matches!(m.carrier, Carrier::Particles(_))).collect();
+        let particles: Vec<&Member> = self.members.iter().filter(|m| m.particles).collect();
         if !particles.is_empty() {
             let s = |g: fn(&HeatRow) -> f64| series(&particles, "", &|_, r| g(r));
             files.extend(plot::panels_figure(
@@ -1030,8 +957,8 @@ pub fn keys_table() -> KeyTable {
 // src/hot_bubble.rs: HeatTable (the [heat] table of a kind = "hot-bubble" flow benchmark file); deny_unknown_fields, no renames, no flatten.
 // No nested Deserialize struct. Map with no fixed field list:
 //   schemes: BTreeMap<String, toml::Table>, [heat.schemes.LABEL] tables of free keys: "scheme" (registry name,
-//     required) plus that scheme's parameters (number, boolean or string); the two-phase finite volumes
-//     upwind, quick, bquick, vanleer take no parameters.
+//     required) plus that scheme's parameters (number, boolean or string); the finite volumes
+//     upwind, quick, bquick, vanleer take their form = "vof" (the default here) and no other.
 // The densities are the flow's rho_inner / rho_outer.
 const HEAT_KEYS: &[Key] = &[
     Key { name: "t_inner", unit: "K", default: "required", meaning: "initial temperature of the bubble (fluid 1); must be finite, positive and differ from t_outer" },
@@ -1046,7 +973,7 @@ const HEAT_KEYS: &[Key] = &[
     Key { name: "cool", unit: "-", default: "required", meaning: "T* that every interface facet must exceed for the interface to count as uniformly cool; must lie in (0, 1)" },
     Key { name: "particles_per_cell", unit: "-", default: "required", meaning: "particles per cell of the particle schemes; must be at least 1" },
     Key { name: "run", unit: "", default: "required", meaning: "scheme labels to run, in order; non-empty, no . or @ in a label, each with a [heat.schemes.LABEL] table" },
-    Key { name: "schemes", unit: "", default: "required", meaning: "the [heat.schemes.LABEL] tables: scheme names a two-phase finite volume or a particle scheme, plus its parameters" },
+    Key { name: "schemes", unit: "", default: "required", meaning: "the [heat.schemes.LABEL] tables: scheme names a scheme of the registry (a finite volume takes its form = \"vof\" here, the default, and no other parameter), plus its parameters" },
 ];
 
 #[cfg(test)]
@@ -1055,7 +982,9 @@ mod tests {
     use schemes::flow::two_phase::curvature::CurvatureCells;
     use schemes::flow::two_phase::shapes::ball_fraction;
     use schemes::flow::two_phase::solver::{Fluid, TwoPhase, TwoPhaseParams};
+    use schemes::flow::two_phase::step::scheme_step;
     use schemes::flow::two_phase::Boundary;
+    use schemes::mesh::PhaseStep;
 
     /// The `[heat]` table of the committed case.
     fn committed() -> HeatTable {
@@ -1064,36 +993,10 @@ mod tests {
         t["heat"].clone().try_into().unwrap()
     }
 
-    /// The grid's low-face velocities become the scheme flow's faces one for one, the last
-    /// periodic face a copy of the first, so a divergence-free grid field stays so.
-    #[test]
-    #[allow(clippy::needless_range_loop)]
-    fn grid_faces_become_the_scheme_flow() {
-        let g = Grid::new([4, 5, 6], 0.1, [Boundary::Periodic; 3]).unwrap();
-        let mesh = mesh_of(&g).unwrap();
-        // a divergence-free periodic field: u = sin(2 pi y / Ly) on x faces, w = cos(2 pi x / Lx)
-        let ext = g.extent();
-        let mut u = [vec![0.0; g.len()], vec![0.0; g.len()], vec![0.0; g.len()]];
-        for c in 0..g.len() {
-            let x = g.centre(g.cell(c));
-            u[0][c] = (2.0 * std::f64::consts::PI * x[1] / ext[1]).sin() + 0.3;
-            u[2][c] = (2.0 * std::f64::consts::PI * (x[0] - 0.5 * g.h) / ext[0]).cos();
-        }
-        let flow = flow_of(&g, &mesh, &u, 0.0);
-        for c in 0..g.len() {
-            let [i, j, k] = g.cell(c);
-            assert_eq!(flow.u[[i, j, k]], u[0][c]);
-            assert_eq!(flow.w[[i, j, k]], u[2][c]);
-        }
-        assert_eq!(flow.u[[4, 2, 3]], flow.u[[0, 2, 3]]);
-        assert_eq!(flow.w[[1, 2, 6]], flow.w[[1, 2, 0]]);
-        assert!(flow.max_divergence() < 1e-12, "{}", flow.max_divergence());
-    }
-
     /// Six steps of a small hot bubble (R = 4 cells, box 4R x 4R x 8R) with every scheme of the
     /// committed case: the particle schemes keep the heat to round-off, the finite volumes to
     /// the projection's tolerance; upwind, van Leer and the particles stay inside [300, 500] K,
-    /// BQUICK within 1e-4 K of them (its unresolved cells, schemes/src/flow/two_phase/heat.rs),
+    /// BQUICK within 1e-4 K of them (its unresolved cells, schemes/src/finite_volume/two_phase.rs),
     /// and QUICK, which claims no bound, leaves them; the
     /// particles start with the gas at T* = 0 and every particle in a cell of its own phase or
     /// a cut cell. Measured: |heat change| 0 (particles) and 2.7e-10 (finite volumes) of the
@@ -1119,7 +1022,7 @@ mod tests {
         let f = ball_fraction(&g, centre, r, true);
         let mut solver = TwoPhase::new(&g, params, f).unwrap();
         let mut l = Lockstep::new(&heat, &g, solver.fraction(), (centre, r), (1.0, 875.5), true, "test").unwrap();
-        for m in l.members.iter().filter(|m| matches!(m.carrier, Carrier::Particles(_))) {
+        for m in l.members.iter().filter(|m| m.particles) {
             let r0 = m.rows[0];
             assert!(r0.gas.abs() < 1e-12 && r0.phase_wrong == 0.0, "{}: {r0:?}", m.label);
         }
@@ -1128,12 +1031,13 @@ mod tests {
             let mut sweeps = Vec::new();
             let dt = solver.stable_dt();
             solver.step_recording(dt, Some(&mut sweeps)).unwrap();
-            l.step(solver.steps(), solver.time(), &f0, solver.fraction(), &u0, &sweeps, dt).unwrap();
+            let phase = PhaseStep { before: f0, after: solver.fraction().to_vec(), sweeps, dt };
+            l.step(solver.steps(), solver.time(), &scheme_step(&g, l.mesh(), &u0, phase, solver.time())).unwrap();
         }
         let metrics = l.metrics(6);
         for (m, (label, metrics)) in l.members.iter().zip(&metrics) {
             assert_eq!(&m.label, label);
-            let particles = matches!(m.carrier, Carrier::Particles(_));
+            let particles = m.particles;
             let drift = metrics["energy_drift_max"];
             let exc = metrics["excursion_max"];
             eprintln!("{}: heat change {drift:e}, excursion {exc:e} K", m.label);

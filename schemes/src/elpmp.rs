@@ -614,6 +614,7 @@ mod tests {
             initial_t: Arc::new(|p| p[0] * p[0]),
             n_pc: 1,
             bounds: (0.0, 1.0),
+            vof: None,
         }
     }
 
@@ -854,6 +855,7 @@ mod tests {
             initial_t: Arc::new(|p| 300.0 + 10.0 * (3.0 * p[0]).sin() * (1.0 + p[1])),
             n_pc: 1,
             bounds: (290.0, 320.0),
+            vof: None,
         };
         let mut params = Params::new();
         params.insert("normalisation".into(), Param::Text(norm.into()));

@@ -83,6 +83,23 @@ pub struct Problem {
     pub n_pc: usize,
     /// Physical bounds of the temperature `[T_min, T_max]` [K] (for bounded schemes).
     pub bounds: (f64, f64),
+    /// Where the phase moves with a two-phase flow's VOF: its start on the flow's cells. Every
+    /// step of such a flow carries a [`mesh::PhaseStep`], which the finite volumes follow
+    /// (`form = "vof"`); particle schemes take their phase from `phase` at the start and keep
+    /// it. `None` where the phase stays where `phase` puts it.
+    pub vof: Option<Arc<VofStart>>,
+}
+
+/// The start of a phase that moves with a two-phase flow's VOF, per cell of the flow's grid in
+/// its order ([`mesh::PhaseStep`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct VofStart {
+    /// The flow's grid.
+    pub grid: flow::two_phase::grid::Grid,
+    /// Volume fraction of phase 0.
+    pub fraction: Vec<f64>,
+    /// The cell's temperature: the mean of its two phases' weighted by heat capacity [K].
+    pub t: Vec<f64>,
 }
 
 impl Problem {
@@ -217,6 +234,12 @@ pub trait Transport: Send {
         }
         num.zip_mut_with(&den, |a, &b| *a = if b > 0.0 { *a / b } else { f64::NAN });
         num
+    }
+    /// Each sample's volume fraction of phase 0 where a sample holds both phases (the finite
+    /// volumes on a two-phase flow, `form = "vof"`); `None` where every sample is wholly of its
+    /// [`Samples::phase`].
+    fn phase_fractions(&self) -> Option<&[f64]> {
+        None
     }
     /// Everything the scheme keeps between steps that its later steps read ([`state`]), for a
     /// checkpoint; `None` where the scheme cannot be checkpointed.
@@ -497,7 +520,7 @@ pub const REGISTRY: &[Entry] = &[
         extra_passes: no_extra_pass,
         keeps_lists: keeps_no_lists,
         subcycles: never_subcycles,
-        build: |p, q| Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Upwind, p, q)?)),
+        build: |p, q| finite_volume::build(finite_volume::Variant::Upwind, p, q),
     },
     Entry {
         name: "quick",
@@ -509,7 +532,7 @@ pub const REGISTRY: &[Entry] = &[
         extra_passes: no_extra_pass,
         keeps_lists: keeps_no_lists,
         subcycles: never_subcycles,
-        build: |p, q| Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Quick, p, q)?)),
+        build: |p, q| finite_volume::build(finite_volume::Variant::Quick, p, q),
     },
     Entry {
         name: "bquick",
@@ -521,7 +544,7 @@ pub const REGISTRY: &[Entry] = &[
         extra_passes: no_extra_pass,
         keeps_lists: keeps_no_lists,
         subcycles: never_subcycles,
-        build: |p, q| Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::Bquick, p, q)?)),
+        build: |p, q| finite_volume::build(finite_volume::Variant::Bquick, p, q),
     },
     Entry {
         name: "vanleer",
@@ -533,7 +556,7 @@ pub const REGISTRY: &[Entry] = &[
         extra_passes: no_extra_pass,
         keeps_lists: keeps_no_lists,
         subcycles: never_subcycles,
-        build: |p, q| Ok(Box::new(finite_volume::FiniteVolume::new(finite_volume::Variant::VanLeer, p, q)?)),
+        build: |p, q| finite_volume::build(finite_volume::Variant::VanLeer, p, q),
     },
 ];
 
@@ -687,6 +710,7 @@ mod tests {
             initial_t: Arc::new(|_| 1.0),
             n_pc: 1,
             bounds: (1.0, 1.0),
+            vof: None,
         };
         let e = build("nope", &p, &Params::new()).err().unwrap().to_string();
         assert!(e.contains("nope") && e.contains("elpmp"), "{e}");

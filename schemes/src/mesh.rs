@@ -10,8 +10,10 @@
 //! sampled onto the faces; particles see the trilinear interpolant of the face values, which is
 //! the same path a flow solver feeds.
 
+use crate::flow::two_phase::vof::Sweep;
 use crate::SchemeError;
 use ndarray::Array3;
+use std::sync::Arc;
 
 /// What happens at both ends of an axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -183,6 +185,23 @@ pub struct Flow {
     pub w: Array3<f64>,
     /// Time these velocities belong to [s].
     pub time: f64,
+    /// Where the flow is two-phase and its phase moves: what the step these velocities belong
+    /// to did to it; `None` where the phase does not move with the flow.
+    pub phase: Option<Arc<PhaseStep>>,
+}
+
+/// What one step of a two-phase flow did to its phase, for the schemes that carry heat with
+/// it (the finite volumes' `form = "vof"`, [`crate::finite_volume::two_phase`]): the VOF volume
+/// fraction of phase 0 per cell before and after the step, in the flow grid's cell order
+/// (`i + nx (j + ny k)`, [`crate::flow::two_phase::grid`]), the step's sweeps in the order
+/// swept, and its length. The step's face velocities are the [`Flow`]'s.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhaseStep {
+    pub before: Vec<f64>,
+    pub after: Vec<f64>,
+    pub sweeps: Vec<Sweep>,
+    /// [s]
+    pub dt: f64,
 }
 
 impl Flow {
@@ -195,6 +214,7 @@ impl Flow {
             v: Array3::zeros((nx, ny + 1, nz)),
             w: Array3::zeros((nx, ny, nz + 1)),
             time: 0.0,
+            phase: None,
         }
     }
 

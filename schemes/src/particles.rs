@@ -257,6 +257,7 @@ mod tests {
             initial_t: Arc::new(|p| 300.0 + p[0]),
             n_pc,
             bounds: (300.0, 301.2),
+            vof: None,
         }
     }
 

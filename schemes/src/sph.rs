@@ -200,6 +200,7 @@ mod tests {
             initial_t: Arc::new(|p| p[0]),
             n_pc: 1,
             bounds: (0.0, 1.0),
+            vof: None,
         };
         let lattice = Sph::new(&prob, &Params::new()).unwrap();
         let mut params = Params::new();

@@ -152,6 +152,7 @@ impl super::CaseKind for Cellular {
             initial_t: Arc::new(move |p| blob(b, l, p[0], p[1], lo, hi)),
             n_pc,
             bounds: (self.t_low, self.t_high),
+            vof: None,
         })
     }
 

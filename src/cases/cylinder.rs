@@ -208,6 +208,7 @@ impl super::CaseKind for Cylinder {
             initial_t: Arc::new(move |p| if inside(p) { ti } else { to }),
             n_pc,
             bounds: (ti.min(to), ti.max(to)),
+            vof: None,
         })
     }
 

@@ -136,6 +136,7 @@ impl super::CaseKind for Gaussian {
             }),
             n_pc,
             bounds: (self.t0.min(self.t0 + self.a), self.t0.max(self.t0 + self.a)),
+            vof: None,
         })
     }
 

@@ -221,6 +221,7 @@ impl super::CaseKind for MixingLayer {
             initial_t: Arc::new(move |p| if p[1] < yc { bottom } else { top }),
             n_pc,
             bounds: (top.min(bottom), top.max(bottom)),
+            vof: None,
         })
     }
 

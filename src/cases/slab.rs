@@ -241,6 +241,7 @@ impl super::CaseKind for Slab {
             initial_t: Arc::new(move |p| if p[0] < x_i { tg } else { tl }),
             n_pc,
             bounds: (tg.min(tl), tg.max(tl)),
+            vof: None,
         })
     }
 

@@ -109,6 +109,7 @@ mod tests {
             initial_t: Arc::new(move |p| if p[0] > x_i { 301.0 } else { 300.0 }),
             n_pc: 1,
             bounds: (300.0, 301.0),
+            vof: None,
         }
     }
 

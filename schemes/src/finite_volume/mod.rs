@@ -88,13 +88,20 @@
 //! the heat content then changes by `sum_f u_f A T_f ((rho c)_R - (rho c)_L)` over the faces
 //! between phases, which the study reports as the energy drift. Where one material fills the
 //! mesh, both forms solve the same equation, the split one to second order in `dt`.
-//! A step costs three RK3 steps. No other parameter: each variant rejects any other.
+//! A step costs three RK3 steps.
+//!
+//! Where the phase moves with a two-phase flow's VOF ([`Problem::vof`], the hot bubble), the
+//! cells' capacities move with it and the variants take `form = "vof"` instead, the default
+//! there and the only form allowed ([`two_phase`]): the heat carried with the VOF's own
+//! phase-volume fluxes, read from each step's [`crate::mesh::PhaseStep`]. No other parameter:
+//! each variant rejects any other.
 
 mod bquick;
 mod fractions;
 mod quick;
 mod stable_step;
 mod sweep;
+pub mod two_phase;
 mod upwind;
 mod van_leer;
 
@@ -121,6 +128,13 @@ pub enum Variant {
 }
 
 impl Variant {
+    pub const ALL: [Variant; 4] = [Variant::Upwind, Variant::Quick, Variant::Bquick, Variant::VanLeer];
+
+    /// The variant of registry name `name`.
+    pub fn named(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|v| v.name() == name)
+    }
+
     /// Registry name.
     pub fn name(self) -> &'static str {
         match self {
@@ -129,6 +143,27 @@ impl Variant {
             Variant::Bquick => "bquick",
             Variant::VanLeer => "vanleer",
         }
+    }
+
+    /// Spatial order of the variant's faces in smooth regions.
+    pub fn formal_order(self) -> f64 {
+        match self {
+            Variant::Upwind => 1.0,
+            Variant::Quick | Variant::Bquick => 3.0,
+            Variant::VanLeer => 2.0,
+        }
+    }
+}
+
+/// Build `variant` for `problem` with `params`: on a problem whose phase moves with a two-phase
+/// flow's VOF ([`Problem::vof`]), or with `form = "vof"`, the two-phase heat
+/// ([`two_phase::VofForm`]); otherwise [`FiniteVolume`].
+pub fn build(variant: Variant, problem: &Problem, params: &Params) -> Result<Box<dyn Transport>, SchemeError> {
+    let vof_form = matches!(params.get("form"), Some(crate::Param::Text(f)) if f == "vof");
+    if problem.vof.is_some() || vof_form {
+        Ok(Box::new(two_phase::VofForm::new(variant, problem, params)?))
+    } else {
+        Ok(Box::new(FiniteVolume::new(variant, problem, params)?))
     }
 }
 
@@ -237,7 +272,8 @@ impl Split {
 }
 
 impl FiniteVolume {
-    /// Build `variant` for `problem`; no parameters are accepted.
+    /// Build `variant` for `problem` with `params`: `interface` (`staircase`, `fractions`) and
+    /// `form` (`conservative`, `advective`; `vof` is [`two_phase::VofForm`], [`build`]).
     pub fn new(variant: Variant, problem: &Problem, params: &Params) -> Result<Self, SchemeError> {
         let mut reader = ParamReader::new(variant.name(), params);
         let use_fractions = reader.choice("interface", &["staircase", "fractions"], 0)? == 1;
@@ -520,11 +556,7 @@ impl Transport for FiniteVolume {
     }
 
     fn formal_order(&self) -> f64 {
-        match self.variant {
-            Variant::Upwind => 1.0,
-            Variant::Quick | Variant::Bquick => 3.0,
-            Variant::VanLeer => 2.0,
-        }
+        self.variant.formal_order()
     }
 
     /// The convex-combination limit `1 / max_c s_c` of the variant (module doc: the

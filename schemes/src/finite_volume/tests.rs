@@ -17,7 +17,7 @@ fn problem(
     initial_t: Field<f64>,
     bounds: (f64, f64),
 ) -> Problem {
-    Problem { mesh, materials, phase, initial_t, n_pc: 1, bounds }
+    Problem { mesh, materials, phase, initial_t, n_pc: 1, bounds, vof: None }
 }
 
 fn fv(v: Variant, p: &Problem) -> FiniteVolume {

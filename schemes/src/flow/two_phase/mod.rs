@@ -6,8 +6,10 @@
 //! advection), [`curvature`] (height functions), [`momentum`] (mass-consistent momentum
 //! advection), [`viscosity`] (the implicit stress operator), [`multigrid`] (the pressure
 //! Poisson solver), [`solver`] (the step that joins them), [`refine`] (a state carried to a grid twice as fine), [`shapes`] (initial fractions),
-//! [`diagnostics`] (volume, centroid, velocity, perimeter), [`heat`] (a temperature carried
-//! by the VOF's fluxes). The flow benchmarks that verify it (Hysing's bubble, the static
+//! [`diagnostics`] (volume, centroid, velocity, perimeter). [`step`] hands the schemes a step's velocities
+//! and what it did to the phase ([`crate::mesh::PhaseStep`]: the fractions, the VOF's sweeps); the
+//! heat carried by the VOF's fluxes is a transport scheme,
+//! [`crate::finite_volume::two_phase`]. The flow benchmarks that verify it (Hysing's bubble, the static
 //! drop, the 3D rising bubble) are `studies/flow/*.toml`.
 
 // stencil code indexes several arrays by the same axis and cell: the index loops say it plainly
@@ -16,13 +18,13 @@
 pub mod curvature;
 pub mod diagnostics;
 pub mod grid;
-pub mod heat;
 pub mod momentum;
 pub mod multigrid;
 pub mod pcg;
 pub mod refine;
 pub mod shapes;
 pub mod solver;
+pub mod step;
 pub mod viscosity;
 pub mod vof;
 

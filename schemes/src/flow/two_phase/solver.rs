@@ -356,7 +356,7 @@ impl TwoPhase {
     }
 
     /// [`Self::step`], appending the VOF's sweeps of the step to `sweeps` (in the order swept)
-    /// for what moves with the interface ([`super::heat`]): the step's fractions moved from
+    /// for what moves with the interface ([`crate::mesh::PhaseStep`]): the step's fractions moved from
     /// [`Self::fraction`] before it to [`Self::fraction`] after it in the face velocities
     /// [`Self::velocity`] had before it.
     pub fn step_recording(&mut self, dt: f64, sweeps: Option<&mut Vec<vof::Sweep>>) -> Result<StepReport, SchemeError> {

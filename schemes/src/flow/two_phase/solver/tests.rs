@@ -151,44 +151,6 @@ fn hysing_coarse() -> (Grid, TwoPhase) {
     (g, s)
 }
 
-/// The heat of a hot bubble rising on the solver (Hysing's case 1 at h = 1/20, with the
-/// hot-bubble case's capacities and conductivities), advanced with the sweeps each step
-/// records: the sweeps reproduce the solver's new fractions bit for bit (or `advance`
-/// refuses), the total heat changes only by what the projection leaves of the divergence
-/// (measured 9.8e-13 relative over 40 steps, tolerance `|D u| dt` <= 1e-10), and the
-/// temperature stays in `[300, 500]` K.
-#[test]
-fn a_hot_bubble_rising_keeps_its_heat() {
-    use crate::flow::two_phase::heat::{Heat, Thermal};
-    let (g, mut s) = hysing_coarse();
-    let f = s.fraction();
-    let t0: Vec<f64> = f.iter().map(|&x| if x > 0.5 { 500.0 } else { 300.0 }).collect();
-    let mut heat = Heat::new(
-        crate::finite_volume::Variant::Upwind,
-        &g,
-        Thermal { rho_c: 1014.0, k: 0.0338 },
-        Thermal { rho_c: 875.5 * 1900.0, k: 0.13 },
-        t0,
-    )
-    .unwrap();
-    let e0 = heat.energy(&g, s.fraction());
-    let (mut drift, mut excursion) = (0.0f64, 0.0f64);
-    for _ in 0..40 {
-        let (start, u) = (s.fraction().to_vec(), s.velocity().clone());
-        let mut sweeps = Vec::new();
-        let dt = s.stable_dt().min(0.9 * heat.stable_dt(&g, &start));
-        s.step_recording(dt, Some(&mut sweeps)).unwrap();
-        heat.advance(&g, &start, s.fraction(), &u, &sweeps, dt).unwrap();
-        drift = drift.max(((heat.energy(&g, s.fraction()) - e0) / e0).abs());
-        for &t in heat.temperature() {
-            excursion = excursion.max(300.0 - t).max(t - 500.0);
-        }
-    }
-    eprintln!("hot bubble on the solver: heat drift {drift:e}, excursion {excursion:e} K");
-    assert!(drift < 1e-11, "heat changed by {drift}");
-    assert!(excursion < 1e-9, "outside [300, 500] K by {excursion} K");
-}
-
 /// Same bits whatever the thread count: a rising bubble between walls, 10 steps.
 #[test]
 fn same_bits_on_one_and_two_threads() {

@@ -1,6 +1,9 @@
 //! Heat carried by the two-phase flow: the temperature of a finite volume whose heat capacity
 //! moves with the interface, transported with the VOF's own phase-volume fluxes so that the
-//! heat of each phase goes where its volume goes.
+//! heat of each phase goes where its volume goes. It is the finite volumes' `form = "vof"`
+//! ([`VofForm`], a [`Transport`] scheme like any other): built where the problem's phase moves
+//! with a two-phase flow ([`Problem::vof`]), it takes each step of the flow from the
+//! [`PhaseStep`] the step's [`Flow`] carries.
 //!
 //! # Equations
 //!
@@ -98,10 +101,14 @@
 //! of this capacity ratio, which the hot-bubble comparison is to measure against the particle
 //! schemes.
 
-use super::grid::Grid;
-use super::vof::{self, Sweep};
-use crate::finite_volume::Variant;
-use crate::{compensated_sum, SchemeError, State};
+// stencil code indexes several arrays by the same axis and cell: the index loops say it plainly
+#![allow(clippy::needless_range_loop)]
+
+use super::Variant;
+use crate::flow::two_phase::grid::Grid;
+use crate::flow::two_phase::vof::{self, Sweep};
+use crate::mesh::{Boundary, Flow, PhaseStep};
+use crate::{compensated_sum, Param, ParamReader, Params, Problem, Samples, SchemeError, State, Transport, Work};
 use rayon::prelude::*;
 
 /// Heat capacity per volume and conductivity of one fluid.
@@ -404,6 +411,202 @@ struct Faces {
 impl Faces {
     fn iter(&self) -> std::slice::Iter<'_, (usize, f64)> {
         self.nb[..self.len].iter()
+    }
+}
+
+/// Refuses what `variant` with `form = "vof"` does not take: any `form` but `vof` (its
+/// default, where the phase moves with the flow), any other parameter. For a case to refuse
+/// them before it runs.
+pub fn check_params(variant: Variant, params: &Params) -> Result<(), SchemeError> {
+    let name = variant.name();
+    if let Some(form) = params.get("form").filter(|p| **p != Param::Text("vof".into())) {
+        return Err(SchemeError::BadParam {
+            scheme: name.into(),
+            key: "form".into(),
+            msg: format!(
+                "here the phase moves with the flow's VOF, so the heat must follow its fluxes (`vof`, the default \
+                 here); got {form}, which keeps each cell's fluid where it started"
+            ),
+        });
+    }
+    let mut reader = ParamReader::new(name, params);
+    reader.choice("form", &["vof"], 0)?;
+    reader.finish()
+}
+
+/// The two-phase heat as a transport scheme: the finite volume `variant` with `form = "vof"`
+/// (module docs). Its samples are the cells of the flow's grid, in the grid's order, each
+/// with the fraction of phase 0 it holds ([`Transport::phase_fractions`]).
+pub struct VofForm {
+    heat: Heat,
+    grid: Grid,
+    /// Fraction of phase 0 after the last step.
+    f: Vec<f64>,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+    /// Heat capacity `C(f) V` [J/K].
+    w: Vec<f64>,
+    /// Phase 0 where `f > 1/2`, else 1.
+    phase: Vec<u8>,
+    /// Cell updates of the last step: every sweep's and the conduction's.
+    updates: u64,
+}
+
+impl VofForm {
+    /// `variant` on `problem`, whose phase moves with the flow's VOF ([`Problem::vof`]): phase
+    /// 0 of `problem.materials` is the fraction's fluid, phase 1 the other. Refuses a problem
+    /// without a VOF start, a `form` other than `vof`, any other parameter, a mesh that is not
+    /// the flow grid's, and what [`Heat::new`] refuses.
+    pub fn new(variant: Variant, problem: &Problem, params: &Params) -> Result<Self, SchemeError> {
+        let name = variant.name();
+        let setup = |msg: String| SchemeError::Setup(format!("{name} (form = \"vof\"): {msg}"));
+        let Some(start) = problem.vof.as_deref() else {
+            return Err(SchemeError::BadParam {
+                scheme: name.into(),
+                key: "form".into(),
+                msg: "`vof` follows a two-phase flow's VOF step, and this case's phase does not move with a flow"
+                    .into(),
+            });
+        };
+        check_params(variant, params)?;
+        let grid = start.grid.clone();
+        let mesh = &problem.mesh;
+        let walls = |b: Boundary| b == Boundary::Wall;
+        if mesh.n != grid.n || (0..3).any(|a| walls(mesh.bc[a]) != grid.bc[a].is_wall()) {
+            return Err(setup(format!(
+                "the mesh ({:?} cells, {:?}) is not the flow's grid ({:?} cells, {:?})",
+                mesh.n, mesh.bc, grid.n, grid.bc
+            )));
+        }
+        if start.fraction.len() != grid.len() || start.t.len() != grid.len() {
+            return Err(setup(format!(
+                "the VOF start has {} fractions and {} temperatures for {} cells",
+                start.fraction.len(),
+                start.t.len(),
+                grid.len()
+            )));
+        }
+        let [inner, outer] = match problem.materials.as_slice() {
+            [a, b] => [a, b].map(|m| Thermal { rho_c: m.rho * m.c, k: m.k }),
+            m => return Err(setup(format!("needs two materials (phase 0 the fraction's fluid), got {}", m.len()))),
+        };
+        let heat = Heat::new(variant, &grid, inner, outer, start.t.clone())?;
+        let centres: Vec<[f64; 3]> = (0..grid.len()).map(|c| grid.centre(grid.cell(c))).collect();
+        let mut scheme = Self {
+            heat,
+            f: Vec::new(),
+            x: centres.iter().map(|p| p[0]).collect(),
+            y: centres.iter().map(|p| p[1]).collect(),
+            z: centres.iter().map(|p| p[2]).collect(),
+            w: Vec::new(),
+            phase: Vec::new(),
+            grid,
+            updates: 0,
+        };
+        scheme.take_fraction(start.fraction.clone());
+        Ok(scheme)
+    }
+
+    /// The fraction after a step, and the capacities and phases that follow from it.
+    fn take_fraction(&mut self, f: Vec<f64>) {
+        let v = self.grid.cell_volume();
+        self.w = f.iter().map(|&x| self.heat.capacity(x) * v).collect();
+        self.phase = f.iter().map(|&x| u8::from(x <= 0.5)).collect();
+        self.f = f;
+    }
+
+    /// The flow's face velocities in the grid's layout (the low face of every cell).
+    fn face_velocities(&self, flow: &Flow) -> [Vec<f64>; 3] {
+        let g = &self.grid;
+        let arrays = [&flow.u, &flow.v, &flow.w];
+        std::array::from_fn(|a| (0..g.len()).map(|c| arrays[a][g.cell(c)]).collect())
+    }
+
+    /// The flow's phase step, refused where there is none or it does not start from this
+    /// scheme's fraction.
+    fn phase_step<'a>(&self, flow: &'a Flow) -> Result<&'a PhaseStep, SchemeError> {
+        let name = self.heat.variant.name();
+        let step = flow.phase.as_deref().ok_or_else(|| {
+            SchemeError::Setup(format!(
+                "{name} (form = \"vof\"): the flow's step carries no phase step (not a two-phase flow)"
+            ))
+        })?;
+        if step.before.len() != self.f.len() || step.before.iter().zip(&self.f).any(|(a, b)| a.to_bits() != b.to_bits())
+        {
+            return Err(SchemeError::Setup(format!(
+                "{name} (form = \"vof\"): the flow's step does not start from the fractions of this scheme's last step"
+            )));
+        }
+        Ok(step)
+    }
+}
+
+impl Transport for VofForm {
+    fn name(&self) -> &'static str {
+        self.heat.variant.name()
+    }
+
+    fn formal_order(&self) -> f64 {
+        self.heat.variant.formal_order()
+    }
+
+    /// As the finite volumes: all but QUICK; on this form the bounds are measured (module docs).
+    fn claims_bounded(&self) -> bool {
+        self.heat.variant != Variant::Quick
+    }
+
+    /// The conduction limit with the step's new fractions ([`Heat::stable_dt`]); the advection
+    /// follows the flow's own Courant limit.
+    fn stable_dt(&self, flow: &Flow) -> f64 {
+        let f = flow.phase.as_deref().map_or(&self.f, |s| &s.after);
+        self.heat.stable_dt(&self.grid, f)
+    }
+
+    /// The flow's whole step: `dt` must be the [`PhaseStep`]'s (its sweeps cannot be split).
+    fn advance(&mut self, flow: &Flow, dt: f64) -> Result<(), SchemeError> {
+        let step = self.phase_step(flow)?;
+        if dt.to_bits() != step.dt.to_bits() {
+            return Err(SchemeError::Setup(format!(
+                "{} (form = \"vof\"): a step of {dt:e} s on the flow's step of {:e} s: the heat follows the VOF's \
+                 sweeps, which cannot be split (its conduction limit is {:e} s)",
+                self.name(),
+                step.dt,
+                self.heat.stable_dt(&self.grid, &step.after)
+            )));
+        }
+        let u = self.face_velocities(flow);
+        self.heat.advance(&self.grid, &step.before, &step.after, &u, &step.sweeps, dt)?;
+        self.updates = (self.grid.len() * (step.sweeps.len() + 1)) as u64;
+        let after = step.after.clone();
+        self.take_fraction(after);
+        Ok(())
+    }
+
+    fn samples(&self) -> Samples<'_> {
+        Samples { x: &self.x, y: &self.y, z: &self.z, t: self.heat.temperature(), w: &self.w, phase: &self.phase }
+    }
+
+    fn phase_fractions(&self) -> Option<&[f64]> {
+        Some(&self.f)
+    }
+
+    fn work(&self) -> Work {
+        Work { pairs: 0, cell_updates: self.updates }
+    }
+
+    /// The temperatures, the switch counts and the fraction they belong to.
+    fn state(&self) -> Option<State> {
+        Some(self.heat.state().real("f", self.f.clone()))
+    }
+
+    fn restore(&mut self, state: State) -> Result<(), SchemeError> {
+        let mut state = state;
+        state.expect(self.name())?;
+        let f = state.take_reals("f", Some(self.f.len()))?;
+        self.heat.restore(state)?;
+        self.take_fraction(f);
+        Ok(())
     }
 }
 

@@ -5,9 +5,14 @@
 
 use super::*;
 use crate::finite_volume::Variant;
+use crate::flow::two_phase::curvature::CurvatureCells;
 use crate::flow::two_phase::grid::Boundary;
 use crate::flow::two_phase::shapes::ball_fraction;
+use crate::flow::two_phase::solver::{Fluid, TwoPhase, TwoPhaseParams};
+use crate::flow::two_phase::step::{mesh_of, scheme_step};
 use crate::flow::two_phase::vof;
+use crate::{Material, VofStart};
+use std::sync::Arc;
 
 const GAS: Thermal = Thermal { rho_c: 1014.0, k: 0.0338 };
 const LIQUID: Thermal = Thermal { rho_c: 875.5 * 1900.0, k: 0.13 };
@@ -279,4 +284,128 @@ fn a_hot_ball_in_3d_keeps_its_heat_and_bounds() {
     let worst = heat.temperature().iter().map(|t| (t - 400.0).abs()).fold(0.0, f64::max);
     eprintln!("3D uniform temperature: largest departure {worst:e} K");
     assert!(worst < 1e-9, "a uniform 400 K departed by {worst} K");
+}
+
+/// A problem whose phase moves with a flow on `g`: the hot-bubble case's two fluids
+/// ([`GAS`] inside, [`LIQUID`] outside, as materials of density 1 and their `rho c` as specific
+/// heat), starting from the fraction `f` and the temperatures `t`.
+fn vof_problem(g: &Grid, f: &[f64], t: Vec<f64>) -> Problem {
+    let material = |name: &str, th: Thermal| Material { name: name.into(), rho: 1.0, k: th.k, c: th.rho_c };
+    Problem {
+        mesh: mesh_of(g).unwrap(),
+        materials: vec![material("gas", GAS), material("liquid", LIQUID)],
+        phase: Arc::new(|_| 0),
+        initial_t: Arc::new(|_| T_GAS),
+        n_pc: 1,
+        bounds: (T_LIQUID, T_GAS),
+        vof: Some(Arc::new(VofStart { grid: g.clone(), fraction: f.to_vec(), t })),
+    }
+}
+
+/// Hysing's case 1 at h = 1/20 on the two-phase solver.
+fn hysing_coarse() -> (Grid, TwoPhase) {
+    let g = Grid::new([20, 40, 1], 1.0 / 20.0, [Boundary::FreeSlip, Boundary::NoSlip, Boundary::Periodic]).unwrap();
+    let params = TwoPhaseParams {
+        inner: Fluid { rho: 100.0, mu: 1.0 },
+        outer: Fluid { rho: 1000.0, mu: 10.0 },
+        sigma: 24.5,
+        gravity: [0.0, -0.98, 0.0],
+        cfl: 0.25,
+        dt_max: 0.01,
+        divergence_tol: 1e-10,
+        viscous_tol: 1e-10,
+        curvature_cells: CurvatureCells::Neighbours,
+    };
+    let f = ball_fraction(&g, [0.5, 0.5, 0.0], 0.25, true);
+    let s = TwoPhase::new(&g, params, f).unwrap();
+    (g, s)
+}
+
+/// The heat of a hot bubble rising on the solver (Hysing's case 1 at h = 1/20, with the
+/// hot-bubble case's capacities and conductivities), built from the registry as every scheme
+/// is (`upwind` on a problem whose phase moves with the flow: its `form = "vof"`) and stepped by
+/// the solver's steps as the schemes read them ([`scheme_step`]): the recorded sweeps
+/// reproduce the solver's new fractions bit for bit (or the step is refused), the total heat
+/// changes only by what the projection leaves of the divergence (measured 9.8e-13 relative
+/// over 40 steps, tolerance `|D u| dt` <= 1e-10), and the temperature stays in `[300, 500]` K.
+#[test]
+fn a_hot_bubble_rising_on_the_solver_keeps_its_heat() {
+    let (g, mut s) = hysing_coarse();
+    let mesh = mesh_of(&g).unwrap();
+    let t0: Vec<f64> = s.fraction().iter().map(|&x| if x > 0.5 { T_GAS } else { T_LIQUID }).collect();
+    let mut heat = crate::build("upwind", &vof_problem(&g, s.fraction(), t0), &Params::new()).unwrap();
+    assert_eq!(heat.phase_fractions(), Some(s.fraction()));
+    let energy = |h: &dyn Transport| {
+        let p = h.samples();
+        compensated_sum(p.w.iter().zip(p.t).map(|(w, t)| w * t))
+    };
+    let e0 = energy(heat.as_ref());
+    let (mut drift, mut excursion) = (0.0f64, 0.0f64);
+    for _ in 0..40 {
+        let (start, u) = (s.fraction().to_vec(), s.velocity().clone());
+        let mut sweeps = Vec::new();
+        let dt = s.stable_dt().min(0.9 * heat.stable_dt(&Flow::at_rest(&mesh)));
+        s.step_recording(dt, Some(&mut sweeps)).unwrap();
+        let phase = PhaseStep { before: start, after: s.fraction().to_vec(), sweeps, dt };
+        heat.advance(&scheme_step(&g, &mesh, &u, phase, s.time()), dt).unwrap();
+        assert_eq!(heat.phase_fractions(), Some(s.fraction()));
+        drift = drift.max(((energy(heat.as_ref()) - e0) / e0).abs());
+        for &t in heat.samples().t {
+            excursion = excursion.max(T_LIQUID - t).max(t - T_GAS);
+        }
+    }
+    eprintln!("hot bubble on the solver: heat drift {drift:e}, excursion {excursion:e} K");
+    assert!(drift < 1e-11, "heat changed by {drift}");
+    assert!(excursion < 1e-9, "outside [300, 500] K by {excursion} K");
+}
+
+/// The form's refusals, each naming what is wrong: `vof` where the phase does not move,
+/// another form where it does, another parameter, a flow step without a phase step, a part
+/// of the flow's step, a step that does not start from the scheme's fraction, and a state of
+/// another scheme; a state taken and restored steps on bit for bit.
+#[test]
+fn the_vof_form_refuses_what_is_not_the_flows_step() {
+    let (g, mut s) = hysing_coarse();
+    let mesh = mesh_of(&g).unwrap();
+    let problem = vof_problem(&g, s.fraction(), tied(s.fraction()));
+    let vof_param = Params::from([("form".to_string(), Param::Text("vof".into()))]);
+    let fixed = Problem { vof: None, ..problem.clone() };
+    let err = |r: Result<Box<dyn Transport>, SchemeError>| r.err().expect("refused").to_string();
+    let e = err(crate::build("bquick", &fixed, &vof_param));
+    assert!(e.contains("`form`") && e.contains("does not move"), "{e}");
+    for form in ["conservative", "advective"] {
+        let p = Params::from([("form".to_string(), Param::Text(form.into()))]);
+        let e = err(crate::build("bquick", &problem, &p));
+        assert!(e.contains("`form`") && e.contains(form), "{e}");
+    }
+    let p = Params::from([("interface".to_string(), Param::Text("fractions".into()))]);
+    assert!(err(crate::build("bquick", &problem, &p)).contains("`interface`"));
+
+    let mut heat = crate::build("bquick", &problem, &vof_param).unwrap();
+    let (start, u) = (s.fraction().to_vec(), s.velocity().clone());
+    let mut sweeps = Vec::new();
+    let dt = s.stable_dt();
+    s.step_recording(dt, Some(&mut sweeps)).unwrap();
+    let phase = PhaseStep { before: start.clone(), after: s.fraction().to_vec(), sweeps, dt };
+    let flow = scheme_step(&g, &mesh, &u, phase.clone(), s.time());
+    let before = heat.samples().t.to_vec();
+    let no_phase = Flow { phase: None, ..flow.clone() };
+    assert!(heat.advance(&no_phase, dt).unwrap_err().to_string().contains("no phase step"));
+    assert!(heat.advance(&flow, 0.5 * dt).unwrap_err().to_string().contains("cannot be split"));
+    let mut shifted = phase.clone();
+    shifted.before[0] += 1e-3;
+    let shifted = Flow { phase: Some(Arc::new(shifted)), ..flow.clone() };
+    assert!(heat.advance(&shifted, dt).unwrap_err().to_string().contains("does not start from"));
+    assert_eq!(heat.samples().t, before.as_slice(), "a refused step changes nothing");
+
+    let state = heat.state().unwrap();
+    heat.advance(&flow, dt).unwrap();
+    let mut again = crate::build("bquick", &problem, &vof_param).unwrap();
+    let mut upwind = crate::build("upwind", &problem, &Params::new()).unwrap();
+    assert!(upwind.restore(state.clone()).is_err(), "a state of bquick restores upwind");
+    again.restore(state).unwrap();
+    again.advance(&flow, dt).unwrap();
+    let bits = |h: &dyn Transport| h.samples().t.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(again.as_ref()), bits(heat.as_ref()));
+    assert_eq!(again.phase_fractions(), Some(s.fraction()));
 }
