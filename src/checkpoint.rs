@@ -8,7 +8,7 @@
 //! - the two-phase solver ([`schemes::flow::two_phase::solver::TwoPhaseState`]): its grid
 //!   (refined or not, `flow.refine_at`), fractions, face velocities, pressure (the next
 //!   projection's first guess), reference density, time, step count, last curvature;
-//! - the time loop's own ([`crate::flow_bench::Progress`]): the series so far, the snapshots,
+//! - the time loop's own (the flow benchmark's `Progress`, any serde type here): the series so far, the snapshots,
 //!   the snapshot and refinement times not yet reached, the step it was refined at, the next
 //!   progress line, the step times and wall time so far;
 //! - the hot bubble's schemes ([`crate::hot_bubble::LockstepState`]): each scheme's own state
@@ -36,10 +36,11 @@
 //! without; the time spent writing checkpoints is not counted in the run's wall times. The
 //! folder is removed once the study's results are written.
 
-use crate::flow_bench::{Benchmark, Progress};
 use crate::hot_bubble::{Lockstep, LockstepState};
 use anyhow::{anyhow, bail, Context, Result};
 use schemes::flow::two_phase::solver::{TwoPhase, TwoPhaseParams, TwoPhaseState};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -48,39 +49,36 @@ pub const FORMAT: &str = "elpmp-bench checkpoint 2";
 
 /// The study a checkpoint belongs to: a run is taken up only by the same.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-struct Study {
-    binary: String,
-    case: String,
-    case_text: String,
+pub struct Study {
+    /// The build ([`crate::build::identity`]).
+    pub binary: String,
+    /// The case (variant included), and the text of its file.
+    pub case: String,
+    pub case_text: String,
     /// The `--param` overrides and the schemes run (the summary's labels).
-    overrides: Vec<String>,
-    schemes: Vec<String>,
-    resolutions: Vec<usize>,
-    vtk: bool,
+    pub overrides: Vec<String>,
+    pub schemes: Vec<String>,
+    pub resolutions: Vec<usize>,
+    pub vtk: bool,
 }
 
-/// One resolution's run at a step.
+/// One resolution's run at a step: the solver, the time loop's own state `P`, the schemes.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
-pub struct RunState {
+pub struct RunState<P> {
     pub solver: TwoPhaseState,
-    pub progress: Progress,
+    pub progress: P,
     pub heat: Option<LockstepState>,
 }
 
-impl RunState {
+impl<P> RunState<P> {
     /// The state of a run: its solver, loop and schemes.
-    pub fn of(solver: &TwoPhase, progress: Progress, heat: Option<&Lockstep>) -> Result<Self> {
+    pub fn of(solver: &TwoPhase, progress: P, heat: Option<&Lockstep>) -> Result<Self> {
         Ok(RunState { solver: solver.state(), progress, heat: heat.map(Lockstep::state).transpose()? })
     }
 
     /// The solver of `params` and the loop this state holds, and the schemes of `heat` (built
     /// as the run built them) set to it; `path` names the checkpoint in a refusal.
-    pub fn restore(
-        self,
-        params: TwoPhaseParams,
-        heat: Option<&mut Lockstep>,
-        path: &Path,
-    ) -> Result<(TwoPhase, Progress)> {
+    pub fn restore(self, params: TwoPhaseParams, heat: Option<&mut Lockstep>, path: &Path) -> Result<(TwoPhase, P)> {
         let at = |e: &dyn std::fmt::Display| anyhow!("{}: cannot take up the checkpoint: {e}", path.display());
         let solver = TwoPhase::from_state(params, self.solver).map_err(|e| at(&e))?;
         match (heat, self.heat) {
@@ -96,11 +94,11 @@ impl RunState {
 }
 
 #[derive(serde::Serialize, serde::Deserialize)]
-struct File {
+struct File<P> {
     format: String,
     study: Study,
     resolution: usize,
-    state: RunState,
+    state: RunState<P>,
 }
 
 /// What a checkpoint says of the run it keeps: the study it belongs to and its resolution
@@ -155,27 +153,13 @@ pub struct Checkpoints {
 }
 
 impl Checkpoints {
-    /// The checkpoints of benchmark `b` at `resolutions` (with VTK files or not) whose results
-    /// go to `out`, one every `every` seconds [s] of a run.
-    pub fn beside(out: &Path, b: &Benchmark, resolutions: &[usize], vtk: bool, every: f64) -> Result<Self> {
+    /// The checkpoints of `study` whose results go to `out`, one every `every` seconds [s] of
+    /// a run.
+    pub fn beside(out: &Path, study: Study, every: f64) -> Result<Self> {
         if !(every.is_finite() && every >= 0.0) {
             bail!("--checkpoint-every: {every} is not a number of seconds >= 0");
         }
-        let case_text =
-            std::fs::read_to_string(&b.path).with_context(|| format!("cannot read {}", b.path.display()))?;
-        Ok(Checkpoints {
-            dir: crate::resume::folder_beside(out),
-            every,
-            study: Study {
-                binary: crate::build::identity()?,
-                case: b.name.clone(),
-                case_text,
-                overrides: b.overrides.clone(),
-                schemes: b.labels().into_iter().map(String::from).collect(),
-                resolutions: resolutions.to_vec(),
-                vtk,
-            },
-        })
+        Ok(Checkpoints { dir: crate::resume::folder_beside(out), every, study })
     }
 
     /// The checkpoint of resolution `n`.
@@ -189,7 +173,7 @@ impl Checkpoints {
     }
 
     /// Keep resolution `n`'s run at `state` (written aside, then renamed over the last).
-    pub fn keep(&self, n: usize, state: RunState) -> Result<()> {
+    pub fn keep<P: Serialize>(&self, n: usize, state: RunState<P>) -> Result<()> {
         std::fs::create_dir_all(&self.dir).with_context(|| format!("cannot create {}", self.dir.display()))?;
         let path = self.path(n);
         let file = File { format: FORMAT.into(), study: self.study.clone(), resolution: n, state };
@@ -202,7 +186,7 @@ impl Checkpoints {
     /// Resolution `n`'s run as an interrupted run of this same study kept it, if it did. A
     /// checkpoint of another study is noted and left (the run's own replaces it); one that
     /// cannot be read is refused naming it.
-    pub fn take(&self, n: usize) -> Result<Option<RunState>> {
+    pub fn take<P: DeserializeOwned>(&self, n: usize) -> Result<Option<RunState<P>>> {
         let path = self.path(n);
         if !path.exists() {
             return Ok(None);
@@ -256,7 +240,7 @@ impl Checkpoints {
             };
             return note(&format!("not of this study (it differs in {}); it is {kept}", differs.join(", ")));
         }
-        let file: File = ciborium::from_reader(&bytes[..]).map_err(damaged)?;
+        let file: File<P> = ciborium::from_reader(&bytes[..]).map_err(damaged)?;
         Ok(Some(file.state))
     }
 

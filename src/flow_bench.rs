@@ -18,7 +18,7 @@
 
 use crate::cases::keys::{Key, KeyTable};
 use crate::check::Measure;
-use crate::checkpoint::{Checkpoints, RunState};
+use crate::checkpoint::{self, Checkpoints, RunState};
 use crate::hot_bubble::{HeatTable, Lockstep};
 use crate::report::{self, plot, vtk};
 use anyhow::{anyhow, bail, Context, Result};
@@ -543,6 +543,22 @@ impl Benchmark {
     /// The summary's scheme labels: the solver's, then the hot bubble's schemes.
     pub fn labels(&self) -> Vec<&str> {
         std::iter::once(SOLVER).chain(self.heat.iter().flat_map(|h| h.run.iter().map(String::as_str))).collect()
+    }
+
+    /// The study its checkpoints belong to ([`crate::checkpoint`]) at `resolutions`, with VTK
+    /// files or not.
+    pub fn checkpoint_study(&self, resolutions: &[usize], vtk: bool) -> Result<checkpoint::Study> {
+        let case_text =
+            std::fs::read_to_string(&self.path).with_context(|| format!("cannot read {}", self.path.display()))?;
+        Ok(checkpoint::Study {
+            binary: crate::build::identity()?,
+            case: self.name.clone(),
+            case_text,
+            overrides: self.overrides.clone(),
+            schemes: self.labels().into_iter().map(String::from).collect(),
+            resolutions: resolutions.to_vec(),
+            vtk,
+        })
     }
 }
 

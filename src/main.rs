@@ -7,6 +7,7 @@ mod against;
 mod bench;
 mod build;
 mod case;
+mod case_reference;
 mod cases;
 mod check;
 mod checkpoint;
@@ -530,7 +531,7 @@ fn run_flow_study(a: &StudyArgs, path: &std::path::Path, variant: Option<&str>) 
     for p in &a.params {
         command += &format!(" --param {p}");
     }
-    let keep = checkpoint::Checkpoints::beside(&out, &b, &resolutions, a.vtk, a.checkpoint_every)?;
+    let keep = checkpoint::Checkpoints::beside(&out, b.checkpoint_study(&resolutions, a.vtk)?, a.checkpoint_every)?;
     let heat_labels: Option<Vec<String>> = b.heat.as_ref().map(|h| h.run.clone());
     let fingerprint = record_fingerprint(
         !a.as_fingerprint,
@@ -610,8 +611,11 @@ fn flow_split(a: &StudyArgs, b: &flow_bench::Benchmark, resolutions: &[usize]) -
         ));
     };
     std::fs::create_dir_all(&parts).with_context(|| format!("cannot create {}", parts.display()))?;
-    let keep =
-        checkpoint::Checkpoints::beside(&parts.join(format!("{id}.run")), b, resolutions, a.vtk, a.checkpoint_every)?;
+    let keep = checkpoint::Checkpoints::beside(
+        &parts.join(format!("{id}.run")),
+        b.checkpoint_study(resolutions, a.vtk)?,
+        a.checkpoint_every,
+    )?;
     flow_bench::run_job(b, resolutions, n, a.vtk, &keep)?;
     let part = plan::part_path(&parts, id);
     std::fs::rename(keep.path(n), &part)
@@ -1038,7 +1042,7 @@ fn main() -> ExitCode {
         Command::Merge(a) => run_merge(a),
         Command::List => list(),
         Command::Keys => {
-            print!("{}", cases::keys::markdown());
+            print!("{}", case_reference::markdown());
             Ok(Outcome::Ok)
         }
     };

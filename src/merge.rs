@@ -66,10 +66,10 @@ pub fn merge(case_spec: &str, files: &[PathBuf]) -> Result<Merged> {
     case.apply_overrides(&first.params).with_context(|| format!("{}: key `params`", first_file.display()))?;
     let runs = case.select_schemes(Some(&first.schemes)).with_context(|| format!("{}", first_file.display()))?;
     let resolutions = &first.resolutions;
-    let expected = plan::jobs(&case, &runs, resolutions);
+    let expected = study::jobs(&case, &runs, resolutions);
     let mut taken: Vec<Option<&Path>> = vec![None; expected.len()];
     for (file, p) in &parts {
-        let Some(i) = expected.iter().position(|(g, n)| plan::job_id(&case, g, *n) == p.job) else {
+        let Some(i) = expected.iter().position(|(g, n)| study::job_id(&case, g, *n) == p.job) else {
             bail!(
                 "{}: job `{}` is not one of this study's ({})",
                 file.display(),
@@ -92,7 +92,7 @@ pub fn merge(case_spec: &str, files: &[PathBuf]) -> Result<Merged> {
         .iter()
         .zip(&taken)
         .filter(|(_, t)| t.is_none())
-        .map(|((g, n), _)| plan::job_id(&case, g, *n))
+        .map(|((g, n), _)| study::job_id(&case, g, *n))
         .collect();
     if !missing.is_empty() {
         bail!(
@@ -152,8 +152,8 @@ mod tests {
         let all = study::run_all(&case, &runs, resolutions, 24.0, None).unwrap();
         let split = plan::Split { case_spec: "slab", case: &case, runs: &runs, resolutions, params: &[] };
         let mut files = Vec::new();
-        for (group, n) in plan::jobs(&case, &runs, resolutions) {
-            let id = plan::job_id(&case, &group, n);
+        for (group, n) in study::jobs(&case, &runs, resolutions) {
+            let id = study::job_id(&case, &group, n);
             let mine: Vec<Run> =
                 all.iter().filter(|r| r.resolution == n && group.iter().any(|g| g.label == r.label)).cloned().collect();
             let path = plan::part_path(dir, &id);

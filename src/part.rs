@@ -29,7 +29,7 @@ pub struct Part {
     pub schemes: Vec<String>,
     pub resolutions: Vec<usize>,
     pub params: Vec<String>,
-    /// This part's job ([`crate::plan::job_id`]).
+    /// This part's job ([`crate::study::job_id`]).
     pub job: String,
     pub runs: Vec<Run>,
 }
@@ -69,22 +69,6 @@ pub fn cbor_error(e: ciborium::de::Error<std::io::Error>) -> String {
         Error::Syntax(o) => format!("not CBOR{}", at(Some(o))),
         Error::Semantic(o, msg) => format!("{msg}{}", at(o)),
         Error::RecursionLimitExceeded => "nested too deeply".into(),
-    }
-}
-
-/// Serde for `Vec<(step, time, schemes::Consistency)>` (the scheme crate's type has no serde).
-pub mod consistency {
-    use serde::{Deserialize, Deserializer, Serialize, Serializer};
-
-    type Entry = (usize, f64, schemes::Consistency);
-
-    pub fn serialize<S: Serializer>(v: &[Entry], s: S) -> Result<S::Ok, S::Error> {
-        v.iter().map(|(step, t, c)| (*step, *t, c.mean, c.max)).collect::<Vec<_>>().serialize(s)
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Entry>, D::Error> {
-        let raw: Vec<(usize, f64, f64, f64)> = Vec::deserialize(d)?;
-        Ok(raw.into_iter().map(|(step, t, mean, max)| (step, t, schemes::Consistency { mean, max })).collect())
     }
 }
 

@@ -2,33 +2,15 @@
 //! runs one into a part file ([`crate::part`]), `merge` ([`crate::merge`]) builds the study from
 //! the parts.
 //!
-//! A job is what [`crate::study::run_all`] runs on its own: one scheme at one resolution
+//! A job ([`crate::study::jobs`]) is what [`crate::study::run_all`] runs on its own: one scheme at one resolution
 //! (`LABEL@N`), or, for a case that solves its flow, every scheme of the study at one resolution
 //! in lockstep on that flow (`@N`).
 
 use crate::case::{Case, SchemeRun};
 use crate::part::Part;
+use crate::study::{job_id, jobs};
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
-
-/// The independent jobs of a study, in a fixed order: one per scheme and resolution
-/// (scheme-major, coarse to fine), or one per resolution when the schemes share a solved flow.
-pub fn jobs<'a>(case: &Case, runs: &'a [SchemeRun], resolutions: &[usize]) -> Vec<(Vec<&'a SchemeRun>, usize)> {
-    if case.kind.solves_flow() {
-        resolutions.iter().map(|&n| (runs.iter().collect(), n)).collect()
-    } else {
-        runs.iter().flat_map(|r| resolutions.iter().map(move |&n| (vec![r], n))).collect()
-    }
-}
-
-/// A job's name: `LABEL@N`, or `@N` for every scheme of a shared flow.
-pub fn job_id(case: &Case, group: &[&SchemeRun], n: usize) -> String {
-    if case.kind.solves_flow() {
-        format!("@{n}")
-    } else {
-        format!("{}@{n}", group.first().map_or("", |r| r.label.as_str()))
-    }
-}
 
 /// Every job's name, in [`jobs`] order.
 pub fn job_ids(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Vec<String> {

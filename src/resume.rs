@@ -8,7 +8,7 @@
 
 use crate::part::{self, Part};
 use crate::plan::{self, Split};
-use crate::study::Run;
+use crate::study::{KeptJobs, Run};
 use anyhow::Result;
 use std::path::{Path, PathBuf};
 
@@ -31,8 +31,15 @@ impl<'a> Resume<'a> {
         Resume { dir: folder_beside(out), split }
     }
 
+    /// The study's results are written: what was kept for a resume is no longer needed.
+    pub fn finish(&self) {
+        std::fs::remove_dir_all(&self.dir).ok();
+    }
+}
+
+impl KeptJobs for Resume<'_> {
     /// The runs of job `id` that an interrupted run of this same study finished, if it did.
-    pub fn take(&self, id: &str) -> Option<Vec<Run>> {
+    fn take(&self, id: &str) -> Option<Vec<Run>> {
         let path = plan::part_path(&self.dir, id);
         if !path.is_file() {
             return None;
@@ -64,12 +71,7 @@ impl<'a> Resume<'a> {
     }
 
     /// Keep job `id`'s finished runs.
-    pub fn keep(&self, id: &str, runs: &[Run]) -> Result<()> {
+    fn keep(&self, id: &str, runs: &[Run]) -> Result<()> {
         part::write(&plan::part_path(&self.dir, id), &self.split.part(id, runs.to_vec())?)
-    }
-
-    /// The study's results are written: what was kept for a resume is no longer needed.
-    pub fn finish(&self) {
-        std::fs::remove_dir_all(&self.dir).ok();
     }
 }

@@ -145,7 +145,7 @@ pub struct Run {
     pub diffusion_substeps_max: Option<usize>,
     pub samples: usize,
     /// (step, time [s], consistency) for particle schemes.
-    #[serde(with = "crate::part::consistency")]
+    #[serde(with = "consistency_serde")]
     pub consistency: Vec<(usize, f64, schemes::Consistency)>,
     /// The solved flow's diagnostics, step 0 first (empty for a closed-form flow); the same
     /// for every scheme of a resolution.
@@ -752,6 +752,34 @@ fn refuse_what_cannot_fit(case: &Case, runs: &[SchemeRun], resolutions: &[usize]
     Ok(())
 }
 
+/// The independent jobs of a study, in a fixed order: one per scheme and resolution
+/// (scheme-major, coarse to fine), or one per resolution when the schemes share a solved flow.
+pub fn jobs<'a>(case: &Case, runs: &'a [SchemeRun], resolutions: &[usize]) -> Vec<(Vec<&'a SchemeRun>, usize)> {
+    if case.kind.solves_flow() {
+        resolutions.iter().map(|&n| (runs.iter().collect(), n)).collect()
+    } else {
+        runs.iter().flat_map(|r| resolutions.iter().map(move |&n| (vec![r], n))).collect()
+    }
+}
+
+/// A job's name: `LABEL@N`, or `@N` for every scheme of a shared flow.
+pub fn job_id(case: &Case, group: &[&SchemeRun], n: usize) -> String {
+    if case.kind.solves_flow() {
+        format!("@{n}")
+    } else {
+        format!("{}@{n}", group.first().map_or("", |r| r.label.as_str()))
+    }
+}
+
+/// Where a study's finished jobs are kept as they finish and taken from when it is run again
+/// (a resumed study, [`crate::resume`]).
+pub trait KeptJobs: Sync {
+    /// The runs of job `id` ([`job_id`]) that an interrupted run of this same study finished.
+    fn take(&self, id: &str) -> Option<Vec<Run>>;
+    /// Keep job `id`'s finished runs.
+    fn keep(&self, id: &str, runs: &[Run]) -> Result<()>;
+}
+
 /// Every scheme at every resolution, in a fixed order (scheme-major, coarse to fine). The runs
 /// go in parallel; their results do not depend on it (each run's wall time does). For a case
 /// that solves its flow, the schemes of a resolution run in lockstep on one solved flow. With
@@ -762,7 +790,7 @@ pub fn run_all(
     runs: &[SchemeRun],
     resolutions: &[usize],
     max_hours: f64,
-    resume: Option<&crate::resume::Resume>,
+    resume: Option<&dyn KeptJobs>,
 ) -> Result<Vec<Run>> {
     case.check_resolutions("--resolutions", resolutions)?;
     refuse_what_cannot_fit(case, runs, resolutions, max_hours)?;
@@ -780,14 +808,14 @@ pub fn run_all(
     );
     // independent jobs side by side (each one's own loops share the same thread pool): one per
     // scheme and resolution, or one per resolution when the schemes share a solved flow
-    let jobs = crate::plan::jobs(case, runs, resolutions);
+    let jobs = jobs(case, runs, resolutions);
     pb.set_message(format!("{} runs", runs.len() * resolutions.len()));
     let (count, started) = (jobs.len(), Instant::now());
     let out: Vec<Result<Vec<Run>>> = jobs
         .into_par_iter()
         .enumerate()
         .map(|(i, (group, n))| {
-            let id = crate::plan::job_id(case, &group, n);
+            let id = job_id(case, &group, n);
             if let Some(kept) = resume.and_then(|r| r.take(&id)) {
                 pb.inc(planned_steps(case, n)? * group.len() as u64);
                 eprintln!("job {}/{count} ({id}): taken from an interrupted run of this study", i + 1);
@@ -965,6 +993,22 @@ pub fn summarise(runs: &[Run], phase_names: &[String]) -> Result<Vec<SummaryRow>
         });
     }
     Ok(rows)
+}
+
+/// Serde for `Vec<(step, time, schemes::Consistency)>` (the scheme crate's type has no serde).
+mod consistency_serde {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    type Entry = (usize, f64, schemes::Consistency);
+
+    pub fn serialize<S: Serializer>(v: &[Entry], s: S) -> Result<S::Ok, S::Error> {
+        v.iter().map(|(step, t, c)| (*step, *t, c.mean, c.max)).collect::<Vec<_>>().serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Entry>, D::Error> {
+        let raw: Vec<(usize, f64, f64, f64)> = Vec::deserialize(d)?;
+        Ok(raw.into_iter().map(|(step, t, mean, max)| (step, t, schemes::Consistency { mean, max })).collect())
+    }
 }
 
 #[cfg(test)]
