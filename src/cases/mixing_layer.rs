@@ -3,7 +3,7 @@
 //! A periodic-in-x shear layer `U = (dU/2) tanh(2 (y - Ly/2) / delta_w)` between free-slip
 //! walls, perturbed by its fundamental and subharmonic modes (Metcalfe et al. 1987, J. Fluid
 //! Mech. 184, 207) so that it rolls up into two vortices that then pair. The flow is solved by
-//! [`schemes::flow::Ns2d`] (MAC grid, energy-conserving advection, RK3, exact projection) at
+//! [`schemes::flow::ns2d::Ns2d`] (MAC grid, energy-conserving advection, RK3, exact projection) at
 //! `Re = dU delta_w / nu`, on the same mesh as the scalar, once per resolution: every scheme of
 //! the resolution is advanced in lockstep by the same face velocities, the average of the
 //! solver's fields at the two ends of the step, so differences between schemes are due to the
@@ -29,7 +29,7 @@ use super::parse::{self, Parsed};
 use super::{FlowKind, FlowRow, FlowSource, Loaded, Reference, SolvedFlow};
 use crate::cases::keys::{Key, KeyTable};
 use anyhow::{anyhow, bail, Result};
-use schemes::flow::Ns2d;
+use schemes::flow::ns2d::Ns2d;
 use schemes::mesh::{Boundary, Flow, Mesh};
 use schemes::{Material, Problem};
 use serde::Deserialize;

@@ -1,7 +1,7 @@
 //! The tests of [`super`] (`multigrid.rs`).
 
 use super::*;
-use crate::flow::pressure::{FftTridiagonal, PressureSolver};
+use crate::flow::ns2d::pressure::{FftTridiagonal, PressureSolver};
 use faer::prelude::*;
 use faer::sparse::{SparseColMat, Triplet};
 use std::time::Instant;
