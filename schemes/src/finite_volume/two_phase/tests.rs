@@ -5,10 +5,9 @@
 
 use super::*;
 use crate::finite_volume::Variant;
-use crate::flow::two_phase::curvature::CurvatureCells;
 use crate::flow::two_phase::grid::Boundary;
 use crate::flow::two_phase::shapes::ball_fraction;
-use crate::flow::two_phase::solver::{Fluid, TwoPhase, TwoPhaseParams};
+use crate::flow::two_phase::solver::tests::hysing_coarse;
 use crate::flow::two_phase::step::{mesh_of, scheme_step};
 use crate::flow::two_phase::vof;
 use crate::{Material, VofStart};
@@ -300,25 +299,6 @@ fn vof_problem(g: &Grid, f: &[f64], t: Vec<f64>) -> Problem {
         bounds: (T_LIQUID, T_GAS),
         vof: Some(Arc::new(VofStart { grid: g.clone(), fraction: f.to_vec(), t })),
     }
-}
-
-/// Hysing's case 1 at h = 1/20 on the two-phase solver.
-fn hysing_coarse() -> (Grid, TwoPhase) {
-    let g = Grid::new([20, 40, 1], 1.0 / 20.0, [Boundary::FreeSlip, Boundary::NoSlip, Boundary::Periodic]).unwrap();
-    let params = TwoPhaseParams {
-        inner: Fluid { rho: 100.0, mu: 1.0 },
-        outer: Fluid { rho: 1000.0, mu: 10.0 },
-        sigma: 24.5,
-        gravity: [0.0, -0.98, 0.0],
-        cfl: 0.25,
-        dt_max: 0.01,
-        divergence_tol: 1e-10,
-        viscous_tol: 1e-10,
-        curvature_cells: CurvatureCells::Neighbours,
-    };
-    let f = ball_fraction(&g, [0.5, 0.5, 0.0], 0.25, true);
-    let s = TwoPhase::new(&g, params, f).unwrap();
-    (g, s)
 }
 
 /// The heat of a hot bubble rising on the solver (Hysing's case 1 at h = 1/20, with the

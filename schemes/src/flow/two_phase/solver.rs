@@ -472,4 +472,4 @@ pub fn divergence(g: &Grid, u: &[Vec<f64>; 3], c: usize) -> f64 {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

@@ -132,8 +132,8 @@ fn uniform_flow_carries_a_heavy_drop_unchanged() {
     assert!(dev < 1e-9, "uniform flow changed by {dev:e} m/s");
 }
 
-/// Hysing's case 1 at h = 1/20: its grid and the solver at rest.
-fn hysing_coarse() -> (Grid, TwoPhase) {
+/// Hysing's case 1 at h = 1/20: its grid and the solver at rest (the heat's tests ride on it too).
+pub(crate) fn hysing_coarse() -> (Grid, TwoPhase) {
     let g = Grid::new([20, 40, 1], 1.0 / 20.0, [Boundary::FreeSlip, Boundary::NoSlip, Boundary::Periodic]).unwrap();
     let params = TwoPhaseParams {
         inner: Fluid { rho: 100.0, mu: 1.0 },
