@@ -44,8 +44,10 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// What the first field of every checkpoint says (one of another format is not taken).
-pub const FORMAT: &str = "elpmp-bench checkpoint 2";
+/// What the first field of every checkpoint says (one of another format is not taken). 3: the
+/// hot bubble's finite volumes keep their state as every scheme does (with the fraction it
+/// belongs to).
+pub const FORMAT: &str = "elpmp-bench checkpoint 3";
 
 /// The study a checkpoint belongs to: a run is taken up only by the same.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
