@@ -57,11 +57,6 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
-/// A temporary path with the right extension in `dir` (for backends that write by path).
-pub fn temp_path(dir: &Path, name: &str) -> PathBuf {
-    dir.join(format!(".tmp-{}-{}", std::process::id(), name))
-}
-
 /// Write the study's files into `out`, replacing what was there as a whole; returns the paths
 /// written. Refuses to replace a folder that holds files but no `summary.json` (not a study).
 pub fn write_study(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {

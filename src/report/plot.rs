@@ -15,7 +15,7 @@
 
 use super::legend;
 use super::ticks::Axis;
-use super::{temp_path, write_atomic, StudyOutput};
+use super::{write_atomic, StudyOutput};
 use crate::metrics::Metric;
 use crate::study::{OutputRow, Run};
 use anyhow::{anyhow, Result};
@@ -1299,18 +1299,35 @@ fn field_of(o: &OutputRow) -> Result<&Array2<f64>> {
 }
 
 /// Write `<stem>.png` only, atomically (for maps: an SVG would carry one shape per cell).
+///
+/// The figure is drawn into an RGB buffer and encoded here rather than by the drawing
+/// backend, whose encoder takes the PNG crate's fastest setting: at zlib's default level with
+/// the adaptive per-row filter the same pixels take about half the bytes (the committed
+/// figures 9.6 MB against 4.6 MB) for a few hundredths of a second per figure.
 fn save_png(fig: &impl Figure, dir: &Path, stem: &str) -> Result<Vec<PathBuf>> {
     register_font()?;
-    let png = dir.join(format!("{stem}.png"));
-    let tmp = temp_path(dir, &format!("{stem}.png"));
+    let (w, h) = fig.size();
+    let mut rgb = vec![0u8; 3 * w as usize * h as usize];
     {
-        let root = BitMapBackend::new(&tmp, fig.size()).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         fig.draw(&root)?;
         root.present().map_err(err)?;
     }
-    std::fs::rename(&tmp, &png).map_err(|e| anyhow!("cannot replace {}: {e}", png.display()))?;
+    let png = dir.join(format!("{stem}.png"));
+    write_atomic(&png, &encode_png(&rgb, w, h)?)?;
     Ok(vec![png])
+}
+
+/// `rgb` (8-bit RGB rows, top first) as PNG bytes, zlib's default level, adaptive filter.
+fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>> {
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    use image::ImageEncoder;
+    let mut bytes = Vec::new();
+    PngEncoder::new_with_quality(&mut bytes, CompressionType::Default, FilterType::Adaptive)
+        .write_image(rgb, w, h, image::ColorType::Rgb8)
+        .map_err(|e| anyhow!("cannot encode a {w} x {h} figure as PNG: {e}"))?;
+    Ok(bytes)
 }
 
 /// Figures of a case with mesh fields and no reference, at the figure resolution:
@@ -1671,6 +1688,34 @@ mod tests {
         };
         let (px, py) = (span(|p| p.0), span(|p| p.1));
         assert!(px > 100.0 && (py - 2.0 * px).abs() <= 2.0, "{px} x {py} pixels");
+    }
+
+    /// A written figure decodes to the pixels drawn, and takes under 60 % of the bytes of the
+    /// drawing backend's own (fastest) encoding of them: measured 46 % on this line figure, 48 %
+    /// over the committed figures. Drawing it with `BitMapBackend::new(path)` again fails here.
+    #[test]
+    fn figures_are_written_compressed_and_lossless() {
+        let line: Vec<(f64, f64)> = (0..400).map(|k| (k as f64, (k as f64 / 40.0).sin())).collect();
+        let fig = Lines::plain("t", ("x [m]", "y [m]"), vec![("a".into(), line)]);
+        let dir = tempfile::tempdir().unwrap();
+        let written = save_png(&fig, dir.path(), "f").unwrap();
+        let (w, h) = fig.size();
+        let mut rgb = vec![0u8; 3 * w as usize * h as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+            root.fill(&WHITE).unwrap();
+            fig.draw(&root).unwrap();
+            root.present().unwrap();
+        }
+        let bytes = std::fs::read(&written[0]).unwrap();
+        let back = image::load_from_memory(&bytes).unwrap().to_rgb8();
+        assert_eq!(back.dimensions(), (w, h));
+        assert!(back.as_raw() == &rgb, "the written PNG is not the figure drawn");
+        let fast = dir.path().join("fast.png");
+        image::save_buffer(&fast, &rgb, w, h, image::ColorType::Rgb8).unwrap();
+        let fast = std::fs::metadata(&fast).unwrap().len() as f64;
+        let ratio = bytes.len() as f64 / fast;
+        assert!(ratio < 0.6, "{} bytes against the fast encoding's {fast}: {ratio:.3}", bytes.len());
     }
 
     /// Up to fifteen series, no two share both line pattern and marker shape.
