@@ -20,6 +20,7 @@ mod merge;
 mod metrics;
 mod part;
 mod plan;
+mod reference_view;
 mod report;
 mod resume;
 mod study;

@@ -12,7 +12,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use std::path::Path;
 
 /// What the first field of every part file says (a part of another format is refused).
-pub const FORMAT: &str = "elpmp-bench part 1";
+pub const FORMAT: &str = "elpmp-bench part 2";
 
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Part {

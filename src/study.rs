@@ -5,6 +5,7 @@
 use crate::case::{Case, SchemeRun};
 use crate::cases::{self, FlowRow};
 use crate::metrics::{self, Metric, Norms};
+use crate::reference_view::{self, ReferenceView};
 use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use ndarray::{Array2, Array3};
@@ -83,6 +84,8 @@ pub struct OutputRow {
     pub field: Option<Array2<f64>>,
     /// The whole mesh state, for the VTK files (only when the case asks for them).
     pub mesh: Option<MeshState>,
+    /// The case's reference where the figures draw it (cases with a reference).
+    pub reference: Option<ReferenceView>,
 }
 
 /// A run's state on the mesh at an output time, as the VTK files show it.
@@ -119,6 +122,10 @@ pub struct Run {
     pub formal_order: f64,
     pub claims_bounded: bool,
     pub resolution: usize,
+    /// The box's lengths (L_x, L_y, L_z) [m].
+    pub extent: [f64; 3],
+    /// Physical bounds of the temperature `[T_min, T_max]` [K], as the case gives them.
+    pub bounds: (f64, f64),
     /// [m]
     pub dx: f64,
     /// [s]
@@ -502,6 +509,12 @@ impl<'a> Runner<'a> {
         } else {
             case.kind.mesh_fields().then(|| mesh_field(self.scheme.as_ref(), &self.mesh))
         };
+        let reference = case
+            .kind
+            .reference()
+            .map(|r| reference_view::at(r, &self.mesh, case.kind.mid_plane(), time))
+            .transpose()
+            .map_err(|e| anyhow!("{}: step {step}: {e}", self.name()))?;
         let mesh = case.output.vtk.then(|| MeshState::capture(self.scheme.as_ref(), &self.mesh, flow));
         let consistency = if case.output.vtk { self.scheme.volume_sums().unwrap_or_default() } else { Vec::new() };
         let s = self.scheme.samples();
@@ -517,6 +530,7 @@ impl<'a> Runner<'a> {
                 snapshot: snap.clone(),
                 field: field.clone(),
                 mesh: mesh.clone(),
+                reference: reference.clone(),
             });
         }
         Ok(())
@@ -530,6 +544,8 @@ impl<'a> Runner<'a> {
             formal_order: self.scheme.formal_order(),
             claims_bounded: self.scheme.claims_bounded(),
             resolution: self.n,
+            extent: self.mesh.len,
+            bounds: self.bounds,
             dx: self.mesh.dx(0),
             dt: self.dt,
             stable_dt: self.stable,

@@ -146,8 +146,7 @@ fn write_files(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         let at = plot::figure_resolution(s);
         let runs: Vec<&Run> = s.runs.iter().filter(|r| Some(r.resolution) == at).collect();
         put("fields.csv", csv::fields(&runs)?)?;
-        let bounds = s.case.kind.problem(s.runs[0].resolution, s.case.n_pc)?.bounds;
-        put("pdf.csv", csv::pdf(&s.runs, bounds)?)?;
+        put("pdf.csv", csv::pdf(&s.runs, s.runs[0].bounds)?)?;
     }
     put("summary.csv", csv::summary(&s.summary, &phase_names)?)?;
     put("timing.csv", csv::timing(&s.runs)?)?;

@@ -868,11 +868,11 @@ fn labels_of<'a>(s: &'a StudyOutput) -> Vec<&'a str> {
 /// figure and figures 9–12 ([`field_figures`]) for a case with mesh fields and no reference.
 pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
     let labels = labels_of(s);
-    let Some(reference) = s.case.kind.reference() else {
+    if !s.case.kind.has_reference() {
         let mut written = consistency_figure(out, s, &labels)?;
         written.extend(field_figures(out, s, &labels)?);
         return Ok(written);
-    };
+    }
     let mut written = Vec::new();
     let res_name = s.case.kind.resolution_name();
     let (t_lo, t_hi) = s.runs[0].outputs[0]
@@ -885,8 +885,7 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         let Some(run) = figure_runs(s, label) else {
             continue;
         };
-        let problem = s.case.kind.problem(run.resolution, s.case.n_pc)?;
-        let extent = (problem.mesh.len[0], problem.mesh.len[1]);
+        let extent = (run.extent[0], run.extent[1]);
         // a three-dimensional case shows its mid-plane instead ([`section_figures`])
         let planar = !s.case.kind.mid_plane();
         // a mesh scheme's samples are its cell centres, not particles
@@ -901,28 +900,17 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
         };
         if planar {
             written.extend(save(&fig, out, &format!("{stem}_{label}"))?);
-        }
-        let panels = pick(&run.outputs, &s.case.study.profile_figure_times)
-            .into_iter()
-            .map(|o| {
-                let n = 1500;
-                let line = (0..=n)
-                    .map(|k| {
-                        let x = extent.0 * k as f64 / n as f64;
-                        Ok((x, reference.exact([x, 0.5 * extent.1, 0.0], o.time)?))
-                    })
-                    .collect::<Result<_>>()?;
-                Ok((format!("t = {:.4} s", o.time), o, line))
-            })
-            .collect::<Result<_>>()?;
-        let fig = Profiles {
-            title: format!("{}: {label}, {res_name} = {}", s.case.meta.title, run.resolution),
-            panels,
-            x_max: extent.0,
-            t_range,
-            dx: run.dx,
-        };
-        if planar {
+            let panels = pick(&run.outputs, &s.case.study.profile_figure_times)
+                .into_iter()
+                .map(|o| Ok((format!("t = {:.4} s", o.time), o, reference_line(run, o)?)))
+                .collect::<Result<_>>()?;
+            let fig = Profiles {
+                title: format!("{}: {label}, {res_name} = {}", s.case.meta.title, run.resolution),
+                panels,
+                x_max: extent.0,
+                t_range,
+                dx: run.dx,
+            };
             written.extend(save(&fig, out, &format!("fig2_profiles_{label}"))?);
         }
         let series = s
@@ -992,7 +980,7 @@ pub fn study_figures(out: &Path, s: &StudyOutput) -> Result<Vec<PathBuf>> {
     written.extend(comparison_figures(out, s, &labels)?);
     written.extend(cost_figure(out, s, &labels)?);
     if s.case.kind.mid_plane() {
-        written.extend(section_figures(out, s, &labels, reference)?);
+        written.extend(section_figures(out, s, &labels)?);
     }
     Ok(written)
 }
@@ -1073,36 +1061,22 @@ impl Figure for LinesGrid {
 ///   time, the reference at the same cell centres first, then every scheme (PNG only);
 /// - `fig14_cooling`: the mean temperature of phase 0 against time for every scheme beside the
 ///   case's reference curves, and the fraction of samples away from their own phase.
-fn section_figures(
-    out: &Path,
-    s: &StudyOutput,
-    labels: &[&str],
-    reference: &dyn crate::cases::Reference,
-) -> Result<Vec<PathBuf>> {
+fn section_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Vec<PathBuf>> {
     let mut written = Vec::new();
     let runs: Vec<&Run> = labels.iter().filter_map(|l| figure_runs(s, l)).collect();
     let Some(first) = runs.first() else {
         return Ok(written);
     };
     let res_name = s.case.kind.resolution_name();
-    let problem = s.case.kind.problem(first.resolution, s.case.n_pc)?;
-    let mesh = &problem.mesh;
-    let extent = (mesh.len[0], mesh.len[2]);
+    let extent = (first.extent[0], first.extent[2]);
     for (k, o) in first.outputs.iter().enumerate().skip(1) {
-        let mut values = Vec::with_capacity(mesh.n[0] * mesh.n[2]);
-        for i in 0..mesh.n[0] {
-            for kz in 0..mesh.n[2] {
-                let c = mesh.cell_centre(i, 0, kz);
-                values.push(reference.exact([c[0], 0.5 * mesh.len[1], c[2]], o.time)?);
-            }
-        }
-        let exact = Array2::from_shape_vec((mesh.n[0], mesh.n[2]), values)?;
-        let mut panels = vec![("reference".to_string(), &exact)];
+        let exact = recorded_reference(first, o)?.mid_plane()?;
+        let mut panels = vec![("reference".to_string(), exact)];
         for r in &runs {
             let ro = r.outputs.get(k).ok_or_else(|| anyhow!("scheme `{}` lacks output {k}", r.label))?;
             panels.push((r.label.clone(), field_of(ro)?));
         }
-        let t_range = fitted_range(panels.iter().flat_map(|(_, f)| f.iter().copied()), problem.bounds);
+        let t_range = fitted_range(panels.iter().flat_map(|(_, f)| f.iter().copied()), first.bounds);
         let fig = Fields {
             title: format!(
                 "{}: T on the mid-plane y = L/2, t = {:.3} s, {res_name} = {}",
@@ -1118,7 +1092,7 @@ fn section_figures(
     }
     // a run that leaves the bounds by more than 1 % of their range would hide the others: it
     // is named in the panel's label instead
-    let (lo, hi) = problem.bounds;
+    let (lo, hi) = first.bounds;
     let slack = 0.01 * (hi - lo);
     let (kept, left): (Vec<&&Run>, Vec<&&Run>) = runs
         .iter()
@@ -1189,11 +1163,8 @@ fn comparison_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Ve
     if runs.is_empty() {
         return Ok(written);
     }
-    let reference =
-        s.case.kind.reference().ok_or_else(|| anyhow!("{}: no reference solution", s.case.path.display()))?;
     let res = runs[0].resolution;
-    let problem = s.case.kind.problem(res, s.case.n_pc)?;
-    let extent = (problem.mesh.len[0], problem.mesh.len[1]);
+    let extent = (runs[0].extent[0], runs[0].extent[1]);
     let (t_lo, t_hi) = runs[0].outputs[0]
         .snapshot
         .t
@@ -1205,13 +1176,7 @@ fn comparison_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Ve
         .filter(|_| !s.case.kind.mid_plane())
         .map(|r| {
             let o = r.final_output();
-            let n = 1500;
-            let line = (0..=n)
-                .map(|k| {
-                    let x = extent.0 * k as f64 / n as f64;
-                    Ok((x, reference.exact([x, 0.5 * extent.1, 0.0], o.time)?))
-                })
-                .collect::<Result<_>>()?;
+            let line = reference_line(r, o)?;
             Ok((
                 format!("{} ({} = {}), t = {:.4} s", r.label, s.case.kind.resolution_name(), r.resolution, o.time),
                 o,
@@ -1294,6 +1259,23 @@ fn comparison_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Ve
     Ok(written)
 }
 
+/// The reference that the study recorded at output `o` of `run`.
+fn recorded_reference<'a>(run: &Run, o: &'a OutputRow) -> Result<&'a crate::reference_view::ReferenceView> {
+    o.reference.as_ref().ok_or_else(|| {
+        anyhow!(
+            "scheme `{}` at resolution {}: output at t = {} s recorded no reference",
+            run.label,
+            run.resolution,
+            o.time
+        )
+    })
+}
+
+/// The reference line that the study recorded at output `o` of `run`, as a figure's curve.
+fn reference_line(run: &Run, o: &OutputRow) -> Result<Vec<(f64, f64)>> {
+    Ok(recorded_reference(run, o)?.line()?.to_vec())
+}
+
 fn field_of(o: &OutputRow) -> Result<&Array2<f64>> {
     o.field.as_ref().ok_or_else(|| anyhow!("output at t = {} s holds no mesh field", o.time))
 }
@@ -1346,9 +1328,8 @@ fn field_figures(out: &Path, s: &StudyOutput, labels: &[&str]) -> Result<Vec<Pat
         return Ok(written);
     };
     let res_name = s.case.kind.resolution_name();
-    let problem = s.case.kind.problem(first.resolution, s.case.n_pc)?;
-    let extent = (problem.mesh.len[0], problem.mesh.len[1]);
-    let t_range = problem.bounds;
+    let extent = (first.extent[0], first.extent[1]);
+    let t_range = first.bounds;
     for r in &runs {
         let panels = pick(&r.outputs, &s.case.study.field_figure_times)
             .into_iter()
