@@ -30,8 +30,11 @@ def load(path: Path | str) -> dict:
 
 
 def resolve(doc: dict, variant: str | None) -> dict:
-    """The case file with the dotted keys of ``[variants.<variant>]`` set (as the Rust side's
-    ``case::apply_variant`` does), without the ``variants`` table."""
+    """The case file with ``[variants.<variant>]`` applied by the rules of the Rust side's
+    ``src/variant.rs``, without the ``variants`` table: each key is a dotted path into the file
+    (a quoted dotted key, TOML's own dotted key and a sub-table are the same); a value replaces
+    the base's; a table merges key by key into the base's, except a ``reference`` table, which
+    replaces it whole; a list replaces the base's."""
     out = copy.deepcopy(doc)
     variants = out.pop("variants", {})
     if variant is None:
@@ -39,14 +42,23 @@ def resolve(doc: dict, variant: str | None) -> dict:
     if variant not in variants:
         raise KeyError(f"no variant `{variant}` (variants: {', '.join(variants)})")
     for dotted, value in variants[variant].items():
-        parts = dotted.split(".")
-        t = out
-        for p in parts[:-1]:
-            t = t.setdefault(p, {})
-            if not isinstance(t, dict):
-                raise KeyError(f"variants.{variant}.\"{dotted}\": `{p}` is not a table")
-        t[parts[-1]] = copy.deepcopy(value)
+        _set(out, dotted, value, f'variants.{variant}."{dotted}"')
     return out
+
+
+def _set(table: dict, dotted: str, value, where: str) -> None:
+    parts = dotted.split(".")
+    t = table
+    for i, p in enumerate(parts[:-1]):
+        t = t.setdefault(p, {})
+        if not isinstance(t, dict):
+            raise KeyError(f"{where}: `{'.'.join(parts[: i + 1])}` is not a table")
+    last = parts[-1]
+    if isinstance(t.get(last), dict) and isinstance(value, dict) and last != "reference":
+        for k, v in value.items():
+            _set(t[last], k, v, where)
+    else:
+        t[last] = copy.deepcopy(value)
 
 
 def get(doc: dict, dotted: str):

@@ -36,8 +36,18 @@ pub struct Case {
     pub thresholds: Vec<crate::check::Bound>,
 }
 
-/// Find a case: an existing path, or a name in `studies/` (`-` and `_` alike: `mixing-layer`
-/// is `studies/mixing_layer.toml`).
+/// A case as the command line names it, `NAME`, `PATH`, or either with `:VARIANT`: the name or
+/// path, and the variant (a colon followed by a path is part of the path).
+pub fn split_spec(spec: &str) -> (&str, Option<&str>) {
+    match spec.rsplit_once(':') {
+        Some((a, v)) if !v.contains('/') && !v.is_empty() => (a, Some(v)),
+        _ => (spec, None),
+    }
+}
+
+/// Find a case file, a scalar case's or a flow benchmark's: an existing path, or a name in
+/// `studies/` and then in `studies/flow/` (`-` and `_` alike: `mixing-layer` is
+/// `studies/mixing_layer.toml`, `static-drop` is `studies/flow/static_drop.toml`).
 pub fn locate(name_or_path: &str) -> Result<PathBuf> {
     let p = Path::new(name_or_path);
     if p.is_file() {
@@ -45,12 +55,13 @@ pub fn locate(name_or_path: &str) -> Result<PathBuf> {
     }
     let dir = studies_dir();
     let candidate = dir.join(format!("{name_or_path}.toml"));
-    if candidate.is_file() {
-        return Ok(candidate);
-    }
-    let underscored = dir.join(format!("{}.toml", name_or_path.replace('-', "_")));
-    if underscored.is_file() {
-        return Ok(underscored);
+    for folder in [dir.clone(), dir.join("flow")] {
+        for name in [name_or_path.to_string(), name_or_path.replace('-', "_")] {
+            let p = folder.join(format!("{name}.toml"));
+            if p.is_file() {
+                return Ok(p);
+            }
+        }
     }
     // the case files and the flow benchmarks (`studies/flow/`)
     let stems = |d: &Path| -> Vec<String> {
@@ -91,10 +102,7 @@ pub fn studies_dir() -> PathBuf {
 /// Read and validate a case: `NAME`, `PATH`, or either with `:VARIANT` for a file with
 /// `[variants.*]` tables.
 pub fn load(spec: &str) -> Result<Case> {
-    let (name_or_path, variant) = match spec.rsplit_once(':') {
-        Some((a, v)) if !v.contains('/') && !v.is_empty() => (a, Some(v)),
-        _ => (spec, None),
-    };
+    let (name_or_path, variant) = split_spec(spec);
     let path = locate(name_or_path)?;
     let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
     from_text(&path, &text, variant)
@@ -108,8 +116,9 @@ pub fn from_text(path: &Path, text: &str, variant: Option<&str>) -> Result<Case>
     let table: toml::Table = text.parse().map_err(|e| anyhow!("{}: {}", path.display(), e))?;
     let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let name = match (table.get("variants"), variant) {
-        (Some(vs), Some(v)) => {
-            text = apply_variant(&path, table.clone(), vs, v)?;
+        (Some(_), Some(v)) => {
+            let resolved = crate::variant::apply(&path, table.clone(), v)?;
+            text = toml::to_string(&resolved).map_err(|e| anyhow!("{}: variant `{v}`: {e}", path.display()))?;
             format!("{stem}-{v}")
         }
         (Some(_), None)
@@ -146,32 +155,6 @@ pub fn from_text(path: &Path, text: &str, variant: Option<&str>) -> Result<Case>
     };
     case.check_resolutions(&format!("{}: key `study.resolutions`", case.path.display()), &case.study.resolutions)?;
     Ok(case)
-}
-
-/// The file with variant `v`'s dotted keys (`"materials.fluid.k" = 0.002`) set, as TOML text.
-fn apply_variant(path: &Path, mut table: toml::Table, variants: &toml::Value, v: &str) -> Result<String> {
-    let file = path.display();
-    let all = variants.as_table().ok_or_else(|| anyhow!("{file}: key `variants` must be a table of tables"))?;
-    let chosen = all.get(v).and_then(|x| x.as_table()).ok_or_else(|| {
-        anyhow!(
-            "{file}: table `variants` has no `{v}` (variants: {})",
-            all.keys().cloned().collect::<Vec<_>>().join(", ")
-        )
-    })?;
-    for (dotted, value) in chosen {
-        let parts: Vec<&str> = dotted.split('.').collect();
-        let mut t = &mut table;
-        for p in &parts[..parts.len() - 1] {
-            t = t
-                .entry(p.to_string())
-                .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-                .as_table_mut()
-                .ok_or_else(|| anyhow!("{file}: key `variants.{v}.\"{dotted}\"`: `{p}` is not a table"))?;
-        }
-        t.insert(parts[parts.len() - 1].to_string(), value.clone());
-    }
-    table.remove("variants");
-    toml::to_string(&table).map_err(|e| anyhow!("{file}: variant `{v}`: {e}"))
 }
 
 /// Parse a `--param LABEL.KEY=VALUE` override.

@@ -28,9 +28,12 @@ pub fn markdown() -> String {
          the loader disagree; `ELPMP_WRITE_DOCS=1 cargo test --release case_file_reference` \
          rewrites it). A case file is TOML: `studies/NAME.toml` for a scalar case, \
          `studies/flow/NAME.toml` for a flow benchmark. Units are SI; `-` marks a ratio or a \
-         count. A key the loader does not know is refused, naming it. `[variants.NAME]` tables \
-         hold dotted keys (`\"setup.radius\" = 0.02`) that replace the base file's values for \
-         `CASE:NAME`. A `[schemes.LABEL]` table names its registry scheme (`scheme = \"elpmp\"`, \
+         count. A key the loader does not know is refused, naming it. `[variants.NAME]` tables, \
+         in every case file alike, hold what `CASE:NAME` changes in the base file: a key is a \
+         path into it, written `\"setup.radius\" = 0.02`, `setup.radius = 0.02` or as a \
+         sub-table `[variants.NAME.setup]`, all three the same; a value replaces the base's, a \
+         table merges key by key into the base's (a `reference` table replaces it whole), a \
+         list (`[[variants.NAME.threshold]]`) replaces the base's list. A `[schemes.LABEL]` table names its registry scheme (`scheme = \"elpmp\"`, \
          `elpmp-bench list` shows them) and takes that scheme's own parameters (an unknown one \
          is refused, naming those the scheme reads), and `substeps` (a whole number, or \
          `\"auto\"` with `stable_fraction` in (0, 1]) for every scheme.\n",

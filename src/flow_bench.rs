@@ -38,29 +38,12 @@ pub fn dir() -> PathBuf {
     crate::case::studies_dir().join("flow")
 }
 
-/// The benchmark file of `spec` (`NAME` or `NAME:VARIANT`), if there is one.
+/// The benchmark file of `spec` (`NAME`, `PATH`, either with `:VARIANT`), if the case file that
+/// [`crate::case::locate`] finds for it is a flow benchmark's (its `case.kind` one of [`KINDS`]).
 pub fn find(spec: &str) -> Option<(PathBuf, Option<String>)> {
-    let (name, variant) = match spec.split_once(':') {
-        Some((n, v)) => (n, Some(v.to_string())),
-        None => (spec, None),
-    };
-    let direct = Path::new(name);
-    if direct.extension().and_then(|x| x.to_str()) == Some("toml") && direct.is_file() {
-        // a benchmark file given by path: one whose `case.kind` is a flow benchmark's
-        let kind = std::fs::read_to_string(direct)
-            .ok()
-            .and_then(|t| t.parse::<toml::Table>().ok())
-            .and_then(|t| t.get("case").and_then(|c| c.get("kind")).and_then(|k| k.as_str()).map(str::to_string));
-        return kind.filter(|k| KINDS.contains(&k.as_str())).map(|_| (direct.to_path_buf(), variant));
-    }
-    // `-` and `_` alike, as for the scalar cases (`static-drop` is `static_drop`)
-    let p = dir().join(format!("{}.toml", name.replace('-', "_")));
-    if p.is_file() {
-        return Some((p, variant));
-    }
-    // a case beside the scalar cases that rides on the two-phase solver (the hot bubble)
-    let q = crate::case::studies_dir().join(format!("{}.toml", name.replace('-', "_")));
-    is_flow_file(&q).then_some((q, variant))
+    let (name, variant) = crate::case::split_spec(spec);
+    let path = crate::case::locate(name).ok()?;
+    is_flow_file(&path).then(|| (path, variant.map(str::to_string)))
 }
 
 /// Whether `p` is a TOML file whose `case.kind` is a flow benchmark's.
@@ -277,22 +260,8 @@ pub const METRICS: &[(&str, &str)] = &[
     ("cells_per_s", "cell-updates per second of wall time"),
 ];
 
-/// Merge a variant `over` into `base`: tables key by key, anything else replaced; a variant's
-/// `reference` table and `threshold` list replace the base's whole (a variant is another
-/// problem, whose reference values are its own).
-fn merge(base: &mut toml::Table, over: &toml::Table) {
-    for (k, v) in over {
-        match (base.get_mut(k), v) {
-            (Some(toml::Value::Table(b)), toml::Value::Table(o)) if k != "reference" => merge(b, o),
-            _ => {
-                base.insert(k.clone(), v.clone());
-            }
-        }
-    }
-}
-
 impl Benchmark {
-    /// Load `path`, with the `[variants.VARIANT]` table merged over the base.
+    /// Load `path`, with its `[variants.VARIANT]` table applied ([`crate::variant`]).
     pub fn load(path: &Path, variant: Option<&str>) -> Result<Benchmark> {
         Self::load_with(path, variant, &[])
     }
@@ -306,15 +275,10 @@ impl Benchmark {
         let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         let name = match variant {
             Some(v) => {
-                let vars = table.get("variants").and_then(|x| x.as_table()).cloned().unwrap_or_default();
-                let Some(over) = vars.get(v).and_then(|x| x.as_table()) else {
-                    bail!(
-                        "{}: no `[variants.{v}]` table (variants: {})",
-                        path.display(),
-                        vars.keys().cloned().collect::<Vec<_>>().join(", ")
-                    );
-                };
-                merge(&mut table, over);
+                // the file's variants stay known to the variant (`study.short` names one)
+                let variants = table.get("variants").cloned();
+                table = crate::variant::apply(path, table, v)?;
+                table.extend(variants.map(|t| ("variants".to_string(), t)));
                 format!("{stem}-{v}")
             }
             None => stem,
@@ -1497,7 +1461,7 @@ pub fn keys_tables() -> Vec<KeyTable> {
 // src/flow_bench.rs: File (the top level of a flow benchmark file, studies/flow/*.toml); deny_unknown_fields, no renames, no flatten.
 // Maps with no fixed field list:
 //   reference: BTreeMap<String, f64>, [reference] metric name = value; each key must be a benchmark metric name.
-//   variants: toml::Table, [variants.NAME] tables of free keys merged over the base by Benchmark::load from the
+//   variants: toml::Table, [variants.NAME] tables of free keys applied to the base (crate::variant) by Benchmark::load from the
 //     raw table before this parse; the parsed field itself is unused (let _ = &file.variants).
 const FILE_KEYS: &[Key] = &[
     Key { name: "case", unit: "", default: "required", meaning: "the [case] table: kind and description" },
@@ -1505,7 +1469,7 @@ const FILE_KEYS: &[Key] = &[
     Key { name: "study", unit: "", default: "required", meaning: "the [study] table: resolutions" },
     Key { name: "reference", unit: "", default: "required", meaning: "the [reference] table of reference metric values by metric name; each key must be a known metric" },
     Key { name: "threshold", unit: "", default: "none", meaning: "the [[threshold]] array of bounds on summary metrics that check evaluates" },
-    Key { name: "variants", unit: "", default: "none", meaning: "the [variants.NAME] tables merged over the base when NAME:VARIANT is run; a variant's reference and threshold replace the base's" },
+    Key { name: "variants", unit: "", default: "none", meaning: "the [variants.NAME] tables applied to the base when NAME:VARIANT is run, as in every case file (see above)" },
     Key { name: "heat", unit: "", default: "none", meaning: "the [heat] table of the temperature every scheme carries; required for kind hot-bubble and refused otherwise" },
 ];
 

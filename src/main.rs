@@ -24,6 +24,7 @@ mod reference_view;
 mod report;
 mod resume;
 mod study;
+mod variant;
 
 use anyhow::{anyhow, Context, Result};
 use clap::{Parser, Subcommand};
