@@ -1044,7 +1044,7 @@ pub fn study(
     refuse_what_cannot_fit(b, resolutions)?;
     let mut runs = Vec::new();
     for &n in resolutions {
-        eprintln!("{}: resolution {n} ...", b.name);
+        eprintln!("{}: resolution {n}: {} ...", b.name, estimate_line(b, n));
         let r = run_one(b, n, vtk, keep)?;
         say_done(b, &r);
         runs.push(r);
@@ -1061,11 +1061,40 @@ pub fn study(
 pub fn run_job(b: &Benchmark, resolutions: &[usize], n: usize, vtk: bool, keep: &Checkpoints) -> Result<()> {
     b.check_resolutions(resolutions)?;
     refuse_what_cannot_fit(b, &[n])?;
-    eprintln!("{}: resolution {n} ...", b.name);
+    eprintln!("{}: resolution {n}: {} ...", b.name, estimate_line(b, n));
     let r = run_one(b, n, vtk, Some(keep))?;
     say_done(b, &r);
     if !keep.path(n).is_file() {
         bail!("{}: resolution {n}: the finished run could not be kept as {}", b.name, keep.path(n).display());
+    }
+    Ok(())
+}
+
+/// What resolution `n` will take, for the line printed before it runs ([`estimate`]).
+fn estimate_line(b: &Benchmark, n: usize) -> String {
+    match estimate(b, n) {
+        Some(e) => format!("about {} ({})", human(e.seconds), e.basis),
+        None => "its time is not estimated (no committed run of this file to scale from)".to_string(),
+    }
+}
+
+/// Refuse a study whose estimated time ([`estimate`], summed over `resolutions`) passes
+/// `max_hours`; resolutions without an estimate are not counted (their line says so).
+pub fn refuse_what_takes_too_long(b: &Benchmark, resolutions: &[usize], max_hours: f64) -> Result<()> {
+    if max_hours.is_nan() || max_hours <= 0.0 {
+        bail!("--max-hours must be a positive number of hours, got {max_hours}");
+    }
+    let parts: Vec<(usize, cost::Estimate)> =
+        resolutions.iter().filter_map(|&n| estimate(b, n).map(|e| (n, e))).collect();
+    let hours = parts.iter().map(|(_, e)| e.seconds).sum::<f64>() / 3600.0;
+    if hours > max_hours {
+        bail!(
+            "{}: --resolutions {}: the study would take about {hours:.1} h ({}), more than --max-hours {max_hours}: \
+             raise --max-hours to run it anyway, or run its resolutions as jobs (--plan)",
+            b.path.display(),
+            resolutions.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(","),
+            parts.iter().map(|(n, e)| format!("{n}: {}, {}", human(e.seconds), e.basis)).collect::<Vec<_>>().join("; ")
+        );
     }
     Ok(())
 }
@@ -1428,7 +1457,7 @@ pub fn check(spec: &str, from: Option<&Path>) -> Result<(Vec<crate::check::Verdi
         need.sort_unstable();
         need.dedup();
         eprintln!(
-            "check {spec}: running the two-phase solver at resolution{} {} (its cost is not estimated beforehand)",
+            "check {spec}: running the two-phase solver at resolution{} {}",
             if need.len() > 1 { "s" } else { "" },
             need.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(", ")
         );
@@ -1510,6 +1539,9 @@ const STUDY_KEYS: &[Key] = &[
     Key { name: "resolutions", unit: "-", default: "required", meaning: "cells per flow.length, one run each; non-empty, positive, none twice, at least 4 cells per radius, whole cells along every size" },
     Key { name: "short", unit: "", default: "this study at its coarsest resolution", meaning: "a variant of this file (with the same heat.run labels) whose study is the fingerprint every study of this benchmark records and check --fingerprints runs again" },
 ];
+
+mod cost;
+pub use cost::{estimate, human};
 
 #[cfg(test)]
 mod tests;

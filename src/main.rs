@@ -522,6 +522,8 @@ fn run_flow_study(a: &StudyArgs, path: &std::path::Path, variant: Option<&str>) 
     let out = a.out.clone().unwrap_or_else(|| destination::default_out(&b.name));
     let planned = destination::runs_named(b.labels(), &resolutions);
     destination::check(&out, &b.name, &planned, a.force)?;
+    b.check_resolutions(&resolutions)?;
+    flow_bench::refuse_what_takes_too_long(&b, &resolutions, a.max_hours)?;
     let mut command = format!("elpmp-bench study {}", a.case);
     if resolutions != b.resolutions {
         command +=
@@ -585,9 +587,11 @@ fn flow_split(a: &StudyArgs, b: &flow_bench::Benchmark, resolutions: &[usize]) -
                 argv.extend(args.iter().cloned());
                 argv.extend(["--only".to_string(), id.clone(), "--parts".into(), parts.display().to_string()]);
                 part_files.push(part.clone());
+                let e = flow_bench::estimate(b, *n);
                 serde_json::json!({
                     "id": id, "schemes": b.labels(), "resolution": n, "part": part,
                     "argv": argv, "command": plan::shell_join(&argv),
+                    "estimated_s": e.as_ref().map(|e| e.seconds), "estimate_basis": e.map(|e| e.basis),
                 })
             })
             .collect();
@@ -618,6 +622,7 @@ fn flow_split(a: &StudyArgs, b: &flow_bench::Benchmark, resolutions: &[usize]) -
         b.checkpoint_study(resolutions, a.vtk)?,
         a.checkpoint_every,
     )?;
+    flow_bench::refuse_what_takes_too_long(b, &[n], a.max_hours)?;
     flow_bench::run_job(b, resolutions, n, a.vtk, &keep)?;
     let part = plan::part_path(&parts, id);
     std::fs::rename(keep.path(n), &part)

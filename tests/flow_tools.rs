@@ -77,3 +77,26 @@ fn a_hot_bubble_study_takes_schemes() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("runs the two-phase solver alone"), "{}", stderr(&o));
 }
+
+/// A flow study estimated to take longer than `--max-hours` is refused before anything runs
+/// (not even its fingerprint's short study), naming the estimate and the committed run it is
+/// scaled from; `--plan` gives each job's estimate.
+#[test]
+fn a_flow_study_that_would_take_too_long_is_refused_before_it_starts() {
+    let d = tmp();
+    let out = d.path().join("b");
+    let o = run(&["study", "bubble", "--resolutions", "16", "--max-hours", "1", "--out", out.to_str().unwrap()]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("would take about") && e.contains("reports/bubble at 8") && e.contains("--max-hours 1"), "{e}");
+    assert!(!e.contains("fingerprint"), "it ran something first: {e}");
+    assert!(!out.exists());
+    let o = run(&["study", "bubble", "--resolutions", "8,16", "--plan"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let plan: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let jobs = plan["jobs"].as_array().unwrap();
+    let s: Vec<f64> = jobs.iter().map(|j| j["estimated_s"].as_f64().unwrap()).collect();
+    // the committed run at 8 itself, and from it 16 with 8 times the cells and twice the steps
+    assert!((s[1] / s[0] - 16.0).abs() < 1e-9, "{s:?}");
+    assert!(jobs[1]["estimate_basis"].as_str().unwrap().contains("bubble at 8"), "{plan}");
+}
