@@ -1073,7 +1073,7 @@ pub fn run_job(b: &Benchmark, resolutions: &[usize], n: usize, vtk: bool, keep: 
 /// What resolution `n` will take, for the line printed before it runs ([`estimate`]).
 fn estimate_line(b: &Benchmark, n: usize) -> String {
     match estimate(b, n) {
-        Some(e) => format!("about {} ({})", human(e.seconds), e.basis),
+        Some(e) => format!("about {} ({})", crate::study::human_duration(e.seconds), e.basis),
         None => "its time is not estimated (no committed run of this file to scale from)".to_string(),
     }
 }
@@ -1093,7 +1093,11 @@ pub fn refuse_what_takes_too_long(b: &Benchmark, resolutions: &[usize], max_hour
              raise --max-hours to run it anyway, or run its resolutions as jobs (--plan)",
             b.path.display(),
             resolutions.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(","),
-            parts.iter().map(|(n, e)| format!("{n}: {}, {}", human(e.seconds), e.basis)).collect::<Vec<_>>().join("; ")
+            parts
+                .iter()
+                .map(|(n, e)| format!("{n}: {}, {}", crate::study::human_duration(e.seconds), e.basis))
+                .collect::<Vec<_>>()
+                .join("; ")
         );
     }
     Ok(())
@@ -1541,7 +1545,7 @@ const STUDY_KEYS: &[Key] = &[
 ];
 
 mod cost;
-pub use cost::{estimate, human};
+pub use cost::estimate;
 
 #[cfg(test)]
 mod tests;

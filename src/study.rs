@@ -695,13 +695,24 @@ pub fn estimate(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Resul
     Ok((total, core_s))
 }
 
+/// A duration of `s` seconds for a person: seconds under 2 min, minutes under 2 h, else hours.
+pub fn human_duration(s: f64) -> String {
+    if s < 120.0 {
+        format!("{s:.0} s")
+    } else if s < 7200.0 {
+        format!("{:.1} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
+}
+
 /// What a study will run and about how long it will take on this machine's threads, from the
 /// schemes' typical cost per sample-step ([`estimate`]), for the line printed before it starts.
 pub fn estimate_line(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Result<String> {
     let (_, core_s) = estimate(case, runs, resolutions)?;
     let threads = rayon::current_num_threads();
     let s = core_s / threads as f64;
-    let time = if s < 120.0 { format!("{s:.0} s") } else { format!("{:.1} min", s / 60.0) };
+    let time = human_duration(s);
     let mut subcycled = Vec::new();
     for r in runs {
         if (schemes::entry(&r.scheme)?.subcycles)(&r.params) {

@@ -115,17 +115,6 @@ fn fmt_g(s: f64) -> String {
     }
 }
 
-/// A duration for a person: seconds, minutes or hours.
-pub fn human(s: f64) -> String {
-    if s < 120.0 {
-        format!("{s:.0} s")
-    } else if s < 2.0 * 3600.0 {
-        format!("{:.0} min", s / 60.0)
-    } else {
-        format!("{:.1} h", s / 3600.0)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
