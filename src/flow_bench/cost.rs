@@ -12,9 +12,10 @@
 //! ```
 //!
 //! No constant is fitted: `T0` is a measured wall time (of the machine and threads that made
-//! it), the exponents are those of the two limits above. The committed run is the summary in
-//! `reports/NAME` (the case's own folder), else in `reports/STEM` (the file's base case), at
-//! its largest resolution up to `n`, else its smallest; its hot-bubble schemes that this study
+//! it), the exponents are those of the two limits above. The committed run is, of every
+//! summary in `reports/` made from the same file (any of its variants: the law scales the box
+//! and end time), the one of the same dimension at the largest resolution up to `n` (the
+//! case's own folder first at a tie), else the smallest above it; its hot-bubble schemes that this study
 //! does not run are taken out at their own measured wall time, and the schemes it runs that
 //! the committed run lacks are named as not counted. Tested against every committed flow
 //! study of more than one resolution, each finer run predicted from the coarser one: within a
@@ -91,10 +92,26 @@ fn scale(b: &Benchmark, n: usize, from: &Benchmark, n0: usize, t0: f64) -> f64 {
 /// The estimate of `b` at resolution `n`, or None where no committed run of its file exists.
 pub fn estimate(b: &Benchmark, n: usize) -> Option<Estimate> {
     let root = reports_root();
-    let stem = b.path.file_stem()?.to_string_lossy().into_owned();
-    let (from, runs, dir) =
-        [root.join(&b.name), root.join(&stem)].into_iter().find_map(|d| read_committed(&d).map(|(f, r)| (f, r, d)))?;
-    let run = runs.iter().rev().find(|r| r.n <= n).unwrap_or(&runs[0]);
+    let own = root.join(&b.name);
+    let same_file = |p: &Path| std::fs::canonicalize(p).ok() == std::fs::canonicalize(&b.path).ok();
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(&root).ok()?.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    dirs.sort();
+    // every committed run of the same file: of the same dimension, the largest resolution up
+    // to `n` (the case's own folder first at a tie), else the smallest above it
+    let key = |f: &Benchmark, r: &Committed, d: &Path| {
+        let below = r.n <= n;
+        (f.flow.size.len() == b.flow.size.len(), below, if below { r.n as i64 } else { -(r.n as i64) }, d == own)
+    };
+    let mut best: Option<(Benchmark, Committed, PathBuf)> = None;
+    for d in &dirs {
+        let Some((f, runs)) = read_committed(d).filter(|(f, _)| same_file(&f.path)) else { continue };
+        let Some(r) = runs.into_iter().max_by_key(|r| key(&f, r, d)) else { continue };
+        if best.as_ref().is_none_or(|(bf, br, bd)| key(&f, &r, d) > key(bf, br, bd)) {
+            best = Some((f, r, d.clone()));
+        }
+    }
+    let (from, run, dir) = best?;
+    let run = &run;
     let labels = b.labels();
     let dropped: f64 = run.schemes.iter().filter(|(l, _)| !labels.contains(&l.as_str())).map(|(_, w)| w).sum();
     let uncounted: Vec<&str> =
@@ -144,8 +161,9 @@ mod tests {
         assert!(pairs >= 6, "only {pairs} committed pairs: {ratios:?}");
     }
 
-    /// The hot bubble at 16 cells per radius is estimated from its committed run at 8, and a
-    /// study without the particle schemes costs less than one with them.
+    /// The hot bubble at 16 cells per radius is estimated from its committed run at 8, at 4
+    /// from the committed run of its `coarse` variant at 4 (another folder of the same file),
+    /// and a study without the particle schemes costs less than one with them.
     #[test]
     fn the_hot_bubble_at_16_is_estimated_from_its_run_at_8() {
         let (p, v) = find("bubble").unwrap();
@@ -154,6 +172,8 @@ mod tests {
         assert!(all.basis.contains("bubble at 8"), "{}", all.basis);
         // 8 times the cells and twice the steps: 16 times the committed wall time
         assert!(all.seconds > 10.0 * 2000.0, "{}", all.seconds);
+        let at4 = estimate(&b, 4).unwrap();
+        assert!(at4.basis.contains("bubble-coarse at 4"), "{}", at4.basis);
         b.select_schemes(&["bquick".to_string()]).unwrap();
         let fewer = estimate(&b, 16).unwrap();
         assert!(fewer.seconds < all.seconds, "{} against {}", fewer.seconds, all.seconds);
