@@ -149,6 +149,11 @@ impl Split<'_> {
                 argv.extend(args.iter().cloned());
                 argv.extend(["--only".to_string(), id.clone(), "--parts".into(), parts_dir.display().to_string()]);
                 parts.push(part.clone());
+                // as the study says it before it starts ([`crate::study::estimate`])
+                let group_runs: Vec<SchemeRun> = group.iter().map(|r| (*r).clone()).collect();
+                let threads = rayon::current_num_threads();
+                let estimated_s =
+                    crate::study::estimate(self.case, &group_runs, &[*n]).ok().map(|(_, core_s)| core_s / threads as f64);
                 serde_json::json!({
                     "id": id,
                     "schemes": group.iter().map(|r| r.label.as_str()).collect::<Vec<_>>(),
@@ -156,6 +161,8 @@ impl Split<'_> {
                     "part": part,
                     "argv": argv,
                     "command": shell_join(&argv),
+                    "estimated_s": estimated_s,
+                    "estimate_basis": format!("the schemes' typical cost per sample-step, on {threads} thread{}", if threads == 1 { "" } else { "s" }),
                 })
             })
             .collect();

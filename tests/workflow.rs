@@ -111,6 +111,8 @@ fn single_and_jobs(args: &[&str], ids: &[&str]) -> (tempfile::TempDir, serde_jso
         let argv: Vec<&str> = j["argv"].as_array().unwrap().iter().map(|a| a.as_str().unwrap()).collect();
         ok(&[&["--threads", "1"], &argv[1..]].concat());
         assert!(Path::new(j["part"].as_str().unwrap()).is_file());
+        // and carries the time it was estimated to take
+        assert!(j["estimated_s"].as_f64().is_some_and(|s| s > 0.0), "{j}");
     }
     (dir, plan)
 }
