@@ -1081,9 +1081,7 @@ fn estimate_line(b: &Benchmark, n: usize) -> String {
 /// Refuse a study whose estimated time ([`estimate`], summed over `resolutions`) passes
 /// `max_hours`; resolutions without an estimate are not counted (their line says so).
 pub fn refuse_what_takes_too_long(b: &Benchmark, resolutions: &[usize], max_hours: f64) -> Result<()> {
-    if max_hours.is_nan() || max_hours <= 0.0 {
-        bail!("--max-hours must be a positive number of hours, got {max_hours}");
-    }
+    crate::study::check_max_hours(max_hours)?;
     let parts: Vec<(usize, cost::Estimate)> =
         resolutions.iter().filter_map(|&n| estimate(b, n).map(|e| (n, e))).collect();
     let hours = parts.iter().map(|(_, e)| e.seconds).sum::<f64>() / 3600.0;

@@ -745,12 +745,18 @@ pub fn memory_available() -> Option<u64> {
     Some(kb * 1024)
 }
 
-/// Refuse a study whose estimated memory ([`estimate`]) exceeds what is available, or whose
-/// estimated time on this machine's threads exceeds `max_hours`.
-fn refuse_what_cannot_fit(case: &Case, runs: &[SchemeRun], resolutions: &[usize], max_hours: f64) -> Result<()> {
+/// Refuse a `--max-hours` that is not a positive number of hours.
+pub fn check_max_hours(max_hours: f64) -> Result<()> {
     if max_hours.is_nan() || max_hours <= 0.0 {
         bail!("--max-hours must be a positive number of hours, got {max_hours}");
     }
+    Ok(())
+}
+
+/// Refuse a study whose estimated memory ([`estimate`]) exceeds what is available, or whose
+/// estimated time on this machine's threads exceeds `max_hours`.
+fn refuse_what_cannot_fit(case: &Case, runs: &[SchemeRun], resolutions: &[usize], max_hours: f64) -> Result<()> {
+    check_max_hours(max_hours)?;
     let (need, core_s) = estimate(case, runs, resolutions)?;
     if let Some(have) = memory_available() {
         if need > have {

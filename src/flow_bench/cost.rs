@@ -139,8 +139,8 @@ mod tests {
     /// Every committed flow study of more than one resolution: each finer run's wall time
     /// predicted from the one before it is within a factor 4 of what it took. Measured over
     /// the 9 committed pairs: 0.37 to 3.2 (predicted / taken), the extremes from runs of under
-    /// 3 s (Hysing at h = 1/40 and 1/20), whose fixed costs do not scale; 0.43 to 1.84 from
-    /// bases of 10 s and more. The law has no fitted constant, so this is no calibration. A
+    /// 3 s (Hysing at h = 1/40 and 1/20; why those scale worst was not located); 0.43 to
+    /// 1.84 from bases of 10 s and more. The law has no fitted constant, so this is no calibration. A
     /// change that drops a factor of the law (the steps' `n / n0`, or the cells) fails here.
     #[test]
     fn the_estimate_predicts_each_committed_finer_run_within_a_factor_4() {
