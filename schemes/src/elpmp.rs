@@ -70,6 +70,10 @@
 //! - `motion` = `"closure"` (default: `u_bar + u'`) or `"interpolated"` (`u_bar` only);
 //! - `closure_gain` kappa (default 1.0), `closure_memory` beta (default 0.5),
 //!   `closure_iterations` (at most, default 8) and `closure_tolerance` (default 0.03);
+//! - `closure_at_interface` = `"free"` (default: the push as everywhere) or `"tangential"`
+//!   (ours: a particle with the other phase in its support keeps only the push's part tangent
+//!   to the interface, the normal from the other phase's kernel gradient, so the closure moves
+//!   no particle towards or away from the other phase; [`AtInterface`]);
 //! - `over_limit` = `"refuse"` (default: a step longer than the bounded limit fails, naming
 //!   the limit) or `"subcycle"` (ours: after the motion, the diffusion takes the fewest equal
 //!   steps on the moved particles that keep each within the limit, every one a convex
@@ -97,8 +101,19 @@ pub enum Motion {
     /// `U_i = u_bar_i`: the interpolated Eulerian velocity.
     Interpolated,
     /// `U_i = u_bar_i + u'_i` with the residual-velocity closure (gain kappa, memory beta,
-    /// pushes per step).
-    Closure { gain: f64, memory: f64, iterations: usize, tolerance: f64 },
+    /// pushes per step, what it does beside an interface).
+    Closure { gain: f64, memory: f64, iterations: usize, tolerance: f64, at_interface: AtInterface },
+}
+
+/// What the closure's push does to a particle with the other phase inside its support.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AtInterface {
+    /// The push as everywhere else (the closure as first proposed).
+    Free,
+    /// Only the push's component tangent to the interface: its component along the normal
+    /// `n_i` (the direction of `sum_{j other phase} V_j grad_i W_ij`) is taken out, so the
+    /// closure never pushes a particle towards the other phase or away from it (ours).
+    Tangential,
 }
 
 /// The kernel normalisation.
@@ -140,7 +155,13 @@ impl Default for ElpmpOptions {
             q_cut: 0.1,
             mean: ConductivityMean::Harmonic,
             series_interface: false,
-            motion: Motion::Closure { gain: 1.0, memory: 0.5, iterations: 8, tolerance: 0.03 },
+            motion: Motion::Closure {
+                gain: 1.0,
+                memory: 0.5,
+                iterations: 8,
+                tolerance: 0.03,
+                at_interface: AtInterface::Free,
+            },
             jitter: Jitter::NONE,
             over_limit: OverLimit::Refuse,
         }
@@ -190,7 +211,10 @@ impl ElpmpOptions {
             "a whole number in [1, 32]",
         )? as usize;
         let tolerance = r.num("closure_tolerance", 0.03, |v| v > 0.0 && v < 1.0, "in (0, 1)")?;
-        let closure_keys = ["closure_gain", "closure_memory", "closure_iterations", "closure_tolerance"];
+        let at_interface = [AtInterface::Free, AtInterface::Tangential]
+            [r.choice("closure_at_interface", &["free", "tangential"], 0)?];
+        let closure_keys =
+            ["closure_gain", "closure_memory", "closure_iterations", "closure_tolerance", "closure_at_interface"];
         if motion == 1 && closure_keys.iter().any(|k| r.has(k)) {
             return Err(SchemeError::BadParam {
                 scheme: "elpmp".into(),
@@ -214,7 +238,7 @@ impl ElpmpOptions {
             mean: if mean == 0 { ConductivityMean::Harmonic } else { ConductivityMean::Arithmetic },
             series_interface,
             motion: if motion == 0 {
-                Motion::Closure { gain, memory, iterations, tolerance }
+                Motion::Closure { gain, memory, iterations, tolerance, at_interface }
             } else {
                 Motion::Interpolated
             },
@@ -432,9 +456,11 @@ impl Elpmp {
     /// within the tolerance or `iterations` pushes are spent, and the pushes over `dt` join
     /// `u'^n` (see the module doc).
     fn move_particles(&mut self, flow: &Flow, dt: f64) {
-        let (gain, memory, iterations, tolerance) = match self.opts.motion {
-            Motion::Closure { gain, memory, iterations, tolerance } => (gain, memory, iterations, tolerance),
-            Motion::Interpolated => (0.0, 0.0, 0, 0.0),
+        let (gain, memory, iterations, tolerance, at_interface) = match self.opts.motion {
+            Motion::Closure { gain, memory, iterations, tolerance, at_interface } => {
+                (gain, memory, iterations, tolerance, at_interface)
+            }
+            Motion::Interpolated => (0.0, 0.0, 0, 0.0, AtInterface::Free),
         };
         let t = self.ws.profile.stamp();
         advect_midpoint(&self.mesh, flow, dt, &mut self.p, &mut self.residual, memory);
@@ -446,7 +472,7 @@ impl Elpmp {
                 break;
             }
             let v = view(&self.p, &self.h, &self.cn, &[]);
-            let g = Operator::consistency_push(&mut self.ws, &v, &pressure);
+            let g = Operator::consistency_push(&mut self.ws, &v, &pressure, at_interface == AtInterface::Tangential);
             let t = self.ws.profile.stamp();
             let p = &mut self.p;
             for (i, (gi, res)) in g.iter().zip(self.residual.iter_mut()).enumerate() {

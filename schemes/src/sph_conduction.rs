@@ -1007,14 +1007,23 @@ impl Operator {
     /// The consistency-pressure push of the residual-velocity closure (see [`crate::elpmp`]):
     /// `G_i = -h_i sum_j V_j (p_i + p_j) grad_i W_ij` with `p = phi - phi_0`, textbook M4
     /// kernel with the no-pairing gradient ([`crate::kernel::m4_grad_over_r_no_pairing`]).
-    /// Dimensionless; pair terms are antisymmetric.
-    pub fn consistency_push(ws: &mut Workspace, p: &ParticleView, pressure: &[f64]) -> Vec<[f64; 3]> {
+    /// Dimensionless; pair terms are antisymmetric. With `tangential`, a particle with the other
+    /// phase in its support keeps only the push's part tangent to the interface:
+    /// `G_i - (G_i . n_i) n_i` with `n_i` the unit vector along
+    /// `sum_{j other phase} V_j grad_i W_ij`.
+    pub fn consistency_push(ws: &mut Workspace, p: &ParticleView, pressure: &[f64], tangential: bool) -> Vec<[f64; 3]> {
         // the pressure rides in the `t` slot
         let view = ParticleView { t: pressure, ..*p };
-        if p.h.first().is_some_and(|&h0| p.h.iter().all(|&h| h == h0)) {
-            return Self::uniform_push(ws, &view, p.h[0]);
+        let uniform = p.h.first().is_some_and(|&h0| p.h.iter().all(|&h| h == h0));
+        if !tangential {
+            return if uniform { Self::uniform_push(ws, &view, p.h[0]) } else { Self::push_any_h(ws, &view) };
         }
-        Self::push_any_h(ws, &view)
+        let with_normal = if uniform {
+            Self::uniform_push_and_normal(ws, &view, p.h[0])
+        } else {
+            Self::push_and_normal_any_h(ws, &view)
+        };
+        with_normal.iter().map(|g| tangent_part([g[0], g[1], g[2]], [g[3], g[4], g[5]])).collect()
     }
 
     /// [`Self::consistency_push`] with one smoothing length `h`: every listed pair is inside
@@ -1030,17 +1039,7 @@ impl Operator {
             let factor = |b: u32, r2: f64| {
                 let b = b as usize;
                 assert!(b < np);
-                let q = (r2 * inv_h2).sqrt();
-                let t = 2.0 - q;
-                let g = if q < 2.0 / 3.0 {
-                    -1.0 / q
-                } else if q < 1.0 {
-                    -3.0 + 2.25 * q
-                } else {
-                    -0.75 * t * t / q
-                };
-                let g = if r2 == 0.0 { 0.0 } else { scale * g };
-                -s.volume[b] * (pa + s.t[b]) * g * ha
+                -s.volume[b] * (pa + s.t[b]) * uniform_grad_over_r(r2, inv_h2, scale) * ha
             };
             let mut acc = [[0.0; LANES]; 3];
             let n = nb.b.len();
@@ -1051,6 +1050,36 @@ impl Operator {
                 acc[0][l] += f * d0[k];
                 acc[1][l] += f * d1[k];
                 acc[2][l] += f * d2[k];
+            }
+            (acc.map(|c| lane_sum(&c)), 0)
+        });
+        g
+    }
+
+    /// [`Self::uniform_push`] (its first three sums, the same bits) and the unnormalised
+    /// interface normal `sum_{j other phase} V_j grad_i W_ij` (the last three).
+    fn uniform_push_and_normal(ws: &mut Workspace, view: &ParticleView, h: f64) -> Vec<[f64; 6]> {
+        let inv_h2 = 1.0 / (h * h);
+        let scale = 1.0 / (std::f64::consts::PI * h.powi(5));
+        let (g, _) = ws.gather_lists::<6, true, true, _>("closure push", view, |s, a, nb| {
+            let np = s.volume.len();
+            let (pa, ha, phase) = (s.t[a], s.h[a], s.phase[a]);
+            let mut acc = [[0.0; LANES]; 6];
+            let n = nb.b.len();
+            let (d0, d1, d2) = (&nb.d[0][..n], &nb.d[1][..n], &nb.d[2][..n]);
+            for k in 0..n {
+                let b = nb.b[k] as usize;
+                assert!(b < np);
+                let g = uniform_grad_over_r(nb.r2[k], inv_h2, scale);
+                let f = -s.volume[b] * (pa + s.t[b]) * g * ha;
+                let other = if s.phase[b] == phase { 0.0 } else { s.volume[b] * g };
+                let l = k % LANES;
+                acc[0][l] += f * d0[k];
+                acc[1][l] += f * d1[k];
+                acc[2][l] += f * d2[k];
+                acc[3][l] += other * d0[k];
+                acc[4][l] += other * d1[k];
+                acc[5][l] += other * d2[k];
             }
             (acc.map(|c| lane_sum(&c)), 0)
         });
@@ -1070,6 +1099,53 @@ impl Operator {
         });
         g
     }
+
+    /// [`Self::push_any_h`] and the unnormalised interface normal, as
+    /// [`Self::uniform_push_and_normal`].
+    fn push_and_normal_any_h(ws: &mut Workspace, view: &ParticleView) -> Vec<[f64; 6]> {
+        let (g, _) = ws.gather::<6, true, _>("closure push", view, |s, a, b, d, r2| {
+            let h = pair_h(s.h[a], s.h[b]);
+            if r2 >= 4.0 * h * h {
+                return None;
+            }
+            let g = m4_grad_over_r_no_pairing(r2, h);
+            let f = -s.volume[b] * (s.t[a] + s.t[b]) * g * s.h[a];
+            let o = if s.phase[b] == s.phase[a] { 0.0 } else { s.volume[b] * g };
+            Some([f * d[0], f * d[1], f * d[2], o * d[0], o * d[1], o * d[2]])
+        });
+        g
+    }
+}
+
+/// `(1/r) dW/dr` of the textbook M4 kernel at `r^2` for one smoothing length (`inv_h2 = 1/h^2`,
+/// `scale = 1/(pi h^5)`), zero at `r = 0`, without branches the compiler keeps.
+#[inline(always)]
+fn uniform_grad_over_r(r2: f64, inv_h2: f64, scale: f64) -> f64 {
+    let q = (r2 * inv_h2).sqrt();
+    let t = 2.0 - q;
+    let g = if q < 2.0 / 3.0 {
+        -1.0 / q
+    } else if q < 1.0 {
+        -3.0 + 2.25 * q
+    } else {
+        -0.75 * t * t / q
+    };
+    if r2 == 0.0 {
+        0.0
+    } else {
+        scale * g
+    }
+}
+
+/// `g - (g . n) n / |n|^2`: the part of `g` tangent to the plane normal to `n` (`g` itself where
+/// `n` is zero: no other phase in the support).
+fn tangent_part(g: [f64; 3], n: [f64; 3]) -> [f64; 3] {
+    let nn = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+    if nn == 0.0 {
+        return g;
+    }
+    let c = (g[0] * n[0] + g[1] * n[1] + g[2] * n[2]) / nn;
+    [g[0] - c * n[0], g[1] - c * n[1], g[2] - c * n[2]]
 }
 
 #[cfg(test)]

@@ -387,6 +387,74 @@ fn uniform_push_is_the_general_push() {
     assert!(fast.iter().all(|v| v.iter().all(|x| x.is_finite())));
 }
 
+/// Beside a plane interface, the tangential push has no part along the interface normal (the
+/// other phase's kernel gradient, summed here by brute force) and is the free push less that
+/// part; away from the other phase it is the free push bit for bit; and the one-smoothing-length
+/// build's push is [`Operator::uniform_push`]'s bit for bit. Both builds (one `h`, any `h`).
+#[test]
+fn tangential_push_keeps_no_part_along_the_interface_normal() {
+    let len = [0.4, 0.3, 0.2];
+    for uniform in [true, false] {
+        let mut c = Cloud::random(1500, len, 17);
+        // walls mirror no particle of the other phase into a support: 2h < 0.2 m
+        let mut s = 5;
+        c.h.iter_mut().for_each(|h| *h = if uniform { 0.03 } else { 0.03 * (0.8 + 0.4 * lcg(&mut s)) });
+        for i in 0..c.x.len() {
+            c.p[i] = (c.x[i] < 0.2) as u8;
+        }
+        let hmax = c.h.iter().cloned().fold(0.0, f64::max);
+        let pressure: Vec<f64> = (0..c.x.len()).map(|i| ((i * 7919) % 101) as f64 / 101.0 - 0.5).collect();
+        let mut ws = Workspace::new(len, [Boundary::Wall, Boundary::Periodic, Boundary::Periodic], 2.0 * hmax).unwrap();
+        let free = Operator::consistency_push(&mut ws, &c.view(), &pressure, false);
+        let tan = Operator::consistency_push(&mut ws, &c.view(), &pressure, true);
+        if uniform {
+            let view = ParticleView { t: &pressure, ..c.view() };
+            let lanes = Operator::uniform_push_and_normal(&mut ws, &view, 0.03);
+            assert!(free.iter().zip(&lanes).all(|(f, l)| (0..3).all(|k| f[k].to_bits() == l[k].to_bits())));
+        }
+        let scale = free.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+        let (mut beside, mut normal_part, mut whole) = (0, 0.0, 0.0);
+        for i in 0..c.x.len() {
+            let mut n = [0.0; 3];
+            for j in 0..c.x.len() {
+                if c.p[j] == c.p[i] {
+                    continue;
+                }
+                let mut d = [c.x[i] - c.x[j], c.y[i] - c.y[j], c.z[i] - c.z[j]];
+                for k in 1..3 {
+                    d[k] -= len[k] * (d[k] / len[k]).round();
+                }
+                let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                let h = pair_h(c.h[i], c.h[j]);
+                if r2 < 4.0 * h * h {
+                    let g = c.v[j] * m4_grad_over_r_no_pairing(r2, h);
+                    (0..3).for_each(|k| n[k] += g * d[k]);
+                }
+            }
+            let nn = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+            if nn == 0.0 {
+                assert!(
+                    (0..3).all(|k| tan[i][k].to_bits() == free[i][k].to_bits()),
+                    "particle {i} away from the interface"
+                );
+                continue;
+            }
+            beside += 1;
+            let unit = n.map(|v| v / nn);
+            let along = |g: &[f64; 3]| g[0] * unit[0] + g[1] * unit[1] + g[2] * unit[2];
+            assert!(along(&tan[i]).abs() <= 1e-12 * scale, "particle {i}: {} along the normal", along(&tan[i]));
+            let f = along(&free[i]);
+            for k in 0..3 {
+                assert!((tan[i][k] - (free[i][k] - f * unit[k])).abs() <= 1e-12 * scale, "particle {i}");
+            }
+            normal_part += f.abs();
+            whole += free[i].iter().map(|v| v * v).sum::<f64>().sqrt();
+        }
+        // the free push has a normal part to take out: the check above can fail
+        assert!(beside > 100 && normal_part > 0.2 * whole, "{beside} beside, normal part {normal_part} of {whole}");
+    }
+}
+
 /// The volume sum of a regular lattice is close to 1 with the textbook kernel.
 #[test]
 fn lattice_density() {
@@ -414,7 +482,7 @@ fn lattice_density() {
     }
     // on a perfect lattice the consistency push vanishes
     let p: Vec<f64> = phi.iter().map(|v| v - phi[0]).collect();
-    let g = Operator::consistency_push(&mut ws, &c.view(), &p);
+    let g = Operator::consistency_push(&mut ws, &c.view(), &p, false);
     assert!(g.iter().all(|v| v.iter().all(|c| c.abs() < 1e-12)));
 }
 
