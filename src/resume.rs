@@ -38,6 +38,10 @@ impl<'a> Resume<'a> {
 }
 
 impl KeptJobs for Resume<'_> {
+    fn place(&self) -> String {
+        self.dir.display().to_string()
+    }
+
     /// The runs of job `id` that an interrupted run of this same study finished, if it did.
     fn take(&self, id: &str) -> Option<Vec<Run>> {
         let path = plan::part_path(&self.dir, id);

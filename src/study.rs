@@ -3,7 +3,7 @@
 //! read. Nothing here knows a scheme's internals: it sees [`Transport`] and [`Samples`] only.
 
 use crate::case::{Case, SchemeRun};
-use crate::cases::{self, FlowRow};
+use crate::cases::{self, FlowKind, FlowRow};
 use crate::metrics::{self, Metric, Norms};
 use crate::reference_view::{self, ReferenceView};
 use anyhow::{anyhow, bail, Context, Result};
@@ -677,6 +677,7 @@ pub fn estimate(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Resul
         let problem = case.kind.problem(n, case.n_pc)?;
         let cells = problem.mesh.n.iter().map(|&c| c as u64).product::<u64>();
         let steps = planned_steps(case, n)?;
+        let strains = flow_strains(case, &problem.mesh);
         let snapshots = case.time.outputs.len() as u64 + 1;
         for run in runs {
             let entry = schemes::entry(&run.scheme)?;
@@ -689,10 +690,25 @@ pub fn estimate(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Resul
                 .saturating_add(mesh_state)
                 .saturating_add(kept);
             total = total.saturating_add(bytes);
-            core_s += samples as f64 * steps as f64 * entry.ns_per_sample_step_with(&run.params) as f64 * 1e-9;
+            core_s += samples as f64 * steps as f64 * entry.ns_per_sample_step_with(&run.params, strains) as f64 * 1e-9;
         }
     }
     Ok((total, core_s))
+}
+
+/// Whether the case's flow strains the particles' arrangement (for the cost of ELPMP's
+/// closure, [`schemes::Entry::motion_passes`]): a solved flow, or a given one whose face
+/// velocities at the start are not one uniform velocity (a component differing between two of
+/// its faces).
+fn flow_strains(case: &Case, mesh: &schemes::mesh::Mesh) -> bool {
+    match case.kind.flow() {
+        FlowKind::Solved(_) => true,
+        FlowKind::Given(f) => {
+            // a flow given per step scales with 1/dt; whether it is uniform does not depend on dt
+            let flow = f.at(mesh, 0.0, 1.0);
+            [&flow.u, &flow.v, &flow.w].iter().any(|a| a.iter().any(|&v| Some(&v) != a.iter().next()))
+        }
+    }
 }
 
 /// A duration of `s` seconds for a person: seconds under 2 min, minutes under 2 h, else hours.
@@ -811,6 +827,8 @@ pub trait KeptJobs: Sync {
     fn take(&self, id: &str) -> Option<Vec<Run>>;
     /// Keep job `id`'s finished runs.
     fn keep(&self, id: &str, runs: &[Run]) -> Result<()>;
+    /// Where the finished jobs are kept, for the message of a study that fails.
+    fn place(&self) -> String;
 }
 
 /// Every scheme at every resolution, in a fixed order (scheme-major, coarse to fine). The runs
@@ -862,8 +880,20 @@ pub fn run_all(
         })
         .collect();
     pb.finish_and_clear();
+    let finished = out.iter().filter(|r| r.is_ok()).count();
     // the first failure in that order, whichever finished first
-    let mut all: Vec<Run> = out.into_iter().collect::<Result<Vec<Vec<Run>>>>()?.into_iter().flatten().collect();
+    let mut all: Vec<Run> = match out.into_iter().collect::<Result<Vec<Vec<Run>>>>() {
+        Ok(all) => all.into_iter().flatten().collect(),
+        Err(e) => match resume {
+            Some(r) if finished > 0 => {
+                return Err(anyhow!(
+                    "{e:#}\n{finished} of {count} jobs had finished and are kept in {}: the same command again runs only the others",
+                    r.place()
+                ))
+            }
+            _ => return Err(e),
+        },
+    };
     // scheme-major, coarse to fine, whatever the grouping
     let order = |r: &Run| {
         (

@@ -282,6 +282,45 @@ fn an_interrupted_study_resumed_equals_the_uninterrupted_one() {
     assert!(!keep.exists(), "the resume folder is left after the results were written");
 }
 
+/// A study whose last job fails keeps the jobs that finished, says where and that the same
+/// command runs only the others, and the same command takes them from there: the jittered
+/// slab's series variant meets a bounded step below the case's at Nx = 60, step 143, after
+/// BQUICK at 30 and 60 and the variant at 30 have finished (one thread: in that order).
+#[test]
+fn a_failing_job_keeps_the_finished_ones_and_says_where() {
+    let dir = tmp();
+    let out = dir.path().join("jittered");
+    let args = [
+        "study",
+        "slab:disordered",
+        "--resolutions",
+        "30,60",
+        "--schemes",
+        "bquick,elpmp-series",
+        "--param",
+        "elpmp-series.jitter=0.2",
+        "--threads",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let o = run(&args);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let keep = dir.path().join(".jittered.resume");
+    let e = stderr(&o);
+    assert!(e.contains("step 143") && e.contains("exceeds the stable limit"), "{e}");
+    assert!(
+        e.contains(&format!("3 of 4 jobs had finished and are kept in {}", keep.display()))
+            && e.contains("the same command again runs only the others"),
+        "{e}"
+    );
+    assert!(!out.exists(), "a failed study wrote results");
+    let o = run(&args);
+    assert_eq!(o.status.code(), Some(2));
+    let taken = stderr(&o).lines().filter(|l| l.contains("taken from an interrupted run")).count();
+    assert_eq!(taken, 3, "{}", stderr(&o));
+}
+
 /// Run the two-phase study `args`, checkpointed after every step, and kill it at the first
 /// progress line on stderr for which `kill_at` holds once `checkpoint` exists; the lines it
 /// printed.

@@ -380,6 +380,13 @@ pub struct Entry {
     /// 24.2 ms a step for the paper's, the current and the series variant), each costing
     /// [`EXTRA_PASS_NS`] per sample.
     pub extra_passes: fn(&Params) -> u64,
+    /// Pair passes the particles' motion adds to a step, on a flow that `strains` the
+    /// particles' arrangement or not (ELPMP's residual-velocity closure: a volume sum and a
+    /// push for each of its `closure_iterations`, at most, where the flow strains the particles
+    /// or they start jittered; else one volume sum, which finds nothing to push), each costing
+    /// [`EXTRA_PASS_NS`] per sample. Counted at the most pushes, the estimate is high where the
+    /// closure stops early.
+    pub motion_passes: fn(&Params, bool) -> u64,
     /// Whether a step with these parameters keeps one pass's neighbour lists for the next
     /// (ELPMP's `normalisation = "current"` without the series interface), at most
     /// [`sph_conduction::KEEP_BYTES`] more than [`Self::bytes_per_sample`] counts.
@@ -397,9 +404,10 @@ impl Entry {
         self.bytes_per_sample + (self.extra_bytes)(params)
     }
 
-    /// Typical cost of one case step per sample on one core with `params` [ns].
-    pub fn ns_per_sample_step_with(&self, params: &Params) -> u64 {
-        self.ns_per_sample_step + (self.extra_passes)(params) * EXTRA_PASS_NS
+    /// Typical cost of one case step per sample on one core with `params` [ns], on a flow
+    /// that `strains` the particles' arrangement or not ([`Self::motion_passes`]).
+    pub fn ns_per_sample_step_with(&self, params: &Params, strains: bool) -> u64 {
+        self.ns_per_sample_step + ((self.extra_passes)(params) + (self.motion_passes)(params, strains)) * EXTRA_PASS_NS
     }
 
     /// The samples of this scheme on `cells` mesh cells with `n_pc` particles per cell.
@@ -462,6 +470,28 @@ fn elpmp_extra_passes(params: &Params) -> u64 {
 /// typical value at Nx = 120, low above it.
 pub const MOMENT_PASSES: u64 = 200;
 
+/// ELPMP's closure ([`elpmp`]): a volume sum and a push for each of `closure_iterations`
+/// (default 8) where the flow strains the arrangement or the particles start jittered, one
+/// volume sum where neither; nothing without it (`motion = "interpolated"`).
+fn elpmp_motion_passes(params: &Params, strains: bool) -> u64 {
+    if matches!(params.get("motion"), Some(Param::Text(v)) if v == "interpolated") {
+        return 0;
+    }
+    let jittered = matches!(params.get("jitter"), Some(Param::Num(v)) if *v > 0.0);
+    if !strains && !jittered {
+        return 1;
+    }
+    let iterations = match params.get("closure_iterations") {
+        Some(Param::Num(v)) if *v >= 1.0 => *v as u64,
+        _ => 8,
+    };
+    2 * iterations
+}
+
+fn no_motion_pass(_: &Params, _: bool) -> u64 {
+    0
+}
+
 fn keeps_no_lists(_: &Params) -> bool {
     false
 }
@@ -493,6 +523,7 @@ pub const REGISTRY: &[Entry] = &[
         extra_bytes: elpmp_extra_bytes,
         ns_per_sample_step: PARTICLE_NS,
         extra_passes: elpmp_extra_passes,
+        motion_passes: elpmp_motion_passes,
         keeps_lists: elpmp_keeps_lists,
         subcycles: elpmp_subcycles,
         build: |p, q| Ok(Box::new(elpmp::Elpmp::new(p, q)?)),
@@ -506,6 +537,7 @@ pub const REGISTRY: &[Entry] = &[
         extra_bytes: no_extra_bytes,
         ns_per_sample_step: 2 * PARTICLE_NS,
         extra_passes: no_extra_pass,
+        motion_passes: no_motion_pass,
         keeps_lists: keeps_no_lists,
         subcycles: never_subcycles,
         build: |p, q| Ok(Box::new(sph::Sph::new(p, q)?)),
@@ -518,6 +550,7 @@ pub const REGISTRY: &[Entry] = &[
         extra_bytes: no_extra_bytes,
         ns_per_sample_step: CELL_NS,
         extra_passes: no_extra_pass,
+        motion_passes: no_motion_pass,
         keeps_lists: keeps_no_lists,
         subcycles: never_subcycles,
         build: |p, q| finite_volume::build(finite_volume::Variant::Upwind, p, q),
@@ -530,6 +563,7 @@ pub const REGISTRY: &[Entry] = &[
         extra_bytes: no_extra_bytes,
         ns_per_sample_step: CELL_NS,
         extra_passes: no_extra_pass,
+        motion_passes: no_motion_pass,
         keeps_lists: keeps_no_lists,
         subcycles: never_subcycles,
         build: |p, q| finite_volume::build(finite_volume::Variant::Quick, p, q),
@@ -542,6 +576,7 @@ pub const REGISTRY: &[Entry] = &[
         extra_bytes: no_extra_bytes,
         ns_per_sample_step: CELL_NS,
         extra_passes: no_extra_pass,
+        motion_passes: no_motion_pass,
         keeps_lists: keeps_no_lists,
         subcycles: never_subcycles,
         build: |p, q| finite_volume::build(finite_volume::Variant::Bquick, p, q),
@@ -554,6 +589,7 @@ pub const REGISTRY: &[Entry] = &[
         extra_bytes: no_extra_bytes,
         ns_per_sample_step: CELL_NS,
         extra_passes: no_extra_pass,
+        motion_passes: no_motion_pass,
         keeps_lists: keeps_no_lists,
         subcycles: never_subcycles,
         build: |p, q| finite_volume::build(finite_volume::Variant::VanLeer, p, q),
@@ -683,21 +719,36 @@ pub fn compensated_sum(values: impl Iterator<Item = f64>) -> f64 {
 mod tests {
     use super::*;
 
-    /// The time estimate counts ELPMP's extra pair passes from its parameters, and nothing for
-    /// a parameter the scheme does not read that way.
+    /// The time estimate counts ELPMP's extra pair passes from its parameters, and its
+    /// closure's where the flow strains the particles or they start jittered (one volume sum
+    /// where neither), and nothing for a parameter the scheme does not read that way.
     #[test]
     fn estimate_counts_the_extra_passes() {
         let text = |pairs: &[(&str, &str)]| -> Params {
             pairs.iter().map(|(k, v)| (k.to_string(), Param::Text(v.to_string()))).collect()
         };
+        let still = |p: &[(&str, &str)]| text(&[p, &[("motion", "interpolated")]].concat());
         let e = entry("elpmp").unwrap();
-        assert_eq!(e.ns_per_sample_step_with(&Params::new()), PARTICLE_NS);
-        assert_eq!(e.ns_per_sample_step_with(&text(&[("normalisation", "computed")])), PARTICLE_NS);
-        assert_eq!(e.ns_per_sample_step_with(&text(&[("normalisation", "current")])), PARTICLE_NS + EXTRA_PASS_NS);
-        let series = text(&[("normalisation", "current"), ("interface", "series")]);
-        assert_eq!(e.ns_per_sample_step_with(&series), PARTICLE_NS + EXTRA_PASS_NS);
-        assert_eq!(e.ns_per_sample_step_with(&text(&[("interface", "series")])), PARTICLE_NS + EXTRA_PASS_NS);
-        assert_eq!(entry("bquick").unwrap().ns_per_sample_step_with(&series), CELL_NS);
+        for strains in [false, true] {
+            assert_eq!(e.ns_per_sample_step_with(&still(&[]), strains), PARTICLE_NS);
+            assert_eq!(e.ns_per_sample_step_with(&still(&[("normalisation", "computed")]), strains), PARTICLE_NS);
+            let current = still(&[("normalisation", "current")]);
+            assert_eq!(e.ns_per_sample_step_with(&current, strains), PARTICLE_NS + EXTRA_PASS_NS);
+            let series = still(&[("normalisation", "current"), ("interface", "series")]);
+            assert_eq!(e.ns_per_sample_step_with(&series, strains), PARTICLE_NS + EXTRA_PASS_NS);
+            let series = still(&[("interface", "series")]);
+            assert_eq!(e.ns_per_sample_step_with(&series, strains), PARTICLE_NS + EXTRA_PASS_NS);
+            assert_eq!(entry("bquick").unwrap().ns_per_sample_step_with(&series, strains), CELL_NS);
+        }
+        // the closure: one volume sum on a flow at rest, a sum and a push per iteration else
+        assert_eq!(e.ns_per_sample_step_with(&Params::new(), false), PARTICLE_NS + EXTRA_PASS_NS);
+        assert_eq!(e.ns_per_sample_step_with(&Params::new(), true), PARTICLE_NS + 16 * EXTRA_PASS_NS);
+        let mut three = text(&[("normalisation", "current")]);
+        three.insert("closure_iterations".into(), Param::Num(3.0));
+        assert_eq!(e.ns_per_sample_step_with(&three, true), PARTICLE_NS + 7 * EXTRA_PASS_NS);
+        let mut jittered = Params::new();
+        jittered.insert("jitter".into(), Param::Num(0.2));
+        assert_eq!(e.ns_per_sample_step_with(&jittered, false), PARTICLE_NS + 16 * EXTRA_PASS_NS);
     }
 
     #[test]
