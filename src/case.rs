@@ -4,7 +4,7 @@
 
 use crate::cases::{self, CaseKind};
 use anyhow::{anyhow, bail, Context, Result};
-use schemes::{Param, Params};
+use schemes::Params;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -102,15 +102,21 @@ pub fn studies_dir() -> PathBuf {
 /// Read and validate a case: `NAME`, `PATH`, or either with `:VARIANT` for a file with
 /// `[variants.*]` tables.
 pub fn load(spec: &str) -> Result<Case> {
+    load_with(spec, &[])
+}
+
+/// [`load`], then each `--param KEY=VALUE` set over the case file's tables
+/// ([`crate::variant::set_params`]): `schemes.elpmp.c_n=1.0`, `time.factor=0.05`.
+pub fn load_with(spec: &str, params: &[String]) -> Result<Case> {
     let (name_or_path, variant) = split_spec(spec);
     let path = locate(name_or_path)?;
     let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
-    from_text(&path, &text, variant)
+    from_text(&path, &text, variant, params)
 }
 
 /// A case from the text of the case file at `path` (references are read relative to its
-/// folder), with variant `variant` applied.
-pub fn from_text(path: &Path, text: &str, variant: Option<&str>) -> Result<Case> {
+/// folder), with variant `variant` applied and `params` set over it.
+pub fn from_text(path: &Path, text: &str, variant: Option<&str>, params: &[String]) -> Result<Case> {
     let path = path.to_path_buf();
     let mut text = text.to_string();
     let table: toml::Table = text.parse().map_err(|e| anyhow!("{}: {}", path.display(), e))?;
@@ -139,6 +145,11 @@ pub fn from_text(path: &Path, text: &str, variant: Option<&str>) -> Result<Case>
         (None, Some(v)) => bail!("{}: case `{stem}` has no table `variants`, so `:{v}` names nothing", path.display()),
         (None, None) => stem,
     };
+    if !params.is_empty() {
+        let mut table: toml::Table = text.parse().map_err(|e| anyhow!("{}: {}", path.display(), e))?;
+        crate::variant::set_params(&path, &mut table, params)?;
+        text = toml::to_string(&table).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    }
     let kind: KindOnly = toml::from_str(&text).map_err(|e| anyhow!("{}: {}", path.display(), e))?;
     let (common, kind) = cases::load(&kind.case.kind, &path, &text)?;
     let case = Case {
@@ -157,23 +168,6 @@ pub fn from_text(path: &Path, text: &str, variant: Option<&str>) -> Result<Case>
     Ok(case)
 }
 
-/// Parse a `--param LABEL.KEY=VALUE` override.
-pub fn parse_override(s: &str) -> Result<(String, String, Param)> {
-    let (lhs, value) = s.split_once('=').ok_or_else(|| anyhow!("--param `{s}`: expected LABEL.KEY=VALUE"))?;
-    let (label, key) = lhs.split_once('.').ok_or_else(|| anyhow!("--param `{s}`: expected LABEL.KEY=VALUE"))?;
-    let param = if let Ok(v) = value.parse::<f64>() {
-        if !v.is_finite() {
-            bail!("--param `{s}`: key `{lhs}` = {v}: a number must be finite");
-        }
-        Param::Num(v)
-    } else if let Ok(b) = value.parse::<bool>() {
-        Param::Bool(b)
-    } else {
-        Param::Text(value.to_string())
-    };
-    Ok((label.to_string(), key.to_string(), param))
-}
-
 impl Case {
     /// Refuse resolutions that cannot mean anything for this case: none, zero, one given twice,
     /// or one below the case's least ([`crate::cases::CaseKind::min_resolution`]); `what` names
@@ -187,21 +181,6 @@ impl Case {
                 self.kind.resolution_name(),
                 self.path.display()
             );
-        }
-        Ok(())
-    }
-
-    /// Apply `--param` overrides (the label must exist).
-    pub fn apply_overrides(&mut self, overrides: &[String]) -> Result<()> {
-        for o in overrides {
-            let (label, key, value) = parse_override(o)?;
-            let labels = self.schemes.iter().map(|s| s.label.as_str()).collect::<Vec<_>>().join(", ");
-            let path = self.path.display().to_string();
-            let run =
-                self.schemes.iter_mut().find(|s| s.label == label).ok_or_else(|| {
-                    anyhow!("--param `{o}`: no scheme labelled `{label}` in {path} (labels: {labels})")
-                })?;
-            run.params.insert(key, value);
         }
         Ok(())
     }
@@ -279,7 +258,7 @@ mod tests {
     fn refusal(name: &str, variant: Option<&str>, edit: impl Fn(String) -> String) -> String {
         let fx = Fixture::new(|_, t| t);
         let text = edit(committed(&format!("studies/{name}")));
-        let r = super::from_text(&fx.case_path(name), &text, variant);
+        let r = super::from_text(&fx.case_path(name), &text, variant, &[]);
         format!("{:#}", r.err().expect("refused"))
     }
 
@@ -313,11 +292,22 @@ mod tests {
         }
     }
 
-    /// A `--param` override with a non-finite number is refused, naming it.
+    /// A `--param` sets a dotted key of the case file over it: a scheme's parameter as the
+    /// file's own key would; a non-finite number, a key through a value that is not a table and
+    /// a table the file lacks are refused, naming the parameter.
     #[test]
-    fn non_finite_override_is_refused() {
-        let e = super::parse_override("elpmp.c_n=NaN").expect_err("refused").to_string();
-        assert!(e.contains("elpmp.c_n=NaN") && e.contains("finite"), "{e}");
-        assert!(super::parse_override("elpmp.c_n=1.1").is_ok());
+    fn params_set_the_case_files_keys() {
+        let set = |p: &[&str]| super::load_with("slab", &p.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+        let c = set(&["schemes.elpmp.c_n=1.3", "study.figure_resolution=120"]).unwrap();
+        let elpmp = c.schemes.iter().find(|s| s.label == "elpmp").unwrap();
+        assert_eq!(elpmp.params.get("c_n"), Some(&schemes::Param::Num(1.3)));
+        assert_eq!(c.study.figure_resolution, Some(120));
+        assert_ne!(super::load("slab").unwrap().study.figure_resolution, Some(120));
+        let e = format!("{:#}", set(&["schemes.elpmp.c_n=nan"]).err().expect("refused"));
+        assert!(e.contains("c_n") && e.contains("finite"), "{e}");
+        let e = format!("{:#}", set(&["schemes.elpmp.scheme.x=1"]).err().expect("refused"));
+        assert!(e.contains("--param schemes.elpmp.scheme.x=1") && e.contains("not a table"), "{e}");
+        let e = format!("{:#}", set(&["elpmp.c_n=1"]).err().expect("refused"));
+        assert!(e.contains("no table `elpmp`") && e.contains("slab.toml"), "{e}");
     }
 }

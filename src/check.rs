@@ -655,9 +655,9 @@ mod tests {
         assert_eq!(lookup_json(&v, "b", 30, &Measure::Metric(Metric::LinfFinal)), None);
         let e = read_summary(d.path(), "gaussian-high").unwrap_err().to_string();
         assert!(e.contains("case `slab`, not of `gaussian-high`"), "{e}");
-        let d = summary_dir(&ok.replace("[]", r#"["elpmp.c_n=1.0"]"#));
+        let d = summary_dir(&ok.replace("[]", r#"["schemes.elpmp.c_n=1.0"]"#));
         let e = read_summary(d.path(), "slab").unwrap_err().to_string();
-        assert!(e.contains("--param elpmp.c_n=1.0"), "{e}");
+        assert!(e.contains("--param schemes.elpmp.c_n=1.0"), "{e}");
         for bad in [
             r#"{"overrides": [], "summary": []}"#,
             r#"{"case": "slab", "summary": []}"#,

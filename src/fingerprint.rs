@@ -186,10 +186,10 @@ mod tests {
         let s = |v: &[String]| v.join(" ");
         assert_eq!(s(&short_args("slab", None, None, &[60, 30, 120], &[])), "slab --resolutions 30");
         let schemes = ["elpmp".to_string(), "bquick".to_string()];
-        let params = ["elpmp.c_n=1.0".to_string()];
+        let params = ["schemes.elpmp.c_n=1.0".to_string()];
         assert_eq!(
             s(&short_args("gaussian:high", None, Some(&schemes), &[45, 90], &params)),
-            "gaussian:high --resolutions 45 --schemes elpmp,bquick --param elpmp.c_n=1.0"
+            "gaussian:high --resolutions 45 --schemes elpmp,bquick --param schemes.elpmp.c_n=1.0"
         );
         assert_eq!(s(&short_args("bubble", Some("tiny"), None, &[8], &[])), "bubble:tiny");
         assert_eq!(s(&short_args("mixing_layer:full", Some("coarse"), None, &[192], &[])), "mixing_layer:coarse");

@@ -283,9 +283,7 @@ impl Benchmark {
             }
             None => stem,
         };
-        for p in params {
-            set_param(&mut table, p).map_err(|e| anyhow!("--param {p}: {e} ({})", path.display()))?;
-        }
+        crate::variant::set_params(path, &mut table, params)?;
         let file: File = table.try_into().map_err(|e| {
             let with = if params.is_empty() { String::new() } else { format!(" (with --param {})", params.join(" ")) };
             anyhow!("{}{with}: {e}", path.display())
@@ -524,31 +522,6 @@ impl Benchmark {
             vtk,
         })
     }
-}
-
-/// Set `KEY=VALUE` in `table`: `KEY` a dotted path whose tables exist, `VALUE` a TOML value (a
-/// number, a boolean, an array, a quoted string) or else a bare string.
-fn set_param(table: &mut toml::Table, param: &str) -> std::result::Result<(), String> {
-    let (key, value) = param.split_once('=').ok_or("give KEY=VALUE")?;
-    let path: Vec<&str> = key.trim().split('.').collect();
-    if path.iter().any(|k| k.is_empty()) {
-        return Err(format!("`{key}` is not a dotted key"));
-    }
-    let value = match format!("v = {value}").parse::<toml::Table>() {
-        Ok(mut t) => t.remove("v").expect("parsed v"),
-        Err(_) => toml::Value::String(value.trim().to_string()),
-    };
-    let (last, parents) = path.split_last().expect("a key");
-    let mut t = table;
-    for (i, k) in parents.iter().enumerate() {
-        t = match t.get_mut(*k) {
-            Some(toml::Value::Table(inner)) => inner,
-            Some(_) => return Err(format!("`{}` is not a table", path[..=i].join("."))),
-            None => return Err(format!("no table `{}` in the file", path[..=i].join("."))),
-        };
-    }
-    t.insert(last.to_string(), value);
-    Ok(())
 }
 
 fn boundary(name: &str) -> Option<Boundary> {

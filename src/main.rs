@@ -102,7 +102,9 @@ struct StudyArgs {
     /// With `--plan` or `--only`: the folder of the part files [default: parts/<case>].
     #[arg(long)]
     parts: Option<PathBuf>,
-    /// Override a scheme parameter, LABEL.KEY=VALUE (repeatable), e.g. `elpmp.c_n=1.0`.
+    /// Set KEY=VALUE over the case file (repeatable): KEY a dotted key of its tables, e.g.
+    /// `schemes.elpmp.c_n=1.0` or `time.factor=0.05` (`flow.sigma=0.05` in a two-phase case),
+    /// VALUE as TOML writes it. The study records them.
     #[arg(long = "param")]
     params: Vec<String>,
     /// Refuse a study estimated to take longer than this on the threads given [hours]
@@ -178,7 +180,7 @@ struct CheckArgs {
     /// With `--out`: replace a folder that holds a study of the same case with other runs.
     #[arg(long, requires = "out")]
     force: bool,
-    /// Override a scheme parameter, LABEL.KEY=VALUE (repeatable).
+    /// With --live: set KEY=VALUE over the case file, as `study --param` (repeatable).
     #[arg(long = "param")]
     params: Vec<String>,
     /// Refuse a run estimated to take longer than this [hours] (see `study --help`).
@@ -246,8 +248,7 @@ fn run_study(a: StudyArgs) -> Result<Outcome> {
     if let Some((path, variant)) = flow_bench::find(&a.case) {
         return run_flow_study(&a, &path, variant.as_deref());
     }
-    let mut case = case::load(&a.case)?;
-    case.apply_overrides(&a.params)?;
+    let mut case = case::load_with(&a.case, &a.params)?;
     case.output.vtk |= a.vtk;
     let runs = case.select_schemes(a.schemes.as_deref())?;
     let resolutions = a.resolutions.unwrap_or_else(|| case.study.resolutions.clone());
@@ -463,8 +464,7 @@ fn run_check(a: CheckArgs) -> Result<Outcome> {
         }
         return Ok(if verdicts.iter().all(|v| v.pass) { Outcome::Ok } else { Outcome::ThresholdsFailed });
     }
-    let mut case = case::load(spec)?;
-    case.apply_overrides(&a.params)?;
+    let case = case::load_with(spec, &a.params)?;
     if case.thresholds.is_empty() {
         return Err(anyhow!("{}: no [[threshold]] entries to check", case.path.display()));
     }

@@ -31,7 +31,8 @@ pub fn merge(case_spec: &str, files: &[PathBuf]) -> Result<Merged> {
         bail!("merge: no part files given (they are what `study {case_spec} --only JOB` writes)");
     }
     let parts: Vec<(&Path, Part)> = files.iter().map(|f| Ok((f.as_path(), part::read(f)?))).collect::<Result<_>>()?;
-    let mut case = case::load(case_spec)?;
+    let case = case::load_with(case_spec, &parts[0].1.params)
+        .with_context(|| format!("{}: key `params`", parts[0].0.display()))?;
     let text = std::fs::read_to_string(&case.path).with_context(|| format!("cannot read {}", case.path.display()))?;
     let first_file = parts[0].0;
     // the first part's study, without its runs
@@ -63,7 +64,6 @@ pub fn merge(case_spec: &str, files: &[PathBuf]) -> Result<Merged> {
             );
         }
     }
-    case.apply_overrides(&first.params).with_context(|| format!("{}: key `params`", first_file.display()))?;
     let runs = case.select_schemes(Some(&first.schemes)).with_context(|| format!("{}", first_file.display()))?;
     let resolutions = &first.resolutions;
     let expected = study::jobs(&case, &runs, resolutions);

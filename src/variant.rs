@@ -15,6 +15,41 @@
 use anyhow::{anyhow, bail, Result};
 use std::path::Path;
 
+/// Set each `--param KEY=VALUE` over the table of the case file at `path`, after its variant:
+/// `KEY` a dotted path of the file's tables whose tables exist (`schemes.elpmp.c_n`,
+/// `time.factor`, `flow.sigma`), `VALUE` a TOML value (a number, a boolean, an array, a quoted
+/// string) or else a bare string; the value replaces the one there. One syntax for every case
+/// file, as for a variant's keys.
+pub fn set_params(path: &Path, table: &mut toml::Table, params: &[String]) -> Result<()> {
+    for p in params {
+        set_param(table, p).map_err(|e| anyhow!("--param {p}: {e} ({})", path.display()))?;
+    }
+    Ok(())
+}
+
+fn set_param(table: &mut toml::Table, param: &str) -> std::result::Result<(), String> {
+    let (key, value) = param.split_once('=').ok_or("give KEY=VALUE, KEY a dotted key of the case file")?;
+    let path: Vec<&str> = key.trim().split('.').collect();
+    if path.iter().any(|k| k.is_empty()) {
+        return Err(format!("`{key}` is not a dotted key"));
+    }
+    let value = match format!("v = {value}").parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").expect("parsed v"),
+        Err(_) => toml::Value::String(value.trim().to_string()),
+    };
+    let (last, parents) = path.split_last().expect("a key");
+    let mut t = table;
+    for (i, k) in parents.iter().enumerate() {
+        t = match t.get_mut(*k) {
+            Some(toml::Value::Table(inner)) => inner,
+            Some(_) => return Err(format!("`{}` is not a table", path[..=i].join("."))),
+            None => return Err(format!("no table `{}` in the file", path[..=i].join("."))),
+        };
+    }
+    t.insert(last.to_string(), value);
+    Ok(())
+}
+
 /// The base table of the file at `path` with its variant `v` applied, the `variants` table
 /// removed. An unknown variant is refused, listing the file's variants; a path through a
 /// value that is not a table is refused, naming the key.

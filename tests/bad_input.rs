@@ -88,7 +88,12 @@ fn cases() -> Vec<(&'static str, Bad, Vec<&'static str>, Vec<&'static str>)> {
             vec!["--schemes", "bquik"],
             vec!["unknown scheme `bquik`"],
         ),
-        ("unknown scheme parameter", Bad::Edit(|_| {}), vec!["--param", "elpmp.bogus=1"], vec!["bogus", "elpmp"]),
+        (
+            "unknown scheme parameter",
+            Bad::Edit(|_| {}),
+            vec!["--param", "schemes.elpmp.bogus=1"],
+            vec!["bogus", "elpmp"],
+        ),
         ("resolution of zero", Bad::Edit(|_| {}), vec!["--resolutions", "0"], vec!["--resolutions", "positive"]),
         ("resolution not a number", Bad::Edit(|_| {}), vec!["--resolutions", "sixty"], vec!["sixty"]),
         (
@@ -115,7 +120,7 @@ fn cases() -> Vec<(&'static str, Bad, Vec<&'static str>, Vec<&'static str>)> {
         (
             "a parameter that is not a number",
             Bad::Edit(|_| {}),
-            vec!["--param", "elpmp.c_n=abc", "--schemes", "elpmp"],
+            vec!["--param", "schemes.elpmp.c_n=abc", "--schemes", "elpmp"],
             vec!["c_n", "must be a number", "got the text `abc`"],
         ),
         (

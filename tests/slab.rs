@@ -106,7 +106,7 @@ fn check_passes_and_catches_a_wrong_operator() {
     assert!(stdout(&good).contains("0 exceeded"));
 
     // c_n = 1.0 leaves the paper's reproduction band: a regression, exit 1
-    let o = run(&["check", case, "--live", "--param", "elpmp.c_n=1.0"]);
+    let o = run(&["check", case, "--live", "--param", "schemes.elpmp.c_n=1.0"]);
     assert_eq!(o.status.code(), Some(1), "{}{}", stdout(&o), stderr(&o));
     assert!(
         stdout(&o).lines().any(|l| l.contains("elpmp ") && l.contains("in [") && l.ends_with("FAIL")),
@@ -116,7 +116,7 @@ fn check_passes_and_catches_a_wrong_operator() {
     // the arithmetic mean makes the interface pairs six times too conductive: the bounded
     // step limit drops below the case's dt and the run is refused (exit 2, not a pass)
     for label in ["elpmp", "elpmp-computed"] {
-        let o = run(&["check", case, "--live", "--param", &format!("{label}.conductivity_mean=arithmetic")]);
+        let o = run(&["check", case, "--live", "--param", &format!("schemes.{label}.conductivity_mean=arithmetic")]);
         assert_eq!(o.status.code(), Some(2), "{label}: {}{}", stdout(&o), stderr(&o));
         assert!(stderr(&o).contains("stable limit"), "{}", stderr(&o));
     }

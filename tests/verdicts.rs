@@ -98,10 +98,10 @@ fn check_refuses_a_summary_of_another_case_or_run() {
     assert!(e.contains("`gaussian-zero`") && e.contains("`gaussian-high`"), "{e}");
 
     let d = tmp();
-    copy_summary(d.path(), "slab", |v| v["overrides"] = serde_json::json!(["elpmp.c_n=1.0"]));
+    copy_summary(d.path(), "slab", |v| v["overrides"] = serde_json::json!(["schemes.elpmp.c_n=1.0"]));
     let o = run(&["check", "slab", "--from", d.path().join("slab").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}{}", stdout(&o), stderr(&o));
-    assert!(stderr(&o).contains("--param elpmp.c_n=1.0"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--param schemes.elpmp.c_n=1.0"), "{}", stderr(&o));
 }
 
 /// A study replaces its output folder as a whole: nothing of an earlier study stays beside the

@@ -298,7 +298,7 @@ fn a_failing_job_keeps_the_finished_ones_and_says_where() {
         "--schemes",
         "bquick,elpmp-series",
         "--param",
-        "elpmp-series.jitter=0.2",
+        "schemes.elpmp-series.jitter=0.2",
         "--threads",
         "1",
         "--out",

@@ -310,8 +310,9 @@ mod tests {
         let fx = Fixture::new(|_, t| t);
         let text = crate::cases::fixture::committed("studies/cylinder.toml")
             .replace("outputs = [20.0, 60.0, 180.0]", "outputs = [20.0, 60.0, 120.0]");
-        let e =
-            crate::case::from_text(&fx.case_path("cylinder.toml"), &text, Some("air-in-water")).err().expect("refused");
+        let e = crate::case::from_text(&fx.case_path("cylinder.toml"), &text, Some("air-in-water"), &[])
+            .err()
+            .expect("refused");
         let e = format!("{e:#}");
         assert!(e.contains("time.outputs") && e.contains("t = 120 s"), "{e}");
     }

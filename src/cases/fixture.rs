@@ -64,6 +64,6 @@ impl Fixture {
 
     /// Load committed case `name` with `variant`, its references from this folder.
     pub fn load(&self, name: &str, variant: Option<&str>) -> anyhow::Result<crate::case::Case> {
-        crate::case::from_text(&self.case_path(name), &committed(&format!("studies/{name}")), variant)
+        crate::case::from_text(&self.case_path(name), &committed(&format!("studies/{name}")), variant, &[])
     }
 }

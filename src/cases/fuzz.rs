@@ -199,7 +199,7 @@ fn check_load(
     input: &str,
 ) -> Result<(), TestCaseError> {
     QUIET.with(|q| q.set(true));
-    let r = catch_unwind(AssertUnwindSafe(|| crate::case::from_text(case_path, text, variant)));
+    let r = catch_unwind(AssertUnwindSafe(|| crate::case::from_text(case_path, text, variant, &[])));
     QUIET.with(|q| q.set(false));
     match r {
         Err(_) => Err(TestCaseError::fail(format!("the loader panicked on\n{input}"))),
@@ -324,7 +324,7 @@ fn mutated_case_files_are_refused_by_name_never_by_panic() {
         .collect();
     // every seed loads unedited
     for (name, text, v) in &seeds {
-        crate::case::from_text(&fx.case_path(name), text, v.as_deref())
+        crate::case::from_text(&fx.case_path(name), text, v.as_deref(), &[])
             .unwrap_or_else(|e| panic!("{name} {v:?}: {e:#}"));
     }
     quiet_panics();
