@@ -448,10 +448,18 @@ impl MomentWeights {
         self.newton_steps = steps;
         self.residual = res;
         if res > self.tolerance {
+            // where it is, and which condition: the first moment's (scaled by h) or the trace's
+            let (at, k) = (0..n)
+                .flat_map(|a| (0..K).map(move |k| (a, k)))
+                .max_by(|&(a, k), &(b, j)| (r[a][k] * scale[a][k]).abs().total_cmp(&(r[b][j] * scale[b][j]).abs()))
+                .expect("at least one particle");
+            let what = if k < 3 { "first moment" } else { "second moment's trace" };
+            let links = self.pairs.start[at + 1] - self.pairs.start[at];
             return Err(SchemeError::Setup(format!(
                 "moment-corrected weights: the solve stopped at {steps} Newton steps ({iterations} iterations) with a \
-                 largest residual of {res:.3e} (tolerance {:.1e})",
-                self.tolerance
+                 largest residual of {res:.3e} (tolerance {:.1e}), in the {what} of particle {at} at ({:.6e}, {:.6e}, \
+                 {:.6e}) m, {links} pairs listed",
+                self.tolerance, p.x[at], p.y[at], p.z[at]
             )));
         }
         Ok(())
@@ -551,8 +559,10 @@ mod tests {
     /// Unequal volumes and smoothing lengths, jittered, two phases, walls in x: the solve meets
     /// the four conditions at every particle, every weight stays positive, and the corrected
     /// exchange conserves heat (the pair terms cancel to round-off).
-    #[test]
-    fn solve_meets_the_conditions_and_the_exchange_conserves() {
+    /// Jittered particles of unequal volumes and smoothing lengths, two phases, walls in x:
+    /// `(x, y, z, V, T, phase)` of 10 x 10 x 3.
+    #[allow(clippy::type_complexity)]
+    fn jittered_two_phase() -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<u8>) {
         let n = 10;
         let dx = 1.0 / n as f64;
         let (mut x, mut y, mut z, mut v, mut t, mut ph) = (vec![], vec![], vec![], vec![], vec![], vec![]);
@@ -569,6 +579,13 @@ mod tests {
                 }
             }
         }
+        (x, y, z, v, t, ph)
+    }
+
+    #[test]
+    fn solve_meets_the_conditions_and_the_exchange_conserves() {
+        let (x, y, z, v, t, ph) = jittered_two_phase();
+        let dx = 0.1;
         let np = x.len();
         let h: Vec<f64> = v.iter().map(|v| 1.2 * v.cbrt()).collect();
         let c = vec![1.0; np];
@@ -597,5 +614,44 @@ mod tests {
         let total: f64 = sums.heat.iter().sum();
         let scale: f64 = sums.heat.iter().map(|q| q.abs()).sum();
         assert!(total.abs() <= 1e-13 * scale, "net heat {total:.3e} of {scale:.3e}");
+    }
+
+    /// A solve that cannot reach its tolerance fails naming the particle with the largest
+    /// scaled residual, the condition it is in and where the particle is.
+    #[test]
+    fn a_solve_that_stops_short_names_the_particle_and_the_condition() {
+        let (x, y, z, v, t, ph) = jittered_two_phase();
+        let np = x.len();
+        let h: Vec<f64> = v.iter().map(|v| 1.2 * v.cbrt()).collect();
+        let c = vec![1.0; np];
+        let view = ParticleView { x: &x, y: &y, z: &z, t: &t, volume: &v, h: &h, cn: &c, phase: &ph, depth: &[] };
+        let bc = [Boundary::Wall, Boundary::Periodic, Boundary::Periodic];
+        let op = Operator::new(
+            ThermalKernel { c_n: 1.0, q_cut: 0.1 },
+            CloseRange::Cut,
+            &[0.3, 2.0],
+            ConductivityMean::Harmonic,
+        );
+        let hmax = h.iter().cloned().fold(0.0, f64::max);
+        let mut ws = Workspace::new([1.0, 1.0, 0.3], bc, ThermalKernel::support(hmax)).unwrap();
+        // one conjugate-gradient iteration per Newton step cannot reach 1e-14
+        let mut w = MomentWeights::new(np, bc, 1e-14, 1);
+        let msg = w.solve(&op, &mut ws, &view).unwrap_err().to_string();
+        let at: usize = msg
+            .split("of particle ")
+            .nth(1)
+            .and_then(|r| r.split(' ').next())
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("no particle named: {msg}"));
+        // the named particle holds the largest scaled residual of the multipliers the solve stopped at
+        let m = w.moments(&op, &mut ws, &view);
+        let scaled = |a: usize| {
+            let r: [f64; K] = std::array::from_fn(|k| (TARGET[k] - m[a][k]) * if k < 3 { h[a] } else { 1.0 });
+            r.iter().fold(0.0f64, |s, x| s.max(x.abs()))
+        };
+        let largest = (0..np).map(scaled).fold(0.0f64, f64::max);
+        assert_eq!(scaled(at), largest, "{msg}");
+        let (what, place) = (if msg.contains("first moment") { "first" } else { "trace" }, format!("({:.6e}, ", x[at]));
+        assert!(msg.contains(&place) && (what == "first" || msg.contains("second moment's trace")), "{msg}");
     }
 }
