@@ -559,47 +559,68 @@ mod tests {
     /// Unequal volumes and smoothing lengths, jittered, two phases, walls in x: the solve meets
     /// the four conditions at every particle, every weight stays positive, and the corrected
     /// exchange conserves heat (the pair terms cancel to round-off).
-    /// Jittered particles of unequal volumes and smoothing lengths, two phases, walls in x:
-    /// `(x, y, z, V, T, phase)` of 10 x 10 x 3.
-    #[allow(clippy::type_complexity)]
-    fn jittered_two_phase() -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<u8>) {
-        let n = 10;
-        let dx = 1.0 / n as f64;
-        let (mut x, mut y, mut z, mut v, mut t, mut ph) = (vec![], vec![], vec![], vec![], vec![], vec![]);
-        let mut seed = 3;
-        for i in 0..n {
-            for j in 0..n {
-                for k in 0..3 {
-                    x.push((i as f64 + 0.5 + 0.4 * (lcg(&mut seed) - 0.5)) * dx);
-                    y.push((j as f64 + 0.5 + 0.4 * (lcg(&mut seed) - 0.5)) * dx);
-                    z.push((k as f64 + 0.5 + 0.4 * (lcg(&mut seed) - 0.5)) * dx);
-                    v.push(dx * dx * dx * (0.8 + 0.4 * lcg(&mut seed)));
-                    t.push(300.0 + 20.0 * lcg(&mut seed));
-                    ph.push(u8::from(i >= n / 2));
+    /// Jittered particles of unequal volumes and smoothing lengths (10 x 10 x 3), two phases,
+    /// walls in x, and the operator and workspace the tests solve them with.
+    struct Jittered {
+        x: Vec<f64>,
+        y: Vec<f64>,
+        z: Vec<f64>,
+        v: Vec<f64>,
+        t: Vec<f64>,
+        ph: Vec<u8>,
+        h: Vec<f64>,
+        c: Vec<f64>,
+    }
+
+    const WALLS_IN_X: [Boundary; 3] = [Boundary::Wall, Boundary::Periodic, Boundary::Periodic];
+
+    impl Jittered {
+        fn new() -> Self {
+            let n = 10;
+            let dx = 1.0 / n as f64;
+            let (mut x, mut y, mut z, mut v, mut t, mut ph) = (vec![], vec![], vec![], vec![], vec![], vec![]);
+            let mut seed = 3;
+            for i in 0..n {
+                for j in 0..n {
+                    for k in 0..3 {
+                        x.push((i as f64 + 0.5 + 0.4 * (lcg(&mut seed) - 0.5)) * dx);
+                        y.push((j as f64 + 0.5 + 0.4 * (lcg(&mut seed) - 0.5)) * dx);
+                        z.push((k as f64 + 0.5 + 0.4 * (lcg(&mut seed) - 0.5)) * dx);
+                        v.push(dx * dx * dx * (0.8 + 0.4 * lcg(&mut seed)));
+                        t.push(300.0 + 20.0 * lcg(&mut seed));
+                        ph.push(u8::from(i >= n / 2));
+                    }
                 }
             }
+            let h: Vec<f64> = v.iter().map(|v| 1.2 * v.cbrt()).collect();
+            let c = vec![1.0; x.len()];
+            Self { x, y, z, v, t, ph, h, c }
         }
-        (x, y, z, v, t, ph)
+
+        fn view(&self) -> ParticleView<'_> {
+            let (x, y, z, t, volume, h, cn, phase) =
+                (&self.x, &self.y, &self.z, &self.t, &self.v, &self.h, &self.c, &self.ph);
+            ParticleView { x, y, z, t, volume, h, cn, phase, depth: &[] }
+        }
+
+        fn operator_and_workspace(&self) -> (Operator, Workspace) {
+            let op = Operator::new(
+                ThermalKernel { c_n: 1.0, q_cut: 0.1 },
+                CloseRange::Cut,
+                &[0.3, 2.0],
+                ConductivityMean::Harmonic,
+            );
+            let hmax = self.h.iter().cloned().fold(0.0, f64::max);
+            (op, Workspace::new([1.0, 1.0, 0.3], WALLS_IN_X, ThermalKernel::support(hmax)).unwrap())
+        }
     }
 
     #[test]
     fn solve_meets_the_conditions_and_the_exchange_conserves() {
-        let (x, y, z, v, t, ph) = jittered_two_phase();
-        let dx = 0.1;
-        let np = x.len();
-        let h: Vec<f64> = v.iter().map(|v| 1.2 * v.cbrt()).collect();
-        let c = vec![1.0; np];
-        let view = ParticleView { x: &x, y: &y, z: &z, t: &t, volume: &v, h: &h, cn: &c, phase: &ph, depth: &[] };
-        let bc = [Boundary::Wall, Boundary::Periodic, Boundary::Periodic];
-        let op = Operator::new(
-            ThermalKernel { c_n: 1.0, q_cut: 0.1 },
-            CloseRange::Cut,
-            &[0.3, 2.0],
-            ConductivityMean::Harmonic,
-        );
-        let hmax = h.iter().cloned().fold(0.0, f64::max);
-        let mut ws = Workspace::new([1.0, 1.0, 3.0 * dx], bc, ThermalKernel::support(hmax)).unwrap();
-        let mut w = MomentWeights::new(np, bc, 1e-10, 500);
+        let p = Jittered::new();
+        let (view, h, np) = (p.view(), &p.h, p.x.len());
+        let (op, mut ws) = p.operator_and_workspace();
+        let mut w = MomentWeights::new(np, WALLS_IN_X, 1e-10, 500);
         w.solve(&op, &mut ws, &view).unwrap();
         let m = w.moments(&op, &mut ws, &view);
         for (a, m) in m.iter().enumerate() {
@@ -620,22 +641,11 @@ mod tests {
     /// scaled residual, the condition it is in and where the particle is.
     #[test]
     fn a_solve_that_stops_short_names_the_particle_and_the_condition() {
-        let (x, y, z, v, t, ph) = jittered_two_phase();
-        let np = x.len();
-        let h: Vec<f64> = v.iter().map(|v| 1.2 * v.cbrt()).collect();
-        let c = vec![1.0; np];
-        let view = ParticleView { x: &x, y: &y, z: &z, t: &t, volume: &v, h: &h, cn: &c, phase: &ph, depth: &[] };
-        let bc = [Boundary::Wall, Boundary::Periodic, Boundary::Periodic];
-        let op = Operator::new(
-            ThermalKernel { c_n: 1.0, q_cut: 0.1 },
-            CloseRange::Cut,
-            &[0.3, 2.0],
-            ConductivityMean::Harmonic,
-        );
-        let hmax = h.iter().cloned().fold(0.0, f64::max);
-        let mut ws = Workspace::new([1.0, 1.0, 0.3], bc, ThermalKernel::support(hmax)).unwrap();
+        let p = Jittered::new();
+        let (view, h, x, np) = (p.view(), &p.h, &p.x, p.x.len());
+        let (op, mut ws) = p.operator_and_workspace();
         // one conjugate-gradient iteration per Newton step cannot reach 1e-14
-        let mut w = MomentWeights::new(np, bc, 1e-14, 1);
+        let mut w = MomentWeights::new(np, WALLS_IN_X, 1e-14, 1);
         let msg = w.solve(&op, &mut ws, &view).unwrap_err().to_string();
         let at: usize = msg
             .split("of particle ")
