@@ -661,7 +661,14 @@ mod tests {
         };
         let largest = (0..np).map(scaled).fold(0.0f64, f64::max);
         assert_eq!(scaled(at), largest, "{msg}");
-        let (what, place) = (if msg.contains("first moment") { "first" } else { "trace" }, format!("({:.6e}, ", x[at]));
-        assert!(msg.contains(&place) && (what == "first" || msg.contains("second moment's trace")), "{msg}");
+        // and the condition named is the one that holds it at that particle
+        let k = (0..K)
+            .max_by(|&i, &j| {
+                let r = |k: usize| ((TARGET[k] - m[at][k]) * if k < 3 { h[at] } else { 1.0 }).abs();
+                r(i).total_cmp(&r(j))
+            })
+            .unwrap();
+        let what = if k < 3 { "in the first moment of" } else { "in the second moment's trace of" };
+        assert!(msg.contains(what) && msg.contains(&format!("({:.6e}, ", x[at])), "{msg}");
     }
 }
