@@ -174,8 +174,9 @@ pub struct SweepRow {
 }
 
 /// Cost against size: a periodic cube of air, one particle (or cell) per cell, from 1e3 to 1e6
-/// samples, for ELPMP (fixed c_n, particles at rest: the pair pass and the step around it) and
-/// BQUICK (diffusion at rest).
+/// samples, for ELPMP (fixed c_n) and BQUICK, in a uniform flow of a tenth of a cell a step
+/// along x, so that every step is the whole one: ELPMP's motion, neighbour lists, pair pass and
+/// update (a still arrangement would keep its lists), BQUICK's advection and diffusion.
 pub fn sweep(out: Option<PathBuf>) -> Result<()> {
     use schemes::mesh::{Boundary, Mesh};
     use schemes::{Material, Param, Params, Problem};
@@ -200,8 +201,8 @@ pub fn sweep(out: Option<PathBuf>) -> Result<()> {
             bounds: (299.0, 301.0),
             vof: None,
         };
-        let flow = Flow::at_rest(&mesh);
         let dt = 0.144 * dx * dx / air.alpha();
+        let flow = Flow::from_fn(&mesh, 0.0, |_| [0.1 * dx / dt, 0.0, 0.0]);
         let samples = n * n * n;
         for scheme in ["elpmp", "bquick"] {
             let mut params = Params::new();

@@ -1151,7 +1151,8 @@ mod tests {
         assert_eq!(with - without, 2 * outputs * cells * 4 * 8);
     }
 
-    /// The kept neighbour lists of `elpmp-current` are counted, once per run, and only for it.
+    /// The neighbour lists a particle scheme may keep are counted, once per run (the slab at
+    /// Nx = 30 needs far less than them otherwise), and no finite volume counts them.
     #[test]
     fn the_memory_estimate_counts_the_kept_lists() {
         let case = crate::case::load("slab").unwrap();
@@ -1160,8 +1161,11 @@ mod tests {
             estimate(&case, &runs, &[30]).unwrap().0
         };
         let kept = schemes::sph_conduction::KEEP_BYTES;
-        assert_eq!(one("elpmp-current") - one("elpmp"), kept);
-        assert_eq!(one("elpmp-series"), one("elpmp"));
+        assert!(one("elpmp") > kept && one("elpmp") < 2 * kept, "{}", one("elpmp"));
+        for same in ["elpmp-current", "elpmp-series", "sph"] {
+            assert_eq!(one(same), one("elpmp"), "{same}");
+        }
+        assert!(one("bquick") < kept, "{}", one("bquick"));
     }
 
     /// The time estimate counts one diffusion step a case step; where a run may take more (a

@@ -45,6 +45,12 @@
 //! bounded exactly as without it. Moving particles off their material paths is its price: on a
 //! passive discontinuous field it raises the L_2 error (see the `cellular` study).
 //!
+//! A step after which no particle has moved (a flow at rest, a closure already within its
+//! tolerance) redoes nothing that depends on the positions alone: the normalisation and depths
+//! stay, the closure's check is not repeated, and the exchange takes the neighbour lists it
+//! kept at the step before. The moment weights are solved again (from the last ones). The bits
+//! are those of computing everything again.
+//!
 //! Parameters (a scheme rejects any other):
 //! - `normalisation` = `"fixed"` (default: the kernel pre-factor `c_n`) or `"computed"` (ours,
 //!   beyond the paper: per particle `c_i = 3 / M_i` from the kernel's second moment
@@ -272,6 +278,13 @@ pub struct Elpmp {
     conducts: bool,
     /// The corrected pair weights (`normalisation = "moments"` only).
     weights: Option<MomentWeights>,
+    /// Whether the normalisation and the depths were computed on the particles' positions as
+    /// they are, no particle having moved since ([`Self::follow_arrangement`] then has nothing
+    /// to do but the moment weights' solve).
+    followed: bool,
+    /// Whether the closure's last check found every volume sum within its tolerance on the
+    /// positions as they are (the check would find it again: it is skipped).
+    settled: bool,
 }
 
 /// The moments of the corrected weights at every particle and the least and largest weight
@@ -328,6 +341,8 @@ impl Elpmp {
             phi0: 1.0,
             conducts: problem.materials.iter().any(|m| m.k > 0.0),
             weights,
+            followed: false,
+            settled: false,
         };
         s.residual = vec![[0.0; 3]; s.p.len()];
         let phi = s.volume_sum();
@@ -362,6 +377,11 @@ impl Elpmp {
     /// interface's depths, as the options ask, in one pair pass where both are asked.
     fn follow_arrangement(&mut self) -> Result<(), SchemeError> {
         let current = self.opts.normalisation == Normalisation::Current;
+        if self.followed {
+            // the same positions: the same normalisation and depths, which are theirs alone
+            return self.solve_weights();
+        }
+        self.followed = true;
         if current && self.op.series_interface() {
             let ones = vec![1.0; self.p.len()];
             let v = view(&self.p, &self.h, &ones, &[]);
@@ -454,8 +474,8 @@ impl Elpmp {
     /// rule plus the carried residual `beta u'^(n-1)` gives predicted positions; the closure
     /// then pushes them by `kappa h G` evaluated where they are, until every `|phi - phi_0|` is
     /// within the tolerance or `iterations` pushes are spent, and the pushes over `dt` join
-    /// `u'^n` (see the module doc).
-    fn move_particles(&mut self, flow: &Flow, dt: f64) {
+    /// `u'^n` (see the module doc). Returns whether any particle moved.
+    fn move_particles(&mut self, flow: &Flow, dt: f64) -> bool {
         let (gain, memory, iterations, tolerance, at_interface) = match self.opts.motion {
             Motion::Closure { gain, memory, iterations, tolerance, at_interface } => {
                 (gain, memory, iterations, tolerance, at_interface)
@@ -463,14 +483,20 @@ impl Elpmp {
             Motion::Interpolated => (0.0, 0.0, 0, 0.0, AtInterface::Free),
         };
         let t = self.ws.profile.stamp();
-        advect_midpoint(&self.mesh, flow, dt, &mut self.p, &mut self.residual, memory);
+        let mut moved = advect_midpoint(&self.mesh, flow, dt, &mut self.p, &mut self.residual, memory);
         self.ws.profile.since("motion", Part::Whole, t);
+        self.settled &= !moved;
         for _ in 0..iterations {
+            if self.settled {
+                break;
+            }
             let phi = self.volume_sum();
             let pressure: Vec<f64> = phi.iter().map(|v| v - self.phi0).collect();
             if pressure.iter().all(|p| p.abs() <= tolerance) {
+                self.settled = true;
                 break;
             }
+            moved = true;
             let v = view(&self.p, &self.h, &self.cn, &[]);
             let g = Operator::consistency_push(&mut self.ws, &v, &pressure, at_interface == AtInterface::Tangential);
             let t = self.ws.profile.stamp();
@@ -486,6 +512,7 @@ impl Elpmp {
             }
             self.ws.profile.since("closure moves", Part::Whole, t);
         }
+        moved
     }
 }
 
@@ -523,12 +550,18 @@ impl Transport for Elpmp {
 
     fn advance(&mut self, flow: &Flow, dt: f64) -> Result<(), SchemeError> {
         crate::in_pool(|| {
-            self.move_particles(flow, dt);
+            let moved = self.move_particles(flow, dt);
+            self.followed &= !moved;
             if !self.conducts {
                 self.work = Work::default();
                 return Ok(());
             }
             self.follow_arrangement()?;
+            // on an arrangement that did not move, every exchange keeps its lists for the
+            // next, which takes them while no particle moves (the same lists, the same sums)
+            if !moved {
+                self.ws.keep_lists();
+            }
             let mut sums = self.exchange(None);
             let limit = sums.bounded_dt(&self.p.heat_capacity);
             let n = self.opts.over_limit.steps(dt, limit, "elpmp")?;
@@ -541,7 +574,7 @@ impl Transport for Elpmp {
             let mut pairs = 0;
             for k in 0..n {
                 if k > 0 {
-                    if k + 1 < n {
+                    if k + 1 < n || !moved {
                         self.ws.keep_lists();
                     }
                     sums = self.exchange(None);
@@ -620,6 +653,8 @@ impl Transport for Elpmp {
         (self.p, self.h, self.cn, self.depth, self.residual, self.dt_limit, self.phi0) =
             (p, h, cn, depth, residual, dt_limit, phi0);
         self.work = Work { pairs: work[0], cell_updates: work[1] };
+        // what depends on the positions alone is computed again at the next step
+        (self.followed, self.settled) = (false, false);
         Ok(())
     }
 }
@@ -822,6 +857,56 @@ mod tests {
         assert_eq!(run(false, true), run(false, false));
         assert_ne!(run(true, true), run(true, false));
     }
+    /// On an arrangement that the flow does not move, a step reuses what depends on the
+    /// positions alone (the normalisation, the depths, the neighbour lists): the bits of a
+    /// scheme that computes them all again at every step (restored from the last state into
+    /// a new one, whose workspace holds nothing), and after the second step no list is built.
+    /// In a flow that moves, every step builds its lists.
+    #[test]
+    fn a_still_arrangement_reuses_its_lists_and_changes_no_bit() {
+        let lists_secs = |e: &mut Elpmp| {
+            let rows = e.profile().unwrap().rows().to_vec();
+            rows.iter().filter(|r| r.part == Part::Lists).map(|r| r.secs).sum::<f64>()
+        };
+        for kv in [
+            vec![("normalisation", "fixed"), ("motion", "interpolated")],
+            vec![("normalisation", "current")],
+            vec![("normalisation", "current"), ("motion", "interpolated"), ("interface", "series")],
+            vec![("normalisation", "current"), ("motion", "interpolated"), ("over_limit", "subcycle")],
+        ] {
+            let mut prob = lattice_problem(12);
+            prob.materials.push(Material { name: "w".into(), rho: 800.0, k: 20.0, c: 4.0 });
+            prob.phase = Arc::new(|p| usize::from(p[0] > 0.5));
+            let still = Flow::at_rest(&prob.mesh);
+            let mut e = Elpmp::new(&prob, &params(&kv)).unwrap();
+            let mut fresh = Elpmp::new(&prob, &params(&kv)).unwrap();
+            // a step over the bounded limit where the diffusion subcycles
+            let dt = if kv.contains(&("over_limit", "subcycle")) { 2.5 } else { 0.5 } * e.dt_limit;
+            for step in 0..4 {
+                if step == 2 {
+                    e.profile().unwrap().start();
+                }
+                e.advance(&still, dt).unwrap();
+                let mut again = Elpmp::new(&prob, &params(&kv)).unwrap();
+                again.restore(fresh.state().unwrap()).unwrap();
+                again.advance(&still, dt).unwrap();
+                fresh = again;
+                let (t, t_fresh) = (e.samples().t, fresh.samples().t);
+                let moved = t.iter().zip(t_fresh).position(|(a, b)| a.to_bits() != b.to_bits());
+                assert_eq!(moved, None, "{kv:?}: step {step} on kept lists moved this particle's temperature");
+                assert_eq!(e.work().pairs, fresh.work().pairs, "{kv:?}: step {step}");
+            }
+            assert!(e.diffusion_steps > 1 || !kv.contains(&("over_limit", "subcycle")), "{kv:?} did not subcycle");
+            assert_eq!(lists_secs(&mut e), 0.0, "{kv:?}: lists built on a still arrangement");
+            // a sheared flow moves the particles: every step builds its lists
+            let mut flow = Flow::at_rest(&prob.mesh);
+            flow.v.indexed_iter_mut().for_each(|((i, _, _), v)| *v = 0.01 * (i as f64 - 6.0));
+            e.profile().unwrap().start();
+            e.advance(&flow, 0.5 * e.stable_dt(&flow).min(e.dt_limit)).unwrap();
+            assert!(lists_secs(&mut e) > 0.0, "{kv:?}: no list built after the particles moved");
+        }
+    }
+
     /// The profile times every phase of the step and changes nothing it times: steps with it
     /// on give the same bits as steps with it off; its pairs are the steps' pairs; a profile
     /// left off times nothing.

@@ -387,8 +387,8 @@ pub struct Entry {
     /// [`EXTRA_PASS_NS`] per sample. Counted at the most pushes, the estimate is high where the
     /// closure stops early.
     pub motion_passes: fn(&Params, bool) -> u64,
-    /// Whether a step with these parameters keeps one pass's neighbour lists for the next
-    /// (ELPMP's `normalisation = "current"` without the series interface), at most
+    /// Whether a step with these parameters may keep one pass's neighbour lists for the next
+    /// (every particle scheme, [`particles_keep_lists`]), at most
     /// [`sph_conduction::KEEP_BYTES`] more than [`Self::bytes_per_sample`] counts.
     pub keeps_lists: fn(&Params) -> bool,
     /// Whether a step with these parameters may split its diffusion into more steps than one
@@ -496,12 +496,11 @@ fn keeps_no_lists(_: &Params) -> bool {
     false
 }
 
-/// ELPMP with the current normalisation and no series interface (its second moment keeps its
-/// lists for the exchange), or subcycling its diffusion (each subcycle's exchange after the
-/// second keeps them for the next) ([`elpmp`]).
-fn elpmp_keeps_lists(params: &Params) -> bool {
-    let is = |key: &str, value: &str| matches!(params.get(key), Some(Param::Text(v)) if v == value);
-    (is("normalisation", "current") && !is("interface", "series")) || is("over_limit", "subcycle")
+/// Every particle scheme: its exchange keeps its lists for the next step on an arrangement
+/// that did not move ([`elpmp`], [`sph`]), and ELPMP's current normalisation (without the series
+/// interface) and its subcycles keep them within a step.
+fn particles_keep_lists(_: &Params) -> bool {
+    true
 }
 
 /// ELPMP splitting its diffusion where the step passes the bounded limit ([`elpmp`]).
@@ -524,7 +523,7 @@ pub const REGISTRY: &[Entry] = &[
         ns_per_sample_step: PARTICLE_NS,
         extra_passes: elpmp_extra_passes,
         motion_passes: elpmp_motion_passes,
-        keeps_lists: elpmp_keeps_lists,
+        keeps_lists: particles_keep_lists,
         subcycles: elpmp_subcycles,
         build: |p, q| Ok(Box::new(elpmp::Elpmp::new(p, q)?)),
     },
@@ -538,7 +537,7 @@ pub const REGISTRY: &[Entry] = &[
         ns_per_sample_step: 2 * PARTICLE_NS,
         extra_passes: no_extra_pass,
         motion_passes: no_motion_pass,
-        keeps_lists: keeps_no_lists,
+        keeps_lists: particles_keep_lists,
         subcycles: never_subcycles,
         build: |p, q| Ok(Box::new(sph::Sph::new(p, q)?)),
     },

@@ -218,6 +218,11 @@ impl Flow {
         }
     }
 
+    /// Whether every face velocity is zero (either sign): a flow that moves nothing.
+    pub fn is_at_rest(&self) -> bool {
+        [&self.u, &self.v, &self.w].iter().all(|a| a.iter().all(|&v| v == 0.0))
+    }
+
     /// Sample an analytic velocity field onto the faces (each component at its own face centre).
     pub fn from_fn(mesh: &Mesh, time: f64, f: impl Fn([f64; 3]) -> [f64; 3]) -> Self {
         let mut flow = Self::at_rest(mesh);

@@ -100,21 +100,42 @@ pub struct ParticleView<'a> {
 /// `X += dt (u_bar(X_mid) + memory u')` with `X_mid = X + dt/2 u_bar(X)` (the explicit
 /// midpoint rule on the interpolated face velocities), wrapped or reflected into the mesh;
 /// `residual` (u' [m/s]) is scaled by `memory` in place. Each particle on its own: parallel,
-/// and the same bits whatever the thread count.
-pub fn advect_midpoint(mesh: &Mesh, flow: &Flow, dt: f64, p: &mut Particles, residual: &mut [[f64; 3]], memory: f64) {
-    (&mut p.x[..], &mut p.y[..], &mut p.z[..], residual).into_par_iter().for_each(|(x, y, z, res)| {
-        let x0 = [*x, *y, *z];
-        let u0 = flow.velocity_at(x0);
-        let xm: [f64; 3] = std::array::from_fn(|a| mesh.wrap(a, x0[a] + 0.5 * dt * u0[a]));
-        let mut u = flow.velocity_at(xm);
-        for a in 0..3 {
-            res[a] *= memory;
-            u[a] += res[a];
-        }
-        *x = mesh.wrap(0, x0[0] + dt * u[0]);
-        *y = mesh.wrap(1, x0[1] + dt * u[1]);
-        *z = mesh.wrap(2, x0[2] + dt * u[2]);
-    });
+/// and the same bits whatever the thread count. Returns whether any particle moved (any
+/// coordinate's bits changed).
+///
+/// In a flow at rest ([`Flow::is_at_rest`]) the interpolation is skipped: an interpolated
+/// velocity there is a sum, from `+0.0`, of finite weights times zeros, which is `+0.0`; so `U`
+/// is `0.0 + memory u'` as the interpolation gives it, bit for bit.
+pub fn advect_midpoint(
+    mesh: &Mesh,
+    flow: &Flow,
+    dt: f64,
+    p: &mut Particles,
+    residual: &mut [[f64; 3]],
+    memory: f64,
+) -> bool {
+    let at_rest = flow.is_at_rest();
+    (&mut p.x[..], &mut p.y[..], &mut p.z[..], residual)
+        .into_par_iter()
+        .map(|(x, y, z, res)| {
+            let x0 = [*x, *y, *z];
+            let mut u = if at_rest {
+                [0.0; 3]
+            } else {
+                let u0 = flow.velocity_at(x0);
+                let xm: [f64; 3] = std::array::from_fn(|a| mesh.wrap(a, x0[a] + 0.5 * dt * u0[a]));
+                flow.velocity_at(xm)
+            };
+            for a in 0..3 {
+                res[a] *= memory;
+                u[a] += res[a];
+            }
+            *x = mesh.wrap(0, x0[0] + dt * u[0]);
+            *y = mesh.wrap(1, x0[1] + dt * u[1]);
+            *z = mesh.wrap(2, x0[2] + dt * u[2]);
+            [*x, *y, *z].iter().zip(x0).any(|(a, b)| a.to_bits() != b.to_bits())
+        })
+        .reduce(|| false, |a, b| a || b)
 }
 
 /// Offsets of the seeded particles inside a unit cell.

@@ -46,6 +46,9 @@ pub struct Sph {
     dt_limit: f64,
     work: Work,
     conducts: bool,
+    /// Whether the volumes were summed on the particles' positions as they are (no particle
+    /// has moved since): the density summation, theirs alone, is skipped.
+    summed: bool,
 }
 
 impl Sph {
@@ -73,6 +76,7 @@ impl Sph {
             dt_limit: f64::INFINITY,
             work: Work::default(),
             conducts: problem.materials.iter().any(|m| m.k > 0.0),
+            summed: false,
         };
         s.sum_density();
         let v = view(&s.p, &s.h, &s.ones);
@@ -88,6 +92,7 @@ impl Sph {
         for (v, s) in self.p.volume.iter_mut().zip(&n) {
             *v = 1.0 / s;
         }
+        self.summed = true;
     }
 }
 
@@ -112,13 +117,21 @@ impl Transport for Sph {
         crate::in_pool(|| {
             // u_bar only: the residual velocity stays zero
             let t = self.ws.profile.stamp();
-            advect_midpoint(&self.mesh, flow, dt, &mut self.p, &mut self.residual, 0.0);
+            let moved = advect_midpoint(&self.mesh, flow, dt, &mut self.p, &mut self.residual, 0.0);
             self.ws.profile.since("motion", Part::Whole, t);
+            self.summed &= !moved;
             if !self.conducts {
                 self.work = Work::default();
                 return Ok(());
             }
-            self.sum_density();
+            if !self.summed {
+                self.sum_density();
+            }
+            // on an arrangement that did not move the exchange keeps its lists for the next,
+            // which takes them while no particle moves (the same lists, the same sums)
+            if !moved {
+                self.ws.keep_lists();
+            }
             let v = view(&self.p, &self.h, &self.ones);
             let (sums, limit) = bounded_pass(&self.op, &mut self.ws, &v, &self.p.heat_capacity, dt, "sph")?;
             self.dt_limit = limit;
@@ -177,6 +190,8 @@ impl Transport for Sph {
         let work = s.take_counts("work", Some(2))?;
         (self.p, self.h, self.seeded_volume, self.residual, self.dt_limit) = (p, h, seeded, residual, dt_limit);
         self.work = Work { pairs: work[0], cell_updates: work[1] };
+        // the volumes are summed again at the next step
+        self.summed = false;
         Ok(())
     }
 }
@@ -217,5 +232,56 @@ mod tests {
         params.insert("jiter".into(), Param::Num(0.1));
         let e = Sph::new(&prob, &params).err().unwrap().to_string();
         assert!(e.contains("unknown parameter `jiter`") && e.contains("jitter, seed"), "{e}");
+    }
+
+    /// On an arrangement that the flow does not move, a step reuses the volumes and the
+    /// exchange's neighbour lists: the bits of a scheme that sums and builds them again at
+    /// every step (restored from the last state into a new one), and after the second step
+    /// neither the density summation nor the exchange builds a list. In a flow that moves,
+    /// both do.
+    #[test]
+    fn a_still_arrangement_reuses_its_volumes_and_lists_and_changes_no_bit() {
+        let mesh = Mesh::new([10, 10, 3], [1.0, 1.0, 0.3], [Boundary::Periodic; 3]).unwrap();
+        let prob = Problem {
+            mesh,
+            materials: vec![
+                Material { name: "m".into(), rho: 1.0, k: 1.0, c: 1.0 },
+                Material { name: "w".into(), rho: 800.0, k: 20.0, c: 4.0 },
+            ],
+            phase: Arc::new(|p| usize::from(p[0] > 0.5)),
+            initial_t: Arc::new(|p| p[0] * p[0]),
+            n_pc: 1,
+            bounds: (0.0, 1.0),
+            vof: None,
+        };
+        let mut params = Params::new();
+        params.insert("jitter".into(), Param::Num(0.2));
+        let rows = |s: &mut Sph, part: Part| {
+            let rows = s.profile().unwrap().rows().to_vec();
+            rows.iter().filter(|r| r.part == part).map(|r| (r.phase, r.secs)).collect::<Vec<_>>()
+        };
+        let still = Flow::at_rest(&prob.mesh);
+        let mut s = Sph::new(&prob, &params).unwrap();
+        let mut fresh = Sph::new(&prob, &params).unwrap();
+        let dt = 0.5 * s.dt_limit;
+        for step in 0..4 {
+            if step == 2 {
+                s.profile().unwrap().start();
+            }
+            s.advance(&still, dt).unwrap();
+            let mut again = Sph::new(&prob, &params).unwrap();
+            again.restore(fresh.state().unwrap()).unwrap();
+            again.advance(&still, dt).unwrap();
+            fresh = again;
+            let moved = s.p.t.iter().zip(&fresh.p.t).position(|(a, b)| a.to_bits() != b.to_bits());
+            assert_eq!(moved, None, "step {step} on kept lists moved this particle's temperature");
+        }
+        assert_eq!(rows(&mut s, Part::Lists), [("exchange", 0.0)], "lists built on a still arrangement");
+        let mut flow = Flow::at_rest(&prob.mesh);
+        flow.v.indexed_iter_mut().for_each(|((i, _, _), v)| *v = 0.01 * (i as f64 - 5.0));
+        s.profile().unwrap().start();
+        s.advance(&flow, dt).unwrap();
+        let built = rows(&mut s, Part::Lists);
+        assert!(built.len() == 2 && built.iter().all(|(_, t)| *t > 0.0), "{built:?} after the particles moved");
     }
 }
