@@ -672,7 +672,9 @@ fn uniform_exchange<const S: bool>(
     assert!(!S || s.depth.len() == np, "the series interface conductance needs every particle's depth");
     let top = nb.b.iter().fold(0u32, |m, &b| m.max(b));
     assert!(nb.b.is_empty() || (top as usize) < np, "neighbour {top} outside the {np} particles");
-    let term = |b: u32, r2: f64| {
+    // `series`: the pair may cross phases (else `kb` is the row's, as the series term gives it
+    // for a pair of one phase: the same bits)
+    let term = |b: u32, r2: f64, series: bool| {
         let b = b as usize;
         let q2 = r2 * k.inv_h2;
         let q = q2.sqrt();
@@ -686,7 +688,7 @@ fn uniform_exchange<const S: bool>(
         let (vb, tb, cb, pb) = unsafe {
             (*s.volume.get_unchecked(b), *s.t.get_unchecked(b), *s.cn.get_unchecked(b), *s.phase.get_unchecked(b))
         };
-        let kb = if S && pb != pa {
+        let kb = if series && pb != pa {
             // SAFETY: as above (`depth` has the view's length when S, asserted)
             let db = unsafe { *s.depth.get_unchecked(b) };
             crate::pair_conductivity::series_conductivity(k_phase[usize::from(pa)], k_phase[usize::from(pb)], da, db)
@@ -701,14 +703,25 @@ fn uniform_exchange<const S: bool>(
     let mut bs = nb.b.chunks_exact(LANES);
     let mut rs = nb.r2.chunks_exact(LANES);
     for (b, r) in (&mut bs).zip(&mut rs) {
-        for l in 0..LANES {
-            let (q, g) = term(b[l], r[l]);
-            heat[l] += q;
-            cond[l] += g;
+        // a chunk of pairs all in the particle's phase takes the lanes without the series
+        // conductance (which then vectorise); one that crosses, the series term lane by lane
+        // SAFETY: every `b <= top < np` (asserted above)
+        if S && b.iter().any(|&b| unsafe { *s.phase.get_unchecked(b as usize) } != pa) {
+            for l in 0..LANES {
+                let (q, g) = term(b[l], r[l], true);
+                heat[l] += q;
+                cond[l] += g;
+            }
+        } else {
+            for l in 0..LANES {
+                let (q, g) = term(b[l], r[l], false);
+                heat[l] += q;
+                cond[l] += g;
+            }
         }
     }
     for (l, (&b, &r)) in bs.remainder().iter().zip(rs.remainder()).enumerate() {
-        let (q, g) = term(b, r);
+        let (q, g) = term(b, r, S);
         heat[l] += q;
         cond[l] += g;
     }
