@@ -1057,4 +1057,36 @@ mod tests {
         let (one, two) = (run(1), run(2));
         assert!(one.iter().zip(&two).all(|(a, b)| a.to_bits() == b.to_bits()), "1 and 2 threads differ");
     }
+
+    /// The moment weights' solve is profiled pass by pass and changes no bit for it: its
+    /// conjugate gradients count one pass over the listed pairs per iteration, its exchange
+    /// one.
+    #[test]
+    fn the_moment_solve_is_profiled_and_changes_no_bit() {
+        let run = |profiled: bool| {
+            let bc = [Boundary::Wall, Boundary::Periodic, Boundary::Periodic];
+            let mut e = jittered([10, 10, 3], bc, 0.2, "moments", true);
+            if profiled {
+                e.profile().unwrap().start();
+            }
+            // jittered particles moved by a shear: a solve of more than one Newton step a step
+            let mut flow = Flow::at_rest(&e.mesh);
+            flow.v.indexed_iter_mut().for_each(|((i, _, _), v)| *v = 0.05 * (i as f64 - 5.0));
+            let dt = 0.5 * e.stable_dt(&flow);
+            e.advance(&flow, dt).unwrap();
+            let w = e.weights.as_ref().unwrap();
+            let listed = w.pairs.len() as u64;
+            (e.p.t.iter().map(|t| t.to_bits()).collect::<Vec<_>>(), w.iterations as u64, listed, e.ws.profile.clone())
+        };
+        let (t_on, iterations, listed, prof) = run(true);
+        let (t_off, ..) = run(false);
+        assert_eq!(t_on, t_off, "profiling moved a temperature");
+        let pairs = |label: &str| prof.rows().iter().find(|r| r.label() == label).map(|r| r.pairs);
+        assert!(iterations > 0, "the solve took no iteration");
+        assert_eq!(pairs("moment conjugate gradients: pairs"), Some(iterations * listed));
+        assert_eq!(pairs("moment exchange: pairs"), Some(listed));
+        for want in ["moment residual: pairs", "moment Newton weights and blocks: pairs"] {
+            assert!(pairs(want).is_some_and(|p| p > 0 && p % listed == 0), "{want}: {:?}", prof.rows());
+        }
+    }
 }

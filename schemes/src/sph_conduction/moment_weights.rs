@@ -58,6 +58,7 @@ use super::{Operator, PairSums, ParticleView, Workspace};
 use crate::kernel::pair_h;
 use crate::mesh::Boundary;
 use crate::neighbours::image_displacement;
+use crate::profile::{Part, Stamp};
 use crate::SchemeError;
 use rayon::prelude::*;
 use std::sync::Mutex;
@@ -233,7 +234,7 @@ pub struct MomentWeights {
     pub newton_steps: usize,
     /// The largest scaled residual the last solve reached.
     pub residual: f64,
-    pairs: Pairs,
+    pub(crate) pairs: Pairs,
 }
 
 /// `s_ab` of a listed pair of `a` with multipliers `mu` and volumes `v`.
@@ -329,7 +330,16 @@ impl MomentWeights {
             w.moments_listed(v).iter().map(|m| std::array::from_fn(|k| TARGET[k] - m[k])).collect()
         };
         let inner = |a: &[[f64; K]], b: &[[f64; K]]| a.iter().zip(b).map(|(a, b)| dot(a, b)).sum::<f64>();
+        // the solve's passes over the listed pairs, each timed with the pairs it visited
+        let pairs_listed = self.pairs.len() as u64;
+        let timed = |ws: &mut Workspace, phase: &'static str, t: Stamp, passes: u64| {
+            if let Some(secs) = t.elapsed() {
+                ws.profile.add(phase, Part::Pairs, secs, passes * pairs_listed);
+            }
+        };
+        let t0 = ws.profile.stamp();
         let mut r = residual_of(self);
+        timed(ws, "moment residual", t0, 1);
         let mut res = worst(&r);
         let (mut iterations, mut steps) = (0, 0);
         while res > self.tolerance {
@@ -340,6 +350,7 @@ impl MomentWeights {
                 break;
             }
             steps += 1;
+            let t0 = ws.profile.stamp();
             // the weights of this Newton step, and each particle's own block of J
             let (mu, pairs) = (&self.mu, &self.pairs);
             let w: Vec<f64> = (0..n)
@@ -396,6 +407,8 @@ impl MomentWeights {
             };
             let precondition =
                 |r: &[[f64; K]]| -> Vec<[f64; K]> { r.iter().zip(&factors).map(|(r, l)| chol_solve(l, r)).collect() };
+            timed(ws, "moment Newton weights and blocks", t0, 2);
+            let t0 = ws.profile.stamp();
             // conjugate gradients for J d = r, to a hundredth of the Newton residual
             let mut d = vec![[0.0; K]; n];
             let mut rc = r.clone();
@@ -425,16 +438,19 @@ impl MomentWeights {
                 cg += 1;
             }
             iterations += cg;
+            timed(ws, "moment conjugate gradients", t0, cg as u64);
             // the Newton step, halved until the residual falls
             let old = self.mu.clone();
             let mut t = 1.0;
             loop {
+                let t0 = ws.profile.stamp();
                 for ((m, o), d) in self.mu.iter_mut().zip(&old).zip(&d) {
                     for k in 0..K {
                         m[k] = o[k] + t * d[k];
                     }
                 }
                 let r_new = residual_of(self);
+                timed(ws, "moment residual", t0, 1);
                 let res_new = worst(&r_new);
                 if res_new < res || t < 1e-3 {
                     r = r_new;
@@ -469,6 +485,7 @@ impl MomentWeights {
     /// the corrected weights.
     pub fn pair_sums(&mut self, op: &Operator, ws: &mut Workspace, p: &ParticleView) -> PairSums {
         self.list(op, ws, p);
+        let t0 = ws.profile.stamp();
         let (mu, v) = (&self.mu, p.volume);
         let sums = self.pairs.per_particle::<2>(|a, e| {
             let b = e.b as usize;
@@ -476,6 +493,9 @@ impl MomentWeights {
             // an image of the particle itself exchanges nothing and adds no conductance
             [w * (p.t[a] - p.t[b]), if a == b { 0.0 } else { -w }]
         });
+        if let Some(secs) = t0.elapsed() {
+            ws.profile.add("moment exchange", Part::Pairs, secs, self.pairs.len() as u64);
+        }
         PairSums {
             heat: sums.iter().map(|q| q[0]).collect(),
             conductance: sums.iter().map(|q| q[1]).collect(),
