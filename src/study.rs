@@ -673,11 +673,14 @@ pub fn estimate(case: &Case, runs: &[SchemeRun], resolutions: &[usize]) -> Resul
     const ROW_BYTES: u64 = 500;
     let mut total: u64 = 0;
     let mut core_s = 0.0;
+    // whether the flow strains the particles, read on the case's own coarsest mesh: never on
+    // the mesh of a run being estimated, which may be one that cannot fit
+    let coarsest = case.study.resolutions.iter().min().copied().unwrap_or(8);
+    let strains = flow_strains(case, &case.kind.problem(coarsest, case.n_pc)?.mesh);
     for &n in resolutions {
         let problem = case.kind.problem(n, case.n_pc)?;
         let cells = problem.mesh.n.iter().map(|&c| c as u64).product::<u64>();
         let steps = planned_steps(case, n)?;
-        let strains = flow_strains(case, &problem.mesh);
         let snapshots = case.time.outputs.len() as u64 + 1;
         for run in runs {
             let entry = schemes::entry(&run.scheme)?;
