@@ -173,6 +173,69 @@ fn stencil(x: f64, dx: f64, n_nodes: usize, offset: f64, periodic: bool) -> (usi
     }
 }
 
+/// The face velocities and the mesh's spacings, read once for interpolating at many points
+/// ([`Flow::sampler`]).
+pub struct Sampler<'a> {
+    /// Cell size per axis [m].
+    dx: [f64; 3],
+    periodic: [bool; 3],
+    n: [usize; 3],
+    u: &'a Array3<f64>,
+    v: &'a Array3<f64>,
+    w: &'a Array3<f64>,
+}
+
+impl Sampler<'_> {
+    /// [`Flow::velocity_at`]: trilinear interpolation of the face velocities at `p` [m/s].
+    #[inline]
+    pub fn velocity_at(&self, p: [f64; 3]) -> [f64; 3] {
+        let mut face = [(0usize, 0usize, 0.0f64); 3];
+        let mut centre = face;
+        for a in 0..3 {
+            let (periodic, dx, n) = (self.periodic[a], self.dx[a], self.n[a]);
+            // faces: n + 1 nodes on walls, n distinct nodes when periodic
+            face[a] = stencil(p[a], dx, if periodic { n } else { n + 1 }, 0.0, periodic);
+            centre[a] = stencil(p[a], dx, n, 0.5, periodic);
+        }
+        #[inline(always)]
+        fn comp(
+            arr: &Array3<f64>,
+            c: usize,
+            face: &[(usize, usize, f64); 3],
+            centre: &[(usize, usize, f64); 3],
+        ) -> f64 {
+            let idx: [(usize, usize, f64); 3] = std::array::from_fn(|a| if a == c { face[a] } else { centre[a] });
+            let corners = |(i0, i1, w): (usize, usize, f64)| [(i0, 1.0 - w), (i1, w)];
+            let (cx, cy, cz) = (corners(idx[0]), corners(idx[1]), corners(idx[2]));
+            let mut s = 0.0;
+            match arr.as_slice() {
+                Some(flat) => {
+                    let (_, n1, n2) = arr.dim();
+                    for (ia, wa) in cx {
+                        for (ib, wb) in cy {
+                            let row = &flat[(ia * n1 + ib) * n2..][..n2];
+                            for (ic, wc) in cz {
+                                s += wa * wb * wc * row[ic];
+                            }
+                        }
+                    }
+                }
+                None => {
+                    for (ia, wa) in cx {
+                        for (ib, wb) in cy {
+                            for (ic, wc) in cz {
+                                s += wa * wb * wc * arr[[ia, ib, ic]];
+                            }
+                        }
+                    }
+                }
+            }
+            s
+        }
+        [comp(self.u, 0, &face, &centre), comp(self.v, 1, &face, &centre), comp(self.w, 2, &face, &centre)]
+    }
+}
+
 /// Staggered face velocities on a mesh at one instant.
 #[derive(Clone, Debug)]
 pub struct Flow {
@@ -273,52 +336,21 @@ impl Flow {
     /// cell centres (for the other two): six, shared by the three components.
     #[inline]
     pub fn velocity_at(&self, p: [f64; 3]) -> [f64; 3] {
+        self.sampler().velocity_at(p)
+    }
+
+    /// What [`Self::velocity_at`] reads, the mesh's spacings among it, taken once for many
+    /// points.
+    pub fn sampler(&self) -> Sampler<'_> {
         let m = &self.mesh;
-        let mut face = [(0usize, 0usize, 0.0f64); 3];
-        let mut centre = face;
-        for a in 0..3 {
-            let periodic = m.bc[a] == Boundary::Periodic;
-            let dx = m.dx(a);
-            // faces: n + 1 nodes on walls, n distinct nodes when periodic
-            face[a] = stencil(p[a], dx, if periodic { m.n[a] } else { m.n[a] + 1 }, 0.0, periodic);
-            centre[a] = stencil(p[a], dx, m.n[a], 0.5, periodic);
+        Sampler {
+            dx: std::array::from_fn(|a| m.dx(a)),
+            periodic: std::array::from_fn(|a| m.bc[a] == Boundary::Periodic),
+            n: m.n,
+            u: &self.u,
+            v: &self.v,
+            w: &self.w,
         }
-        #[inline(always)]
-        fn comp(
-            arr: &Array3<f64>,
-            c: usize,
-            face: &[(usize, usize, f64); 3],
-            centre: &[(usize, usize, f64); 3],
-        ) -> f64 {
-            let idx: [(usize, usize, f64); 3] = std::array::from_fn(|a| if a == c { face[a] } else { centre[a] });
-            let corners = |(i0, i1, w): (usize, usize, f64)| [(i0, 1.0 - w), (i1, w)];
-            let (cx, cy, cz) = (corners(idx[0]), corners(idx[1]), corners(idx[2]));
-            let mut s = 0.0;
-            match arr.as_slice() {
-                Some(flat) => {
-                    let (_, n1, n2) = arr.dim();
-                    for (ia, wa) in cx {
-                        for (ib, wb) in cy {
-                            let row = &flat[(ia * n1 + ib) * n2..][..n2];
-                            for (ic, wc) in cz {
-                                s += wa * wb * wc * row[ic];
-                            }
-                        }
-                    }
-                }
-                None => {
-                    for (ia, wa) in cx {
-                        for (ib, wb) in cy {
-                            for (ic, wc) in cz {
-                                s += wa * wb * wc * arr[[ia, ib, ic]];
-                            }
-                        }
-                    }
-                }
-            }
-            s
-        }
-        [comp(&self.u, 0, &face, &centre), comp(&self.v, 1, &face, &centre), comp(&self.w, 2, &face, &centre)]
     }
 
     /// Largest face speed [m/s].

@@ -115,6 +115,7 @@ pub fn advect_midpoint(
     memory: f64,
 ) -> bool {
     let at_rest = flow.is_at_rest();
+    let flow = flow.sampler();
     (&mut p.x[..], &mut p.y[..], &mut p.z[..], residual)
         .into_par_iter()
         .map(|(x, y, z, res)| {
