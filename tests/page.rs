@@ -70,8 +70,9 @@ fn the_page_shows_existing_figures_and_every_threshold_with_checks_verdict() {
                 r.attribute("data-scheme") == Some(scheme)
                     && r.attribute("data-resolution") == Some(&n.to_string())
                     && r.attribute("data-metric") == Some(metric)
+                    && r.attribute("data-kind") == Some(kind.as_str())
             })
-            .unwrap_or_else(|| panic!("threshold {scheme} {n} {metric} is not on the page"));
+            .unwrap_or_else(|| panic!("{kind} threshold {scheme} {n} {metric} is not on the page"));
         let line = table
             .lines()
             .find(|l| {
@@ -79,7 +80,6 @@ fn the_page_shows_existing_figures_and_every_threshold_with_checks_verdict() {
                 w.len() >= 4 && w[0] == kind && w[1] == scheme && w[2] == n.to_string() && w[3] == metric
             })
             .unwrap_or_else(|| panic!("check prints no {kind} {scheme} {n} {metric}: {table}"));
-        assert_eq!(row.attribute("data-kind"), Some(kind.as_str()), "{scheme} {n} {metric}");
         let check_pass = line.trim_end().ends_with(" ok");
         assert_eq!(row.attribute("class") == Some("pass"), check_pass, "{scheme} {n} {metric}: {line}");
     }

@@ -33,11 +33,20 @@ fn check_fails_an_exceeded_or_missing_value() {
     assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
     assert!(stdout(&o).contains(" 0 exceeded or missing"), "{}", stdout(&o));
 
+    // the value is held by a regression band and by the second implementation's verify bound
     copy_summary(root, "slab", |v| row(v, "bquick", 120)["linf_final_pct"] = 1.0.into());
     let o = run(&["check", "slab", "--from", from.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1), "{}{}", stdout(&o), stderr(&o));
-    assert!(stdout(&o).lines().any(|l| l.contains("bquick") && l.contains("120") && l.ends_with("FAIL")));
-    assert!(stdout(&o).contains(" 1 exceeded or missing"), "{}", stdout(&o));
+    for kind in ["verify", "regress"] {
+        assert!(
+            stdout(&o)
+                .lines()
+                .any(|l| l.starts_with(kind) && l.contains("bquick") && l.contains("120") && l.ends_with("FAIL")),
+            "{kind}: {}",
+            stdout(&o)
+        );
+    }
+    assert!(stdout(&o).contains(" 2 exceeded or missing"), "{}", stdout(&o));
 
     copy_summary(root, "slab", |v| row(v, "elpmp", 60)["energy_drift_max"] = serde_json::Value::Null);
     let o = run(&["check", "slab", "--from", from.to_str().unwrap()]);
@@ -152,11 +161,19 @@ fn check_writes_junit_a_parser_reads() {
     let bounds = stdout(&o).lines().filter(|l| l.ends_with(" ok") || l.ends_with(" FAIL")).count();
     assert_eq!(cases.len(), bounds);
     assert_eq!(root.attribute("tests"), Some(bounds.to_string().as_str()));
-    assert_eq!(root.attribute("failures"), Some("1"));
+    // the tampered value fails its regression band and its verify bound
+    assert_eq!(root.attribute("failures"), Some("2"));
     let failed: Vec<_> = cases.iter().filter(|c| c.children().any(|n| n.has_tag_name("failure"))).collect();
-    assert_eq!(failed.len(), 1);
-    assert_eq!(failed[0].attribute("name"), Some("regress: bquick N=120 linf_final_pct"));
+    let names: Vec<_> = failed.iter().filter_map(|c| c.attribute("name")).collect();
+    assert_eq!(names, ["regress: bquick N=120 linf_final_pct", "verify: bquick N=120 linf_final_pct"]);
     let f = failed[0].children().find(|n| n.has_tag_name("failure")).unwrap();
     assert_eq!(f.attribute("message"), Some("measured 1e0, bound <= 4.794e-2"));
     assert!(f.text().unwrap_or_default().contains("+5 %"), "{:?}", f.text());
+    let f = failed[1].children().find(|n| n.has_tag_name("failure")).unwrap();
+    assert!(
+        f.attribute("message").unwrap_or_default().starts_with("measured 1e0, bound"),
+        "{:?}",
+        f.attribute("message")
+    );
+    assert!(f.text().unwrap_or_default().contains("fv_slab.py"), "{:?}", f.text());
 }
