@@ -17,6 +17,9 @@ those offsets on the n x n cells:
   - `elpmp`: c_n = 1.1, q_cut = 0.1, c_i = 1;
   - `elpmp-current`: c_n = 1, c_i = 3 / M_i with M_i = sum_j V_j (-F_ij) r_ij^2 (on the lattice
     the same at every particle and every step);
+  - `elpmp-series`: `elpmp-current` with, for a pair of two phases, the series conductivity of
+    the two particles' depths in their phases, each from its own-phase kernel fraction
+    (reference/plane_fraction.py; on the lattice fixed for the run);
 - plain SPH: V_i = 1 / sum_j W_ij (the particle itself included; textbook M4, no cut), F of the
   textbook kernel times r^2 / (r^2 + 0.01 h^2), c_i = 1.
 
@@ -46,9 +49,10 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 import fv_cylinder  # noqa: E402
+import plane_fraction  # noqa: E402
 from particles_slab import grad, m4  # noqa: E402
 
-SCHEMES = ("elpmp", "elpmp-current", "sph")
+SCHEMES = ("elpmp", "elpmp-current", "elpmp-series", "sph")
 VARIANTS = fv_cylinder.VARIANTS
 CASE_FILE = fv_cylinder.CASE_FILE
 TOL_PCT = 1e-6
@@ -95,12 +99,31 @@ def run(g: fv_cylinder.Cylinder, n: int, scheme: str) -> dict:
         cn = 1.1 if scheme == "elpmp" else 1.0
         f = [float(grad(np.array(r2), h, cn, 0.1, 0.0)) for _, _, r2 in offs]
         v = vol
-        if scheme == "elpmp-current":
+        if scheme in ("elpmp-current", "elpmp-series"):
             m = sum(vol * (-float(grad(np.array(r2), h, 1.0, 0.1, 0.0))) * r2 for _, _, r2 in offs)
             c = 3.0 / m
         else:
             c = 1.0
-    kij = [4.0 * k * np.roll(k, (-a, -b), axis=(0, 1)) / (k + np.roll(k, (-a, -b), axis=(0, 1))) for a, b, _ in offs]
+    shifted = lambda field, a, b: np.roll(field, (-a, -b), axis=(0, 1))  # noqa: E731
+    kij = [4.0 * k * shifted(k, a, b) / (k + shifted(k, a, b)) for a, b, _ in offs]
+    if scheme == "elpmp-series":
+        phase = rc == g.inside.rc
+        w0 = m4(np.zeros(1))[0] / (math.pi * h**3)
+        every = np.full(phase.shape, vol * w0)
+        own = np.full(phase.shape, vol * w0)
+        for a, b, r2 in offs:
+            w = vol * float(m4(np.array(math.sqrt(r2) / h))) / (math.pi * h**3)
+            every += w
+            own += np.where(shifted(phase, a, b) == phase, w, 0.0)
+        depth = plane_fraction.depth(own / every) * h
+        kij = [
+            np.where(
+                shifted(phase, a, b) != phase,
+                plane_fraction.series_conductivity(k, shifted(k, a, b), depth, shifted(depth, a, b)),
+                kk,
+            )
+            for (a, b, _), kk in zip(offs, kij)
+        ]
     coef = [v * v * kk * fi * c for kk, fi in zip(kij, f)]
     for _ in range(steps):
         heat = np.zeros_like(t)

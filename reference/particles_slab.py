@@ -26,6 +26,9 @@ offsets per column:
   - `elpmp-computed`: c_n = 1, c_i = 3 / M_i with M_i = sum_j V_j (-F_ij) r_ij^2 on the
     starting lattice;
   - `elpmp-current`: the same c_i recomputed on the moved arrangement before every step;
+  - `elpmp-series`: `elpmp-current` with, for a pair of two phases, the series conductivity
+    of the two particles' depths in their phases, each from its own-phase kernel fraction on
+    the moved arrangement (reference/plane_fraction.py);
 - plain SPH: V_i = 1 / sum_j W_ij (the particle itself included; textbook M4, no cut), F of the
   textbook kernel times r^2 / (r^2 + 0.01 h^2), c_i = 1, the volumes summed on the moved
   arrangement before every step.
@@ -56,9 +59,10 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 import case_file  # noqa: E402
+import plane_fraction  # noqa: E402
 import slab_case  # noqa: E402
 
-SCHEMES = ("elpmp", "elpmp-computed", "elpmp-current", "sph")
+SCHEMES = ("elpmp", "elpmp-computed", "elpmp-current", "elpmp-series", "sph")
 TOL_PCT = 1e-6
 METRICS = (("linf_final_pct", "linf_pct"), ("l2_final_pct", "l2_pct"))
 H_FACTOR = 1.2
@@ -153,6 +157,18 @@ def run(slab: slab_case.Slab, n: int, scheme: str, shear: bool) -> dict:
             m[ii] += (vol * (-f) * np.where(np.isfinite(r2), r2, 0.0)).sum(axis=(1, 2))
         return 3.0 / m
 
+    def depths(pairs):
+        """Each column's depth in its phase [m] from its own-phase fraction (textbook M4, V = Dx^3,
+        the particle itself included)."""
+        own0 = vol * m4(np.zeros(1))[0] / (math.pi * h**3)
+        every, own = np.full(n, own0), np.full(n, own0)
+        for ii, jj, r2 in pairs:
+            q = np.sqrt(np.where(np.isfinite(r2), r2, 4.0 * h * h)) / h
+            w = (vol * m4(q) / (math.pi * h**3)).sum(axis=(1, 2))
+            every[ii] += w
+            own[ii] += np.where(gas[ii] == gas[jj], w, 0.0)
+        return plane_fraction.depth(own / every) * h
+
     def volumes(pairs):
         s = np.full(n, m4(np.zeros(1))[0] / (math.pi * h**3))  # the particle itself
         for ii, _, r2 in pairs:
@@ -166,13 +182,17 @@ def run(slab: slab_case.Slab, n: int, scheme: str, shear: bool) -> dict:
     for _ in range(last):
         col.s = (col.s + dt * v) % col.ly
         pairs = col.pairs()
-        if scheme == "elpmp-current":
+        if scheme in ("elpmp-current", "elpmp-series"):
             c = second_moments(pairs)
+        depth = depths(pairs) if scheme == "elpmp-series" else None
         vv = volumes(pairs) if sph else np.full(n, vol)
         heat = np.zeros(n)
         for ii, jj, r2 in pairs:
             f = grad(r2, h, cn_kernel, q_cut, eta2).sum(axis=(1, 2))
             kij = 4.0 * k[ii] * k[jj] / (k[ii] + k[jj])
+            if depth is not None:
+                cross = gas[ii] != gas[jj]
+                kij = np.where(cross, plane_fraction.series_conductivity(k[ii], k[jj], depth[ii], depth[jj]), kij)
             heat[ii] += vv[ii] * vv[jj] * kij * f * 0.5 * (c[ii] + c[jj]) * (t[ii] - t[jj])
         t = t + dt * heat / (rc * vol)
     err = np.abs(t - slab.exact(col.x, last * dt))
