@@ -53,13 +53,14 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 import case_file  # noqa: E402
+import verify_toml  # noqa: E402
 
 CASE_FILE = HERE.parent / "studies" / "cylinder.toml"
 VARIANTS = ("water-in-air", "air-in-water")
 # the scheme labels of the case file that this script computes, and how each takes its cells
 SCHEMES = {"upwind": "centre", "bquick": "centre", "bquick-fractions": "fractions"}
 SUBSAMPLES = 8
-TOL_PCT = 1e-6
+TOL_PCT = verify_toml.TOL_PCT
 
 
 @dataclass(frozen=True)
@@ -203,20 +204,6 @@ def run(g: Cylinder, n: int, how: str) -> dict:
 METRICS = (("linf_final_pct", "linf_pct"), ("l2_final_pct", "l2_pct"))
 
 
-def toml_blocks(variant: str, scheme: str, n: int, r: dict) -> str:
-    out = []
-    for metric, key in METRICS:
-        v = r[key]
-        out.append(
-            f"[[variants.{variant}.threshold]]\nkind = \"verify\"\nscheme = \"{scheme}\"\n"
-            f"resolution = {n}\nmetric = \"{metric}\"\nmin = {v - TOL_PCT:.9f}\n"
-            f"max = {v + TOL_PCT:.9f}\nwhy = \"an independent implementation of the scheme"
-            f" (reference/fv_cylinder.py) gives {v:.9f} %; the two agree to round-off or not at all:"
-            f" +-{TOL_PCT:g} %\"\n"
-        )
-    return "\n".join(out)
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--toml", action="store_true")
@@ -227,7 +214,7 @@ def main(argv=None) -> int:
             for n in g.resolutions:
                 r = run(g, n, how)
                 if a.toml:
-                    print(toml_blocks(v, scheme, n, r))
+                    print(verify_toml.blocks(f"variants.{v}.threshold", scheme, n, [(m, r[k]) for m, k in METRICS], "reference/fv_cylinder.py"))
                 else:
                     print(f"cylinder:{v} {scheme} N = {n}: dt = {r['dt']:.6e} s, {r['substeps']} substeps,"
                           f" {r['steps']} steps: L_inf = {r['linf_pct']:.12f} %, L_2 = {r['l2_pct']:.12f} %")

@@ -51,6 +51,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 import case_file  # noqa: E402
+import verify_toml  # noqa: E402
 
 CASE_FILE = HERE.parent / "studies" / "gaussian.toml"
 VARIANTS = ("high", "zero")
@@ -186,16 +187,7 @@ def linf(g: Gaussian, n: int, scheme: str) -> dict:
     return {"dt": dt, "substeps": sub, "steps": steps, "linf_pct": 100.0 * err / g.amplitude}
 
 
-TOL_PCT = 1e-6
-
-
-def toml_block(variant: str, scheme: str, n: int, r: dict) -> str:
-    v = r["linf_pct"]
-    return (f"[[variants.{variant}.threshold]]\nkind = \"verify\"\nscheme = \"{scheme}\"\n"
-            f"resolution = {n}\nmetric = \"linf_final_pct\"\nmin = {v - TOL_PCT:.9f}\n"
-            f"max = {v + TOL_PCT:.9f}\nwhy = \"an independent implementation of the scheme"
-            f" (reference/fv_gaussian.py) gives {v:.9f} %; the two agree to round-off or not at all:"
-            f" +-{TOL_PCT:g} %\"\n")
+TOL_PCT = verify_toml.TOL_PCT
 
 
 def main(argv=None) -> int:
@@ -210,7 +202,7 @@ def main(argv=None) -> int:
             for n in g.resolutions:
                 r = linf(g, n, scheme)
                 if a.toml:
-                    print(toml_block(v, scheme, n, r))
+                    print(verify_toml.blocks(f"variants.{v}.threshold", scheme, n, [("linf_final_pct", r["linf_pct"])], "reference/fv_gaussian.py"))
                 else:
                     print(f"gaussian:{v} {scheme} Nx = {n}: dt = {r['dt']:.6e} s, {r['substeps']} substeps,"
                           f" {r['steps']} steps: L_inf = {r['linf_pct']:.12f} %")

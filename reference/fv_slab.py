@@ -45,9 +45,10 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 import case_file  # noqa: E402
 import slab_case  # noqa: E402
+import verify_toml  # noqa: E402
 
 SCHEMES = ("bquick", "quick", "upwind")
-TOL_PCT = 1e-6
+TOL_PCT = verify_toml.TOL_PCT
 METRICS = (("linf_final_pct", "linf_pct"), ("l2_final_pct", "l2_pct"))
 
 
@@ -111,19 +112,6 @@ def shear_of(path: Path = slab_case.CASE_FILE) -> bool:
     return bool(case_file.load(path)["setup"].get("shear", False))
 
 
-def toml_blocks(scheme: str, n: int, r: dict) -> str:
-    out = []
-    for metric, key in METRICS:
-        v = r[key]
-        out.append(
-            f"[[threshold]]\nkind = \"verify\"\nscheme = \"{scheme}\"\nresolution = {n}\n"
-            f"metric = \"{metric}\"\nmin = {v - TOL_PCT:.9f}\nmax = {v + TOL_PCT:.9f}\n"
-            f"why = \"an independent implementation of the scheme (reference/fv_slab.py) gives"
-            f" {v:.9f} %; the two agree to round-off or not at all: +-{TOL_PCT:g} %\"\n"
-        )
-    return "\n".join(out)
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--toml", action="store_true")
@@ -133,7 +121,7 @@ def main(argv=None) -> int:
         for n in slab.resolutions:
             r = run(slab, n, shear)
             if a.toml:
-                print(toml_blocks(scheme, n, r))
+                print(verify_toml.blocks("threshold", scheme, n, [(m, r[k]) for m, k in METRICS], "reference/fv_slab.py"))
             else:
                 print(f"slab {scheme} Nx = {n}: dt = {r['dt']:.6e} s, {r['substeps']} substeps, {r['steps']} steps:"
                       f" L_inf = {r['linf_pct']:.12f} %, L_2 = {r['l2_pct']:.12f} %")

@@ -51,11 +51,12 @@ sys.path.insert(0, str(HERE))
 import fv_cylinder  # noqa: E402
 import plane_fraction  # noqa: E402
 from particles_slab import grad, m4  # noqa: E402
+import verify_toml  # noqa: E402
 
 SCHEMES = ("elpmp", "elpmp-current", "elpmp-series", "sph")
 VARIANTS = fv_cylinder.VARIANTS
 CASE_FILE = fv_cylinder.CASE_FILE
-TOL_PCT = 1e-6
+TOL_PCT = verify_toml.TOL_PCT
 METRICS = (("linf_final_pct", "linf_pct"), ("l2_final_pct", "l2_pct"))
 H_FACTOR = 1.2
 CELLS_Z = 3
@@ -142,20 +143,6 @@ def run(g: fv_cylinder.Cylinder, n: int, scheme: str) -> dict:
     }
 
 
-def toml_blocks(variant: str, scheme: str, n: int, r: dict) -> str:
-    out = []
-    for metric, key in METRICS:
-        val = r[key]
-        out.append(
-            f"[[variants.{variant}.threshold]]\nkind = \"verify\"\nscheme = \"{scheme}\"\n"
-            f"resolution = {n}\nmetric = \"{metric}\"\nmin = {val - TOL_PCT:.9f}\n"
-            f"max = {val + TOL_PCT:.9f}\nwhy = \"an independent implementation of the scheme"
-            f" (reference/particles_cylinder.py) gives {val:.9f} %; the two agree to round-off or not"
-            f" at all: +-{TOL_PCT:g} %\"\n"
-        )
-    return "\n".join(out)
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--toml", action="store_true")
@@ -166,7 +153,7 @@ def main(argv=None) -> int:
             for n in g.resolutions:
                 r = run(g, n, scheme)
                 if a.toml:
-                    print(toml_blocks(variant, scheme, n, r))
+                    print(verify_toml.blocks(f"variants.{variant}.threshold", scheme, n, [(m, r[k]) for m, k in METRICS], "reference/particles_cylinder.py"))
                 else:
                     print(f"cylinder:{variant} {scheme} N = {n}: {r['steps']} steps: L_inf = {r['linf_pct']:.12f} %,"
                           f" L_2 = {r['l2_pct']:.12f} %", flush=True)

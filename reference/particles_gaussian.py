@@ -49,11 +49,12 @@ sys.path.insert(0, str(HERE))
 import case_file  # noqa: E402
 import fv_gaussian  # noqa: E402
 from particles_slab import grad, m4  # noqa: E402
+import verify_toml  # noqa: E402
 
 VARIANT = "high"
 SCHEMES = ("elpmp-ubar", "elpmp", "elpmp-current", "sph")
 CASE_FILE = fv_gaussian.CASE_FILE
-TOL_PCT = 1e-6
+TOL_PCT = verify_toml.TOL_PCT
 METRICS = (("linf_final_pct", "linf_pct"), ("l2_final_pct", "l2_pct"))
 H_FACTOR = 1.2
 
@@ -134,20 +135,6 @@ def shear_of() -> bool:
     return bool(case_file.resolve(case_file.load(CASE_FILE), VARIANT)["setup"].get("shear", False))
 
 
-def toml_blocks(scheme: str, n: int, r: dict) -> str:
-    out = []
-    for metric, key in METRICS:
-        val = r[key]
-        out.append(
-            f"[[variants.{VARIANT}.threshold]]\nkind = \"verify\"\nscheme = \"{scheme}\"\n"
-            f"resolution = {n}\nmetric = \"{metric}\"\nmin = {val - TOL_PCT:.9f}\n"
-            f"max = {val + TOL_PCT:.9f}\nwhy = \"an independent implementation of the scheme"
-            f" (reference/particles_gaussian.py) gives {val:.9f} %; the two agree to round-off or not"
-            f" at all: +-{TOL_PCT:g} %\"\n"
-        )
-    return "\n".join(out)
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--toml", action="store_true")
@@ -159,7 +146,7 @@ def main(argv=None) -> int:
         for n in res:
             r = run(g, n, scheme, shear_of())
             if a.toml:
-                print(toml_blocks(scheme, n, r))
+                print(verify_toml.blocks(f"variants.{VARIANT}.threshold", scheme, n, [(m, r[k]) for m, k in METRICS], "reference/particles_gaussian.py"))
             else:
                 print(f"gaussian:{VARIANT} {scheme} Nx = {n}: {r['steps']} steps: L_inf = {r['linf_pct']:.12f} %,"
                       f" L_2 = {r['l2_pct']:.12f} %", flush=True)

@@ -61,9 +61,10 @@ sys.path.insert(0, str(HERE))
 import case_file  # noqa: E402
 import plane_fraction  # noqa: E402
 import slab_case  # noqa: E402
+import verify_toml  # noqa: E402
 
 SCHEMES = ("elpmp", "elpmp-computed", "elpmp-current", "elpmp-series", "sph")
-TOL_PCT = 1e-6
+TOL_PCT = verify_toml.TOL_PCT
 METRICS = (("linf_final_pct", "linf_pct"), ("l2_final_pct", "l2_pct"))
 H_FACTOR = 1.2
 
@@ -208,19 +209,6 @@ def shear_of() -> bool:
     return bool(case_file.load(slab_case.CASE_FILE)["setup"].get("shear", False))
 
 
-def toml_blocks(scheme: str, n: int, r: dict) -> str:
-    out = []
-    for metric, key in METRICS:
-        val = r[key]
-        out.append(
-            f"[[threshold]]\nkind = \"verify\"\nscheme = \"{scheme}\"\nresolution = {n}\n"
-            f"metric = \"{metric}\"\nmin = {val - TOL_PCT:.9f}\nmax = {val + TOL_PCT:.9f}\n"
-            f"why = \"an independent implementation of the scheme (reference/particles_slab.py) gives"
-            f" {val:.9f} %; the two agree to round-off or not at all: +-{TOL_PCT:g} %\"\n"
-        )
-    return "\n".join(out)
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--toml", action="store_true")
@@ -232,7 +220,7 @@ def main(argv=None) -> int:
         for n in res:
             r = run(slab, n, scheme, shear)
             if a.toml:
-                print(toml_blocks(scheme, n, r))
+                print(verify_toml.blocks("threshold", scheme, n, [(m, r[k]) for m, k in METRICS], "reference/particles_slab.py"))
             else:
                 print(f"slab {scheme} Nx = {n}: {r['steps']} steps: L_inf = {r['linf_pct']:.12f} %,"
                       f" L_2 = {r['l2_pct']:.12f} %", flush=True)

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import fv_cylinder as fc
+import verify_toml
 
 REPORTS = Path(__file__).resolve().parents[2] / "reports"
 
@@ -32,18 +33,9 @@ def test_the_case_files_verify_thresholds_are_the_scripts(computed):
     case file, the script or the scheme's definition there without the other fails here."""
     with fc.CASE_FILE.open("rb") as f:
         doc = tomllib.load(f)
-    found = {}
     for v in fc.VARIANTS:
-        for th in doc["variants"][v].get("threshold", []):
-            if th["kind"] == "verify" and th["scheme"] in fc.SCHEMES:
-                key = (v, th["scheme"], th["resolution"], th["metric"])
-                assert key not in found, f"two verify thresholds for {key}"
-                found[key] = (th["min"], th["max"])
-    want = {(*k, m) for k in computed for m, _ in fc.METRICS}
-    assert set(found) == want
-    for (v, s, n, metric), (lo, hi) in found.items():
-        value = computed[(v, s, n)][dict(fc.METRICS)[metric]]
-        assert abs(lo - (value - fc.TOL_PCT)) < 1e-9 and abs(hi - (value + fc.TOL_PCT)) < 1e-9, (v, s, n, metric)
+        expected = {(s, n, m): r[k] for (w, s, n), r in computed.items() if w == v for m, k in fc.METRICS}
+        assert verify_toml.mismatches(doc["variants"][v].get("threshold", []), expected) == [], v
 
 
 @pytest.mark.parametrize("variant", fc.VARIANTS)

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import fv_gaussian as fg
+import verify_toml
 
 REPORTS = Path(__file__).resolve().parents[2] / "reports"
 
@@ -32,18 +33,9 @@ def test_the_case_files_verify_thresholds_are_the_scripts(computed):
     file, the script or the scheme's definition there without the other fails here."""
     with fg.CASE_FILE.open("rb") as f:
         doc = tomllib.load(f)
-    found = {}
     for v in fg.VARIANTS:
-        for th in doc["variants"][v].get("threshold", []):
-            if th["kind"] == "verify" and th["scheme"] in fg.SCHEMES:
-                key = (v, th["scheme"], th["resolution"])
-                assert key not in found, f"two verify thresholds for {key}"
-                assert th["metric"] == "linf_final_pct"
-                found[key] = (th["min"], th["max"])
-    assert set(found) == set(computed)
-    for key, (lo, hi) in found.items():
-        v = computed[key]["linf_pct"]
-        assert abs(lo - (v - fg.TOL_PCT)) < 1e-9 and abs(hi - (v + fg.TOL_PCT)) < 1e-9, (key, lo, hi, v)
+        expected = {(s, n, "linf_final_pct"): r["linf_pct"] for (w, s, n), r in computed.items() if w == v}
+        assert verify_toml.mismatches(doc["variants"][v].get("threshold", []), expected) == [], v
 
 
 @pytest.mark.parametrize("variant", fg.VARIANTS)

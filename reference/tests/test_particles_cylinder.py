@@ -10,6 +10,7 @@ import pytest
 
 import fv_cylinder
 import particles_cylinder as pc
+import verify_toml
 
 REPORTS = Path(__file__).resolve().parents[2] / "reports"
 
@@ -31,17 +32,9 @@ def test_the_case_files_verify_thresholds_are_the_scripts(computed):
     and its bounds are the script's value -+ TOL_PCT as written (9 decimals)."""
     with pc.CASE_FILE.open("rb") as f:
         doc = tomllib.load(f)
-    found = {}
     for v in pc.VARIANTS:
-        for th in doc["variants"][v].get("threshold", []):
-            if th["kind"] == "verify" and th["scheme"] in pc.SCHEMES:
-                key = (v, th["scheme"], th["resolution"], th["metric"])
-                assert key not in found, f"two verify thresholds for {key}"
-                found[key] = (th["min"], th["max"])
-    assert set(found) == {(*k, m) for k in computed for m, _ in pc.METRICS}
-    for (v, s, n, metric), (lo, hi) in found.items():
-        value = computed[(v, s, n)][dict(pc.METRICS)[metric]]
-        assert abs(lo - (value - pc.TOL_PCT)) < 1e-9 and abs(hi - (value + pc.TOL_PCT)) < 1e-9, (v, s, n, metric)
+        expected = {(s, n, m): r[k] for (w, s, n), r in computed.items() if w == v for m, k in pc.METRICS}
+        assert verify_toml.mismatches(doc["variants"][v].get("threshold", []), expected) == [], v
 
 
 @pytest.mark.parametrize("variant", pc.VARIANTS)

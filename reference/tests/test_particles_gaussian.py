@@ -10,6 +10,7 @@ import pytest
 
 import fv_gaussian
 import particles_gaussian as pg
+import verify_toml
 
 REPORTS = Path(__file__).resolve().parents[2] / "reports"
 
@@ -26,16 +27,8 @@ def test_the_case_files_verify_thresholds_are_the_scripts(computed):
     variant, and its bounds are the script's value -+ TOL_PCT as written (9 decimals)."""
     with pg.CASE_FILE.open("rb") as f:
         doc = tomllib.load(f)
-    found = {}
-    for th in doc["variants"][pg.VARIANT].get("threshold", []):
-        if th["kind"] == "verify" and th["scheme"] in pg.SCHEMES:
-            key = (th["scheme"], th["resolution"], th["metric"])
-            assert key not in found, f"two verify thresholds for {key}"
-            found[key] = (th["min"], th["max"])
-    assert set(found) == {(*k, m) for k in computed for m, _ in pg.METRICS}
-    for (s, n, metric), (lo, hi) in found.items():
-        value = computed[(s, n)][dict(pg.METRICS)[metric]]
-        assert abs(lo - (value - pg.TOL_PCT)) < 1e-9 and abs(hi - (value + pg.TOL_PCT)) < 1e-9, (s, n, metric)
+    expected = {(s, n, m): r[k] for (s, n), r in computed.items() for m, k in pg.METRICS}
+    assert verify_toml.mismatches(doc["variants"][pg.VARIANT].get("threshold", []), expected) == []
 
 
 def test_the_steps_are_the_studys(computed):

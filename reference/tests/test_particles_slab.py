@@ -11,6 +11,7 @@ import pytest
 
 import particles_slab as ps
 import slab_case
+import verify_toml
 
 REPORTS = Path(__file__).resolve().parents[2] / "reports"
 
@@ -27,16 +28,8 @@ def test_the_case_files_verify_thresholds_are_the_scripts(computed):
     base study, and its bounds are the script's value -+ TOL_PCT as written (9 decimals)."""
     with slab_case.CASE_FILE.open("rb") as f:
         doc = tomllib.load(f)
-    found = {}
-    for th in doc.get("threshold", []):
-        if th["kind"] == "verify" and th["scheme"] in ps.SCHEMES and th["metric"] in dict(ps.METRICS):
-            key = (th["scheme"], th["resolution"], th["metric"])
-            assert key not in found, f"two verify thresholds for {key}"
-            found[key] = (th["min"], th["max"])
-    assert set(found) == {(*k, m) for k in computed for m, _ in ps.METRICS}
-    for (s, n, metric), (lo, hi) in found.items():
-        value = computed[(s, n)][dict(ps.METRICS)[metric]]
-        assert abs(lo - (value - ps.TOL_PCT)) < 1e-9 and abs(hi - (value + ps.TOL_PCT)) < 1e-9, (s, n, metric)
+    expected = {(s, n, m): r[k] for (s, n), r in computed.items() for m, k in ps.METRICS}
+    assert verify_toml.mismatches(doc.get("threshold", []), expected) == []
 
 
 def test_the_steps_are_the_studys(computed):
