@@ -141,6 +141,15 @@ class Cylinder:
         rr, tt = np.array([a for a, _ in rows]), np.array([b for _, b in rows])
         return np.interp(r, rr, tt)
 
+    def norms(self, t: np.ndarray, time: float) -> dict:
+        """L_inf and L_2 of the n x n cell-centre field `t` against the FEM at `time`, in % of
+        the difference (the samples of the finite volumes and of the particles alike)."""
+        n = t.shape[0]
+        centre = (np.arange(n) + 0.5) * (self.length / n)
+        x, y = np.meshgrid(centre, centre, indexing="ij")
+        r = np.sqrt((x - 0.5 * self.length) ** 2 + (y - 0.5 * self.length) ** 2)
+        return verify_toml.norms(np.abs(t - self.reference(r, time)), abs(self.t_in - self.t_out))
+
 
 def face_k(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The harmonic mean 2 a b / (a + b) (the two half cells in series)."""
@@ -187,21 +196,10 @@ def run(g: Cylinder, n: int, how: str) -> dict:
         s1 = t + d * rate(t)
         s2 = 0.75 * t + 0.25 * (s1 + d * rate(s1))
         t = t / 3.0 + (2.0 / 3.0) * (s2 + d * rate(s2))
-    centre = (np.arange(n) + 0.5) * dx
-    x, y = np.meshgrid(centre, centre, indexing="ij")
-    r = np.sqrt((x - 0.5 * g.length) ** 2 + (y - 0.5 * g.length) ** 2)
-    err = np.abs(t - g.reference(r, steps * dt))
-    delta = abs(g.t_in - g.t_out)
-    return {
-        "dt": dt,
-        "substeps": sub,
-        "steps": steps,
-        "linf_pct": 100.0 * float(err.max()) / delta,
-        "l2_pct": 100.0 * math.sqrt(float(np.mean(err * err))) / delta,
-    }
+    return {"dt": dt, "substeps": sub, "steps": steps, **g.norms(t, steps * dt)}
 
 
-METRICS = (("linf_final_pct", "linf_pct"), ("l2_final_pct", "l2_pct"))
+METRICS = verify_toml.METRICS
 
 
 def main(argv=None) -> int:

@@ -49,7 +49,7 @@ import verify_toml  # noqa: E402
 
 SCHEMES = ("bquick", "quick", "upwind")
 TOL_PCT = verify_toml.TOL_PCT
-METRICS = (("linf_final_pct", "linf_pct"), ("l2_final_pct", "l2_pct"))
+METRICS = verify_toml.METRICS
 
 
 def steps(slab: slab_case.Slab, n: int, shear: bool, rc: np.ndarray, k: np.ndarray) -> tuple[float, int, int]:
@@ -103,8 +103,7 @@ def run(slab: slab_case.Slab, n: int, shear: bool) -> dict:
         "dt": dt,
         "substeps": sub,
         "steps": last,
-        "linf_pct": 100.0 * float(err.max()) / delta,
-        "l2_pct": 100.0 * math.sqrt(float(np.mean(err * err))) / delta,
+        **verify_toml.norms(err, delta),
     }
 
 

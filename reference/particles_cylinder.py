@@ -57,7 +57,7 @@ SCHEMES = ("elpmp", "elpmp-current", "elpmp-series", "sph")
 VARIANTS = fv_cylinder.VARIANTS
 CASE_FILE = fv_cylinder.CASE_FILE
 TOL_PCT = verify_toml.TOL_PCT
-METRICS = (("linf_final_pct", "linf_pct"), ("l2_final_pct", "l2_pct"))
+METRICS = verify_toml.METRICS
 H_FACTOR = 1.2
 CELLS_Z = 3
 
@@ -131,16 +131,7 @@ def run(g: fv_cylinder.Cylinder, n: int, scheme: str) -> dict:
         for (a, b, _), cf in zip(offs, coef):
             heat += cf * (t - np.roll(t, (-a, -b), axis=(0, 1)))
         t = t + dt * heat / (rc * vol)
-    centre = (np.arange(n) + 0.5) * dx
-    x, y = np.meshgrid(centre, centre, indexing="ij")
-    r = np.sqrt((x - 0.5 * g.length) ** 2 + (y - 0.5 * g.length) ** 2)
-    err = np.abs(t - g.reference(r, steps * dt))
-    delta = abs(g.t_in - g.t_out)
-    return {
-        "steps": steps,
-        "linf_pct": 100.0 * float(err.max()) / delta,
-        "l2_pct": 100.0 * math.sqrt(float(np.mean(err * err))) / delta,
-    }
+    return {"steps": steps, **g.norms(t, steps * dt)}
 
 
 def main(argv=None) -> int:

@@ -55,7 +55,7 @@ VARIANT = "high"
 SCHEMES = ("elpmp-ubar", "elpmp", "elpmp-current", "sph")
 CASE_FILE = fv_gaussian.CASE_FILE
 TOL_PCT = verify_toml.TOL_PCT
-METRICS = (("linf_final_pct", "linf_pct"), ("l2_final_pct", "l2_pct"))
+METRICS = verify_toml.METRICS
 H_FACTOR = 1.2
 
 
@@ -126,8 +126,7 @@ def run(g: fv_gaussian.Gaussian, n: int, scheme: str, shear: bool) -> dict:
     err = np.abs(t - g.exact(x, steps * dt))
     return {
         "steps": steps,
-        "linf_pct": 100.0 * float(err.max()) / g.amplitude,
-        "l2_pct": 100.0 * math.sqrt(float(np.mean(err * err))) / g.amplitude,
+        **verify_toml.norms(err, g.amplitude),
     }
 
 

@@ -65,7 +65,7 @@ import verify_toml  # noqa: E402
 
 SCHEMES = ("elpmp", "elpmp-computed", "elpmp-current", "elpmp-series", "sph")
 TOL_PCT = verify_toml.TOL_PCT
-METRICS = (("linf_final_pct", "linf_pct"), ("l2_final_pct", "l2_pct"))
+METRICS = verify_toml.METRICS
 H_FACTOR = 1.2
 
 
@@ -200,8 +200,7 @@ def run(slab: slab_case.Slab, n: int, scheme: str, shear: bool) -> dict:
     delta = abs(slab.t_liquid - slab.t_gas)
     return {
         "steps": last,
-        "linf_pct": 100.0 * float(err.max()) / delta,
-        "l2_pct": 100.0 * math.sqrt(float(np.mean(err * err))) / delta,
+        **verify_toml.norms(err, delta),
     }
 
 

@@ -8,7 +8,22 @@ from that and not from a measurement.
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
+
 TOL_PCT = 1e-6
+# the summary's metric and the key of norms() that holds it
+METRICS = (("linf_final_pct", "linf_pct"), ("l2_final_pct", "l2_pct"))
+
+
+def norms(err: np.ndarray, scale: float) -> dict:
+    """L_inf and L_2 (the root mean square over the samples) of |T - T_ref| `err`, in % of
+    `scale` [K], as the study's summary gives them."""
+    return {
+        "linf_pct": 100.0 * float(np.max(err)) / scale,
+        "l2_pct": 100.0 * math.sqrt(float(np.mean(err * err))) / scale,
+    }
 
 
 def blocks(table: str, scheme: str, n: int, values: list[tuple[str, float]], script: str) -> str:
