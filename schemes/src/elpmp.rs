@@ -74,6 +74,10 @@
 //!   particles' own phases before every diffusion step, [`crate::interface`]; one more pair
 //!   pass);
 //! - `motion` = `"closure"` (default: `u_bar + u'`) or `"interpolated"` (`u_bar` only);
+//! - `interpolation` = `"trilinear"` (default), `"raviart-thomas"` (the lowest-order
+//!   Raviart–Thomas interpolant, solenoidal inside every cell, first order) or `"solenoidal"`
+//!   (Balsara's second-order divergence-free reconstruction; [`Interpolation`]): how the motion
+//!   reads the face velocities;
 //! - `closure_gain` kappa (default 1.0), `closure_memory` beta (default 0.5),
 //!   `closure_iterations` (at most, default 8) and `closure_tolerance` (default 0.03);
 //! - `closure_at_interface` = `"free"` (default: the push as everywhere) or `"tangential"`
@@ -93,7 +97,9 @@
 
 use crate::kernel::ThermalKernel;
 use crate::mesh::{Flow, Mesh};
-use crate::particles::{advect_midpoint, particle_state, restore_particles, seed_jittered, Jitter, Particles};
+use crate::particles::{
+    advect_midpoint, particle_state, restore_particles, seed_jittered, Interpolation, Jitter, Particles,
+};
 use crate::phase_interface::PlaneFraction;
 use crate::profile::{Part, Profile};
 use crate::sph_conduction::moment_weights::{self, MomentWeights};
@@ -147,6 +153,8 @@ pub struct ElpmpOptions {
     /// Pairs across an interface take the series conductivity of their depths.
     pub series_interface: bool,
     pub motion: Motion,
+    /// How the motion reads the face velocities.
+    pub interpolation: Interpolation,
     /// Jitter of the seeded positions.
     pub jitter: Jitter,
     /// What a step longer than the bounded limit does.
@@ -168,6 +176,7 @@ impl Default for ElpmpOptions {
                 tolerance: 0.03,
                 at_interface: AtInterface::Free,
             },
+            interpolation: Interpolation::Trilinear,
             jitter: Jitter::NONE,
             over_limit: OverLimit::Refuse,
         }
@@ -230,6 +239,7 @@ impl ElpmpOptions {
         }
         let over_limit =
             [OverLimit::Refuse, OverLimit::Subcycle][r.choice("over_limit", &["refuse", "subcycle"], 0)?];
+        let interpolation = Interpolation::from_params(&mut r)?;
         let jitter = Jitter::from_params(&mut r)?;
         r.finish()?;
         Ok(Self {
@@ -248,6 +258,7 @@ impl ElpmpOptions {
             } else {
                 Motion::Interpolated
             },
+            interpolation,
             jitter,
             over_limit,
         })
@@ -483,7 +494,8 @@ impl Elpmp {
             Motion::Interpolated => (0.0, 0.0, 0, 0.0, AtInterface::Free),
         };
         let t = self.ws.profile.stamp();
-        let mut moved = advect_midpoint(&self.mesh, flow, dt, &mut self.p, &mut self.residual, memory);
+        let mut moved =
+            advect_midpoint(&self.mesh, flow, dt, &mut self.p, &mut self.residual, memory, self.opts.interpolation);
         self.ws.profile.since("motion", Part::Whole, t);
         self.settled &= !moved;
         for _ in 0..iterations {

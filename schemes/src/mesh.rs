@@ -234,6 +234,120 @@ impl Sampler<'_> {
         }
         [comp(self.u, 0, &face, &centre), comp(self.v, 1, &face, &centre), comp(self.w, 2, &face, &centre)]
     }
+
+    /// The lowest-order Raviart–Thomas interpolant of the face velocities at `p` [m/s]
+    /// (Raviart & Thomas 1977; RT0 on a box cell): in the cell holding `p` each component is
+    /// linear along its own axis between the cell's two faces normal to it and constant across
+    /// the cell, `u(x) = (1 - s) u_{i-1/2} + s u_{i+1/2}` with `s` the fraction of the cell
+    /// crossed along `x`. Its divergence inside the cell is the cell's discrete divergence
+    /// `sum_a (u_a+ - u_a-) / dx_a` (zero for a solenoidal face field, to the solver's
+    /// tolerance), and its normal component is continuous across every face, so the field
+    /// keeps volumes where the trilinear one ([`Self::velocity_at`]) does not. The tangential
+    /// components jump across faces: first order in the directions across each component.
+    #[inline]
+    pub fn raviart_thomas_at(&self, p: [f64; 3]) -> [f64; 3] {
+        let mut face = [(0usize, 0usize, 0.0f64); 3];
+        let mut cell = [0usize; 3];
+        for a in 0..3 {
+            let (periodic, dx, n) = (self.periodic[a], self.dx[a], self.n[a]);
+            face[a] = stencil(p[a], dx, if periodic { n } else { n + 1 }, 0.0, periodic);
+            // the cell below the face stencil's first node: the same index
+            cell[a] = face[a].0.min(n - 1);
+        }
+        let comp = |arr: &Array3<f64>, c: usize| {
+            let (i0, i1, w) = face[c];
+            let at = |i: usize| {
+                let mut ix = cell;
+                ix[c] = i;
+                arr[ix]
+            };
+            (1.0 - w) * at(i0) + w * at(i1)
+        };
+        [comp(self.u, 0), comp(self.v, 1), comp(self.w, 2)]
+    }
+
+    /// The second-order divergence-free reconstruction of the face velocities at `p` [m/s]
+    /// (Balsara 2001, J. Comput. Phys. 174, 614, Sec. 3; Balsara 2004, ApJS 151, 149). On each
+    /// face the normal velocity is taken linear, its value the face's and its transverse slopes
+    /// the central differences of the neighbouring faces of the same orientation (one-sided at
+    /// a wall). In the cell holding `p`, with `x, y, z` in `[-1/2, 1/2]` the cell's scaled
+    /// coordinates,
+    /// `u = a0 + ax x + ay y + az z + axx x^2 + axy x y + axz x z` (and `v`, `w` alike): the
+    /// linear terms match the two faces normal to each component, and the quadratic ones
+    /// `axx = -(dx/2) (bxy/dy + cxz/dz)`, `byy = -(dy/2) (axy/dx + cyz/dz)`,
+    /// `czz = -(dz/2) (axz/dx + byz/dy)` cancel the divergence's linear part. So the
+    /// divergence inside the cell is the cell's discrete divergence (zero for a solenoidal
+    /// face field), the normal component is continuous across every face, and the field is
+    /// exact for linear velocities: the order of [`Self::velocity_at`] with the volume
+    /// keeping of [`Self::raviart_thomas_at`].
+    #[inline]
+    pub fn solenoidal_at(&self, p: [f64; 3]) -> [f64; 3] {
+        let mut face = [(0usize, 0usize, 0.0f64); 3];
+        let mut cell = [0usize; 3];
+        for a in 0..3 {
+            let (periodic, dx, n) = (self.periodic[a], self.dx[a], self.n[a]);
+            face[a] = stencil(p[a], dx, if periodic { n } else { n + 1 }, 0.0, periodic);
+            cell[a] = face[a].0.min(n - 1);
+        }
+        // scaled coordinates in the cell: the face stencil's weight less 1/2 (1/2 on the last
+        // face of a wall, where the stencil stops on that face)
+        let x: [f64; 3] = std::array::from_fn(|a| if face[a].0 > cell[a] { 0.5 } else { face[a].2 - 0.5 });
+        // the two faces of the cell normal to each axis
+        let faces: [(usize, usize); 3] =
+            std::array::from_fn(|a| (cell[a], if self.periodic[a] { (cell[a] + 1) % self.n[a] } else { cell[a] + 1 }));
+        let arrs = [self.u, self.v, self.w];
+        // the value of component `c` on its face `i` (index along `c`), at the cell's other indices
+        let at = |c: usize, i: usize, t: Option<(usize, usize)>| {
+            let mut ix = cell;
+            ix[c] = i;
+            if let Some((axis, j)) = t {
+                ix[axis] = j;
+            }
+            arrs[c][ix]
+        };
+        // the slope along `t` (per cell) of component `c` on its face `i`
+        let slope = |c: usize, i: usize, t: usize| {
+            let (j, n) = (cell[t], self.n[t]);
+            let (lo, hi) = if self.periodic[t] {
+                (Some((j + n - 1) % n), Some((j + 1) % n))
+            } else {
+                (j.checked_sub(1), (j + 1 < n).then_some(j + 1))
+            };
+            match (lo, hi) {
+                (Some(l), Some(h)) => 0.5 * (at(c, i, Some((t, h))) - at(c, i, Some((t, l)))),
+                (Some(l), None) => at(c, i, None) - at(c, i, Some((t, l))),
+                (None, Some(h)) => at(c, i, Some((t, h))) - at(c, i, None),
+                (None, None) => 0.0,
+            }
+        };
+        // per component c: the linear coefficients [along 0, 1, 2], the mean of the faces, and
+        // the cross terms x_c x_t ([t] for t != c)
+        let mut lin = [[0.0; 3]; 3];
+        let mut mean = [0.0; 3];
+        let mut cross = [[0.0; 3]; 3];
+        for c in 0..3 {
+            let (i0, i1) = faces[c];
+            let (bm, bp) = (at(c, i0, None), at(c, i1, None));
+            mean[c] = 0.5 * (bm + bp);
+            lin[c][c] = bp - bm;
+            for t in (0..3).filter(|&t| t != c) {
+                let (sm, sp) = (slope(c, i0, t), slope(c, i1, t));
+                lin[c][t] = 0.5 * (sm + sp);
+                cross[c][t] = sp - sm;
+            }
+        }
+        let h = self.dx;
+        std::array::from_fn(|c| {
+            let (t1, t2) = ((c + 1) % 3, (c + 2) % 3);
+            // the x_c^2 coefficient cancels the divergence's term in x_c
+            let q = -0.5 * h[c] * (cross[t1][c] / h[t1] + cross[t2][c] / h[t2]);
+            let mut u = mean[c] - 0.25 * q + q * x[c] * x[c];
+            for a in 0..3 {
+                u += lin[c][a] * x[a];
+            }
+            u + cross[c][t1] * x[c] * x[t1] + cross[c][t2] * x[c] * x[t2]
+        })
+    }
 }
 
 /// Staggered face velocities on a mesh at one instant.
@@ -452,6 +566,138 @@ mod tests {
         assert!(flow.max_divergence() < 1e-14);
         let bad = Flow::from_fn(&m, 0.0, |p| [p[0], 0.0, 0.0]);
         assert!(bad.max_divergence() > 0.1);
+    }
+
+    /// A solenoidal face field built from two discrete stream functions (random vertex
+    /// values in the x-y and y-z planes): the Raviart–Thomas interpolant's and the
+    /// second-order solenoidal reconstruction's divergence, by
+    /// central differences at points inside cells, is round-off; the trilinear interpolant's
+    /// is of the order of the field over a cell (what makes particle clouds change volume).
+    #[test]
+    fn raviart_thomas_interpolant_is_solenoidal_inside_cells() {
+        let m = Mesh::new([5, 4, 3], [1.0, 0.8, 0.6], [Boundary::Wall; 3]).unwrap();
+        let [nx, ny, nz] = m.n;
+        let d = [m.dx(0), m.dx(1), m.dx(2)];
+        let mut r = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rand = move || {
+            r ^= r << 13;
+            r ^= r >> 7;
+            r ^= r << 17;
+            (r >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let psi1: Vec<Vec<f64>> = (0..=nx).map(|_| (0..=ny).map(|_| rand()).collect()).collect();
+        let psi2: Vec<Vec<f64>> = (0..=ny).map(|_| (0..=nz).map(|_| rand()).collect()).collect();
+        let mut flow = Flow::at_rest(&m);
+        for ((i, j, _k), u) in flow.u.indexed_iter_mut() {
+            *u = (psi1[i][j + 1] - psi1[i][j]) / d[1];
+        }
+        for ((i, j, k), v) in flow.v.indexed_iter_mut() {
+            *v = -(psi1[i + 1][j] - psi1[i][j]) / d[0] + (psi2[j][k + 1] - psi2[j][k]) / d[2];
+        }
+        for ((_i, j, k), w) in flow.w.indexed_iter_mut() {
+            *w = -(psi2[j + 1][k] - psi2[j][k]) / d[1];
+        }
+        assert!(flow.max_divergence() < 1e-12, "{}", flow.max_divergence());
+        let scale =
+            [&flow.u, &flow.v, &flow.w].iter().flat_map(|a| a.iter()).fold(0.0f64, |s, v| s.max(v.abs())) / d[0];
+        let s = flow.sampler();
+        let div = |f: &dyn Fn([f64; 3]) -> [f64; 3], p: [f64; 3]| {
+            (0..3)
+                .map(|a| {
+                    let e = 1e-6 * d[a];
+                    let (mut lo, mut hi) = (p, p);
+                    lo[a] -= e;
+                    hi[a] += e;
+                    (f(hi)[a] - f(lo)[a]) / (2.0 * e)
+                })
+                .sum::<f64>()
+        };
+        let (mut rt, mut sol, mut tri) = (0.0f64, 0.0f64, 0.0f64);
+        for _ in 0..2000 {
+            // inside a cell, clear of its faces by more than the difference step
+            let p: [f64; 3] = std::array::from_fn(|a| {
+                let c = (rand() * m.n[a] as f64).floor();
+                (c + 0.01 + 0.98 * rand()) * d[a]
+            });
+            rt = rt.max(div(&|q| s.raviart_thomas_at(q), p).abs());
+            sol = sol.max(div(&|q| s.solenoidal_at(q), p).abs());
+            tri = tri.max(div(&|q| s.velocity_at(q), p).abs());
+        }
+        assert!(rt < 1e-6 * scale, "Raviart-Thomas divergence {rt:e} against the field's scale {scale:e}");
+        assert!(sol < 1e-6 * scale, "solenoidal reconstruction's divergence {sol:e} against {scale:e}");
+        assert!(tri > 1e-2 * scale, "trilinear divergence {tri:e}: the test should tell the two apart");
+    }
+
+    /// The Raviart–Thomas interpolant takes each face's own velocity on that face, and a
+    /// uniform flow everywhere, walls and periodic wraps included.
+    #[test]
+    fn raviart_thomas_interpolant_matches_faces_and_uniform_flow() {
+        let m = mesh();
+        let flow = Flow::from_fn(&m, 0.0, |p| [1.0 + p[1], 2.0 - p[0], 0.5 + p[0] * p[1]]);
+        let s = flow.sampler();
+        let d = [m.dx(0), m.dx(1), m.dx(2)];
+        for ((i, j, k), &u) in flow.u.indexed_iter() {
+            let p = [i as f64 * d[0], (j as f64 + 0.5) * d[1], (k as f64 + 0.5) * d[2]];
+            assert_eq!(s.raviart_thomas_at(p)[0], u, "x-face {i} {j} {k}");
+        }
+        let uniform = Flow::from_fn(&m, 0.0, |_| [0.3, -1.1, 0.7]);
+        let s = uniform.sampler();
+        for p in [[0.3, 0.37, 0.4], [1.5, 0.0, 0.75], [0.0, 1.0 - 1e-12, 0.1], [0.76, 0.01, 0.7]] {
+            let u = s.raviart_thomas_at(p);
+            for (a, e) in [0.3, -1.1, 0.7].iter().enumerate() {
+                assert!((u[a] - e).abs() < 1e-15, "component {a} at {p:?}: {}", u[a]);
+            }
+        }
+    }
+
+    /// The second-order solenoidal reconstruction is exact for a linear solenoidal velocity,
+    /// walls and periodic wraps included (the trilinear interpolant is too; the Raviart–Thomas
+    /// one is not), takes each face's own normal velocity on the face, and converges at second
+    /// order on a smooth solenoidal field where the Raviart–Thomas interpolant converges at
+    /// first.
+    #[test]
+    fn solenoidal_reconstruction_is_exact_for_linear_fields_and_second_order() {
+        let m = Mesh::new([6, 5, 4], [1.5, 1.0, 0.8], [Boundary::Wall; 3]).unwrap();
+        let f = |p: [f64; 3]| [0.4 + p[0] - 0.3 * p[1] + 0.2 * p[2], -0.1 - 2.0 * p[1] + 0.5 * p[2], 0.3 + p[2] + p[0]];
+        let flow = Flow::from_fn(&m, 0.0, f);
+        let s = flow.sampler();
+        let mut worst_rt = 0.0f64;
+        for p in
+            [[0.3, 0.37, 0.4], [1.1, 0.9, 0.1], [0.76, 0.01, 0.7], [1.5, 1.0, 0.8], [0.0, 0.0, 0.0], [0.25, 0.6, 0.8]]
+        {
+            let (u, rt) = (s.solenoidal_at(p), s.raviart_thomas_at(p));
+            let e = f(p);
+            for a in 0..3 {
+                assert!((u[a] - e[a]).abs() < 1e-13, "component {a} at {p:?}: {} vs {}", u[a], e[a]);
+                worst_rt = worst_rt.max((rt[a] - e[a]).abs());
+            }
+        }
+        assert!(worst_rt > 1e-3, "the Raviart-Thomas interpolant is first order: {worst_rt:e}");
+        for ((i, j, k), &u) in flow.u.indexed_iter() {
+            let d = [m.dx(0), m.dx(1), m.dx(2)];
+            let p = [i as f64 * d[0], (j as f64 + 0.5) * d[1], (k as f64 + 0.5) * d[2]];
+            assert!((s.solenoidal_at(p)[0] - u).abs() < 1e-14, "x-face {i} {j} {k}");
+        }
+        // a periodic cellular flow u = (sin x cos y, -cos x sin y, 0) on 2 pi boxes
+        let error = |n: usize, rt: bool| {
+            let l = 2.0 * std::f64::consts::PI;
+            let m = Mesh::new([n, n, 2], [l, l, l], [Boundary::Periodic; 3]).unwrap();
+            let g = |p: [f64; 3]| [p[0].sin() * p[1].cos(), -p[0].cos() * p[1].sin(), 0.0];
+            let flow = Flow::from_fn(&m, 0.0, g);
+            let s = flow.sampler();
+            let mut e = 0.0f64;
+            for a in 0..997 {
+                let p = [l * ((a as f64 * 0.618_034) % 1.0), l * ((a as f64 * 0.414_214) % 1.0), 0.3];
+                let u = if rt { s.raviart_thomas_at(p) } else { s.solenoidal_at(p) };
+                let x = g(p);
+                e = e.max((u[0] - x[0]).abs().max((u[1] - x[1]).abs()));
+            }
+            e
+        };
+        let order = |rt: bool| (error(16, rt) / error(32, rt)).log2();
+        let (sol, rt) = (order(false), order(true));
+        assert!(sol > 1.8, "solenoidal reconstruction's order {sol}");
+        assert!(rt < 1.2, "Raviart-Thomas order {rt}");
     }
 
     #[test]

@@ -97,8 +97,36 @@ pub struct ParticleView<'a> {
     pub depth: &'a [f64],
 }
 
+/// How the particles read the face velocities ([`crate::mesh::Sampler`]): parameter
+/// `interpolation` of the particle schemes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Interpolation {
+    /// `"trilinear"` (default): each component trilinear between its faces
+    /// ([`crate::mesh::Sampler::velocity_at`]); continuous, second order, not solenoidal
+    /// inside a cell.
+    #[default]
+    Trilinear,
+    /// `"raviart-thomas"` (ours for the particles): the lowest-order Raviart–Thomas
+    /// interpolant ([`crate::mesh::Sampler::raviart_thomas_at`]), whose divergence inside a
+    /// cell is the face field's discrete divergence; first order across each component.
+    RaviartThomas,
+    /// `"solenoidal"` (ours for the particles): the second-order divergence-free
+    /// reconstruction ([`crate::mesh::Sampler::solenoidal_at`]; Balsara 2001), solenoidal
+    /// inside every cell and exact for linear velocities.
+    Solenoidal,
+}
+
+impl Interpolation {
+    /// The parameter `interpolation` = `"trilinear"` (default), `"raviart-thomas"` or
+    /// `"solenoidal"`.
+    pub fn from_params(r: &mut ParamReader) -> Result<Self, SchemeError> {
+        let names = ["trilinear", "raviart-thomas", "solenoidal"];
+        Ok([Self::Trilinear, Self::RaviartThomas, Self::Solenoidal][r.choice("interpolation", &names, 0)?])
+    }
+}
+
 /// `X += dt (u_bar(X_mid) + memory u')` with `X_mid = X + dt/2 u_bar(X)` (the explicit
-/// midpoint rule on the interpolated face velocities), wrapped or reflected into the mesh;
+/// midpoint rule on the face velocities, read by `interpolation`), wrapped or reflected into the mesh;
 /// `residual` (u' [m/s]) is scaled by `memory` in place. Each particle on its own: parallel,
 /// and the same bits whatever the thread count. Returns whether any particle moved (any
 /// coordinate's bits changed).
@@ -113,9 +141,15 @@ pub fn advect_midpoint(
     p: &mut Particles,
     residual: &mut [[f64; 3]],
     memory: f64,
+    interpolation: Interpolation,
 ) -> bool {
     let at_rest = flow.is_at_rest();
-    let flow = flow.sampler();
+    let sampler = flow.sampler();
+    let velocity = |x: [f64; 3]| match interpolation {
+        Interpolation::Trilinear => sampler.velocity_at(x),
+        Interpolation::RaviartThomas => sampler.raviart_thomas_at(x),
+        Interpolation::Solenoidal => sampler.solenoidal_at(x),
+    };
     (&mut p.x[..], &mut p.y[..], &mut p.z[..], residual)
         .into_par_iter()
         .map(|(x, y, z, res)| {
@@ -123,9 +157,9 @@ pub fn advect_midpoint(
             let mut u = if at_rest {
                 [0.0; 3]
             } else {
-                let u0 = flow.velocity_at(x0);
+                let u0 = velocity(x0);
                 let xm: [f64; 3] = std::array::from_fn(|a| mesh.wrap(a, x0[a] + 0.5 * dt * u0[a]));
-                flow.velocity_at(xm)
+                velocity(xm)
             };
             for a in 0..3 {
                 res[a] *= memory;

@@ -19,14 +19,18 @@
 //! On a cubic lattice at `h = 1.2 dx` this operator returns 0.9734 of the Laplacian
 //! (docs/paper-notes.md §17): inconsistent at fixed `h / dx`, so its formal order is 0.
 //!
-//! Parameters: `h_factor` (default 1.2), `eta2` (default 0.01, in units of `h^2`), `jitter`
+//! Parameters: `h_factor` (default 1.2), `eta2` (default 0.01, in units of `h^2`),
+//! `interpolation` (`"trilinear"`, default, `"raviart-thomas"` or `"solenoidal"`: how the motion
+//! reads the face velocities, [`crate::particles::Interpolation`]), `jitter`
 //! (default 0, in `[0, 0.5)`: seeded jitter of the initial positions, a fraction of the
 //! particle spacing along each axis, dimensionless) and `seed` (default 1, a whole number; see
 //! [`crate::particles`]).
 
 use crate::kernel::ThermalKernel;
 use crate::mesh::{Flow, Mesh};
-use crate::particles::{advect_midpoint, particle_state, restore_particles, seed_jittered, Jitter, Particles};
+use crate::particles::{
+    advect_midpoint, particle_state, restore_particles, seed_jittered, Interpolation, Jitter, Particles,
+};
 use crate::profile::{Part, Profile};
 use crate::sph_conduction::{bounded_pass, CloseRange, ConductivityMean, Operator, ParticleView, Workspace};
 use crate::state::{flatten3, unflatten3};
@@ -46,6 +50,8 @@ pub struct Sph {
     dt_limit: f64,
     work: Work,
     conducts: bool,
+    /// How the motion reads the face velocities.
+    interpolation: Interpolation,
     /// Whether the volumes were summed on the particles' positions as they are (no particle
     /// has moved since): the density summation, theirs alone, is skipped.
     summed: bool,
@@ -56,6 +62,7 @@ impl Sph {
         let mut r = ParamReader::new("sph", params);
         let h_factor = r.num("h_factor", 1.2, |v| v > 0.0 && v <= 4.0, "in (0, 4]")?;
         let eta2 = r.num("eta2", 0.01, |v| v > 0.0 && v < 1.0, "in (0, 1)")?;
+        let interpolation = Interpolation::from_params(&mut r)?;
         let jitter = Jitter::from_params(&mut r)?;
         r.finish()?;
         let p = seed_jittered(problem, jitter)?;
@@ -77,6 +84,7 @@ impl Sph {
             work: Work::default(),
             conducts: problem.materials.iter().any(|m| m.k > 0.0),
             summed: false,
+            interpolation,
         };
         s.sum_density();
         let v = view(&s.p, &s.h, &s.ones);
@@ -117,7 +125,7 @@ impl Transport for Sph {
         crate::in_pool(|| {
             // u_bar only: the residual velocity stays zero
             let t = self.ws.profile.stamp();
-            let moved = advect_midpoint(&self.mesh, flow, dt, &mut self.p, &mut self.residual, 0.0);
+            let moved = advect_midpoint(&self.mesh, flow, dt, &mut self.p, &mut self.residual, 0.0, self.interpolation);
             self.ws.profile.since("motion", Part::Whole, t);
             self.summed &= !moved;
             if !self.conducts {
@@ -232,6 +240,42 @@ mod tests {
         params.insert("jiter".into(), Param::Num(0.1));
         let e = Sph::new(&prob, &params).err().unwrap().to_string();
         assert!(e.contains("unknown parameter `jiter`") && e.contains("jitter, seed"), "{e}");
+    }
+
+    /// `interpolation` reaches sph's motion: on a straining flow `"solenoidal"` moves the
+    /// particles elsewhere than the default, and an unknown value is refused naming the key.
+    #[test]
+    fn interpolation_is_read() {
+        let mesh = Mesh::new([8, 8, 3], [1.0, 1.0, 0.375], [Boundary::Periodic; 3]).unwrap();
+        let prob = Problem {
+            mesh,
+            materials: vec![Material { name: "m".into(), rho: 1.0, k: 1.0, c: 1.0 }],
+            phase: Arc::new(|_| 0),
+            initial_t: Arc::new(|p| p[0]),
+            n_pc: 1,
+            bounds: (0.0, 1.0),
+            vof: None,
+        };
+        let l = 2.0 * std::f64::consts::PI;
+        let flow = Flow::from_fn(&prob.mesh, 0.0, |p| {
+            [(l * p[0]).sin() * (l * p[1]).cos(), -(l * p[0]).cos() * (l * p[1]).sin(), 0.0]
+        });
+        let moved = |params: &Params| {
+            let mut s = Sph::new(&prob, params).unwrap();
+            let dt = 0.5 * s.dt_limit;
+            s.advance(&flow, dt).unwrap();
+            s.p.x
+        };
+        let mut params = Params::new();
+        let trilinear = moved(&params);
+        params.insert("interpolation".into(), Param::Text("solenoidal".into()));
+        let solenoidal = moved(&params);
+        assert!(trilinear.iter().zip(&solenoidal).any(|(a, b)| (a - b).abs() > 1e-9));
+        params.insert("interpolation".into(), Param::Text("linear".into()));
+        match Sph::new(&prob, &params) {
+            Err(SchemeError::BadParam { key, .. }) => assert_eq!(key, "interpolation"),
+            other => panic!("interpolation = linear: {:?}", other.err()),
+        }
     }
 
     /// On an arrangement that the flow does not move, a step reuses the volumes and the

@@ -422,3 +422,58 @@ fn the_moment_solve_is_profiled_and_changes_no_bit() {
         assert!(pairs(want).is_some_and(|p| p > 0 && p % listed == 0), "{want}: {:?}", prof.rows());
     }
 }
+
+/// `interpolation` reaches the motion: on a cellular (solenoidal, straining) flow the three
+/// readings of the face velocities move the particles to different places, each the midpoint
+/// rule on its own sampler to the bit; on a uniform flow, which all three reproduce, they agree
+/// to round-off; an unknown value is refused naming the key.
+#[test]
+fn interpolation_parameter_chooses_the_motion_s_reading_of_the_faces() {
+    const DT: f64 = 1e-3;
+    let prob = lattice_problem(12);
+    let l = 2.0 * std::f64::consts::PI;
+    let cellular = Flow::from_fn(&prob.mesh, 0.0, |p| {
+        let (x, y) = (l * p[0], l * p[1]);
+        [x.sin() * y.cos(), -x.cos() * y.sin(), 0.0]
+    });
+    let uniform = Flow::from_fn(&prob.mesh, 0.0, |_| [0.3, -0.2, 0.1]);
+    let moved = |flow: &Flow, name: &str| {
+        let mut params = Params::new();
+        params.insert("motion".into(), Param::Text("interpolated".into()));
+        params.insert("interpolation".into(), Param::Text(name.into()));
+        let mut e = Elpmp::new(&prob, &params).unwrap();
+        let start = (e.p.x.clone(), e.p.y.clone(), e.p.z.clone());
+        e.advance(flow, DT).unwrap();
+        (start, [e.p.x.clone(), e.p.y.clone(), e.p.z.clone()])
+    };
+    let names = ["trilinear", "raviart-thomas", "solenoidal"];
+    let runs: Vec<_> = names.iter().map(|n| moved(&cellular, n)).collect();
+    let s = cellular.sampler();
+    for (name, ((x0, y0, z0), end)) in names.iter().zip(&runs) {
+        for i in 0..x0.len() {
+            let read = |p: [f64; 3]| match *name {
+                "trilinear" => s.velocity_at(p),
+                "raviart-thomas" => s.raviart_thomas_at(p),
+                _ => s.solenoidal_at(p),
+            };
+            let p = [x0[i], y0[i], z0[i]];
+            let u0 = read(p);
+            let xm: [f64; 3] = std::array::from_fn(|a| prob.mesh.wrap(a, p[a] + 0.5 * DT * u0[a]));
+            let u = read(xm);
+            for a in 0..3 {
+                let want = prob.mesh.wrap(a, p[a] + DT * u[a]);
+                assert_eq!(end[a][i].to_bits(), want.to_bits(), "{name}: particle {i} axis {a}");
+            }
+        }
+    }
+    let apart = |a: &[Vec<f64>; 3], b: &[Vec<f64>; 3]| {
+        (0..3).flat_map(|k| a[k].iter().zip(&b[k]).map(|(x, y)| (x - y).abs())).fold(0.0f64, f64::max)
+    };
+    assert!(apart(&runs[0].1, &runs[1].1) > 1e-6 && apart(&runs[0].1, &runs[2].1) > 1e-6);
+    let on_uniform: Vec<_> = names.iter().map(|n| moved(&uniform, n).1).collect();
+    assert!(apart(&on_uniform[0], &on_uniform[1]) < 1e-15 && apart(&on_uniform[0], &on_uniform[2]) < 1e-15);
+    let mut params = Params::new();
+    params.insert("interpolation".into(), Param::Text("cubic".into()));
+    let err = Elpmp::new(&prob, &params).err().expect("an unknown interpolation was accepted").to_string();
+    assert!(err.contains("interpolation"), "{err}");
+}
