@@ -22,6 +22,8 @@ pub struct Args {
     pub resolutions: Vec<usize>,
     pub scheme: String,
     pub steps: usize,
+    /// `--param KEY=VALUE` over the case file, given to both builds.
+    pub params: Vec<String>,
 }
 
 /// The two builds, in the order `against.csv` names them.
@@ -121,6 +123,9 @@ fn run_one(bin: &Path, cwd: &Path, args: &Args, threads: Option<usize>, folder: 
     }
     let res: Vec<String> = args.resolutions.iter().map(|n| n.to_string()).collect();
     c.args(["bench", &args.case, "--resolutions", &res.join(","), "--scheme", &args.scheme]);
+    for p in &args.params {
+        c.args(["--param", p]);
+    }
     c.args(["--steps", &args.steps.to_string(), "--out"]).arg(folder);
     let o = c.output().with_context(|| format!("cannot run {}", bin.display()))?;
     if !o.status.success() {

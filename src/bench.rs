@@ -12,12 +12,13 @@ use std::time::Instant;
 
 pub fn run(
     case_name: String,
+    params: &[String],
     resolutions: Vec<usize>,
     scheme: String,
     steps: usize,
     out: Option<PathBuf>,
 ) -> Result<()> {
-    let case = case::load(&case_name)?;
+    let case = case::load_with(&case_name, params)?;
     case.check_resolutions("--resolutions", &resolutions)?;
     if steps == 0 {
         return Err(anyhow!("--steps must be at least 1"));
@@ -96,6 +97,9 @@ pub fn run(
     let dir = out.unwrap_or_else(|| crate::report::destination::default_out("bench"));
     std::fs::create_dir_all(&dir)?;
     write_atomic(&dir.join("bench.csv"), csv.as_bytes())?;
+    if !params.is_empty() {
+        println!("over the case file: {}", params.join(" "));
+    }
     println!("threads: {threads}; wrote {}", dir.join("bench.csv").display());
     if !profiles.is_empty() {
         let simd = schemes::simd_build();

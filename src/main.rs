@@ -226,6 +226,10 @@ struct BenchArgs {
     /// With --against: runs of each binary, alternated (the first in each pair alternates).
     #[arg(long, default_value_t = 5, requires = "against")]
     rounds: usize,
+    /// Set KEY=VALUE over the case file, as `study --param` (repeatable), e.g.
+    /// `schemes.elpmp.interpolation="solenoidal"`; with --against both builds get it.
+    #[arg(long = "param", conflicts_with = "sweep")]
+    params: Vec<String>,
 }
 
 /// One entry of `--resolutions`, in the user's words when it is not a resolution.
@@ -710,13 +714,21 @@ fn main() -> ExitCode {
         Command::Bench(a) if a.against.is_some() => against::run(
             a.against.as_deref().unwrap_or_else(|| unreachable!()),
             a.against_in.as_deref(),
-            &against::Args { case: a.case, resolutions: a.resolutions, scheme: a.scheme, steps: a.steps },
+            &against::Args {
+                case: a.case,
+                resolutions: a.resolutions,
+                scheme: a.scheme,
+                steps: a.steps,
+                params: a.params,
+            },
             a.rounds,
             cli.threads,
             a.out,
         )
         .map(|_| Outcome::Ok),
-        Command::Bench(a) => bench::run(a.case, a.resolutions, a.scheme, a.steps, a.out).map(|_| Outcome::Ok),
+        Command::Bench(a) => {
+            bench::run(a.case, &a.params, a.resolutions, a.scheme, a.steps, a.out).map(|_| Outcome::Ok)
+        }
         Command::Merge(a) => run_merge(a),
         Command::List => list(),
         Command::Keys => {

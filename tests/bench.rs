@@ -146,3 +146,24 @@ fn against_alternates_two_builds() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("/no/such/elpmp-bench"), "{}", stderr(&o));
 }
+
+/// `--param` sets a key over the case file, as `study --param` does: a good value runs and is
+/// printed with the results, a bad one is refused, exit 2, naming the key, before any timing.
+#[test]
+fn bench_takes_params_over_the_case_file() {
+    let d = tmp();
+    let out = d.path().to_str().unwrap();
+    let args = |p: &'static str| {
+        ["bench", "slab", "--resolutions", "30", "--steps", "1", "--scheme", "elpmp", "--param", p, "--out"]
+            .into_iter()
+            .chain([out])
+            .collect::<Vec<_>>()
+    };
+    let o = run(&args("schemes.elpmp.interpolation=\"solenoidal\""));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let said = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(said.contains("over the case file: schemes.elpmp.interpolation=\"solenoidal\""), "{said}");
+    let o = run(&args("schemes.elpmp.interpolation=\"cubic\""));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("interpolation") && stderr(&o).contains("cubic"), "{}", stderr(&o));
+}
