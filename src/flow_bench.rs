@@ -133,6 +133,8 @@ struct FlowTable {
     viscous_tol: Option<f64>,
     /// The uncut cells that get a curvature (default `neighbours`).
     curvature_cells: Option<CurvatureCells>,
+    /// The capillary step limit's factor over Brackbill's (default 1), in `(0, 2]`.
+    capillary_factor: Option<f64>,
     /// Grid sequencing [s]: each resolution `N` (even) runs on the grid of `N / 2` from rest to
     /// this time, is refined by 2 (`two_phase::refine`) and runs on to `t_end` on its own grid.
     /// The series then holds both parts; the wall time per step, its breakdown and the
@@ -332,6 +334,11 @@ impl Benchmark {
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 bail!("{}: key `{key}` must be a number >= 0, got {v}", path.display());
+            }
+        }
+        if let Some(c) = f.capillary_factor {
+            if !(c > 0.0 && c <= 2.0) {
+                bail!("{}: key `flow.capillary_factor` must be in (0, 2], got {c}", path.display());
             }
         }
         let least = min_resolution(f.length, f.radius);
@@ -694,6 +701,7 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool, keep: Option<&Checkpoints>) -> Re
         divergence_tol: f.divergence_tol.unwrap_or(1e-10),
         viscous_tol: f.viscous_tol.unwrap_or(1e-10),
         curvature_cells: f.curvature_cells.unwrap_or_default(),
+        capillary_factor: f.capillary_factor.unwrap_or(1.0),
     };
     let frac = ball_fraction(&grid, c3, f.radius, true);
     let mut solver =
@@ -1506,6 +1514,7 @@ const FLOW_KEYS: &[Key] = &[
     Key { name: "divergence_tol", unit: "-", default: "1e-10", meaning: "pressure solve: largest |D u| dt accepted" },
     Key { name: "viscous_tol", unit: "m/s", default: "1e-10", meaning: "viscous solve: largest velocity residual accepted" },
     Key { name: "curvature_cells", unit: "", default: "\"neighbours\"", meaning: "uncut cells that get a curvature: \"neighbours\" (every one whose fraction differs from a face neighbour's) or \"interfacial\" (a full cell beside an empty one and an empty beside a full one, as Basilisk's curvature.h)" },
+    Key { name: "capillary_factor", unit: "-", default: "1", meaning: "the capillary time-step limit sqrt((rho_inner + rho_outer) h^3 / (4 pi sigma)) (Brackbill et al. 1992) times this, in (0, 2]; sqrt(2) is Basilisk's sqrt(rho_mean h^3 / (pi sigma))" },
     Key { name: "refine_at", unit: "s", default: "none", meaning: "grid sequencing: run on N / 2 until this time, then refine by 2; needs 0 < refine_at < t_end, even N whose half is at least 4 cells per radius, no [heat]" },
 ];
 

@@ -1018,6 +1018,7 @@ mod tests {
             divergence_tol: 1e-10,
             viscous_tol: 1e-8,
             curvature_cells: CurvatureCells::Neighbours,
+            capillary_factor: 1.0,
         };
         let f = ball_fraction(&g, centre, r, true);
         let mut solver = TwoPhase::new(&g, params, f).unwrap();

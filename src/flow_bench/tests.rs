@@ -27,6 +27,8 @@ fn bad_files_are_refused_naming_the_key() {
         ("t_end = 3.0", "t_end = 3.0\nspeed = 2", "speed"),
         ("t_end = 3.0", "t_end = 3.0\nrefine_at = 3.5", "flow.refine_at"),
         ("t_end = 3.0", "t_end = 3.0\nrefine_at = -1.0", "flow.refine_at"),
+        ("t_end = 3.0", "t_end = 3.0\ncapillary_factor = 2.5", "flow.capillary_factor"),
+        ("t_end = 3.0", "t_end = 3.0\ncapillary_factor = 0.0", "flow.capillary_factor"),
         (
             "[[threshold]]\nkind = \"verify\"\n",
             "[[threshold]]\n",

@@ -43,8 +43,8 @@
 //! [`TwoPhase::stable_dt`]: the least of the Courant limit `cfl h / sum_a max|u_a|` (which
 //! keeps every face's VOF Courant number `|u| dt / h <= cfl <= 1/2` and the momentum's
 //! density positive) and the capillary limit `sqrt((rho_1 + rho_2) h^3 / (4 pi sigma))`
-//! (Brackbill, Kothe & Zemach 1992, J. Comput. Phys. 100, 335–354); viscosity is implicit and
-//! sets no limit.
+//! (Brackbill, Kothe & Zemach 1992, J. Comput. Phys. 100, 335–354), times `capillary_factor`
+//! (default 1); viscosity is implicit and sets no limit.
 
 use super::curvature::{curvature_on, CurvatureCells, CurvatureField};
 use super::grid::Grid;
@@ -84,6 +84,9 @@ pub struct TwoPhaseParams {
     pub viscous_tol: f64,
     /// The uncut cells that get a curvature ([`CurvatureCells`]).
     pub curvature_cells: CurvatureCells,
+    /// The capillary limit of [`TwoPhase::stable_dt`] times this (1: Brackbill's; `sqrt 2`:
+    /// Basilisk's `sqrt(rho_m h^3 / (pi sigma))` with `rho_m` the mean density), in `(0, 2]`.
+    pub capillary_factor: f64,
 }
 
 /// Wall time of each part of a step [s].
@@ -335,9 +338,10 @@ impl TwoPhase {
         let speed: f64 = (0..self.grid.dims()).map(|a| self.u[a].iter().fold(0.0f64, |m, v| m.max(v.abs()))).sum();
         let conv = if speed > 0.0 { self.params.cfl * h / speed } else { f64::INFINITY };
         let cap = if self.params.sigma > 0.0 {
-            ((self.params.inner.rho + self.params.outer.rho) * h.powi(3)
-                / (4.0 * std::f64::consts::PI * self.params.sigma))
-                .sqrt()
+            self.params.capillary_factor
+                * ((self.params.inner.rho + self.params.outer.rho) * h.powi(3)
+                    / (4.0 * std::f64::consts::PI * self.params.sigma))
+                    .sqrt()
         } else {
             f64::INFINITY
         };

@@ -30,6 +30,7 @@ fn static_drop(dims: usize, ratio: f64, per_radius: usize, capillary_times: f64,
         divergence_tol: 1e-10,
         viscous_tol: 1e-10,
         curvature_cells: CurvatureCells::Neighbours,
+        capillary_factor: 1.0,
     };
     let c = if walled {
         [0.4131, 0.3887, if dims == 2 { 0.0 } else { 0.4053 }]
@@ -119,6 +120,7 @@ fn uniform_flow_carries_a_heavy_drop_unchanged() {
         divergence_tol: 1e-12,
         viscous_tol: 1e-12,
         curvature_cells: CurvatureCells::Neighbours,
+        capillary_factor: 1.0,
     };
     let f = ball_fraction(&g, [0.5, 0.5, 0.0], 0.2, true);
     let mut s = TwoPhase::new(&g, params, f).unwrap();
@@ -145,6 +147,7 @@ pub(crate) fn hysing_coarse() -> (Grid, TwoPhase) {
         divergence_tol: 1e-10,
         viscous_tol: 1e-10,
         curvature_cells: CurvatureCells::Neighbours,
+        capillary_factor: 1.0,
     };
     let f = ball_fraction(&g, [0.5, 0.5, 0.0], 0.25, true);
     let s = TwoPhase::new(&g, params, f).unwrap();
@@ -187,6 +190,7 @@ fn bad_input_is_refused() {
         divergence_tol: 1e-10,
         viscous_tol: 1e-10,
         curvature_cells: CurvatureCells::Neighbours,
+        capillary_factor: 1.0,
     };
     let f = vec![0.0; g.len()];
     assert!(TwoPhase::new(&g, ok.clone(), f.clone()).is_ok());
@@ -224,6 +228,7 @@ fn uncut_cells_curvature_holds_currents_that_interfacial_cells_remove() {
             divergence_tol: 1e-12,
             viscous_tol: 1e-12,
             curvature_cells: cells,
+            capillary_factor: 1.0,
         };
         let f = ball_fraction(&g, [0.5 + 0.5 * h, 0.5 + 0.5 * h, 0.0], 0.2, true);
         let mut s = TwoPhase::new(&g, params, f).unwrap();
@@ -237,4 +242,30 @@ fn uncut_cells_curvature_holds_currents_that_interfacial_cells_remove() {
     println!("cell-centred static drop, La = 1200, t = 1.5 s: max face speed {all:.3e} (neighbours), {pairs:.3e} (interfacial) m/s");
     assert!(all > 1e-6, "neighbours: {all:e}");
     assert!(pairs < 1e-7, "interfacial: {pairs:e}");
+}
+
+/// At rest the step is the capillary limit `sqrt((rho_1 + rho_2) h^3 / (4 pi sigma))` times
+/// `capillary_factor`, to the bit for the factor 1 and to round-off for another.
+#[test]
+fn capillary_factor_scales_the_capillary_step() {
+    let g = Grid::new([16, 16, 1], 0.05, [Boundary::Periodic; 3]).unwrap();
+    let dt = |factor: f64| {
+        let params = TwoPhaseParams {
+            inner: Fluid { rho: 1.0, mu: 0.01 },
+            outer: Fluid { rho: 3.0, mu: 0.01 },
+            sigma: 0.7,
+            gravity: [0.0; 3],
+            cfl: 0.3,
+            dt_max: f64::INFINITY,
+            divergence_tol: 1e-10,
+            viscous_tol: 1e-10,
+            curvature_cells: CurvatureCells::Neighbours,
+            capillary_factor: factor,
+        };
+        TwoPhase::new(&g, params, ball_fraction(&g, [0.4, 0.4, 0.0], 0.2, true)).unwrap().stable_dt()
+    };
+    let brackbill = (4.0 * 0.05f64.powi(3) / (4.0 * std::f64::consts::PI * 0.7)).sqrt();
+    assert_eq!(dt(1.0).to_bits(), brackbill.to_bits());
+    let basilisk = dt(std::f64::consts::SQRT_2);
+    assert!((basilisk / brackbill - std::f64::consts::SQRT_2).abs() < 1e-15, "{basilisk} / {brackbill}");
 }
