@@ -235,6 +235,22 @@ impl Sampler<'_> {
         [comp(self.u, 0, &face, &centre), comp(self.v, 1, &face, &centre), comp(self.w, 2, &face, &centre)]
     }
 
+    /// Along each axis, the stencil between the faces normal to it around `p` (first face,
+    /// second face, weight of the second) and the index of the cell holding `p`: the cell
+    /// above the stencil's first face (the last cell where the stencil stops on a wall's last
+    /// face).
+    #[inline(always)]
+    fn cell_at(&self, p: [f64; 3]) -> ([(usize, usize, f64); 3], [usize; 3]) {
+        let mut face = [(0usize, 0usize, 0.0f64); 3];
+        let mut cell = [0usize; 3];
+        for a in 0..3 {
+            let (periodic, dx, n) = (self.periodic[a], self.dx[a], self.n[a]);
+            face[a] = stencil(p[a], dx, if periodic { n } else { n + 1 }, 0.0, periodic);
+            cell[a] = face[a].0.min(n - 1);
+        }
+        (face, cell)
+    }
+
     /// The lowest-order Raviart–Thomas interpolant of the face velocities at `p` [m/s]
     /// (Raviart & Thomas 1977; RT0 on a box cell): in the cell holding `p` each component is
     /// linear along its own axis between the cell's two faces normal to it and constant across
@@ -246,14 +262,7 @@ impl Sampler<'_> {
     /// components jump across faces: first order in the directions across each component.
     #[inline]
     pub fn raviart_thomas_at(&self, p: [f64; 3]) -> [f64; 3] {
-        let mut face = [(0usize, 0usize, 0.0f64); 3];
-        let mut cell = [0usize; 3];
-        for a in 0..3 {
-            let (periodic, dx, n) = (self.periodic[a], self.dx[a], self.n[a]);
-            face[a] = stencil(p[a], dx, if periodic { n } else { n + 1 }, 0.0, periodic);
-            // the cell below the face stencil's first node: the same index
-            cell[a] = face[a].0.min(n - 1);
-        }
+        let (face, cell) = self.cell_at(p);
         let comp = |arr: &Array3<f64>, c: usize| {
             let (i0, i1, w) = face[c];
             let at = |i: usize| {
@@ -282,13 +291,7 @@ impl Sampler<'_> {
     /// keeping of [`Self::raviart_thomas_at`].
     #[inline]
     pub fn solenoidal_at(&self, p: [f64; 3]) -> [f64; 3] {
-        let mut face = [(0usize, 0usize, 0.0f64); 3];
-        let mut cell = [0usize; 3];
-        for a in 0..3 {
-            let (periodic, dx, n) = (self.periodic[a], self.dx[a], self.n[a]);
-            face[a] = stencil(p[a], dx, if periodic { n } else { n + 1 }, 0.0, periodic);
-            cell[a] = face[a].0.min(n - 1);
-        }
+        let (face, cell) = self.cell_at(p);
         // scaled coordinates in the cell: the face stencil's weight less 1/2 (1/2 on the last
         // face of a wall, where the stencil stops on that face)
         let x: [f64; 3] = std::array::from_fn(|a| if face[a].0 > cell[a] { 0.5 } else { face[a].2 - 0.5 });

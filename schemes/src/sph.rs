@@ -213,18 +213,22 @@ mod tests {
 
     /// `jitter` and `seed` are read (the particles leave the lattice), a jitter outside
     /// `[0, 0.5)` is a bad parameter, and an unknown parameter is still refused.
-    #[test]
-    fn jitter_and_unknown_params() {
-        let mesh = Mesh::new([6, 6, 3], [1.0, 1.0, 0.5], [Boundary::Periodic; 3]).unwrap();
-        let prob = Problem {
-            mesh,
+    /// One material, `T = x`, one particle per cell on a periodic mesh.
+    fn one_phase(n: [usize; 3], len: [f64; 3]) -> Problem {
+        Problem {
+            mesh: Mesh::new(n, len, [Boundary::Periodic; 3]).unwrap(),
             materials: vec![Material { name: "m".into(), rho: 1.0, k: 1.0, c: 1.0 }],
             phase: Arc::new(|_| 0),
             initial_t: Arc::new(|p| p[0]),
             n_pc: 1,
             bounds: (0.0, 1.0),
             vof: None,
-        };
+        }
+    }
+
+    #[test]
+    fn jitter_and_unknown_params() {
+        let prob = one_phase([6, 6, 3], [1.0, 1.0, 0.5]);
         let lattice = Sph::new(&prob, &Params::new()).unwrap();
         let mut params = Params::new();
         params.insert("jitter".into(), Param::Num(0.3));
@@ -246,16 +250,7 @@ mod tests {
     /// particles elsewhere than the default, and an unknown value is refused naming the key.
     #[test]
     fn interpolation_is_read() {
-        let mesh = Mesh::new([8, 8, 3], [1.0, 1.0, 0.375], [Boundary::Periodic; 3]).unwrap();
-        let prob = Problem {
-            mesh,
-            materials: vec![Material { name: "m".into(), rho: 1.0, k: 1.0, c: 1.0 }],
-            phase: Arc::new(|_| 0),
-            initial_t: Arc::new(|p| p[0]),
-            n_pc: 1,
-            bounds: (0.0, 1.0),
-            vof: None,
-        };
+        let prob = one_phase([8, 8, 3], [1.0, 1.0, 0.375]);
         let l = 2.0 * std::f64::consts::PI;
         let flow = Flow::from_fn(&prob.mesh, 0.0, |p| {
             [(l * p[0]).sin() * (l * p[1]).cos(), -(l * p[0]).cos() * (l * p[1]).sin(), 0.0]
