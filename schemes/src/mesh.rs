@@ -276,7 +276,7 @@ impl Sampler<'_> {
     }
 
     /// The second-order divergence-free reconstruction of the face velocities at `p` [m/s]
-    /// (Balsara 2001, J. Comput. Phys. 174, 614, Sec. 3; Balsara 2004, ApJS 151, 149). On each
+    /// (Balsara 2001, J. Comput. Phys. 174, 614; Balsara 2004, ApJS 151, 149). On each
     /// face the normal velocity is taken linear, its value the face's and its transverse slopes
     /// the central differences of the neighbouring faces of the same orientation (one-sided at
     /// a wall). In the cell holding `p`, with `x, y, z` in `[-1/2, 1/2]` the cell's scaled
