@@ -5,6 +5,24 @@ use crate::flow::two_phase::diagnostics::cell_velocity;
 use crate::flow::two_phase::grid::Boundary;
 use crate::flow::two_phase::shapes::ball_fraction;
 
+/// The parameters of a run without gravity: two fluids and the surface tension, the
+/// Courant number 0.3, no largest step, the solvers' tolerances 1e-10, the default curvature
+/// cells and capillary step. A test changes what it needs with `..`.
+fn no_gravity(inner: Fluid, outer: Fluid, sigma: f64) -> TwoPhaseParams {
+    TwoPhaseParams {
+        inner,
+        outer,
+        sigma,
+        gravity: [0.0; 3],
+        cfl: 0.3,
+        dt_max: f64::INFINITY,
+        divergence_tol: 1e-10,
+        viscous_tol: 1e-10,
+        curvature_cells: CurvatureCells::Neighbours,
+        capillary_factor: 1.0,
+    }
+}
+
 /// Static drop: (max |u| mu / sigma, pressure jump / (sigma (d - 1) / R), steps).
 /// In a periodic box of 5 R, or with `walled` in a box of 4 R with free-slip walls (the
 /// `static_drop` benchmark's).
@@ -20,18 +38,7 @@ fn static_drop(dims: usize, ratio: f64, per_radius: usize, capillary_times: f64,
     let (rho, sigma) = (1.0, 1.0);
     // Laplace number La = sigma rho D / mu^2 = 12000
     let mu = (sigma * rho * 2.0 * r / 12000.0f64).sqrt();
-    let params = TwoPhaseParams {
-        inner: Fluid { rho, mu },
-        outer: Fluid { rho: rho / ratio, mu: mu / ratio },
-        sigma,
-        gravity: [0.0; 3],
-        cfl: 0.3,
-        dt_max: f64::INFINITY,
-        divergence_tol: 1e-10,
-        viscous_tol: 1e-10,
-        curvature_cells: CurvatureCells::Neighbours,
-        capillary_factor: 1.0,
-    };
+    let params = no_gravity(Fluid { rho, mu }, Fluid { rho: rho / ratio, mu: mu / ratio }, sigma);
     let c = if walled {
         [0.4131, 0.3887, if dims == 2 { 0.0 } else { 0.4053 }]
     } else {
@@ -111,16 +118,9 @@ fn static_drop_2d_coarse_keeps_the_currents_small() {
 fn uniform_flow_carries_a_heavy_drop_unchanged() {
     let g = Grid::new([32, 32, 1], 1.0 / 32.0, [Boundary::Periodic; 3]).unwrap();
     let params = TwoPhaseParams {
-        inner: Fluid { rho: 1000.0, mu: 1e-3 },
-        outer: Fluid { rho: 1.0, mu: 1e-5 },
-        sigma: 0.0,
-        gravity: [0.0; 3],
-        cfl: 0.3,
-        dt_max: f64::INFINITY,
         divergence_tol: 1e-12,
         viscous_tol: 1e-12,
-        curvature_cells: CurvatureCells::Neighbours,
-        capillary_factor: 1.0,
+        ..no_gravity(Fluid { rho: 1000.0, mu: 1e-3 }, Fluid { rho: 1.0, mu: 1e-5 }, 0.0)
     };
     let f = ball_fraction(&g, [0.5, 0.5, 0.0], 0.2, true);
     let mut s = TwoPhase::new(&g, params, f).unwrap();
@@ -180,18 +180,8 @@ fn same_bits_on_one_and_two_threads() {
 #[test]
 fn bad_input_is_refused() {
     let g = Grid::new([8, 8, 1], 0.125, [Boundary::Periodic; 3]).unwrap();
-    let ok = TwoPhaseParams {
-        inner: Fluid { rho: 1.0, mu: 0.1 },
-        outer: Fluid { rho: 1.0, mu: 0.1 },
-        sigma: 1.0,
-        gravity: [0.0; 3],
-        cfl: 0.3,
-        dt_max: 1.0,
-        divergence_tol: 1e-10,
-        viscous_tol: 1e-10,
-        curvature_cells: CurvatureCells::Neighbours,
-        capillary_factor: 1.0,
-    };
+    let ok =
+        TwoPhaseParams { dt_max: 1.0, ..no_gravity(Fluid { rho: 1.0, mu: 0.1 }, Fluid { rho: 1.0, mu: 0.1 }, 1.0) };
     let f = vec![0.0; g.len()];
     assert!(TwoPhase::new(&g, ok.clone(), f.clone()).is_ok());
     assert!(TwoPhase::new(&g, ok.clone(), vec![0.0; 3]).is_err());
@@ -219,16 +209,10 @@ fn uncut_cells_curvature_holds_currents_that_interfacial_cells_remove() {
     let mu = (0.4f64 / 1200.0).sqrt();
     let speed = |cells: CurvatureCells| {
         let params = TwoPhaseParams {
-            inner: Fluid { rho: 1.0, mu },
-            outer: Fluid { rho: 1.0, mu },
-            sigma: 1.0,
-            gravity: [0.0; 3],
-            cfl: 0.3,
-            dt_max: f64::INFINITY,
             divergence_tol: 1e-12,
             viscous_tol: 1e-12,
             curvature_cells: cells,
-            capillary_factor: 1.0,
+            ..no_gravity(Fluid { rho: 1.0, mu }, Fluid { rho: 1.0, mu }, 1.0)
         };
         let f = ball_fraction(&g, [0.5 + 0.5 * h, 0.5 + 0.5 * h, 0.0], 0.2, true);
         let mut s = TwoPhase::new(&g, params, f).unwrap();
@@ -251,16 +235,8 @@ fn capillary_factor_scales_the_capillary_step() {
     let g = Grid::new([16, 16, 1], 0.05, [Boundary::Periodic; 3]).unwrap();
     let dt = |factor: f64| {
         let params = TwoPhaseParams {
-            inner: Fluid { rho: 1.0, mu: 0.01 },
-            outer: Fluid { rho: 3.0, mu: 0.01 },
-            sigma: 0.7,
-            gravity: [0.0; 3],
-            cfl: 0.3,
-            dt_max: f64::INFINITY,
-            divergence_tol: 1e-10,
-            viscous_tol: 1e-10,
-            curvature_cells: CurvatureCells::Neighbours,
             capillary_factor: factor,
+            ..no_gravity(Fluid { rho: 1.0, mu: 0.01 }, Fluid { rho: 3.0, mu: 0.01 }, 0.7)
         };
         TwoPhase::new(&g, params, ball_fraction(&g, [0.4, 0.4, 0.0], 0.2, true)).unwrap().stable_dt()
     };
