@@ -24,11 +24,13 @@ use crate::report::{self, plot, vtk};
 use anyhow::{anyhow, bail, Context, Result};
 use schemes::flow::two_phase::curvature::CurvatureCells;
 use schemes::flow::two_phase::diagnostics::{cell_velocity, centroid, circularity_2d, extents, mean_velocity, volume};
+use schemes::flow::two_phase::particle_phase::ParticlePhaseOptions;
 use schemes::flow::two_phase::shapes::ball_fraction;
-use schemes::flow::two_phase::solver::{Fluid, StepTimes, TwoPhase, TwoPhaseParams};
+use schemes::flow::two_phase::solver::{Fluid, Phase, StepTimes, TwoPhase, TwoPhaseParams};
 use schemes::flow::two_phase::step::scheme_step;
 use schemes::flow::two_phase::{Boundary, Grid};
 use schemes::mesh::PhaseStep;
+use schemes::particles::Interpolation;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -135,11 +137,38 @@ struct FlowTable {
     curvature_cells: Option<CurvatureCells>,
     /// The capillary step limit's factor over Brackbill's (default 1), in `(0, 2]`.
     capillary_factor: Option<f64>,
+    /// What carries the phase: `vof` (default) or `particles`.
+    phase: Option<PhaseKind>,
+    /// With `phase = "particles"`: particles per cell along each axis (default 2).
+    particles_per_axis: Option<usize>,
+    /// With `phase = "particles"`: how the particles read the face velocities (default `trilinear`).
+    particle_interpolation: Option<ParticleInterpolation>,
+    /// With `phase = "particles"`: the curvature colour's smoothing length in cells (default 3).
+    particle_curvature_smoothing: Option<f64>,
     /// Grid sequencing [s]: each resolution `N` (even) runs on the grid of `N / 2` from rest to
     /// this time, is refined by 2 (`two_phase::refine`) and runs on to `t_end` on its own grid.
     /// The series then holds both parts; the wall time per step, its breakdown and the
     /// cell-updates per second are the fine grid's.
     refine_at: Option<f64>,
+}
+
+/// What carries the phase (`flow.phase`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum PhaseKind {
+    #[default]
+    Vof,
+    Particles,
+}
+
+/// How the phase's particles read the face velocities (`flow.particle_interpolation`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum ParticleInterpolation {
+    #[default]
+    Trilinear,
+    RaviartThomas,
+    Solenoidal,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -335,6 +364,37 @@ impl Benchmark {
             if !(v.is_finite() && v >= 0.0) {
                 bail!("{}: key `{key}` must be a number >= 0, got {v}", path.display());
             }
+        }
+        if f.phase != Some(PhaseKind::Particles) {
+            for (key, given) in [
+                ("particles_per_axis", f.particles_per_axis.is_some()),
+                ("particle_interpolation", f.particle_interpolation.is_some()),
+                ("particle_curvature_smoothing", f.particle_curvature_smoothing.is_some()),
+            ] {
+                if given {
+                    bail!("{}: key `flow.{key}` needs flow.phase = \"particles\"; remove it", path.display());
+                }
+            }
+        }
+        if let Some(s) = f.particles_per_axis {
+            if !(1..=4).contains(&s) {
+                bail!("{}: key `flow.particles_per_axis` must be 1 to 4, got {s}", path.display());
+            }
+        }
+        if let Some(k) = f.particle_curvature_smoothing {
+            if !(k.is_finite() && (1.0..=4.0).contains(&k)) {
+                bail!("{}: key `flow.particle_curvature_smoothing` must be in [1, 4] cells, got {k}", path.display());
+            }
+        }
+        if f.phase == Some(PhaseKind::Particles) && file.heat.is_some() {
+            bail!(
+                "{}: key `flow.phase`: the hot bubble runs on the VOF only (its finite volumes replay the VOF's \
+                 sweeps); remove it",
+                path.display()
+            );
+        }
+        if f.phase == Some(PhaseKind::Particles) && f.refine_at.is_some() {
+            bail!("{}: key `flow.refine_at`: a particle phase cannot be refined; remove it", path.display());
         }
         if let Some(c) = f.capillary_factor {
             if !(c > 0.0 && c <= 2.0) {
@@ -702,6 +762,19 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool, keep: Option<&Checkpoints>) -> Re
         viscous_tol: f.viscous_tol.unwrap_or(1e-10),
         curvature_cells: f.curvature_cells.unwrap_or_default(),
         capillary_factor: f.capillary_factor.unwrap_or(1.0),
+        phase: match f.phase.unwrap_or_default() {
+            PhaseKind::Vof => Phase::Vof,
+            PhaseKind::Particles => Phase::Particles(ParticlePhaseOptions {
+                per_axis: f.particles_per_axis.unwrap_or(2),
+                interpolation: match f.particle_interpolation.unwrap_or_default() {
+                    ParticleInterpolation::Trilinear => Interpolation::Trilinear,
+                    ParticleInterpolation::RaviartThomas => Interpolation::RaviartThomas,
+                    ParticleInterpolation::Solenoidal => Interpolation::Solenoidal,
+                },
+                curvature_smoothing: f.particle_curvature_smoothing.unwrap_or(3.0),
+                ..Default::default()
+            }),
+        },
     };
     let frac = ball_fraction(&grid, c3, f.radius, true);
     let mut solver =
@@ -1515,6 +1588,10 @@ const FLOW_KEYS: &[Key] = &[
     Key { name: "viscous_tol", unit: "m/s", default: "1e-10", meaning: "viscous solve: largest velocity residual accepted" },
     Key { name: "curvature_cells", unit: "", default: "\"neighbours\"", meaning: "uncut cells that get a curvature: \"neighbours\" (every one whose fraction differs from a face neighbour's) or \"interfacial\" (a full cell beside an empty one and an empty beside a full one, as Basilisk's curvature.h)" },
     Key { name: "capillary_factor", unit: "-", default: "1", meaning: "the capillary time-step limit sqrt((rho_inner + rho_outer) h^3 / (4 pi sigma)) (Brackbill et al. 1992) times this, in (0, 2]; sqrt(2) is Basilisk's sqrt(rho_mean h^3 / (pi sigma))" },
+    Key { name: "phase", unit: "", default: "\"vof\"", meaning: "what carries the phase: \"vof\" (geometric PLIC VOF, height-function curvature) or \"particles\" (particles with a phase indicator, the colour function their Shepard-normalised M4 kernel sum at the cell centres, the curvature that of the smoothed colour; no checkpoint grid sequencing)" },
+    Key { name: "particles_per_axis", unit: "-", default: "2", meaning: "with phase = \"particles\": particles per cell along each axis, 1 to 4" },
+    Key { name: "particle_interpolation", unit: "", default: "\"trilinear\"", meaning: "with phase = \"particles\": how the particles read the face velocities: \"trilinear\", \"raviart-thomas\" or \"solenoidal\"" },
+    Key { name: "particle_curvature_smoothing", unit: "cells", default: "3", meaning: "with phase = \"particles\": the smoothing length of the colour the curvature is taken from, in cells, in [1, 4]" },
     Key { name: "refine_at", unit: "s", default: "none", meaning: "grid sequencing: run on N / 2 until this time, then refine by 2; needs 0 < refine_at < t_end, even N whose half is at least 4 cells per radius, no [heat]" },
 ];
 

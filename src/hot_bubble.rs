@@ -1019,6 +1019,7 @@ mod tests {
             viscous_tol: 1e-8,
             curvature_cells: CurvatureCells::Neighbours,
             capillary_factor: 1.0,
+            phase: Default::default(),
         };
         let f = ball_fraction(&g, centre, r, true);
         let mut solver = TwoPhase::new(&g, params, f).unwrap();

@@ -76,6 +76,7 @@ fn main() {
         viscous_tol: tol,
         curvature_cells: cells,
         capillary_factor: 1.0,
+        phase: Default::default(),
     };
     let f = ball_fraction(&g, [0.5 + offset[0] * h, 0.5 + offset[1] * h, 0.0], 0.2, true);
     // the largest difference of the fractions from their mirror images about the drop's

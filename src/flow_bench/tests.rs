@@ -29,6 +29,20 @@ fn bad_files_are_refused_naming_the_key() {
         ("t_end = 3.0", "t_end = 3.0\nrefine_at = -1.0", "flow.refine_at"),
         ("t_end = 3.0", "t_end = 3.0\ncapillary_factor = 2.5", "flow.capillary_factor"),
         ("t_end = 3.0", "t_end = 3.0\ncapillary_factor = 0.0", "flow.capillary_factor"),
+        ("t_end = 3.0", "t_end = 3.0\nphase = \"markers\"", "phase"),
+        ("t_end = 3.0", "t_end = 3.0\nparticles_per_axis = 2", "needs flow.phase = \"particles\""),
+        ("t_end = 3.0", "t_end = 3.0\nphase = \"particles\"\nparticles_per_axis = 5", "flow.particles_per_axis"),
+        (
+            "t_end = 3.0",
+            "t_end = 3.0\nphase = \"particles\"\nparticle_interpolation = \"cubic\"",
+            "particle_interpolation",
+        ),
+        ("t_end = 3.0", "t_end = 3.0\nphase = \"particles\"\nrefine_at = 1.0", "a particle phase cannot be refined"),
+        (
+            "t_end = 3.0",
+            "t_end = 3.0\nphase = \"particles\"\nparticle_curvature_smoothing = 0.5",
+            "flow.particle_curvature_smoothing",
+        ),
         (
             "[[threshold]]\nkind = \"verify\"\n",
             "[[threshold]]\n",
@@ -55,6 +69,7 @@ fn bad_heat_tables_are_refused_naming_the_key() {
     let d = tempfile::tempdir().unwrap();
     for (from, to, says) in [
         ("cool = 0.95", "cool = 1.5", "heat.cool"),
+        ("t_end = 0.24", "t_end = 0.24\nphase = \"particles\"", "the hot bubble runs on the VOF only"),
         ("t_inner = 500.0", "t_inner = 300.0", "heat.t_inner"),
         ("k_outer = 0.13", "k_outer = -0.13", "heat.k_outer"),
         ("particles_per_cell = 1", "particles_per_cell = 0", "heat.particles_per_cell"),

@@ -19,7 +19,9 @@
 //!
 //! # One step `dt` from `(f^n, u^n)`, `D u^n = 0`
 //!
-//! 1. `f^{n+1}`: Weymouth–Yue geometric VOF advection in `u^n` ([`super::vof`]).
+//! 1. `f^{n+1}`: Weymouth–Yue geometric VOF advection in `u^n` ([`super::vof`]); with the
+//!    particle phase ([`Phase::Particles`]), the particles moved in `u^n` and `f^{n+1}` their
+//!    colour function ([`super::particle_phase`]).
 //! 2. Momentum: the face densities of `f^n` and the face velocities advected together with the
 //!    same mass fluxes in `u^n` ([`super::momentum`]): `u^a = (rho u)^* / rho^*`.
 //! 3. Viscosity, backward Euler with the densities and viscosities of `f^{n+1}`
@@ -30,7 +32,8 @@
 //!    framework", J. Comput. Phys. 213, 141–173):
 //!    `u^* = u^v + dt [sigma kappa_f (f_c - f_{c - e_a}) / h + (rho_f - rho_ref) g_a] / rho_f`,
 //!    `kappa_f` the mean of the two cells' height-function curvatures ([`super::curvature`];
-//!    one of them where only one is defined).
+//!    one of them where only one is defined); with the particle phase, the curvature of their
+//!    colour smoothed over `h_k` ([`super::colour_curvature`]).
 //! 5. Projection: `D (G p / rho_f) = D u^* / dt` by multigrid-preconditioned CG
 //!    ([`super::multigrid`]), `u^{n+1} = u^* - dt G p / rho_f`; wall faces stay zero.
 //!
@@ -46,9 +49,11 @@
 //! (Brackbill, Kothe & Zemach 1992, J. Comput. Phys. 100, 335–354), times `capillary_factor`
 //! (default 1); viscosity is implicit and sets no limit.
 
+use super::colour_curvature::colour_curvature;
 use super::curvature::{curvature_on, CurvatureCells, CurvatureField};
 use super::grid::Grid;
 use super::multigrid::VariablePoisson;
+use super::particle_phase::{ParticlePhase, ParticlePhaseOptions};
 use super::viscosity::ViscousSolver;
 use super::{momentum, refine, vof};
 use crate::SchemeError;
@@ -61,6 +66,17 @@ pub struct Fluid {
     pub rho: f64,
     /// Dynamic viscosity [Pa s].
     pub mu: f64,
+}
+
+/// What carries the phase.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Phase {
+    /// The geometric VOF ([`super::vof`]) and height-function curvature ([`super::curvature`]).
+    #[default]
+    Vof,
+    /// Particles with a phase indicator ([`super::particle_phase`]): `f` is their colour
+    /// function, the curvature that of the smoothed colour ([`super::colour_curvature`]).
+    Particles(ParticlePhaseOptions),
 }
 
 /// The physical and numerical parameters of a two-phase run.
@@ -87,6 +103,8 @@ pub struct TwoPhaseParams {
     /// The capillary limit of [`TwoPhase::stable_dt`] times this (1: Brackbill's; `sqrt 2`:
     /// Basilisk's `sqrt(rho_m h^3 / (pi sigma))` with `rho_m` the mean density), in `(0, 2]`.
     pub capillary_factor: f64,
+    /// What carries the phase (default the VOF).
+    pub phase: Phase,
 }
 
 /// Wall time of each part of a step [s].
@@ -129,6 +147,9 @@ pub struct StepReport {
     pub divergence: f64,
     /// Volume fraction clipped by the VOF step, in cell volumes.
     pub clipped: f64,
+    /// With the particle phase: cells no particle's support reached, given the curvature's
+    /// colour ([`super::particle_phase`]).
+    pub voids: usize,
     /// Faces with a jump in `f` but no defined curvature on either side.
     pub unsupported_faces: usize,
     /// Wall time of each part.
@@ -150,6 +171,9 @@ pub struct TwoPhaseState {
     pub steps: usize,
     pub kappa: Vec<f64>,
     pub kappa_defined: Vec<bool>,
+    /// The particles that carry the phase, with `phase = "particles"`.
+    #[serde(default)]
+    pub particles: Option<ParticlePhase>,
 }
 
 /// The two-phase solver's state.
@@ -165,10 +189,12 @@ pub struct TwoPhase {
     poisson: VariablePoisson,
     viscous: ViscousSolver,
     kappa: CurvatureField,
+    particles: Option<ParticlePhase>,
 }
 
 impl TwoPhase {
-    /// Fluids at rest with volume fraction `f` (fluid 1) on `grid`.
+    /// Fluids at rest with volume fraction `f` (fluid 1) on `grid`. With the particle phase
+    /// the particles are seeded from `f` and the fraction becomes their colour function.
     pub fn new(grid: &Grid, params: TwoPhaseParams, f: Vec<f64>) -> Result<Self, SchemeError> {
         let n = grid.len();
         if f.len() != n {
@@ -202,6 +228,13 @@ impl TwoPhase {
                 return Err(SchemeError::Setup(format!("two-phase: gravity along axis {a}, which a 2D grid lacks")));
             }
         }
+        let (f, particles) = match params.phase {
+            Phase::Vof => (f, None),
+            Phase::Particles(opts) => {
+                let pp = ParticlePhase::seed(grid, &f, opts)?;
+                (pp.colour(grid)?.0, Some(pp))
+            }
+        };
         let rho_ref = f.iter().map(|&v| v * params.inner.rho + (1.0 - v) * params.outer.rho).sum::<f64>() / n as f64;
         Ok(TwoPhase {
             grid: grid.clone(),
@@ -215,6 +248,7 @@ impl TwoPhase {
             poisson: VariablePoisson::new(grid)?,
             viscous: ViscousSolver::new(grid),
             kappa: CurvatureField::new(grid),
+            particles,
         })
     }
 
@@ -222,6 +256,9 @@ impl TwoPhase {
     /// time and step count, the fractions split by their PLIC planes, the face velocities
     /// carried so that each fine cell keeps its parent's divergence.
     pub fn refined(&self) -> Result<Self, SchemeError> {
+        if self.particles.is_some() {
+            return Err(SchemeError::Setup("two-phase: a particle-phase state cannot be refined".into()));
+        }
         let grid = refine::refined_grid(&self.grid)?;
         let f = refine::refine_fraction(&self.grid, &self.f)?;
         let mut next = TwoPhase::new(&grid, self.params.clone(), f)?;
@@ -244,6 +281,7 @@ impl TwoPhase {
             steps: self.steps,
             kappa: self.kappa.kappa.clone(),
             kappa_defined: self.kappa.defined.clone(),
+            particles: self.particles.clone(),
         }
     }
 
@@ -259,7 +297,18 @@ impl TwoPhase {
                 return Err(SchemeError::Setup(format!("two-phase state: `{name}` holds {len} values for {n} cells")));
             }
         }
+        match (&params.phase, &s.particles) {
+            (Phase::Vof, None) => {}
+            (Phase::Particles(_), Some(pp)) => pp.check(&grid)?,
+            (Phase::Vof, Some(_)) => {
+                return Err(SchemeError::Setup("two-phase state: it holds particles but the phase is the VOF".into()))
+            }
+            (Phase::Particles(_), None) => {
+                return Err(SchemeError::Setup("two-phase state: the phase is the particles' but it holds none".into()))
+            }
+        }
         Ok(TwoPhase {
+            particles: s.particles,
             poisson: VariablePoisson::new(&grid)?,
             viscous: ViscousSolver::new(&grid),
             kappa: CurvatureField { kappa: s.kappa, defined: s.kappa_defined },
@@ -280,7 +329,11 @@ impl TwoPhase {
     pub fn params(&self) -> &TwoPhaseParams {
         &self.params
     }
-    /// Volume fraction of fluid 1 per cell.
+    /// The particles that carry the phase (`phase = "particles"`).
+    pub fn particle_phase(&self) -> Option<&ParticlePhase> {
+        self.particles.as_ref()
+    }
+    /// Volume fraction of fluid 1 per cell (the particles' colour with the particle phase).
     pub fn fraction(&self) -> &[f64] {
         &self.f
     }
@@ -376,7 +429,18 @@ impl TwoPhase {
 
         // 1. interface
         let t0 = Instant::now();
-        let vof_stats = vof::advect(&g, &mut self.f, &adv, dt, self.steps, sweeps)?;
+        let mut voids = 0;
+        let clipped = match &mut self.particles {
+            None => vof::advect(&g, &mut self.f, &adv, dt, self.steps, sweeps)?.clipped,
+            Some(pp) => {
+                if sweeps.is_some() {
+                    return Err(SchemeError::Setup("two-phase: the particle phase has no VOF sweeps to record".into()));
+                }
+                pp.advance(&g, &adv, dt)?;
+                (self.f, voids) = pp.colour(&g)?;
+                0.0
+            }
+        };
         times.vof = t0.elapsed().as_secs_f64();
 
         // 2. momentum with the mass fluxes of the old densities
@@ -403,7 +467,11 @@ impl TwoPhase {
         let t0 = Instant::now();
         let mut unsupported = 0;
         if self.params.sigma > 0.0 {
-            curvature_on(&g, &self.f, self.params.curvature_cells, &mut self.kappa)?;
+            if let Some(pp) = &self.particles {
+                colour_curvature(&g, &pp.curvature_colour(&g)?, &mut self.kappa);
+            } else {
+                curvature_on(&g, &self.f, self.params.curvature_cells, &mut self.kappa)?;
+            }
         }
         times.curvature = t0.elapsed().as_secs_f64();
         let t0 = Instant::now();
@@ -458,7 +526,8 @@ impl TwoPhase {
             pressure_iterations: pstats.iterations,
             viscous_iterations: vstats.iterations,
             divergence,
-            clipped: vof_stats.clipped,
+            clipped,
+            voids,
             unsupported_faces: unsupported,
             times,
         })

@@ -18,12 +18,19 @@ pub fn mesh_of(grid: &Grid) -> Result<Mesh, SchemeError> {
 
 /// The step of `dt` [s] ending at `time` [s] that moved the fraction from `before` to `after`
 /// in the face velocities `u` [m/s] (the grid's layout: the low face of every cell,
-/// [`super::grid`]) with the VOF `sweeps`, as the schemes read it: the velocities on every
-/// face of `mesh` (a periodic axis's last face a copy of its first, a wall's high face zero),
-/// at the step's middle.
+/// [`super::grid`]) with the VOF `sweeps`, as the schemes read it: [`flow_of`] at the step's
+/// middle, carrying the phase step.
 pub fn scheme_step(grid: &Grid, mesh: &Mesh, u: &[Vec<f64>; 3], phase: PhaseStep, time: f64) -> Flow {
+    let mut flow = flow_of(grid, mesh, u, time - 0.5 * phase.dt);
+    flow.phase = Some(Arc::new(phase));
+    flow
+}
+
+/// The face velocities `u` [m/s] (grid layout) at `time` [s] on every face of `mesh` (a
+/// periodic axis's last face a copy of its first, a wall's high face zero), with no phase step.
+pub fn flow_of(grid: &Grid, mesh: &Mesh, u: &[Vec<f64>; 3], time: f64) -> Flow {
     let mut flow = Flow::at_rest(mesh);
-    flow.time = time - 0.5 * phase.dt;
+    flow.time = time;
     let [nx, ny, nz] = grid.n;
     for k in 0..nz {
         for j in 0..ny {
@@ -36,7 +43,6 @@ pub fn scheme_step(grid: &Grid, mesh: &Mesh, u: &[Vec<f64>; 3], phase: PhaseStep
         }
     }
     flow.enforce_periodic_faces();
-    flow.phase = Some(Arc::new(phase));
     flow
 }
 

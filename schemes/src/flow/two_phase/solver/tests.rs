@@ -20,6 +20,7 @@ fn no_gravity(inner: Fluid, outer: Fluid, sigma: f64) -> TwoPhaseParams {
         viscous_tol: 1e-10,
         curvature_cells: CurvatureCells::Neighbours,
         capillary_factor: 1.0,
+        phase: Default::default(),
     }
 }
 
@@ -27,6 +28,18 @@ fn no_gravity(inner: Fluid, outer: Fluid, sigma: f64) -> TwoPhaseParams {
 /// In a periodic box of 5 R, or with `walled` in a box of 4 R with free-slip walls (the
 /// `static_drop` benchmark's).
 fn static_drop(dims: usize, ratio: f64, per_radius: usize, capillary_times: f64, walled: bool) -> (f64, f64, usize) {
+    static_drop_on(Phase::Vof, dims, ratio, per_radius, capillary_times, walled)
+}
+
+/// [`static_drop`] with the phase carried by `phase`.
+fn static_drop_on(
+    phase: Phase,
+    dims: usize,
+    ratio: f64,
+    per_radius: usize,
+    capillary_times: f64,
+    walled: bool,
+) -> (f64, f64, usize) {
     let r = 0.2;
     let h = r / per_radius as f64;
     let side = if walled { 4.0 * r } else { 1.0 };
@@ -38,7 +51,8 @@ fn static_drop(dims: usize, ratio: f64, per_radius: usize, capillary_times: f64,
     let (rho, sigma) = (1.0, 1.0);
     // Laplace number La = sigma rho D / mu^2 = 12000
     let mu = (sigma * rho * 2.0 * r / 12000.0f64).sqrt();
-    let params = no_gravity(Fluid { rho, mu }, Fluid { rho: rho / ratio, mu: mu / ratio }, sigma);
+    let params =
+        TwoPhaseParams { phase, ..no_gravity(Fluid { rho, mu }, Fluid { rho: rho / ratio, mu: mu / ratio }, sigma) };
     let c = if walled {
         [0.4131, 0.3887, if dims == 2 { 0.0 } else { 0.4053 }]
     } else {
@@ -111,6 +125,53 @@ fn static_drop_2d_coarse_keeps_the_currents_small() {
     assert!(ca < 5e-4, "capillary number {ca:e}");
 }
 
+/// The particle phase's static drop, 2D, 16 cells per radius, La = 12000, 0.1 capillary
+/// times, in the benchmark's walled box: the Laplace jump sigma / R within 1 % (measured
+/// +0.16 % at density ratio 1, +0.11 % at 1000) and max|u| mu / sigma below 2e-3 (measured
+/// 6.5e-4 and 6.9e-4, some 200 times the VOF's: the curvature of the particles' colour is
+/// noisier, `particle_phase` module docs). The longer runs are the `static_drop` flow
+/// benchmark with `flow.phase = "particles"`.
+#[test]
+fn particle_phase_static_drop_keeps_the_laplace_jump() {
+    for ratio in [1.0, 1000.0] {
+        let (ca, jump, steps) = static_drop_on(Phase::Particles(Default::default()), 2, ratio, 16, 0.1, true);
+        println!("particle phase, ratio {ratio}: Ca {ca:.3e}, jump {jump:.5}, {steps} steps");
+        assert!((jump - 1.0).abs() < 0.01, "ratio {ratio}: jump {jump} of sigma / R");
+        assert!(ca < 2e-3, "ratio {ratio}: capillary number {ca:e}");
+    }
+}
+
+/// A particle-phase solver restored from its state takes the steps it would have taken, bit
+/// for bit; a state whose particles do not match the parameters' phase is refused.
+#[test]
+fn particle_phase_state_round_trips() {
+    let g = Grid::new([24, 24, 1], 1.0 / 24.0, [Boundary::FreeSlip, Boundary::FreeSlip, Boundary::Periodic]).unwrap();
+    let params = TwoPhaseParams {
+        phase: Phase::Particles(Default::default()),
+        ..no_gravity(Fluid { rho: 1.0, mu: 0.01 }, Fluid { rho: 0.1, mu: 0.001 }, 1.0)
+    };
+    let f = ball_fraction(&g, [0.52, 0.47, 0.0], 0.25, true);
+    let mut a = TwoPhase::new(&g, params.clone(), f).unwrap();
+    for _ in 0..3 {
+        let dt = a.stable_dt();
+        a.step(dt).unwrap();
+    }
+    let mut b = TwoPhase::from_state(params.clone(), a.state()).unwrap();
+    for _ in 0..3 {
+        let dt = a.stable_dt();
+        a.step(dt).unwrap();
+        b.step(dt).unwrap();
+    }
+    assert!(a.fraction().iter().zip(b.fraction()).all(|(x, y)| x.to_bits() == y.to_bits()));
+    assert!(a.velocity()[0].iter().zip(&b.velocity()[0]).all(|(x, y)| x.to_bits() == y.to_bits()));
+    assert_eq!(a.particle_phase(), b.particle_phase());
+    let vof = TwoPhaseParams { phase: Phase::Vof, ..params.clone() };
+    assert!(TwoPhase::from_state(vof.clone(), a.state()).is_err());
+    let plain = TwoPhase::new(&g, vof, ball_fraction(&g, [0.5, 0.5, 0.0], 0.25, true)).unwrap();
+    let e = TwoPhase::from_state(params, plain.state()).err().unwrap().to_string();
+    assert!(e.contains("holds none"), "{e}");
+}
+
 /// A drop of density ratio 1000 carried by a uniform flow through a periodic box without
 /// surface tension keeps the flow uniform: the momentum is advected with the mass fluxes
 /// of the density it belongs to (measured deviation 0 m/s after 40 steps).
@@ -148,6 +209,7 @@ pub(crate) fn hysing_coarse() -> (Grid, TwoPhase) {
         viscous_tol: 1e-10,
         curvature_cells: CurvatureCells::Neighbours,
         capillary_factor: 1.0,
+        phase: Default::default(),
     };
     let f = ball_fraction(&g, [0.5, 0.5, 0.0], 0.25, true);
     let s = TwoPhase::new(&g, params, f).unwrap();
@@ -236,6 +298,7 @@ fn capillary_factor_scales_the_capillary_step() {
     let dt = |factor: f64| {
         let params = TwoPhaseParams {
             capillary_factor: factor,
+            phase: Default::default(),
             ..no_gravity(Fluid { rho: 1.0, mu: 0.01 }, Fluid { rho: 3.0, mu: 0.01 }, 0.7)
         };
         TwoPhase::new(&g, params, ball_fraction(&g, [0.4, 0.4, 0.0], 0.2, true)).unwrap().stable_dt()
