@@ -23,7 +23,9 @@ use crate::hot_bubble::{HeatTable, Lockstep};
 use crate::report::{self, plot, vtk};
 use anyhow::{anyhow, bail, Context, Result};
 use schemes::flow::two_phase::curvature::CurvatureCells;
-use schemes::flow::two_phase::diagnostics::{cell_velocity, centroid, circularity_2d, extents, mean_velocity, volume};
+use schemes::flow::two_phase::diagnostics::{
+    cell_velocity, centroid, circularity_2d, contour_circularity_2d, extents, mean_velocity, volume,
+};
 use schemes::flow::two_phase::particle_phase::ParticlePhaseOptions;
 use schemes::flow::two_phase::shapes::ball_fraction;
 use schemes::flow::two_phase::solver::{Fluid, Phase, StepTimes, TwoPhase, TwoPhaseParams};
@@ -735,8 +737,12 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool, keep: Option<&Checkpoints>) -> Re
     g3[up] = -f.gravity;
     let mut c3 = [0.0; 3];
     c3[..d].copy_from_slice(&f.centre);
+    // a smoothed colour has no PLIC segments to measure: its contour at 1/2 instead
+    let particle_phase = f.phase == Some(PhaseKind::Particles);
     let shape_of = |grid: &Grid, fr: &[f64]| {
-        if d == 2 {
+        if d == 2 && particle_phase {
+            contour_circularity_2d(grid, fr)
+        } else if d == 2 {
             circularity_2d(grid, fr)
         } else {
             let (hg, w) = extents(grid, fr, up);

@@ -435,6 +435,62 @@ pub fn circularity_2d(g: &Grid, f: &[f64]) -> f64 {
     2.0 * (std::f64::consts::PI * volume(g, f)).sqrt() / perimeter_2d(g, f)
 }
 
+/// Length of the contour `C = level` of a cell-centred field on a 2D grid [m], by marching
+/// squares on the squares between four cell centres: each edge whose two centres lie on
+/// either side of the level crosses it at the linear interpolant's zero, and the crossings of
+/// a square are joined by straight segments (a saddle, all four edges crossed, joined so that
+/// the corners on the side of the four's mean stay connected). Walls end the squares at the
+/// outer centres, periodic axes wrap. For a smooth field it is second order in `h`. This is
+/// the perimeter of a smoothed colour function (the particle phase's,
+/// [`super::particle_phase`]), where [`perimeter_2d`]'s PLIC segments, which need a sharp
+/// fraction, do not apply.
+pub fn contour_length_2d(g: &Grid, c: &[f64], level: f64) -> f64 {
+    use super::grid::Boundary;
+    let squares = |a: usize| if g.bc[a] == Boundary::Periodic { g.n[a] } else { g.n[a] - 1 };
+    let mut total = 0.0;
+    for j in 0..squares(1) {
+        for i in 0..squares(0) {
+            let (i1, j1) = ((i + 1) % g.n[0], (j + 1) % g.n[1]);
+            // corners counter-clockwise from the low one, at unit-square coordinates
+            let v = [c[g.idx(i, j, 0)], c[g.idx(i1, j, 0)], c[g.idx(i1, j1, 0)], c[g.idx(i, j1, 0)]];
+            let at = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+            let inside = v.map(|x| x >= level);
+            let cross = |e: usize| -> Option<[f64; 2]> {
+                let (p, q) = (e, (e + 1) % 4);
+                if inside[p] == inside[q] {
+                    return None;
+                }
+                let t = (level - v[p]) / (v[q] - v[p]);
+                Some([at[p][0] + t * (at[q][0] - at[p][0]), at[p][1] + t * (at[q][1] - at[p][1])])
+            };
+            let e: [Option<[f64; 2]>; 4] = std::array::from_fn(cross);
+            let len = |a: [f64; 2], b: [f64; 2]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+            let crossed: Vec<[f64; 2]> = e.iter().flatten().copied().collect();
+            total += match crossed.len() {
+                2 => len(crossed[0], crossed[1]),
+                4 => {
+                    let [e0, e1, e2, e3] = e.map(|x| x.expect("four crossings"));
+                    let centre_inside = v.iter().sum::<f64>() / 4.0 >= level;
+                    if centre_inside == inside[0] {
+                        // corners 0 and 2 connected: cut off corners 1 and 3
+                        len(e0, e1) + len(e2, e3)
+                    } else {
+                        len(e3, e0) + len(e1, e2)
+                    }
+                }
+                _ => 0.0,
+            };
+        }
+    }
+    total * g.h
+}
+
+/// Circularity `2 sqrt(pi A) / P` of a smoothed colour function `c` on a 2D grid, `A` its
+/// volume ([`volume`]) and `P` the length of its contour `c = 1/2` ([`contour_length_2d`]).
+pub fn contour_circularity_2d(g: &Grid, c: &[f64]) -> f64 {
+    2.0 * (std::f64::consts::PI * volume(g, c)).sqrt() / contour_length_2d(g, c, 0.5)
+}
+
 /// Fractions at or within this of 0 or 1 hold no facet (the VOF's round-off; [`interface_facets`]).
 const FACET_CUT: f64 = 1e-9;
 
@@ -501,6 +557,40 @@ pub fn extents(g: &Grid, f: &[f64], up: usize) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The contour `C = 1/2` of a disc smoothed over a fixed width has the disc's perimeter
+    /// `2 pi R` to within 1e-3 of it at 8 cells per radius and 1e-4 at 32, falling with `h`
+    /// (measured 5.2e-4, 2.8e-4, 5.3e-5 at 8, 16, 32 on a walled grid; 7.8e-4, 2.5e-4, 6.0e-5
+    /// on a periodic one where the disc straddles the boundary).
+    #[test]
+    fn contour_length_of_a_smoothed_disc_converges_at_second_order() {
+        use crate::flow::two_phase::grid::Boundary;
+        for bc in [Boundary::FreeSlip, Boundary::Periodic] {
+            let mut errs = Vec::new();
+            for n in [32usize, 64, 128] {
+                let g = Grid::new([n, n, 1], 1.0 / n as f64, [bc, bc, Boundary::Periodic]).unwrap();
+                // on the periodic grid the disc straddles the low x boundary
+                let x0 = if bc == Boundary::Periodic { [0.02, 0.493] } else { [0.507, 0.493] };
+                let (r, w) = (0.25, 0.03);
+                let c: Vec<f64> = (0..g.len())
+                    .map(|k| {
+                        let x = g.centre(g.cell(k));
+                        let mut dx = x[0] - x0[0];
+                        if bc == Boundary::Periodic {
+                            dx -= dx.round();
+                        }
+                        let d = (dx.powi(2) + (x[1] - x0[1]).powi(2)).sqrt();
+                        0.5 * (1.0 - ((d - r) / w).tanh())
+                    })
+                    .collect();
+                let p = contour_length_2d(&g, &c, 0.5);
+                errs.push((p / (2.0 * std::f64::consts::PI * r) - 1.0).abs());
+            }
+            println!("{bc:?}: {errs:?}");
+            assert!(errs.windows(2).all(|p| p[0] > p[1]), "{bc:?}: {errs:?}");
+            assert!(errs[0] < 1e-3 && errs[2] < 1e-4, "{bc:?}: {errs:?}");
+        }
+    }
     use crate::flow::two_phase::grid::Boundary;
     use crate::flow::two_phase::shapes::ball_fraction;
 
