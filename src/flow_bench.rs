@@ -289,6 +289,10 @@ pub const METRICS: &[(&str, &str)] = &[
     ("viscous_iterations_mean", "mean CG iterations of the viscous solve"),
     ("steps", "time steps"),
     ("refined_at_step", "with `flow.refine_at`: the last step on the grid of N / 2"),
+    (
+        "colour_voids",
+        "with flow.phase = \"particles\": cell-steps whose centre no particle's support reached (given the curvature's colour)",
+    ),
     ("wall_s", "wall time of the run [s]"),
     ("cells_per_s", "cell-updates per second of wall time"),
 ];
@@ -646,6 +650,10 @@ pub struct Progress {
     refine_at: Option<f64>,
     /// The last step on the grid of N / 2.
     refined_at_step: Option<usize>,
+    /// With the particle phase: the cell-steps whose colour came from the curvature's
+    /// (`StepReport::voids` summed).
+    #[serde(default)]
+    voids: usize,
     /// The time of the next progress line [s].
     next_line: f64,
     /// Step times and wall time [s] of the run's own grid, and the run's wall time, before the
@@ -831,6 +839,7 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool, keep: Option<&Checkpoints>) -> Re
         snap_at,
         refine_at,
         refined_at_step: None,
+        voids: 0,
         next_line: 0.1 * f.t_end,
         times: StepTimes::default(),
         wall_s: 0.0,
@@ -886,6 +895,7 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool, keep: Option<&Checkpoints>) -> Re
             .step_recording(dt, heat.is_some().then_some(&mut sweeps))
             .map_err(|e| anyhow!("{}: resolution {n}: step {}: {e}", b.path.display(), solver.steps() + 1))?;
         pr.times.add(&rep.times);
+        pr.voids += rep.voids;
         stepped = true;
         if let (Some(h), Some((f0, u0))) = (heat.as_mut(), before) {
             let phase = PhaseStep { before: f0, after: solver.fraction().to_vec(), sweeps, dt };
@@ -979,7 +989,7 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool, keep: Option<&Checkpoints>) -> Re
             eprintln!("warning: {}: resolution {n}: its finished run is not kept for a resume: {e:#}", b.name);
         }
     }
-    let Progress { rows, snapshots, times, refined_at_step, wall_s: wall, run_wall_s, .. } = pr;
+    let Progress { rows, snapshots, times, refined_at_step, voids, wall_s: wall, run_wall_s, .. } = pr;
     let grid = solver.grid().clone();
     let last = *rows.last().expect("at least the initial row");
     let mut m = BTreeMap::new();
@@ -989,6 +999,9 @@ fn run_one(b: &Benchmark, n: usize, vtk: bool, keep: Option<&Checkpoints>) -> Re
     let fine_steps = steps - refined_at_step.unwrap_or(0);
     if let Some(k) = refined_at_step {
         m.insert("refined_at_step".into(), k as f64);
+    }
+    if particle_phase {
+        m.insert("colour_voids".into(), voids as f64);
     }
     if d == 2 {
         let (cmin, tcmin) = extremum(&rows, |r| r.shape, [0.0, f.t_end], false);
