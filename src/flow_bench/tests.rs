@@ -171,6 +171,30 @@ fn a_refined_run_continues_on_the_fine_grid() {
     assert!((vs - vd).abs() < 0.01 * vd, "refined {vs} against from rest {vd}");
 }
 
+/// `flow.phase = "particles"` reaches the solver: the run reports its colour voids, which a
+/// VOF run does not, and measures the 2D circularity on the colour's contour (at seeding
+/// within 2 % of 1 on Hysing's disc at h = 1/20, measured 0.9886: the particles' staircase), where the VOF
+/// run's PLIC perimeter gives 1 to 1e-2 (measured 1.0042); the volume drifts as the colour's does, more than the
+/// VOF's round-off.
+#[test]
+fn a_particle_phase_run_reports_its_own_measures() {
+    let b = Benchmark::load(&dir().join("hysing.toml"), Some("particles")).unwrap();
+    assert_eq!(b.flow.phase, Some(PhaseKind::Particles));
+    let mut short = Benchmark { flow: b.flow.clone(), ..b };
+    short.flow.t_end = 0.3;
+    short.flow.velocity_window = [0.0, 0.3];
+    short.flow.snapshot_times = Some(vec![0.3]);
+    let part = run_one(&short, 20, false, None).unwrap();
+    short.flow.phase = None;
+    let vof = run_one(&short, 20, false, None).unwrap();
+    assert!(part.metrics["colour_voids"] >= 0.0 && !vof.metrics.contains_key("colour_voids"));
+    let (cp, cv) = (part.rows[0].shape, vof.rows[0].shape);
+    println!("circularity at seeding: particles {cp}, VOF {cv}");
+    assert!((cp - 1.0).abs() < 0.02 && cp != cv, "particles {cp}, VOF {cv}");
+    assert!((cv - 1.0).abs() < 1e-2, "VOF {cv}");
+    assert!(part.metrics["volume_drift_max"] > 1e-6 && vof.metrics["volume_drift_max"] < 1e-10);
+}
+
 /// A flow benchmark's thresholds are judged by the one `check`: a missing value or a NaN
 /// fails; the committed summary passes, and one value moved by 1 % fails its bound.
 #[test]
