@@ -277,13 +277,7 @@ impl ParticlePhase {
                 Some(v) => v,
                 None => {
                     voids += 1;
-                    self.gather(grid, &bins, grid.cell(c), self.h_k).ok_or_else(|| {
-                        SchemeError::Setup(format!(
-                            "particle phase: no particle within {} m of cell {:?} (the particles left a void)",
-                            2.0 * self.h_k,
-                            grid.cell(c)
-                        ))
-                    })?
+                    self.gather(grid, &bins, grid.cell(c), self.h_k).ok_or_else(|| void(grid, c, self.h_k))?
                 }
             };
             colour.push(v);
@@ -309,18 +303,7 @@ impl ParticlePhase {
         let bins = Bins::new(grid, &self.x);
         let out: Vec<Option<f64>> =
             (0..grid.len()).into_par_iter().map(|c| self.gather(grid, &bins, grid.cell(c), h_s)).collect();
-        out.into_iter()
-            .enumerate()
-            .map(|(c, v)| {
-                v.ok_or_else(|| {
-                    SchemeError::Setup(format!(
-                        "particle phase: no particle within {} m of cell {:?} (the particles left a void)",
-                        2.0 * h_s,
-                        grid.cell(c)
-                    ))
-                })
-            })
-            .collect()
+        out.into_iter().enumerate().map(|(c, v)| v.ok_or_else(|| void(grid, c, h_s))).collect()
     }
 
     /// (1) at the centre of `cell` with the smoothing length `h_s` [m]; `None` where no
@@ -377,6 +360,15 @@ impl ParticlePhase {
             })
             .count()
     }
+}
+
+/// The error of a cell `c` that no particle within `2 h_s` [m] reaches.
+fn void(grid: &Grid, c: usize, h_s: f64) -> SchemeError {
+    SchemeError::Setup(format!(
+        "particle phase: no particle within {} m of cell {:?} (the particles left a void)",
+        2.0 * h_s,
+        grid.cell(c)
+    ))
 }
 
 /// Cells the colour's gather reaches along each axis.
