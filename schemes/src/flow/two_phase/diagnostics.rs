@@ -440,8 +440,8 @@ pub fn circularity_2d(g: &Grid, f: &[f64]) -> f64 {
 /// either side of the level crosses it at the linear interpolant's zero, and the crossings of
 /// a square are joined by straight segments (a saddle, all four edges crossed, joined so that
 /// the corners on the side of the four's mean stay connected). Walls end the squares at the
-/// outer centres, periodic axes wrap. For a smooth field it is second order in `h`. This is
-/// the perimeter of a smoothed colour function (the particle phase's,
+/// outer centres, periodic axes wrap. On a smoothed disc it is within 1e-3 of the perimeter
+/// at 8 cells per radius and falls with `h` (test below). This is the perimeter of a smoothed colour function (the particle phase's,
 /// [`super::particle_phase`]), where [`perimeter_2d`]'s PLIC segments, which need a sharp
 /// fraction, do not apply.
 pub fn contour_length_2d(g: &Grid, c: &[f64], level: f64) -> f64 {
@@ -563,7 +563,7 @@ mod tests {
     /// (measured 5.2e-4, 2.8e-4, 5.3e-5 at 8, 16, 32 on a walled grid; 7.8e-4, 2.5e-4, 6.0e-5
     /// on a periodic one where the disc straddles the boundary).
     #[test]
-    fn contour_length_of_a_smoothed_disc_converges_at_second_order() {
+    fn contour_length_of_a_smoothed_disc_approaches_its_perimeter() {
         use crate::flow::two_phase::grid::Boundary;
         for bc in [Boundary::FreeSlip, Boundary::Periodic] {
             let mut errs = Vec::new();
