@@ -442,8 +442,8 @@ pub fn circularity_2d(g: &Grid, f: &[f64]) -> f64 {
 /// the corners on the side of the four's mean stay connected). Walls end the squares at the
 /// outer centres, periodic axes wrap. On a smoothed disc it is within 1e-3 of the perimeter
 /// at 8 cells per radius and falls with `h` (test below). This is the perimeter of a smoothed
-/// colour function (the particle phase's, [`super::particle_phase`]), where [`perimeter_2d`]'s PLIC segments, which need a sharp
-/// fraction, do not apply.
+/// colour function (the particle phase's, [`super::particle_phase`]), where
+/// [`perimeter_2d`]'s PLIC segments, which need a sharp fraction, do not apply.
 pub fn contour_length_2d(g: &Grid, c: &[f64], level: f64) -> f64 {
     use super::grid::Boundary;
     let squares = |a: usize| if g.bc[a] == Boundary::Periodic { g.n[a] } else { g.n[a] - 1 };
